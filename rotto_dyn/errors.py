@@ -1,0 +1,37 @@
+"""The error types of rotto: one base class, one subclass per kind of bad input."""
+
+from __future__ import annotations
+
+
+class RottoError(Exception):
+    """Base class of every error rotto raises on purpose."""
+
+
+class UnknownModelError(RottoError, KeyError):
+    """A model name that is neither a bundled model nor an existing URDF path."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class URDFError(RottoError):
+    """A URDF file that cannot be parsed or describes an unusable tree."""
+
+
+class DimensionError(RottoError, ValueError):
+    """A configuration, velocity, acceleration or torque vector of the wrong size."""
+
+
+class UnknownJointError(RottoError, KeyError):
+    """A joint name (in a lock list, a DOF set, a mapping) that the model does not have."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class ParameterError(RottoError, ValueError):
+    """A parameter file entry that is missing, malformed or physically impossible."""
+
+
+class ImpactError(RottoError):
+    """An impact map that cannot be evaluated (no swing foot, singular contact)."""

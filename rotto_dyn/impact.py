@@ -1,0 +1,134 @@
+"""Perfectly inelastic impact of the swing foot and the change of support (section 4.2).
+
+At the instant the swing foot touches the ground its velocity drops to zero (restitution
+0, (3.65)); the old stance foot either stays on the ground or leaves it (the constraint is
+unilateral). Both cases are solved with ``pin.impulseDynamics`` on the pelvis-rooted
+free-flyer model:
+
+* the swing foot alone constrained (the old stance foot free); if the old stance foot's
+  vertical velocity after the impact is upward (>= 0) the old foot leaves the ground and
+  this is the answer, as the thesis finds for its mechanisms;
+* otherwise both feet constrained (the old foot stays; its vertical impulse is >= 0).
+
+The double-support solution is always computed too: its vertical impulse at the old
+stance foot is negative exactly when the old foot leaves, and is reported.
+The state after the impact is expressed in the new stance model (the support swap).
+Impulses are in the world's axes at the feet (``LOCAL_WORLD_ALIGNED``), [N s] for forces
+and [N m s] for moments (6-D contacts of flat feet).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.errors import ImpactError
+from rotto_dyn.multibody import Array
+from rotto_dyn.stance import StanceModel, sole_tilt
+
+
+@dataclass(frozen=True)
+class ImpactResult:
+    """Everything the impact map computes (see module docstring)."""
+
+    q: Array
+    """Configuration of the free-flyer model at the impact (unchanged by it)."""
+    v_minus: Array
+    """Free-flyer velocity just before the impact."""
+    v_plus: Array
+    """Free-flyer velocity just after the impact."""
+    impulse_new: Array
+    """Impulse of the ground on the striking (new stance) foot, (3,) or (6,)."""
+    impulse_old: Array
+    """Impulse on the old stance foot: zero when it leaves the ground."""
+    old_foot_lifts: bool
+    """True when the old stance foot leaves the ground at the impact."""
+    old_vertical_impulse_double_support: float
+    """Vertical impulse on the old foot if both feet were held: < 0 means it lifts."""
+    old_foot_vertical_velocity: float
+    """Vertical velocity [m/s] of the old foot after the impact with it free."""
+    energy_minus: float
+    energy_plus: float
+    q_new: Array
+    """Configuration in the new stance model."""
+    v_new: Array
+    """Velocity in the new stance model."""
+    new_foot_placement: pin.SE3
+    """World placement (old stance frame) of the new stance foot: the new origin."""
+    new_foot_tilt: float
+    """Angle [rad] between the new stance foot's z axis and the vertical."""
+
+    @property
+    def energy_loss(self) -> float:
+        """Kinetic energy lost in the impact [J] (>= 0 for an inelastic impact)."""
+        return self.energy_minus - self.energy_plus
+
+
+class ImpactMap:
+    """Impact of the swing foot of ``stance``, with the support swap to ``new_stance``.
+
+    Args:
+        stance: stance model before the impact.
+        new_stance: stance model after it (default: the same robot's other side).
+    """
+
+    def __init__(self, stance: StanceModel, new_stance: StanceModel | None = None) -> None:
+        self.stance = stance
+        robot = stance.floating
+        self.new_stance = new_stance or robot.stance(stance.swing_side)  # type: ignore[arg-type]
+        if self.new_stance.floating is not robot:
+            raise ImpactError("the new stance model must come from the same robot variant")
+        self.model, self.data = robot.model, robot.data
+        self.rows = 3 if stance.contact == "point" else 6
+        self.fid_new = robot.frame_id(stance.swing_foot)
+        self.fid_old = robot.frame_id(stance.foot)
+
+    def _jacobian(self, fid: int) -> Array:
+        J = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return J[: self.rows].copy()
+
+    def __call__(self, q: Array, v: Array) -> ImpactResult:
+        """Impact at stance state (q, v): the swing foot is assumed to touch the ground."""
+        q_ff, v_ff = self.stance.to_floating(q, v)
+        assert v_ff is not None
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q_ff)
+        pin.updateFramePlacements(model, data)
+        J_new, J_old = self._jacobian(self.fid_new), self._jacobian(self.fid_old)
+        energy_minus = float(pin.computeMechanicalEnergy(model, data, q_ff, v_ff))
+        try:
+            v_single = pin.impulseDynamics(model, data, q_ff, v_ff, J_new, 0.0).copy()
+            impulse_single = data.impulse_c.copy()
+            J_both = np.vstack([J_new, J_old])
+            v_double = pin.impulseDynamics(model, data, q_ff, v_ff, J_both, 0.0).copy()
+            impulse_double = data.impulse_c.copy()
+        except (ValueError, RuntimeError) as exc:
+            raise ImpactError(f"impulse dynamics failed for {self.stance.name}: {exc}") from None
+        if not (np.all(np.isfinite(v_single)) and np.all(np.isfinite(v_double))):
+            raise ImpactError(f"{self.stance.name}: singular contact at the impact")
+        old_vz = float(J_old[2] @ v_single)
+        lifts = old_vz >= 0.0
+        if lifts:
+            v_plus, imp_new = v_single, impulse_single
+            imp_old = np.zeros(self.rows)
+        else:
+            v_plus = v_double
+            imp_new, imp_old = impulse_double[: self.rows], impulse_double[self.rows :]
+        energy_plus = float(pin.computeMechanicalEnergy(model, data, q_ff, v_plus))
+        q_new, v_new, foot = self.new_stance.from_floating(q_ff, v_plus)
+        assert v_new is not None
+        return ImpactResult(
+            q=q_ff, v_minus=v_ff, v_plus=v_plus, impulse_new=imp_new, impulse_old=imp_old,
+            old_foot_lifts=lifts,
+            old_vertical_impulse_double_support=float(impulse_double[self.rows + 2]),
+            old_foot_vertical_velocity=old_vz, energy_minus=energy_minus,
+            energy_plus=energy_plus, q_new=q_new, v_new=v_new, new_foot_placement=foot,
+            new_foot_tilt=sole_tilt(foot),
+        )
+
+
+def impact(stance: StanceModel, q: Array, v: Array) -> ImpactResult:
+    """One-shot impact map (builds an :class:`ImpactMap`; keep one for repeated use)."""
+    return ImpactMap(stance)(q, v)

@@ -1,0 +1,344 @@
+"""Loading robots: bundled models by name, any URDF by path.
+
+A :class:`RobotModel` owns the parsed URDF, a ``pinocchio.graph.ModelGraph`` built from it,
+the pelvis-rooted ``pin.Model`` (a free-flyer at the root for bipeds, the root link fixed to
+the world for pendulums), its data and visual geometry, and the joint name <-> index maps.
+Stance models (:meth:`RobotModel.stance`) and locked-joint variants
+(:meth:`RobotModel.locked`) are built from the same graph, so configurations convert
+between all of them.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Mapping, Sequence
+from contextlib import redirect_stderr
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+import pinocchio as pin
+import yourdfpy
+
+from rotto_dyn.errors import RottoError, UnknownJointError, UnknownModelError, URDFError
+from rotto_dyn.multibody import MultiBody
+from rotto_dyn.params import gravity, parameters_hash, urdf_dir
+
+if TYPE_CHECKING:
+    from rotto_dyn.stance import StanceModel
+
+G = pin.graph
+Side = Literal["left", "right"]
+SIDES: tuple[Side, Side] = ("left", "right")
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """What the URDF does not say: how the model stands on the world."""
+
+    name: str
+    base: Literal["fixed", "free_flyer"]
+    """``fixed``: the root link is bolted to the world (pendulums); ``free_flyer``: a biped."""
+    feet: Mapping[str, str] | None = None
+    """Side -> the frame that touches the ground (a point foot or the sole centre)."""
+    contact: Literal["point", "flat"] = "point"
+    """``point``: the stance foot is a revolute pivot and impacts are 3-D point contacts;
+    ``flat``: the sole is welded to the ground and impacts are 6-D contacts."""
+    pivot_axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    """Axis of the stance pivot of a point-foot model (world frame)."""
+    summary: str = ""
+
+
+_SAGITTAL = (0.0, 1.0, 0.0)
+_POINT_FEET = {"left": "left_foot", "right": "right_foot"}
+
+#: Bundled models. Their URDFs are generated from ``urdf/parameters.toml``.
+MODELS: dict[str, ModelSpec] = {
+    "rotto": ModelSpec("rotto", "free_flyer", {"left": "left_sole", "right": "right_sole"},
+                       "flat", summary="ROTTO humanoid, 24 revolute joints + free flyer"),
+    "vlp": ModelSpec("vlp", "fixed", summary="variable-length pendulum (2.41)"),
+    "vlp_experimental": ModelSpec("vlp_experimental", "fixed",
+                                  summary="two-mass experimental pendulum (2.47)"),
+    "double_pendulum": ModelSpec("double_pendulum", "fixed", summary="double pendulum (3.17)"),
+    "double_pendulum_experimental": ModelSpec(
+        "double_pendulum_experimental", "fixed", summary="double pendulum (3.31)"),
+    "frontal": ModelSpec("frontal", "free_flyer", _POINT_FEET, "point", (1.0, 0.0, 0.0),
+                         summary="frontal two-link mechanism (3.82)"),
+    "five_link": ModelSpec("five_link", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
+                           summary="planar five-link biped (section 5.2.1)"),
+    "five_mass": ModelSpec("five_mass", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
+                           summary="planar five-mass sagittal biped (section 5.3)"),
+    "compass": ModelSpec("compass", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
+                         summary="two-mass compass (section 5.2.3)"),
+}
+
+
+def model_names() -> list[str]:
+    return list(MODELS)
+
+
+# ---------------------------------------------------------------------------- graph
+def _se3(matrix: np.ndarray | None) -> pin.SE3:
+    if matrix is None:
+        return pin.SE3.Identity()
+    m = np.asarray(matrix, dtype=float)
+    return pin.SE3(m[:3, :3].copy(), m[:3, 3].copy())
+
+
+def _inertia(link: yourdfpy.Link) -> pin.Inertia:
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None or inertial.mass == 0.0:
+        return pin.Inertia.Zero()
+    pose = _se3(inertial.origin)
+    i_local = np.asarray(inertial.inertia, dtype=float)
+    i_link = pose.rotation @ i_local @ pose.rotation.T
+    return pin.Inertia(float(inertial.mass), pose.translation, i_link)
+
+
+def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> G.ModelGraph:
+    """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint."""
+    graph = G.ModelGraph()
+    for link in urdf.robot.links:
+        graph.addBody(link.name, _inertia(link))
+    for joint in urdf.robot.joints:
+        axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
+        if joint.type == "revolute":
+            jt = G.JointRevolute(axis)
+        elif joint.type == "continuous":
+            jt = G.JointRevoluteUnbounded(axis)
+        elif joint.type == "prismatic":
+            jt = G.JointPrismatic(axis)
+        elif joint.type == "fixed":
+            jt = G.JointFixed()
+        else:
+            raise URDFError(
+                f"{source}: joint {joint.name!r} has type {joint.type!r}; rotto handles "
+                "revolute, continuous, prismatic and fixed joints"
+            )
+        builder = (
+            graph.edgeBuilder()
+            .withName(joint.name)
+            .withJointType(jt)
+            .withSourceVertex(joint.parent)
+            .withSourcePose(_se3(joint.origin))
+            .withTargetVertex(joint.child)
+            .withTargetPose(pin.SE3.Identity())
+        )
+        lim = joint.limit
+        if joint.type in ("revolute", "prismatic") and lim is not None:
+            if lim.lower is not None and lim.upper is not None:
+                builder = builder.withMinConfig(np.array([lim.lower])).withMaxConfig(
+                    np.array([lim.upper])
+                )
+            if lim.velocity is not None:
+                builder = builder.withMaxVel(np.array([lim.velocity]))
+            if lim.effort is not None:
+                builder = builder.withMaxEffort(np.array([lim.effort]))
+        builder.build()
+    return graph
+
+
+def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia]) -> None:
+    """Set each joint's inertia to the sum of its links' inertias, moved to the joint frame.
+
+    ``pinocchio.graph`` 4.1 keeps a link's inertia in the link's own frame when it reverses
+    the joint above it (so a shank rooted at the foot got its centre of mass mirrored); the
+    body frames' placements are right, so the inertias are rebuilt from them. A test checks
+    that this leaves the pelvis-rooted model equal to Pinocchio's URDF parser's.
+    """
+    sums = [pin.Inertia.Zero() for _ in range(model.njoints)]
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.name in link_inertias:
+            sums[frame.parentJoint] += frame.placement.act(link_inertias[frame.name])
+    for j in range(1, model.njoints):
+        model.inertias[j] = sums[j]
+
+
+def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise URDFError(f"cannot read URDF {path}: {exc}") from None
+    try:
+        with redirect_stderr(io.StringIO()):
+            urdf = yourdfpy.URDF.load(
+                io.BytesIO(text.encode()), load_meshes=False, build_scene_graph=False,
+                build_collision_scene_graph=False,
+            )
+    except Exception as exc:  # yourdfpy raises lxml and ValueError alike
+        raise URDFError(f"malformed URDF {path}: {exc}") from None
+    if urdf.robot is None or not urdf.robot.links:
+        raise URDFError(f"malformed URDF {path}: no <robot> with links")
+    names = [lk.name for lk in urdf.robot.links]
+    children = {j.child for j in urdf.robot.joints}
+    roots = [n for n in names if n not in children]
+    if len(roots) != 1:
+        raise URDFError(f"malformed URDF {path}: expected one root link, found {roots}")
+    for j in urdf.robot.joints:
+        for end in (j.parent, j.child):
+            if end not in names:
+                raise URDFError(
+                    f"malformed URDF {path}: joint {j.name!r} names unknown link {end!r}"
+                )
+    return urdf, text
+
+
+# ---------------------------------------------------------------------------- model
+class RobotModel(MultiBody):
+    """A robot as described: its URDF, graph, pelvis-rooted model, data and geometry.
+
+    Args:
+        path: URDF file.
+        spec: how the model stands (see :class:`ModelSpec`).
+        locked: joints held fixed, name -> value [rad or m]; ``{}`` for the full model.
+    """
+
+    def __init__(self, path: Path, spec: ModelSpec,
+                 locked: Mapping[str, float] | None = None,
+                 _parsed: tuple[yourdfpy.URDF, str] | None = None) -> None:
+        self.path = Path(path)
+        self.spec = spec
+        self.urdf, self.urdf_text = _parsed or _parse(self.path)
+        self.root_link = next(
+            lk.name for lk in self.urdf.robot.links
+            if lk.name not in {j.child for j in self.urdf.robot.joints}
+        )
+        full = graph_from_urdf(self.urdf, str(self.path))
+        self._full_graph = full
+        all_joints = [j.name for j in self.urdf.robot.joints if j.type != "fixed"]
+        self.locked: dict[str, float] = dict(locked or {})
+        for name in self.locked:
+            if name not in all_joints:
+                raise UnknownJointError(
+                    f"cannot lock {name!r}: {spec.name} has no such joint; its joints are "
+                    f"{all_joints}"
+                )
+        if self.locked:
+            names = list(self.locked)
+            values = [np.array([float(self.locked[n])]) for n in names]
+            self.graph = G.lockJoints(full, names, values)
+        else:
+            self.graph = full
+        if spec.base == "free_flyer":
+            model, self.build_info = G.buildModelWithBuildInfo(
+                self.graph, self.root_link, pin.SE3.Identity(), G.JointFreeFlyer(), "root_joint"
+            )
+        else:
+            model, self.build_info = G.buildModelWithBuildInfo(
+                self.graph, self.root_link, pin.SE3.Identity()
+            )
+        self.link_inertias = {lk.name: _inertia(lk) for lk in self.urdf.robot.links}
+        rebuild_inertias(model, self.link_inertias)
+        model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity(), 0.0, 0.0, 0.0]))
+        model.name = spec.name
+        super().__init__(model, spec.name)
+        self.all_joint_names = all_joints
+        self._stance_cache: dict[tuple[str, tuple[tuple[str, float], ...]], StanceModel] = {}
+
+    # -------------------------------------------------------------- identity
+    @property
+    def parameters_hash(self) -> str:
+        """Hash of the URDF text (every parameter the model was built from)."""
+        return parameters_hash(self.urdf_text)
+
+    @property
+    def is_biped(self) -> bool:
+        return self.spec.feet is not None
+
+    @cached_property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the URDF (primitives), for the viewer."""
+        ref = pin.buildModelFromUrdf(str(self.path))
+        return pin.buildGeomFromUrdf(ref, str(self.path), pin.GeometryType.VISUAL)
+
+    @property
+    def actuated_joint_names(self) -> list[str]:
+        """The URDF's movable joints that are not locked (the root free-flyer excluded)."""
+        return [n for n in self.joint_names if n != "root_joint"]
+
+    def foot_frame(self, side: str) -> str:
+        if not self.spec.feet:
+            raise RottoError(f"{self.name} has no feet: it is a {self.spec.base}-base model")
+        if side not in self.spec.feet:
+            raise RottoError(f"unknown side {side!r}; choose one of {sorted(self.spec.feet)}")
+        return self.spec.feet[side]
+
+    # -------------------------------------------------------------- variants
+    def locked_variant(self, locked: Mapping[str, float]) -> RobotModel:
+        """The same robot with joints held fixed at the given values (name -> rad or m)."""
+        merged = {**self.locked, **{k: float(v) for k, v in locked.items()}}
+        return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text))
+
+    def stance(self, side: Side, lock: Mapping[str, float] | None = None,
+               dofs: int | None = None, reference: Mapping[str, float] | None = None
+               ) -> StanceModel:
+        """The robot rooted at its ``side`` foot, the foot fixed to the ground.
+
+        Args:
+            side: ``"left"`` or ``"right"``, the stance foot.
+            lock: joints to hold fixed (name -> value), on top of this model's locks.
+            dofs: a named DOF set of the ballistic ladder (:data:`rotto_dyn.dofsets.LADDER`);
+                every other joint is locked at ``reference`` (default 0).
+            reference: values of joints locked by ``dofs``.
+        """
+        from rotto_dyn.dofsets import locks_for
+        from rotto_dyn.stance import StanceModel
+
+        locks = dict(lock or {})
+        if dofs is not None:
+            locks = {**locks_for(self, side, dofs, reference or {}), **locks}
+        key = (side, tuple(sorted(locks.items())))
+        if key not in self._stance_cache:
+            base = self.locked_variant(locks) if locks else self
+            self._stance_cache[key] = StanceModel(base, side)
+        return self._stance_cache[key]
+
+    def joint_vector(self, values: Mapping[str, float], default: float = 0.0) -> np.ndarray:
+        """A configuration from joint values by name (free-flyer at identity)."""
+        q = self.neutral()
+        for name, val in values.items():
+            q[self.idx_q(name)] = val
+        for name in self.actuated_joint_names:
+            if name not in values:
+                q[self.idx_q(name)] = default
+        return q
+
+
+def load_model(name_or_path: str | Path, base: Literal["fixed", "free_flyer"] | None = None,
+               feet: Mapping[str, str] | None = None) -> RobotModel:
+    """Load a bundled model by name or any URDF by path.
+
+    Args:
+        name_or_path: one of :func:`model_names`, or a path to a ``.urdf`` file.
+        base: for a path: ``fixed`` (default) or ``free_flyer``.
+        feet: for a path: side -> ground-contact frame, which makes it a biped.
+
+    Raises:
+        UnknownModelError: neither a bundled name nor an existing file.
+        URDFError: the file is not a usable URDF.
+    """
+    key = str(name_or_path)
+    if key in MODELS:
+        spec = MODELS[key]
+        path = urdf_dir() / f"{key}.urdf"
+        if not path.exists():
+            raise URDFError(
+                f"bundled URDF {path} is missing; regenerate it: python -m rotto_dyn.urdfgen"
+            )
+        return RobotModel(path, spec)
+    path = Path(key)
+    if not path.exists() or path.is_dir():
+        raise UnknownModelError(
+            f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}) "
+            "and not a URDF file"
+        )
+    spec = ModelSpec(path.stem, base or ("free_flyer" if feet else "fixed"), feet)
+    return RobotModel(path, spec)
+
+
+def deg(values: Sequence[float]) -> np.ndarray:
+    """Degrees -> radians (user-interface helper)."""
+    return np.array([math.radians(x) for x in values])

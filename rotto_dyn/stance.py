@@ -1,0 +1,168 @@
+"""Stance models: the robot rooted at one foot, the foot fixed to the ground.
+
+Built with ``pinocchio.graph`` from the same graph as the pelvis-rooted model. For a
+flat-foot robot (ROTTO) the sole is welded to the world, so the stance ankle joints are the
+first joints of the tree; for a point-foot model (the thesis's planar models) the foot
+point is a revolute pivot about the model's pivot axis, named ``<side>_foot_pivot``.
+Joints traversed from child to parent change sign (``pinocchio.graph`` keeps the
+physical joint and reverses its coordinate): a knee angle in the stance model is
+minus the knee angle of the pelvis-rooted model when it lies between the foot and the
+pelvis. :meth:`StanceModel.to_floating` and :meth:`StanceModel.from_floating` convert.
+
+The world frame of a stance model has its origin at the stance foot's ground point and
+the world's axes; the ground is ``z = 0``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.errors import RottoError
+from rotto_dyn.multibody import Array, MultiBody
+
+if TYPE_CHECKING:
+    from rotto_dyn.model import RobotModel
+
+G = pin.graph
+
+
+class StanceModel(MultiBody):
+    """The robot ``floating`` rooted at its ``side`` foot.
+
+    Attributes:
+        floating: the pelvis-rooted (free-flyer) :class:`RobotModel` it converts to/from.
+        side: stance side; ``swing_side`` is the other.
+        foot: stance foot frame; ``swing_foot`` the other foot's frame.
+        pivot: name of the root pivot joint (point feet) or ``None`` (flat feet).
+    """
+
+    def __init__(self, floating: RobotModel, side: str) -> None:
+        if not floating.is_biped or floating.spec.base != "free_flyer":
+            raise RottoError(
+                f"{floating.name} is a fixed-base model; stance models need a biped"
+            )
+        self.floating = floating
+        self.side = side
+        self.foot = floating.foot_frame(side)
+        sides = sorted(floating.spec.feet or {})
+        self.swing_side = next(s for s in sides if s != side)
+        self.swing_foot = floating.foot_frame(self.swing_side)
+        self.axis = np.asarray(floating.spec.pivot_axis, dtype=float)
+        if floating.spec.contact == "point":
+            self.pivot: str | None = f"{side}_foot_pivot"
+            model, info = G.buildModelWithBuildInfo(
+                floating.graph, self.foot, pin.SE3.Identity(), G.JointRevolute(self.axis),
+                self.pivot,
+            )
+        else:
+            self.pivot = None
+            model, info = G.buildModelWithBuildInfo(floating.graph, self.foot, pin.SE3.Identity())
+        from rotto_dyn.model import rebuild_inertias
+
+        rebuild_inertias(model, floating.link_inertias)
+        model.gravity = floating.model.gravity
+        model.name = f"{floating.name}/{side}_stance"
+        super().__init__(model, model.name)
+        self.build_info = info
+        self._to_ff = G.createConverter(model, floating.model, info, floating.build_info)
+        self._from_ff = G.createConverter(floating.model, model, floating.build_info, info)
+        self._root_fid = self.frame_id(floating.root_link)
+        self._foot_fid_ff = floating.frame_id(self.foot)
+        self._swing_fid = self.frame_id(self.swing_foot)
+
+    @property
+    def contact(self) -> str:
+        return self.floating.spec.contact
+
+    # -------------------------------------------------------------- conversion
+    def to_floating(self, q: Array, v: Array | None = None) -> tuple[Array, Array | None]:
+        """(q, v) of this stance model -> (q, v) of the pelvis-rooted free-flyer model.
+
+        The free-flyer placement is the root link's world placement (stance foot at the
+        origin); its velocity is the root link's twist in the root link's frame.
+        """
+        q = self.check_q(q)
+        q_ff = self._to_ff.convertConfigurationVector(q)
+        pin.forwardKinematics(self.model, self.data, q, *(() if v is None else (v,)))
+        pin.updateFramePlacements(self.model, self.data)
+        q_ff[:7] = pin.SE3ToXYZQUAT(self.data.oMf[self._root_fid])
+        if v is None:
+            return q_ff, None
+        v = self.check_v(v)
+        v_ff = self._to_ff.convertTangentVector(q, v)
+        v_ff[:6] = pin.getFrameVelocity(
+            self.model, self.data, self._root_fid, pin.ReferenceFrame.LOCAL
+        ).vector
+        return q_ff, v_ff
+
+    def from_floating(self, q_ff: Array, v_ff: Array | None = None
+                      ) -> tuple[Array, Array | None, pin.SE3]:
+        """(q, v) of the free-flyer model -> (q, v) of this stance model, and the stance
+        foot's world placement in the free-flyer model's world (the new origin).
+
+        For a point foot the pivot angle is the foot's rotation about the pivot axis; a
+        rotation about any other axis means the motion left the model's plane and is
+        reported as an error. For a flat foot the sole's tilt is dropped: the stance model
+        assumes the sole flat on the ground (check :func:`sole_tilt`).
+        """
+        fl = self.floating
+        q_ff = fl.check_q(q_ff)
+        q = self._from_ff.convertConfigurationVector(q_ff)
+        if v_ff is None:
+            pin.forwardKinematics(fl.model, fl.data, q_ff)
+        else:
+            pin.forwardKinematics(fl.model, fl.data, q_ff, fl.check_v(v_ff))
+        foot = pin.updateFramePlacement(fl.model, fl.data, self._foot_fid_ff).copy()
+        if self.pivot is not None:
+            rotvec = pin.log3(foot.rotation)
+            angle = float(rotvec @ self.axis)
+            off_axis = float(np.linalg.norm(rotvec - angle * self.axis))
+            if off_axis > 1e-9:
+                raise RottoError(
+                    f"{self.foot} is rotated {off_axis:.3g} rad about an axis other than the "
+                    f"pivot axis {self.axis.tolist()}: the state is not planar"
+                )
+            q[self.idx_q(self.pivot)] = angle
+        if v_ff is None:
+            return q, None, foot
+        v = self._from_ff.convertTangentVector(q_ff, v_ff)
+        if self.pivot is not None:
+            omega = pin.getFrameVelocity(
+                fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            ).angular
+            v[self.idx_v(self.pivot)] = float(omega @ self.axis)
+        return q, v, foot
+
+    def swing_foot_placement(self, q: Array) -> pin.SE3:
+        """World placement of the swing foot (its height is ``translation[2]``)."""
+        q = self.check_q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self._swing_fid].copy()
+
+    def joint_map(self) -> dict[str, tuple[str, float]]:
+        """Stance joint -> (pelvis-rooted joint, sign) for the joints both models share.
+
+        Measured, not assumed: a unit step of each stance coordinate is converted.
+        """
+        out: dict[str, tuple[str, float]] = {}
+        q0 = self.neutral()
+        fl = self.floating
+        base = self._to_ff.convertConfigurationVector(q0)
+        for name in self.joint_names:
+            if name == self.pivot:
+                continue
+            dq = q0.copy()
+            dq[self.idx_q(name)] += 1.0
+            diff = self._to_ff.convertConfigurationVector(dq) - base
+            k = int(np.argmax(np.abs(diff[7:]))) + 7
+            target = next(n for n in fl.actuated_joint_names if fl.idx_q(n) == k)
+            out[name] = (target, float(np.sign(diff[k])))
+        return out
+
+
+def sole_tilt(placement: pin.SE3) -> float:
+    """Angle [rad] between a frame's z axis and the world's z axis."""
+    return float(np.arccos(np.clip(placement.rotation[2, 2], -1.0, 1.0)))

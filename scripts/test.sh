@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Quick-start command 2: set up .venv, then run the whole test suite.
+# Extra arguments are passed to pytest (e.g. `bash scripts/test.sh -m "not slow"`).
+# pytest's exit code 5 (no tests collected) is treated as a failure.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+
+bash scripts/setup_venv.sh
+
+# Notebooks and plots must never try to open a window.
+export MPLBACKEND="${MPLBACKEND:-Agg}"
+
+rc=0
+.venv/bin/python -m pytest -q --timeout=600 "$@" || rc=$?
+
+if [[ $rc -eq 5 ]]; then
+    echo "test.sh: pytest collected no tests (exit 5); treating this as a failure" >&2
+    exit 1
+fi
+exit "$rc"
