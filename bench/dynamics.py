@@ -70,7 +70,7 @@ class Mode:
     """Duration aimed at for one measurement (``n`` calls) when choosing ``n``."""
 
 
-FULL = Mode(rounds=7, target_s=0.2)
+FULL = Mode(rounds=25, target_s=0.03)
 QUICK = Mode(rounds=3, target_s=0.01)
 
 

@@ -89,10 +89,22 @@ class ImpactMap:
         J = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         return J[: self.rows].copy()
 
+    def _double_support(self, v: Array, J: Array) -> tuple[Array, Array]:
+        """Both feet held. Two contacts on one rigid part (the frontal mechanism's welded
+        legs, ROTTO's 5-DOF stage) are redundant, so ``J M^-1 J^T`` is singular and the
+        impulses are only defined up to its null space: take the least-norm ones. The
+        velocity after the impact (the M-orthogonal projection) is unique either way."""
+        Minv = pin.computeMinverse(self.model, self.data, self._q)
+        Minv = np.triu(Minv) + np.triu(Minv, 1).T
+        delassus = J @ Minv @ J.T
+        impulse = -np.linalg.pinv(delassus, rcond=1e-10, hermitian=True) @ (J @ v)
+        return v + Minv @ (J.T @ impulse), impulse
+
     def __call__(self, q: Array, v: Array) -> ImpactResult:
         """Impact at stance state (q, v): the swing foot is assumed to touch the ground."""
         q_ff, v_ff = self.stance.to_floating(q, v)
         assert v_ff is not None
+        self._q = q_ff
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q_ff)
         pin.updateFramePlacements(model, data)
@@ -101,9 +113,7 @@ class ImpactMap:
         try:
             v_single = pin.impulseDynamics(model, data, q_ff, v_ff, J_new, 0.0).copy()
             impulse_single = data.impulse_c.copy()
-            J_both = np.vstack([J_new, J_old])
-            v_double = pin.impulseDynamics(model, data, q_ff, v_ff, J_both, 0.0).copy()
-            impulse_double = data.impulse_c.copy()
+            v_double, impulse_double = self._double_support(v_ff, np.vstack([J_new, J_old]))
         except (ValueError, RuntimeError) as exc:
             raise ImpactError(f"impulse dynamics failed for {self.stance.name}: {exc}") from None
         if not (np.all(np.isfinite(v_single)) and np.all(np.isfinite(v_double))):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import math
+from xml.etree import ElementTree
 from collections.abc import Mapping, Sequence
 from contextlib import redirect_stderr
 from dataclasses import dataclass
@@ -162,6 +163,10 @@ def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
         text = path.read_text()
     except OSError as exc:
         raise URDFError(f"cannot read URDF {path}: {exc}") from None
+    try:
+        ElementTree.fromstring(text)
+    except ElementTree.ParseError as exc:
+        raise URDFError(f"malformed URDF {path}: {exc}") from None
     try:
         with redirect_stderr(io.StringIO()):
             urdf = yourdfpy.URDF.load(

@@ -67,11 +67,49 @@ class StanceModel(MultiBody):
         model.name = f"{floating.name}/{side}_stance"
         super().__init__(model, model.name)
         self.build_info = info
+        # Links welded to the world (the stance foot of a flat-foot robot) move with the
+        # universe, which Pinocchio's energies and centre of mass leave out: keep their
+        # mass and centre of mass to add the constant they contribute.
+        fixed = pin.Inertia.Zero()
+        for frame in model.frames:
+            if frame.type == pin.FrameType.BODY and frame.parentJoint == 0:
+                fixed += frame.placement.act(floating.link_inertias.get(frame.name,
+                                                                         pin.Inertia.Zero()))
+        self.fixed_mass = float(fixed.mass)
+        self.fixed_com = np.array(fixed.lever)
+        self._fixed_potential = -self.fixed_mass * float(model.gravity.linear @ self.fixed_com)
         self._to_ff = G.createConverter(model, floating.model, info, floating.build_info)
         self._from_ff = G.createConverter(floating.model, model, floating.build_info, info)
         self._root_fid = self.frame_id(floating.root_link)
         self._foot_fid_ff = floating.frame_id(self.foot)
         self._swing_fid = self.frame_id(self.swing_foot)
+
+    @property
+    def moving_mass(self) -> float:
+        """Mass [kg] of the links that move (all but the welded stance foot)."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
+    @property
+    def total_mass(self) -> float:
+        return self.moving_mass + self.fixed_mass
+
+    def potential_energy(self, q: Array) -> float:
+        """``V`` of the whole robot, the welded stance foot included [J]."""
+        return super().potential_energy(q) + self._fixed_potential
+
+    def total_energy(self, q: Array, v: Array) -> float:
+        return super().total_energy(q, v) + self._fixed_potential
+
+    def com(self, q: Array, v: Array | None = None) -> Array | tuple[Array, Array]:
+        """Centre of mass of the whole robot (welded stance foot included)."""
+        moving = self.moving_mass
+        share = moving / (moving + self.fixed_mass)
+        if v is None:
+            c = super().com(q)
+            assert isinstance(c, np.ndarray)
+            return share * c + (1.0 - share) * self.fixed_com
+        c, vc = super().com(q, v)  # type: ignore[misc]
+        return share * c + (1.0 - share) * self.fixed_com, share * vc
 
     @property
     def contact(self) -> str:
