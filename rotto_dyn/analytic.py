@@ -81,10 +81,12 @@ class VariableLengthPendulum(AnalyticModel):
     def bias(self, q: Array, v: Array) -> Array:
         phi, length = q
         dphi, dl = v
-        return np.array([
-            2 * self.m * length * dl * dphi + self.m * self.g * length * math.sin(phi),
-            -self.m * length * dphi**2 - self.m * self.g * math.cos(phi),
-        ])
+        return np.array(
+            [
+                2 * self.m * length * dl * dphi + self.m * self.g * length * math.sin(phi),
+                -self.m * length * dphi**2 - self.m * self.g * math.cos(phi),
+            ]
+        )
 
     def potential_energy(self, q: Array) -> float:
         return -self.m * self.g * q[1] * math.cos(q[0])
@@ -131,8 +133,12 @@ class TwoLinkPendulum(AnalyticModel):
         m1, m2, ob, r1, r2 = p["m1"], p["m2"], p["l1"], p["r1"], p["r2"]
         g = -gravity()
         return cls(
-            a11=p["J1"] + m1 * r1**2 + m2 * ob**2, a12=m2 * r2 * ob, a22=p["J2"] + m2 * r2**2,
-            b11=m1 * r1 * g, b12=m2 * ob * g, b13=m2 * r2 * g,
+            a11=p["J1"] + m1 * r1**2 + m2 * ob**2,
+            a12=m2 * r2 * ob,
+            a22=p["J2"] + m2 * r2**2,
+            b11=m1 * r1 * g,
+            b12=m2 * ob * g,
+            b13=m2 * r2 * g,
         )
 
     @classmethod
@@ -144,9 +150,15 @@ class TwoLinkPendulum(AnalyticModel):
         m1, m2, ob, oc, rho = p["m1"], p["m2"], p["OB"], p["OC"], p["BD"]
         g = gravity()
         return cls(
-            a11=p["I_O"] + m2 * ob**2, a12=m2 * ob * rho, a22=p["J2"] + m2 * rho**2,
-            b11=m1 * g * oc, b12=m2 * g * ob, b13=m2 * g * rho,
-            gamma0=p["gamma0"], gamma1=p["gamma1"], gamma2=p["gamma1"],
+            a11=p["I_O"] + m2 * ob**2,
+            a12=m2 * ob * rho,
+            a22=p["J2"] + m2 * rho**2,
+            b11=m1 * g * oc,
+            b12=m2 * g * ob,
+            b13=m2 * g * rho,
+            gamma0=p["gamma0"],
+            gamma1=p["gamma1"],
+            gamma2=p["gamma1"],
         )
 
     @classmethod
@@ -171,8 +183,11 @@ class TwoLinkPendulum(AnalyticModel):
 
         def body(name: str) -> tuple[float, Array, float]:
             inert = links[name].inertial
-            return (float(inert.mass), planar(inert.origin[:3, 3]),
-                    float(inert.inertia[axis, axis]))
+            return (
+                float(inert.mass),
+                planar(inert.origin[:3, 3]),
+                float(inert.inertia[axis, axis]),
+            )
 
         m1, c1, j1 = body(joints[0].child)
         m2, c2, j2 = body(joints[1].child)
@@ -197,10 +212,17 @@ class TwoLinkPendulum(AnalyticModel):
         b12, gm1 = term(m2, b)
         b13, gm2 = term(m2, c2)
         return cls(
-            a11=j1 + m1 * float(c1 @ c1) + m2 * float(b @ b), a12=m2 * float(np.linalg.norm(b))
-            * float(np.linalg.norm(c2)), a22=j2 + m2 * float(c2 @ c2),
-            b11=b11, b12=b12, b13=b13, gamma0=gm0, gamma1=gm1, gamma2=gm2,
-            eps=angle(c2) - angle(b), v0=(m1 + m2) * g * pivot_height,
+            a11=j1 + m1 * float(c1 @ c1) + m2 * float(b @ b),
+            a12=m2 * float(np.linalg.norm(b)) * float(np.linalg.norm(c2)),
+            a22=j2 + m2 * float(c2 @ c2),
+            b11=b11,
+            b12=b12,
+            b13=b13,
+            gamma0=gm0,
+            gamma1=gm1,
+            gamma2=gm2,
+            eps=angle(c2) - angle(b),
+            v0=(m1 + m2) * g * pivot_height,
         )
 
     def _j(self, alpha: float) -> tuple[float, float]:
@@ -217,15 +239,20 @@ class TwoLinkPendulum(AnalyticModel):
         s = self.a12 * math.sin(alpha + self.eps)
         g_body = self.b13 * math.sin(phi + alpha - self.gamma2)
         g_all = self.b11 * math.sin(phi - self.gamma0) + self.b12 * math.sin(phi - self.gamma1)
-        return np.array([
-            -s * (2 * dphi * dalpha + dalpha**2) - g_all - g_body,  # (3.3) / (3.49)
-            s * dphi**2 - g_body,  # (3.3) / (3.50)
-        ])
+        return np.array(
+            [
+                -s * (2 * dphi * dalpha + dalpha**2) - g_all - g_body,  # (3.3) / (3.49)
+                s * dphi**2 - g_body,  # (3.3) / (3.50)
+            ]
+        )
 
     def potential_energy(self, q: Array) -> float:
         phi, alpha = q
-        return self.v0 + (self.b11 * math.cos(phi - self.gamma0) + self.b12 * math.cos(phi - self.gamma1)
-                + self.b13 * math.cos(phi + alpha - self.gamma2))
+        return self.v0 + (
+            self.b11 * math.cos(phi - self.gamma0)
+            + self.b12 * math.cos(phi - self.gamma1)
+            + self.b13 * math.cos(phi + alpha - self.gamma2)
+        )
 
 
 # --------------------------------------------------------------------------- chapter 5
@@ -270,7 +297,7 @@ class PlanarTree(AnalyticModel):
         potential = ca.SX(0)
         for i, lk in enumerate(self.links):
             if lk.parent is None:
-                start = ca.vertcat(0, 0)
+                start = ca.SX.zeros(2)
             elif isinstance(lk.parent, tuple):
                 start = proximal[lk.parent[1]]
             else:
@@ -374,13 +401,21 @@ class FrontalImpactParameters:
         cy = -ob * math.sin(g1) + oc * math.sin(g0)
         cz = -ob * math.cos(g1) + oc * math.cos(g0)
         return cls(
-            m1=p["m1"], m2=p["m2"], I1=p["I_O"] - p["m1"] * oc**2, I2=p["J2"], OB=ob,
-            BC=math.hypot(cy, cz), BD=p["BD"], gamma1=g1, delta=math.atan2(cy, -cz),
+            m1=p["m1"],
+            m2=p["m2"],
+            I1=p["I_O"] - p["m1"] * oc**2,
+            I2=p["J2"],
+            OB=ob,
+            BC=math.hypot(cy, cz),
+            BD=p["BD"],
+            gamma1=g1,
+            delta=math.atan2(cy, -cz),
         )
 
 
-def frontal_impact_reference(prm: FrontalImpactParameters, psi: float, dphi: float,
-                             dalpha: float) -> tuple[float, float, Array]:
+def frontal_impact_reference(
+    prm: FrontalImpactParameters, psi: float, dphi: float, dalpha: float
+) -> tuple[float, float, Array]:
     """Impact of foot F at phi = 0 with foot O leaving: (3.60)-(3.71) in matrix form.
 
     The free mechanism ``z = [x, y, phi, psi]`` (B's position, the lower part's angle,
@@ -396,49 +431,79 @@ def frontal_impact_reference(prm: FrontalImpactParameters, psi: float, dphi: flo
     m = m1 + m2
     # (3.54)-(3.60): x_C = x + BC sin(phi), y_C = y - BC cos(phi) (here with C's small
     # offset delta from the midline); x_D = x - BD sin(psi), y_D = y + BD cos(psi)
-    M = np.array([
-        [m, 0.0, m1 * bc * cph, -m2 * bd * cps],
-        [0.0, m, m1 * bc * sph, -m2 * bd * sps],
-        [m1 * bc * cph, m1 * bc * sph, prm.I1 + m1 * bc**2, 0.0],
-        [-m2 * bd * cps, -m2 * bd * sps, 0.0, prm.I2 + m2 * bd**2],
-    ])
+    M = np.array(
+        [
+            [m, 0.0, m1 * bc * cph, -m2 * bd * cps],
+            [0.0, m, m1 * bc * sph, -m2 * bd * sps],
+            [m1 * bc * cph, m1 * bc * sph, prm.I1 + m1 * bc**2, 0.0],
+            [-m2 * bd * cps, -m2 * bd * sps, 0.0, prm.I2 + m2 * bd**2],
+        ]
+    )
     # F = B + OB (sin(phi + gamma1), -cos(phi + gamma1)); its Jacobian (3.64)
-    J_F = np.array([[1.0, 0.0, ob * math.cos(phi + g1), 0.0],
-                    [0.0, 1.0, ob * math.sin(phi + g1), 0.0]])
+    J_F = np.array(
+        [[1.0, 0.0, ob * math.cos(phi + g1), 0.0], [0.0, 1.0, ob * math.sin(phi + g1), 0.0]]
+    )
     # before the impact O is fixed: B = O + OB (-sin(phi - gamma1), cos(phi - gamma1))
-    z_minus = np.array([-ob * math.cos(phi - g1) * dphi, -ob * math.sin(phi - g1) * dphi,
-                        dphi, dphi + dalpha])
+    z_minus = np.array(
+        [-ob * math.cos(phi - g1) * dphi, -ob * math.sin(phi - g1) * dphi, dphi, dphi + dalpha]
+    )
     K = np.block([[M, -J_F.T], [J_F, np.zeros((2, 2))]])
     sol = np.linalg.solve(K, np.concatenate([M @ z_minus, np.zeros(2)]))
     z_plus, impulse = sol[:4], sol[4:]
     return float(z_plus[2]), float(z_plus[3] - z_plus[2]), impulse
 
 
-def frontal_impact_thesis(prm: FrontalImpactParameters, psi: float, dphi: float,
-                          dalpha: float) -> tuple[float, float]:
+def frontal_impact_thesis(
+    prm: FrontalImpactParameters, psi: float, dphi: float, dalpha: float
+) -> tuple[float, float]:
     """The printed closed form (3.72)-(3.73), transcribed literally (``psi`` = body angle
     at the impact). Kept to compare with :func:`frontal_impact_reference`."""
     I1, I2, m1, m2 = prm.I1, prm.I2, prm.m1, prm.m2
     BC, BD, OB, g1 = prm.BC, prm.BD, prm.OB, prm.gamma1
     c = math.cos
-    num = (I1 * I2 + BC**2 * I2 * m1 + BD**2 * I1 * m2 + BC**2 * BD**2 * m1 * m2
-           - 2 * BD**2 * OB**2 * m2**2 * c(2 * psi)
-           + (I2 * OB**2 * m1 + I2 * OB**2 * m2 + BD**2 * OB**2 * m1 * m2
-              - BD**2 * OB**2 * m2**2) * c(2 * g1)
-           - 4 * OB * m1 * BC * (I2 + BD**2 * m2) * c(g1))
-    den = (I1 * I2 - BD**2 * OB**2 * m2**2 + BC**2 * I2 * m1 + BD**2 * I1 * m1
-           + I2 * OB**2 * m1 + I2 * OB**2 * m2 + BC**2 * BD**2 * m1 * m2
-           + BD**2 * OB**2 * m1 * m2 - 2 * BD**2 * OB**2 * m2**2 * c(2 * g1 - 2 * psi)
-           - 4 * BC * I2 * OB * m1 * c(g1) - 4 * BD**2 * BC * m1 * OB * m2 * c(g1))
+    num = (
+        I1 * I2
+        + BC**2 * I2 * m1
+        + BD**2 * I1 * m2
+        + BC**2 * BD**2 * m1 * m2
+        - 2 * BD**2 * OB**2 * m2**2 * c(2 * psi)
+        + (I2 * OB**2 * m1 + I2 * OB**2 * m2 + BD**2 * OB**2 * m1 * m2 - BD**2 * OB**2 * m2**2)
+        * c(2 * g1)
+        - 4 * OB * m1 * BC * (I2 + BD**2 * m2) * c(g1)
+    )
+    den = (
+        I1 * I2
+        - BD**2 * OB**2 * m2**2
+        + BC**2 * I2 * m1
+        + BD**2 * I1 * m1
+        + I2 * OB**2 * m1
+        + I2 * OB**2 * m2
+        + BC**2 * BD**2 * m1 * m2
+        + BD**2 * OB**2 * m1 * m2
+        - 2 * BD**2 * OB**2 * m2**2 * c(2 * g1 - 2 * psi)
+        - 4 * BC * I2 * OB * m1 * c(g1)
+        - 4 * BD**2 * BC * m1 * OB * m2 * c(g1)
+    )
     dphi_plus = dphi * num / den
-    num_a = BD * m2 * OB * (
-        (2 * BC**2 * m1 + OB**2 * m1 + OB**2 * m2 + 2 * I1) * c(g1 + psi)
-        - 2 * (I1 + BC**2 * m1) * c(g1 - psi) - (m1 + m2) * OB**2 * c(3 * g1 - psi)
-        + 4 * BC * m1 * OB * (c(2 * g1 - psi) - c(2 * g1 + psi)))
-    den_a = (I1 * I2 + BD**2 * I1 * (m1 + m2) + I2 * OB**2 * (m1 + m2)
-             + (BC**2 * m1 + OB**2 * m1 - OB**2 * m2) * BD**2 * m2
-             - 2 * BD**2 * OB**2 * m2**2 * c(2 * g1 - 2 * psi)
-             - 4 * BC * m1 * OB * (I2 + BD**2 * m2) * c(g1))
+    num_a = (
+        BD
+        * m2
+        * OB
+        * (
+            (2 * BC**2 * m1 + OB**2 * m1 + OB**2 * m2 + 2 * I1) * c(g1 + psi)
+            - 2 * (I1 + BC**2 * m1) * c(g1 - psi)
+            - (m1 + m2) * OB**2 * c(3 * g1 - psi)
+            + 4 * BC * m1 * OB * (c(2 * g1 - psi) - c(2 * g1 + psi))
+        )
+    )
+    den_a = (
+        I1 * I2
+        + BD**2 * I1 * (m1 + m2)
+        + I2 * OB**2 * (m1 + m2)
+        + (BC**2 * m1 + OB**2 * m1 - OB**2 * m2) * BD**2 * m2
+        - 2 * BD**2 * OB**2 * m2**2 * c(2 * g1 - 2 * psi)
+        - 4 * BC * m1 * OB * (I2 + BD**2 * m2) * c(g1)
+    )
     dalpha_plus = dalpha * num_a / den_a + dalpha + dphi - dphi_plus
     return dphi_plus, dalpha_plus
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from rotto_dyn import analytic as an
 from rotto_dyn.impact import ImpactMap
@@ -50,7 +51,7 @@ class CheckResult:
         return {**asdict(self), "passed": self.passed}
 
 
-def relative_error(got: Array, want: Array) -> float:
+def relative_error(got: ArrayLike, want: ArrayLike) -> float:
     got, want = np.asarray(got, float), np.asarray(want, float)
     scale = max(float(np.max(np.abs(want))), 1e-300)
     return float(np.max(np.abs(got - want))) / scale
@@ -96,55 +97,93 @@ def pairings() -> Iterator[Pairing]:
     """Every thesis model (and example-robot-data's double pendulum) with its reference."""
     vlp_p = parameters("vlp")
     vlp = load_model("vlp")
-    yield Pairing("vlp", vlp, an.VariableLengthPendulum.from_parameters(), np.eye(2),
-                  np.zeros(2), _uniform(np.array([-math.pi, vlp_p["l_min"]]),
-                                        np.array([math.pi, vlp_p["l_max"]])), "(2.5)")
+    yield Pairing(
+        "vlp",
+        vlp,
+        an.VariableLengthPendulum.from_parameters(),
+        np.eye(2),
+        np.zeros(2),
+        _uniform(np.array([-math.pi, vlp_p["l_min"]]), np.array([math.pi, vlp_p["l_max"]])),
+        "(2.5)",
+    )
     for name in ("double_pendulum", "double_pendulum_experimental"):
-        yield Pairing(name, load_model(name), an.TwoLinkPendulum.double_pendulum(name),
-                      np.eye(2), np.zeros(2), _uniform(-np.full(2, math.pi), np.full(2, math.pi)),
-                      "(3.3)-(3.5)")
+        yield Pairing(
+            name,
+            load_model(name),
+            an.TwoLinkPendulum.double_pendulum(name),
+            np.eye(2),
+            np.zeros(2),
+            _uniform(-np.full(2, math.pi), np.full(2, math.pi)),
+            "(3.3)-(3.5)",
+        )
     erd = erd_double_pendulum_path()
-    yield Pairing("example-robot-data double_pendulum", load_model(erd),
-                  an.TwoLinkPendulum.from_planar_urdf(erd, axis=0), np.eye(2), np.zeros(2),
-                  _uniform(-np.full(2, math.pi), np.full(2, math.pi)),
-                  "(3.3)-(3.5) with its own parameters")
+    yield Pairing(
+        "example-robot-data double_pendulum",
+        load_model(erd),
+        an.TwoLinkPendulum.from_planar_urdf(erd, axis=0),
+        np.eye(2),
+        np.zeros(2),
+        _uniform(-np.full(2, math.pi), np.full(2, math.pi)),
+        "(3.3)-(3.5) with its own parameters",
+    )
     frontal = load_model("frontal").stance("right")
     g1 = parameters("frontal")["gamma1"]
-    yield Pairing("frontal (right stance)", frontal, an.TwoLinkPendulum.frontal(), np.eye(2),
-                  np.array([0.0, g1]), _uniform(-np.full(2, 1.0), np.full(2, 1.0)),
-                  "(3.49)-(3.50); alpha = body_roll + gamma1")
+    yield Pairing(
+        "frontal (right stance)",
+        frontal,
+        an.TwoLinkPendulum.frontal(),
+        np.eye(2),
+        np.array([0.0, g1]),
+        _uniform(-np.full(2, 1.0), np.full(2, 1.0)),
+        "(3.49)-(3.50); alpha = body_roll + gamma1",
+    )
     order = ["{st}_shank", "{st}_thigh", "torso", "{sw}_thigh", "{sw}_shank"]
     for name in ("five_link", "five_mass"):
         robot = load_model(name)
         ref = an.five_link(name)
         for side, other in (("left", "right"), ("right", "left")):
-            st = robot.stance(side)
+            st = robot.stance(side)  # type: ignore[arg-type]
             links = [s.format(st=side, sw=other) for s in order]
-            yield Pairing(f"{name} ({side} stance)", st, ref, planar_absolute_map(st, links),
-                          np.zeros(5), _uniform(-np.full(5, math.pi), np.full(5, math.pi)),
-                          "(4.6) in absolute angles")
+            yield Pairing(
+                f"{name} ({side} stance)",
+                st,
+                ref,
+                planar_absolute_map(st, links),
+                np.zeros(5),
+                _uniform(-np.full(5, math.pi), np.full(5, math.pi)),
+                "(4.6) in absolute angles",
+            )
     comp = load_model("compass")
     ref_c = an.compass()
     for side, other in (("left", "right"), ("right", "left")):
-        st = comp.stance(side)
-        yield Pairing(f"compass ({side} stance)", st, ref_c,
-                      planar_absolute_map(st, [f"{side}_leg", f"{other}_leg"]), np.zeros(2),
-                      _uniform(-np.full(2, math.pi), np.full(2, math.pi)), "(4.9) unlinearised")
+        st = comp.stance(side)  # type: ignore[arg-type]
+        yield Pairing(
+            f"compass ({side} stance)",
+            st,
+            ref_c,
+            planar_absolute_map(st, [f"{side}_leg", f"{other}_leg"]),
+            np.zeros(2),
+            _uniform(-np.full(2, math.pi), np.full(2, math.pi)),
+            "(4.9) unlinearised",
+        )
 
 
 def erd_double_pendulum_path() -> Path:
     import example_robot_data as erd
 
-    return Path(erd.getModelPath("double_pendulum_description/urdf/double_pendulum.urdf")) / \
-        "double_pendulum_description/urdf/double_pendulum.urdf"
+    return (
+        Path(erd.getModelPath("double_pendulum_description/urdf/double_pendulum.urdf"))
+        / "double_pendulum_description/urdf/double_pendulum.urdf"
+    )
 
 
 def compare(pair: Pairing, n: int = N_STATES, seed: int = SEED) -> list[CheckResult]:
     """M, RNEA, ABA, gravity and total energy at ``n`` random states."""
     rng = np.random.default_rng(seed)
     body, ref, S = pair.body, pair.ref, pair.S
-    errs: dict[str, list[tuple[Array, Array]]] = {k: [] for k in
-                                                  ("M", "rnea", "aba", "gravity", "energy")}
+    errs: dict[str, list[tuple[Array, Array]]] = {
+        k: [] for k in ("M", "rnea", "aba", "gravity", "energy")
+    }
     for _ in range(n):
         q = pair.sample(rng)
         v = rng.normal(size=body.nv)
@@ -156,14 +195,16 @@ def compare(pair: Pairing, n: int = N_STATES, seed: int = SEED) -> list[CheckRes
         errs["gravity"].append((body.gravity(q), S.T @ ref.gravity(qa)))
         tau_an = np.linalg.solve(S.T, tau)
         errs["aba"].append((body.aba(q, v, tau), np.linalg.solve(S, ref.aba(qa, va, tau_an))))
-        errs["energy"].append((np.array([body.total_energy(q, v)]),
-                               np.array([ref.total_energy(qa, va)])))
+        errs["energy"].append(
+            (np.array([body.total_energy(q, v)]), np.array([ref.total_energy(qa, va)]))
+        )
     out = []
     for key, pairs in errs.items():
         got = np.concatenate([np.ravel(g) for g, _ in pairs])
         want = np.concatenate([np.ravel(w) for _, w in pairs])
-        out.append(CheckResult(pair.name, key, relative_error(got, want), RTOL_DYNAMICS, n,
-                               pair.note))
+        out.append(
+            CheckResult(pair.name, key, relative_error(got, want), RTOL_DYNAMICS, n, pair.note)
+        )
     return out
 
 
@@ -189,13 +230,30 @@ def check_frontal_impact(n: int = N_STATES, seed: int = SEED) -> list[CheckResul
         imp_got.append(res.impulse_new[1:])
         imp_want.append(ref_imp)
     return [
-        CheckResult("frontal impact", "velocities after impact", relative_error(got, want),
-                    RTOL_IMPACT, n, "impulseDynamics vs (3.60)-(3.71) in matrix form"),
-        CheckResult("frontal impact", "impulse at the striking foot",
-                    relative_error(imp_got, imp_want), RTOL_IMPACT, n, "(3.66)-(3.68)"),
-        CheckResult("frontal impact", "printed closed form (3.72)-(3.73)",
-                    relative_error(thesis, want), None, n,
-                    "informational: the printed formula, not asserted (see docs)"),
+        CheckResult(
+            "frontal impact",
+            "velocities after impact",
+            relative_error(got, want),
+            RTOL_IMPACT,
+            n,
+            "impulseDynamics vs (3.60)-(3.71) in matrix form",
+        ),
+        CheckResult(
+            "frontal impact",
+            "impulse at the striking foot",
+            relative_error(imp_got, imp_want),
+            RTOL_IMPACT,
+            n,
+            "(3.66)-(3.68)",
+        ),
+        CheckResult(
+            "frontal impact",
+            "printed closed form (3.72)-(3.73)",
+            relative_error(thesis, want),
+            None,
+            n,
+            "informational: the printed formula, not asserted (see docs)",
+        ),
     ]
 
 
@@ -204,15 +262,20 @@ def check_stance_vs_contact(n: int = 20, seed: int = SEED) -> list[CheckResult]:
     constraint (``pin.constraintDynamics``): 6-D for ROTTO's sole, 3-D for point feet."""
     rng = np.random.default_rng(seed)
     out = []
-    for name, side in (("rotto", "left"), ("rotto", "right"), ("five_link", "left"),
-                       ("frontal", "right")):
+    for name, side in (
+        ("rotto", "left"),
+        ("rotto", "right"),
+        ("five_link", "left"),
+        ("frontal", "right"),
+    ):
         robot = load_model(name)
         st = robot.stance(side)  # type: ignore[arg-type]
         ctype = pin.ContactType.CONTACT_6D if st.contact == "flat" else pin.ContactType.CONTACT_3D
         fid = robot.frame_id(st.foot)
         frame = robot.model.frames[fid]
-        cm = pin.RigidConstraintModel(ctype, robot.model, frame.parentJoint, frame.placement,
-                                      pin.ReferenceFrame.LOCAL)
+        cm = pin.RigidConstraintModel(
+            ctype, robot.model, frame.parentJoint, frame.placement, pin.ReferenceFrame.LOCAL
+        )
         cms = pin.StdVec_RigidConstraintModel()
         cms.append(cm)
         cds = pin.StdVec_RigidConstraintData()
@@ -236,14 +299,22 @@ def check_stance_vs_contact(n: int = 20, seed: int = SEED) -> list[CheckResult]:
                 # model, so compare with zero pivot torque
                 tau[st.idx_v(st.pivot)] = 0.0
                 a_stance = st.aba(q, v, tau)
-            a_ff = pin.constraintDynamics(robot.model, robot.data, q_ff, v_ff, tau_ff, cms, cds,
-                                          prox)
+            a_ff = pin.constraintDynamics(
+                robot.model, robot.data, q_ff, v_ff, tau_ff, cms, cds, prox
+            )
             for jn, (target, sign) in jmap.items():
                 got.append(a_stance[st.idx_v(jn)])
                 want.append(sign * a_ff[robot.idx_v(target)])
-        out.append(CheckResult(f"{name} ({side} stance)", "ABA vs constraintDynamics",
-                               relative_error(got, want), 1e-8, n,
-                               "6-D sole contact" if st.contact == "flat" else "3-D point contact"))
+        out.append(
+            CheckResult(
+                f"{name} ({side} stance)",
+                "ABA vs constraintDynamics",
+                relative_error(got, want),
+                1e-8,
+                n,
+                "6-D sole contact" if st.contact == "flat" else "3-D point contact",
+            )
+        )
     return out
 
 

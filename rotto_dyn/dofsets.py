@@ -15,13 +15,30 @@ if TYPE_CHECKING:
     from rotto_dyn.model import RobotModel
 
 _STAGES: list[tuple[int, list[str], str]] = [
-    (5, ["{st}_ankle_pitch", "{st}_knee_pitch", "{sw}_knee_pitch", "{st}_hip_pitch",
-         "{sw}_hip_pitch"], "planar: stance ankle pitch pivot, both knees, both hip pitches"),
+    (
+        5,
+        [
+            "{st}_ankle_pitch",
+            "{st}_knee_pitch",
+            "{sw}_knee_pitch",
+            "{st}_hip_pitch",
+            "{sw}_hip_pitch",
+        ],
+        "planar: stance ankle pitch pivot, both knees, both hip pitches",
+    ),
     (7, ["{st}_hip_roll", "{sw}_hip_roll"], "+ both hip rolls"),
     (9, ["{st}_hip_yaw", "{sw}_hip_yaw"], "+ both hip yaws"),
     (10, ["torso_yaw"], "+ torso yaw"),
-    (14, ["left_shoulder_pitch", "left_shoulder_roll", "right_shoulder_pitch",
-          "right_shoulder_roll"], "+ shoulder pitch and roll on both arms"),
+    (
+        14,
+        [
+            "left_shoulder_pitch",
+            "left_shoulder_roll",
+            "right_shoulder_pitch",
+            "right_shoulder_roll",
+        ],
+        "+ shoulder pitch and roll on both arms",
+    ),
 ]
 
 #: DOF count -> description of the stage
@@ -43,8 +60,9 @@ def dof_set(dofs: int, side: str) -> list[str]:
     return names
 
 
-def locks_for(robot: RobotModel, side: str, dofs: int,
-              reference: Mapping[str, float]) -> dict[str, float]:
+def locks_for(
+    robot: RobotModel, side: str, dofs: int, reference: Mapping[str, float]
+) -> dict[str, float]:
     """Joint -> value for every joint of ``robot`` outside the ``dofs`` stage."""
     free = dof_set(dofs, side)
     known = set(robot.all_joint_names)

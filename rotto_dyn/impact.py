@@ -130,11 +130,19 @@ class ImpactMap:
         q_new, v_new, foot = self.new_stance.from_floating(q_ff, v_plus)
         assert v_new is not None
         return ImpactResult(
-            q=q_ff, v_minus=v_ff, v_plus=v_plus, impulse_new=imp_new, impulse_old=imp_old,
+            q=q_ff,
+            v_minus=v_ff,
+            v_plus=v_plus,
+            impulse_new=imp_new,
+            impulse_old=imp_old,
             old_foot_lifts=lifts,
             old_vertical_impulse_double_support=float(impulse_double[self.rows + 2]),
-            old_foot_vertical_velocity=old_vz, energy_minus=energy_minus,
-            energy_plus=energy_plus, q_new=q_new, v_new=v_new, new_foot_placement=foot,
+            old_foot_vertical_velocity=old_vz,
+            energy_minus=energy_minus,
+            energy_plus=energy_plus,
+            q_new=q_new,
+            v_new=v_new,
+            new_foot_placement=foot,
             new_foot_tilt=sole_tilt(foot),
         )
 

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import io
 import math
-from xml.etree import ElementTree
 from collections.abc import Mapping, Sequence
 from contextlib import redirect_stderr
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -58,22 +58,53 @@ _POINT_FEET = {"left": "left_foot", "right": "right_foot"}
 
 #: Bundled models. Their URDFs are generated from ``urdf/parameters.toml``.
 MODELS: dict[str, ModelSpec] = {
-    "rotto": ModelSpec("rotto", "free_flyer", {"left": "left_sole", "right": "right_sole"},
-                       "flat", summary="ROTTO humanoid, 24 revolute joints + free flyer"),
+    "rotto": ModelSpec(
+        "rotto",
+        "free_flyer",
+        {"left": "left_sole", "right": "right_sole"},
+        "flat",
+        summary="ROTTO humanoid, 24 revolute joints + free flyer",
+    ),
     "vlp": ModelSpec("vlp", "fixed", summary="variable-length pendulum (2.41)"),
-    "vlp_experimental": ModelSpec("vlp_experimental", "fixed",
-                                  summary="two-mass experimental pendulum (2.47)"),
+    "vlp_experimental": ModelSpec(
+        "vlp_experimental", "fixed", summary="two-mass experimental pendulum (2.47)"
+    ),
     "double_pendulum": ModelSpec("double_pendulum", "fixed", summary="double pendulum (3.17)"),
     "double_pendulum_experimental": ModelSpec(
-        "double_pendulum_experimental", "fixed", summary="double pendulum (3.31)"),
-    "frontal": ModelSpec("frontal", "free_flyer", _POINT_FEET, "point", (1.0, 0.0, 0.0),
-                         summary="frontal two-link mechanism (3.82)"),
-    "five_link": ModelSpec("five_link", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
-                           summary="planar five-link biped (section 5.2.1)"),
-    "five_mass": ModelSpec("five_mass", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
-                           summary="planar five-mass sagittal biped (section 5.3)"),
-    "compass": ModelSpec("compass", "free_flyer", _POINT_FEET, "point", _SAGITTAL,
-                         summary="two-mass compass (section 5.2.3)"),
+        "double_pendulum_experimental", "fixed", summary="double pendulum (3.31)"
+    ),
+    "frontal": ModelSpec(
+        "frontal",
+        "free_flyer",
+        _POINT_FEET,
+        "point",
+        (1.0, 0.0, 0.0),
+        summary="frontal two-link mechanism (3.82)",
+    ),
+    "five_link": ModelSpec(
+        "five_link",
+        "free_flyer",
+        _POINT_FEET,
+        "point",
+        _SAGITTAL,
+        summary="planar five-link biped (section 5.2.1)",
+    ),
+    "five_mass": ModelSpec(
+        "five_mass",
+        "free_flyer",
+        _POINT_FEET,
+        "point",
+        _SAGITTAL,
+        summary="planar five-mass sagittal biped (section 5.3)",
+    ),
+    "compass": ModelSpec(
+        "compass",
+        "free_flyer",
+        _POINT_FEET,
+        "point",
+        _SAGITTAL,
+        summary="two-mass compass (section 5.2.3)",
+    ),
 }
 
 
@@ -99,7 +130,7 @@ def _inertia(link: yourdfpy.Link) -> pin.Inertia:
     return pin.Inertia(float(inertial.mass), pose.translation, i_link)
 
 
-def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> G.ModelGraph:
+def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.ModelGraph:
     """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint."""
     graph = G.ModelGraph()
     for link in urdf.robot.links:
@@ -170,7 +201,9 @@ def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
     try:
         with redirect_stderr(io.StringIO()):
             urdf = yourdfpy.URDF.load(
-                io.BytesIO(text.encode()), load_meshes=False, build_scene_graph=False,
+                io.BytesIO(text.encode()),
+                load_meshes=False,
+                build_scene_graph=False,
                 build_collision_scene_graph=False,
             )
     except Exception as exc:  # yourdfpy raises lxml and ValueError alike
@@ -201,14 +234,19 @@ class RobotModel(MultiBody):
         locked: joints held fixed, name -> value [rad or m]; ``{}`` for the full model.
     """
 
-    def __init__(self, path: Path, spec: ModelSpec,
-                 locked: Mapping[str, float] | None = None,
-                 _parsed: tuple[yourdfpy.URDF, str] | None = None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        spec: ModelSpec,
+        locked: Mapping[str, float] | None = None,
+        _parsed: tuple[yourdfpy.URDF, str] | None = None,
+    ) -> None:
         self.path = Path(path)
         self.spec = spec
         self.urdf, self.urdf_text = _parsed or _parse(self.path)
         self.root_link = next(
-            lk.name for lk in self.urdf.robot.links
+            lk.name
+            for lk in self.urdf.robot.links
             if lk.name not in {j.child for j in self.urdf.robot.joints}
         )
         full = graph_from_urdf(self.urdf, str(self.path))
@@ -277,9 +315,13 @@ class RobotModel(MultiBody):
         merged = {**self.locked, **{k: float(v) for k, v in locked.items()}}
         return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text))
 
-    def stance(self, side: Side, lock: Mapping[str, float] | None = None,
-               dofs: int | None = None, reference: Mapping[str, float] | None = None
-               ) -> StanceModel:
+    def stance(
+        self,
+        side: Side,
+        lock: Mapping[str, float] | None = None,
+        dofs: int | None = None,
+        reference: Mapping[str, float] | None = None,
+    ) -> StanceModel:
         """The robot rooted at its ``side`` foot, the foot fixed to the ground.
 
         Args:
@@ -312,8 +354,11 @@ class RobotModel(MultiBody):
         return q
 
 
-def load_model(name_or_path: str | Path, base: Literal["fixed", "free_flyer"] | None = None,
-               feet: Mapping[str, str] | None = None) -> RobotModel:
+def load_model(
+    name_or_path: str | Path,
+    base: Literal["fixed", "free_flyer"] | None = None,
+    feet: Mapping[str, str] | None = None,
+) -> RobotModel:
     """Load a bundled model by name or any URDF by path.
 
     Args:
@@ -337,8 +382,7 @@ def load_model(name_or_path: str | Path, base: Literal["fixed", "free_flyer"] | 
     path = Path(key)
     if not path.exists() or path.is_dir():
         raise UnknownModelError(
-            f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}) "
-            "and not a URDF file"
+            f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}) and not a URDF file"
         )
     spec = ModelSpec(path.stem, base or ("free_flyer" if feet else "fixed"), feet)
     return RobotModel(path, spec)

@@ -41,9 +41,7 @@ class StanceModel(MultiBody):
 
     def __init__(self, floating: RobotModel, side: str) -> None:
         if not floating.is_biped or floating.spec.base != "free_flyer":
-            raise RottoError(
-                f"{floating.name} is a fixed-base model; stance models need a biped"
-            )
+            raise RottoError(f"{floating.name} is a fixed-base model; stance models need a biped")
         self.floating = floating
         self.side = side
         self.foot = floating.foot_frame(side)
@@ -54,7 +52,10 @@ class StanceModel(MultiBody):
         if floating.spec.contact == "point":
             self.pivot: str | None = f"{side}_foot_pivot"
             model, info = G.buildModelWithBuildInfo(
-                floating.graph, self.foot, pin.SE3.Identity(), G.JointRevolute(self.axis),
+                floating.graph,
+                self.foot,
+                pin.SE3.Identity(),
+                G.JointRevolute(self.axis),
                 self.pivot,
             )
         else:
@@ -73,8 +74,9 @@ class StanceModel(MultiBody):
         fixed = pin.Inertia.Zero()
         for frame in model.frames:
             if frame.type == pin.FrameType.BODY and frame.parentJoint == 0:
-                fixed += frame.placement.act(floating.link_inertias.get(frame.name,
-                                                                         pin.Inertia.Zero()))
+                fixed += frame.placement.act(
+                    floating.link_inertias.get(frame.name, pin.Inertia.Zero())
+                )
         self.fixed_mass = float(fixed.mass)
         self.fixed_com = np.array(fixed.lever)
         self._fixed_potential = -self.fixed_mass * float(model.gravity.linear @ self.fixed_com)
@@ -108,7 +110,7 @@ class StanceModel(MultiBody):
             c = super().com(q)
             assert isinstance(c, np.ndarray)
             return share * c + (1.0 - share) * self.fixed_com
-        c, vc = super().com(q, v)  # type: ignore[misc]
+        c, vc = super().com(q, v)
         return share * c + (1.0 - share) * self.fixed_com, share * vc
 
     @property
@@ -136,8 +138,9 @@ class StanceModel(MultiBody):
         ).vector
         return q_ff, v_ff
 
-    def from_floating(self, q_ff: Array, v_ff: Array | None = None
-                      ) -> tuple[Array, Array | None, pin.SE3]:
+    def from_floating(
+        self, q_ff: Array, v_ff: Array | None = None
+    ) -> tuple[Array, Array | None, pin.SE3]:
         """(q, v) of the free-flyer model -> (q, v) of this stance model, and the stance
         foot's world placement in the free-flyer model's world (the new origin).
 

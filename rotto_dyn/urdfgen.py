@@ -137,9 +137,12 @@ class Robot:
             f"     {self.comment} -->\n"
             f'<robot name="{self.name}">\n'
         )
-        return head + "".join(lk.xml() for lk in self.links) + "".join(
-            jt.xml() for jt in self.joints
-        ) + "</robot>\n"
+        return (
+            head
+            + "".join(lk.xml() for lk in self.links)
+            + "".join(jt.xml() for jt in self.joints)
+            + "</robot>\n"
+        )
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -158,13 +161,19 @@ def box_inertia(mass: float, size: Vec) -> tuple[float, float, float]:
     )
 
 
-def rod_visual(length: float, rgba: tuple[float, float, float, float], down: bool = True,
-               radius: float = 0.015, axis: str = "z") -> Visual:
+def rod_visual(
+    length: float,
+    rgba: tuple[float, float, float, float],
+    down: bool = True,
+    radius: float = 0.015,
+    axis: str = "z",
+) -> Visual:
     """A cylinder from a link's origin along -z (down) or +z, or along +-y."""
     s = -1.0 if down else 1.0
     if axis == "y":
-        return Visual("cylinder", (radius, length), (0.0, s * length / 2, 0.0),
-                      (math.pi / 2, 0.0, 0.0), rgba)
+        return Visual(
+            "cylinder", (radius, length), (0.0, s * length / 2, 0.0), (math.pi / 2, 0.0, 0.0), rgba
+        )
     return Visual("cylinder", (radius, length), (0.0, 0.0, s * length / 2), rgba=rgba)
 
 
@@ -181,26 +190,45 @@ def vlp(p: ParameterSet) -> Robot:
     m = p["mass"]
     r.link("bob", mass=m, visuals=[mass_visual((0, 0, 0), m, RED)])
     r.joint("swing", "revolute", "support", "rod", axis=(0, 1, 0))
-    r.joint("slide", "prismatic", "rod", "bob", axis=(0, 0, -1),
-            lower=p["l_min"], upper=p["l_max"])
+    r.joint("slide", "prismatic", "rod", "bob", axis=(0, 0, -1), lower=p["l_min"], upper=p["l_max"])
     return r
 
 
 def vlp_experimental(p: ParameterSet) -> Robot:
-    r = Robot("vlp_experimental",
-              p.title + ". q = [phi, l (displacement of mass 2 towards O)], (2.47)-(2.49)")
+    r = Robot(
+        "vlp_experimental",
+        p.title + ". q = [phi, l (displacement of mass 2 towards O)], (2.47)-(2.49)",
+    )
     l1, l2 = p["l1"], p["l2"]
     r.link("support", visuals=[Visual("box", (0.05, 0.05, 0.02), rgba=DARK)])
     # (2.48): centres of mass lie -cg_y above the end of their link, cg_x ahead of it.
     c1 = (p["cg1_x"], 0.0, -l1 - p["cg1_y"])
-    r.link("link_1", mass=p["m1"], com=c1, inertia=(p["J1"], p["J1"], p["J1"] / 10),
-           visuals=[rod_visual(l1 + l2, GREY), mass_visual(c1, p["m1"], BLUE)])
+    r.link(
+        "link_1",
+        mass=p["m1"],
+        com=c1,
+        inertia=(p["J1"], p["J1"], p["J1"] / 10),
+        visuals=[rod_visual(l1 + l2, GREY), mass_visual(c1, p["m1"], BLUE)],
+    )
     c2 = (p["cg2_x"], 0.0, -p["cg2_y"])
-    r.link("mass_2", mass=p["m2"], com=c2, inertia=(p["J2"], p["J2"], p["J2"] / 10),
-           visuals=[mass_visual(c2, p["m2"], RED)])
+    r.link(
+        "mass_2",
+        mass=p["m2"],
+        com=c2,
+        inertia=(p["J2"], p["J2"], p["J2"] / 10),
+        visuals=[mass_visual(c2, p["m2"], RED)],
+    )
     r.joint("joint_O", "revolute", "support", "link_1", axis=(0, 1, 0))
-    r.joint("slide", "prismatic", "link_1", "mass_2", xyz=(0, 0, -(l1 + l2)), axis=(0, 0, 1),
-            lower=0.0, upper=p["stroke"])
+    r.joint(
+        "slide",
+        "prismatic",
+        "link_1",
+        "mass_2",
+        xyz=(0, 0, -(l1 + l2)),
+        axis=(0, 0, 1),
+        lower=0.0,
+        upper=p["stroke"],
+    )
     return r
 
 
@@ -209,65 +237,122 @@ def double_pendulum(p: ParameterSet, name: str) -> Robot:
     l1, l2 = p["l1"], p["l2"]
     r.link("support", visuals=[Visual("box", (0.05, 0.05, 0.02), rgba=DARK)])
     c1, c2 = (0.0, 0.0, -p["r1"]), (0.0, 0.0, -p["r2"])
-    r.link("link_OB", mass=p["m1"], com=c1, inertia=(p["J1"], p["J1"], 0.0),
-           visuals=[rod_visual(l1, BLUE), mass_visual(c1, p["m1"], BLUE)])
-    r.link("link_BD", mass=p["m2"], com=c2, inertia=(p["J2"], p["J2"], 0.0),
-           visuals=[rod_visual(l2, RED), mass_visual(c2, p["m2"], RED)])
+    r.link(
+        "link_OB",
+        mass=p["m1"],
+        com=c1,
+        inertia=(p["J1"], p["J1"], 0.0),
+        visuals=[rod_visual(l1, BLUE), mass_visual(c1, p["m1"], BLUE)],
+    )
+    r.link(
+        "link_BD",
+        mass=p["m2"],
+        com=c2,
+        inertia=(p["J2"], p["J2"], 0.0),
+        visuals=[rod_visual(l2, RED), mass_visual(c2, p["m2"], RED)],
+    )
     r.joint("joint_O", "revolute", "support", "link_OB", axis=(0, 1, 0))
     r.joint("joint_B", "revolute", "link_OB", "link_BD", xyz=(0, 0, -l1), axis=(0, 1, 0))
     return r
 
 
 def frontal(p: ParameterSet) -> Robot:
-    r = Robot("frontal", p.title + ". Pelvis-rooted at B; stance models pivot about +x at a"
-              " foot; the thesis's phi is the lower part's roll, alpha = body_roll + gamma1")
+    r = Robot(
+        "frontal",
+        p.title + ". Pelvis-rooted at B; stance models pivot about +x at a"
+        " foot; the thesis's phi is the lower part's roll, alpha = body_roll + gamma1",
+    )
     g0, g1, ob, oc = p["gamma0"], p["gamma1"], p["OB"], p["OC"]
     half, height = ob * math.sin(g1), ob * math.cos(g1)
     m1, m2 = p["m1"], p["m2"]
     # C seen from the right foot O (which the thesis's formulas stand on), then from B.
     com1 = (0.0, -half + oc * math.sin(g0), -height + oc * math.cos(g0))
     i1 = p["I_O"] - m1 * oc**2
-    legs = [Visual("cylinder", (0.012, height), (0.0, s * half, -height / 2), rgba=BLUE)
-            for s in (-1.0, 1.0)]
-    r.link("lower_body", mass=m1, com=com1, inertia=(i1, i1, i1 / 10),
-           visuals=[*legs, rod_visual(2 * half, BLUE, axis="y", down=True, radius=0.012),
-                    rod_visual(2 * half, BLUE, axis="y", down=False, radius=0.012),
-                    mass_visual(com1, m1, BLUE)])
+    legs = [
+        Visual("cylinder", (0.012, height), (0.0, s * half, -height / 2), rgba=BLUE)
+        for s in (-1.0, 1.0)
+    ]
+    r.link(
+        "lower_body",
+        mass=m1,
+        com=com1,
+        inertia=(i1, i1, i1 / 10),
+        visuals=[
+            *legs,
+            rod_visual(2 * half, BLUE, axis="y", down=True, radius=0.012),
+            rod_visual(2 * half, BLUE, axis="y", down=False, radius=0.012),
+            mass_visual(com1, m1, BLUE),
+        ],
+    )
     bd = p["BD"]
-    r.link("upper_body", mass=m2, com=(0, 0, bd), inertia=(p["J2"], p["J2"], p["J2"] / 10),
-           visuals=[rod_visual(p["body_length"], RED, down=False),
-                    mass_visual((0, 0, bd), m2, RED)])
-    r.joint("body_roll", "revolute", "lower_body", "upper_body", axis=(1, 0, 0),
-            lower=-math.pi / 2, upper=math.pi / 2)
+    r.link(
+        "upper_body",
+        mass=m2,
+        com=(0, 0, bd),
+        inertia=(p["J2"], p["J2"], p["J2"] / 10),
+        visuals=[rod_visual(p["body_length"], RED, down=False), mass_visual((0, 0, bd), m2, RED)],
+    )
+    r.joint(
+        "body_roll",
+        "revolute",
+        "lower_body",
+        "upper_body",
+        axis=(1, 0, 0),
+        lower=-math.pi / 2,
+        upper=math.pi / 2,
+    )
     for side, s in (("left", 1.0), ("right", -1.0)):
         r.link(f"{side}_foot")
-        r.joint(f"{side}_foot_fixed", "fixed", "lower_body", f"{side}_foot",
-                xyz=(0.0, s * half, -height))
+        r.joint(
+            f"{side}_foot_fixed",
+            "fixed",
+            "lower_body",
+            f"{side}_foot",
+            xyz=(0.0, s * half, -height),
+        )
     return r
 
 
 def planar_biped(p: ParameterSet, name: str, inertias: Callable[[str], float]) -> Robot:
     """Five links in the x-z plane: torso rooted at the hip O, two legs of thigh and shank."""
-    r = Robot(name, p.title + ". Torso-rooted at the hip; knees and hips pitch about +y;"
-              " both legs in the plane y = 0; point feet")
+    r = Robot(
+        name,
+        p.title + ". Torso-rooted at the hip; knees and hips pitch about +y;"
+        " both legs in the plane y = 0; point feet",
+    )
     lt, ls, lo = p["l_thigh"], p["l_shank"], p["l_torso"]
     mt, ms, mo = p["m_thigh"], p["m_shank"], p["m_torso"]
     jo = inertias("torso")
-    r.link("torso", mass=mo, com=(0, 0, lo / 2), inertia=(jo, jo, jo / 10),
-           visuals=[rod_visual(lo, GREY, down=False, radius=0.02),
-                    mass_visual((0, 0, lo / 2), mo, GREY)])
+    r.link(
+        "torso",
+        mass=mo,
+        com=(0, 0, lo / 2),
+        inertia=(jo, jo, jo / 10),
+        visuals=[
+            rod_visual(lo, GREY, down=False, radius=0.02),
+            mass_visual((0, 0, lo / 2), mo, GREY),
+        ],
+    )
     for side, rgba in (("left", BLUE), ("right", RED)):
         jt, js = inertias("thigh"), inertias("shank")
-        r.link(f"{side}_thigh", mass=mt, com=(0, 0, -lt / 2), inertia=(jt, jt, jt / 10),
-               visuals=[rod_visual(lt, rgba), mass_visual((0, 0, -lt / 2), mt, rgba)])
-        r.link(f"{side}_shank", mass=ms, com=(0, 0, -ls / 2), inertia=(js, js, js / 10),
-               visuals=[rod_visual(ls, rgba), mass_visual((0, 0, -ls / 2), ms, rgba)])
+        r.link(
+            f"{side}_thigh",
+            mass=mt,
+            com=(0, 0, -lt / 2),
+            inertia=(jt, jt, jt / 10),
+            visuals=[rod_visual(lt, rgba), mass_visual((0, 0, -lt / 2), mt, rgba)],
+        )
+        r.link(
+            f"{side}_shank",
+            mass=ms,
+            com=(0, 0, -ls / 2),
+            inertia=(js, js, js / 10),
+            visuals=[rod_visual(ls, rgba), mass_visual((0, 0, -ls / 2), ms, rgba)],
+        )
         r.link(f"{side}_foot")
         r.joint(f"{side}_hip_pitch", "revolute", "torso", f"{side}_thigh")
-        r.joint(f"{side}_knee_pitch", "revolute", f"{side}_thigh", f"{side}_shank",
-                xyz=(0, 0, -lt))
-        r.joint(f"{side}_foot_fixed", "fixed", f"{side}_shank", f"{side}_foot",
-                xyz=(0, 0, -ls))
+        r.joint(f"{side}_knee_pitch", "revolute", f"{side}_thigh", f"{side}_shank", xyz=(0, 0, -lt))
+        r.joint(f"{side}_foot_fixed", "fixed", f"{side}_shank", f"{side}_foot", xyz=(0, 0, -ls))
     return r
 
 
@@ -282,16 +367,29 @@ def five_mass(p: ParameterSet) -> Robot:
 
 
 def compass(p: ParameterSet) -> Robot:
-    r = Robot("compass", p.title + ". Rooted at the left leg; q = [hip_pitch] about +y;"
-              " legs point down from the hip at zero")
+    r = Robot(
+        "compass",
+        p.title + ". Rooted at the left leg; q = [hip_pitch] about +y;"
+        " legs point down from the hip at zero",
+    )
     a1, a2 = p["a1"], p["a2"]
     # (4.9): link OB's centre of mass lies cg1_y from B (so -cg1_y below the hip), link
     # BD's lies cg2_y from its end D (so a2 + cg2_y below the hip).
     c1, c2 = (0.0, 0.0, p["cg1_y"]), (0.0, 0.0, -(a2 + p["cg2_y"]))
-    r.link("left_leg", mass=p["m1"], com=c1, inertia=(p["I1"], p["I1"], p["I1"] / 10),
-           visuals=[rod_visual(a1, BLUE), mass_visual(c1, p["m1"], BLUE)])
-    r.link("right_leg", mass=p["m2"], com=c2, inertia=(p["I2"], p["I2"], p["I2"] / 10),
-           visuals=[rod_visual(a2, RED), mass_visual(c2, p["m2"], RED)])
+    r.link(
+        "left_leg",
+        mass=p["m1"],
+        com=c1,
+        inertia=(p["I1"], p["I1"], p["I1"] / 10),
+        visuals=[rod_visual(a1, BLUE), mass_visual(c1, p["m1"], BLUE)],
+    )
+    r.link(
+        "right_leg",
+        mass=p["m2"],
+        com=c2,
+        inertia=(p["I2"], p["I2"], p["I2"] / 10),
+        visuals=[rod_visual(a2, RED), mass_visual(c2, p["m2"], RED)],
+    )
     r.joint("hip_pitch", "revolute", "left_leg", "right_leg")
     for side, a in (("left", a1), ("right", a2)):
         r.link(f"{side}_foot")
@@ -316,43 +414,115 @@ def rotto(p: ParameterSet) -> Robot:
     j_leg = (p["J_leg_roll"], p["J_leg_pitch"], p["J_leg_yaw"])
 
     ps, ts = p.vector("pelvis_size"), p.vector("torso_size")
-    r.link("pelvis", mass=p["m_pelvis"], com=(0, 0, 0), inertia=box_inertia(p["m_pelvis"], ps),
-           visuals=[Visual("box", ps, rgba=GREY)])
+    r.link(
+        "pelvis",
+        mass=p["m_pelvis"],
+        com=(0, 0, 0),
+        inertia=box_inertia(p["m_pelvis"], ps),
+        visuals=[Visual("box", ps, rgba=GREY)],
+    )
     th = p["torso_height"]
     tc = (0.0, 0.0, th / 2)
     r.link("torso_yaw_link")
-    r.link("torso", mass=p["m_torso"], com=tc, inertia=box_inertia(p["m_torso"], ts),
-           visuals=[Visual("box", ts, tc, rgba=GREY)])
-    r.joint("torso_yaw", "revolute", "pelvis", "torso_yaw_link", xyz=(0, 0, b_above_hips),
-            axis=(0, 0, 1), lower=-1.0, upper=1.0)
-    r.joint("torso_pitch", "revolute", "torso_yaw_link", "torso", axis=(0, 1, 0),
-            lower=-0.6, upper=0.9)
+    r.link(
+        "torso",
+        mass=p["m_torso"],
+        com=tc,
+        inertia=box_inertia(p["m_torso"], ts),
+        visuals=[Visual("box", ts, tc, rgba=GREY)],
+    )
+    r.joint(
+        "torso_yaw",
+        "revolute",
+        "pelvis",
+        "torso_yaw_link",
+        xyz=(0, 0, b_above_hips),
+        axis=(0, 0, 1),
+        lower=-1.0,
+        upper=1.0,
+    )
+    r.joint(
+        "torso_pitch", "revolute", "torso_yaw_link", "torso", axis=(0, 1, 0), lower=-0.6, upper=0.9
+    )
     # head
     hr, nh, mh = p["head_radius"], p["neck_height"], p["m_head"]
     jh = 0.4 * mh * hr**2
     r.link("neck_link")
-    r.link("head", mass=mh, com=(0, 0, hr), inertia=(jh, jh, jh),
-           visuals=[Visual("sphere", (hr,), (0, 0, hr), rgba=DARK)])
-    r.joint("neck_yaw", "revolute", "torso", "neck_link", xyz=(0, 0, th + nh), axis=(0, 0, 1),
-            lower=-1.2, upper=1.2)
+    r.link(
+        "head",
+        mass=mh,
+        com=(0, 0, hr),
+        inertia=(jh, jh, jh),
+        visuals=[Visual("sphere", (hr,), (0, 0, hr), rgba=DARK)],
+    )
+    r.joint(
+        "neck_yaw",
+        "revolute",
+        "torso",
+        "neck_link",
+        xyz=(0, 0, th + nh),
+        axis=(0, 0, 1),
+        lower=-1.2,
+        upper=1.2,
+    )
     r.joint("neck_pitch", "revolute", "neck_link", "head", axis=(0, 1, 0), lower=-0.6, upper=0.6)
     # arms
     ua, fa, mu, mf = p["l_upper_arm"], p["l_forearm"], p["m_upper_arm"], p["m_forearm"]
     for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
         r.link(f"{side}_shoulder_pitch_link")
         r.link(f"{side}_shoulder_roll_link")
-        r.link(f"{side}_upper_arm", mass=mu, com=(0, 0, -ua / 2),
-               inertia=rod_inertia(mu, ua), visuals=[rod_visual(ua, rgba, radius=0.03)])
-        r.link(f"{side}_forearm", mass=mf, com=(0, 0, -fa / 2),
-               inertia=rod_inertia(mf, fa), visuals=[rod_visual(fa, rgba, radius=0.025)])
-        r.joint(f"{side}_shoulder_pitch", "revolute", "torso", f"{side}_shoulder_pitch_link",
-                xyz=(0, s * p["shoulder_half_width"], th), axis=(0, 1, 0), lower=-3.0, upper=3.0)
-        r.joint(f"{side}_shoulder_roll", "revolute", f"{side}_shoulder_pitch_link",
-                f"{side}_shoulder_roll_link", axis=(1, 0, 0), lower=-1.5, upper=1.5)
-        r.joint(f"{side}_shoulder_yaw", "revolute", f"{side}_shoulder_roll_link",
-                f"{side}_upper_arm", axis=(0, 0, 1), lower=-1.5, upper=1.5)
-        r.joint(f"{side}_elbow_pitch", "revolute", f"{side}_upper_arm", f"{side}_forearm",
-                xyz=(0, 0, -ua), axis=(0, 1, 0), lower=-2.5, upper=0.0)
+        r.link(
+            f"{side}_upper_arm",
+            mass=mu,
+            com=(0, 0, -ua / 2),
+            inertia=rod_inertia(mu, ua),
+            visuals=[rod_visual(ua, rgba, radius=0.03)],
+        )
+        r.link(
+            f"{side}_forearm",
+            mass=mf,
+            com=(0, 0, -fa / 2),
+            inertia=rod_inertia(mf, fa),
+            visuals=[rod_visual(fa, rgba, radius=0.025)],
+        )
+        r.joint(
+            f"{side}_shoulder_pitch",
+            "revolute",
+            "torso",
+            f"{side}_shoulder_pitch_link",
+            xyz=(0, s * p["shoulder_half_width"], th),
+            axis=(0, 1, 0),
+            lower=-3.0,
+            upper=3.0,
+        )
+        r.joint(
+            f"{side}_shoulder_roll",
+            "revolute",
+            f"{side}_shoulder_pitch_link",
+            f"{side}_shoulder_roll_link",
+            axis=(1, 0, 0),
+            lower=-1.5,
+            upper=1.5,
+        )
+        r.joint(
+            f"{side}_shoulder_yaw",
+            "revolute",
+            f"{side}_shoulder_roll_link",
+            f"{side}_upper_arm",
+            axis=(0, 0, 1),
+            lower=-1.5,
+            upper=1.5,
+        )
+        r.joint(
+            f"{side}_elbow_pitch",
+            "revolute",
+            f"{side}_upper_arm",
+            f"{side}_forearm",
+            xyz=(0, 0, -ua),
+            axis=(0, 1, 0),
+            lower=-2.5,
+            upper=0.0,
+        )
     # legs
     mt, ms, mfo = p["m_thigh"], p["m_shank"], p["m_foot"]
     fl, fw, ff = p["foot_length"], p["foot_width"], p["foot_forward"]
@@ -360,30 +530,89 @@ def rotto(p: ParameterSet) -> Robot:
     for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
         r.link(f"{side}_hip_yaw_link")
         r.link(f"{side}_hip_roll_link")
-        r.link(f"{side}_thigh", mass=mt, com=(0, 0, -lt / 2), inertia=j_leg,
-               visuals=[rod_visual(lt, rgba, radius=0.035)])
+        r.link(
+            f"{side}_thigh",
+            mass=mt,
+            com=(0, 0, -lt / 2),
+            inertia=j_leg,
+            visuals=[rod_visual(lt, rgba, radius=0.035)],
+        )
         # section 5.3: the shank's 0.35 m runs from the knee to the ground, CoM mid-way.
-        r.link(f"{side}_shank", mass=ms, com=(0, 0, -ls / 2), inertia=j_leg,
-               visuals=[rod_visual(ls - ha, rgba, radius=0.03)])
+        r.link(
+            f"{side}_shank",
+            mass=ms,
+            com=(0, 0, -ls / 2),
+            inertia=j_leg,
+            visuals=[rod_visual(ls - ha, rgba, radius=0.03)],
+        )
         r.link(f"{side}_ankle_link")
         fc = (ff, 0.0, -ha / 2)
-        r.link(f"{side}_foot", mass=mfo, com=fc, inertia=box_inertia(mfo, foot_box),
-               visuals=[Visual("box", foot_box, fc, rgba=DARK)])
+        r.link(
+            f"{side}_foot",
+            mass=mfo,
+            com=fc,
+            inertia=box_inertia(mfo, foot_box),
+            visuals=[Visual("box", foot_box, fc, rgba=DARK)],
+        )
         r.link(f"{side}_sole")
-        r.joint(f"{side}_hip_yaw", "revolute", "pelvis", f"{side}_hip_yaw_link",
-                xyz=(0, s * half_hip, 0), axis=(0, 0, 1), lower=-0.8, upper=0.8)
-        r.joint(f"{side}_hip_roll", "revolute", f"{side}_hip_yaw_link", f"{side}_hip_roll_link",
-                axis=(1, 0, 0), lower=-0.6, upper=0.6)
-        r.joint(f"{side}_hip_pitch", "revolute", f"{side}_hip_roll_link", f"{side}_thigh",
-                axis=(0, 1, 0), lower=-1.6, upper=1.0)
-        r.joint(f"{side}_knee_pitch", "revolute", f"{side}_thigh", f"{side}_shank",
-                xyz=(0, 0, -lt), axis=(0, 1, 0), lower=0.0, upper=2.2)
-        r.joint(f"{side}_ankle_pitch", "revolute", f"{side}_shank", f"{side}_ankle_link",
-                xyz=(0, 0, -(ls - ha)), axis=(0, 1, 0), lower=-1.0, upper=1.0)
-        r.joint(f"{side}_ankle_roll", "revolute", f"{side}_ankle_link", f"{side}_foot",
-                axis=(1, 0, 0), lower=-0.6, upper=0.6)
-        r.joint(f"{side}_sole_fixed", "fixed", f"{side}_foot", f"{side}_sole",
-                xyz=(0, 0, -ha))
+        r.joint(
+            f"{side}_hip_yaw",
+            "revolute",
+            "pelvis",
+            f"{side}_hip_yaw_link",
+            xyz=(0, s * half_hip, 0),
+            axis=(0, 0, 1),
+            lower=-0.8,
+            upper=0.8,
+        )
+        r.joint(
+            f"{side}_hip_roll",
+            "revolute",
+            f"{side}_hip_yaw_link",
+            f"{side}_hip_roll_link",
+            axis=(1, 0, 0),
+            lower=-0.6,
+            upper=0.6,
+        )
+        r.joint(
+            f"{side}_hip_pitch",
+            "revolute",
+            f"{side}_hip_roll_link",
+            f"{side}_thigh",
+            axis=(0, 1, 0),
+            lower=-1.6,
+            upper=1.0,
+        )
+        r.joint(
+            f"{side}_knee_pitch",
+            "revolute",
+            f"{side}_thigh",
+            f"{side}_shank",
+            xyz=(0, 0, -lt),
+            axis=(0, 1, 0),
+            lower=0.0,
+            upper=2.2,
+        )
+        r.joint(
+            f"{side}_ankle_pitch",
+            "revolute",
+            f"{side}_shank",
+            f"{side}_ankle_link",
+            xyz=(0, 0, -(ls - ha)),
+            axis=(0, 1, 0),
+            lower=-1.0,
+            upper=1.0,
+        )
+        r.joint(
+            f"{side}_ankle_roll",
+            "revolute",
+            f"{side}_ankle_link",
+            f"{side}_foot",
+            axis=(1, 0, 0),
+            lower=-0.6,
+            upper=0.6,
+        )
+        r.joint(f"{side}_sole_fixed", "fixed", f"{side}_foot", f"{side}_sole", xyz=(0, 0, -ha))
     return r
 
 
@@ -432,8 +661,11 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m rotto_dyn.urdfgen",
         description="Generate urdf/*.urdf from urdf/parameters.toml.",
     )
-    ap.add_argument("--check", action="store_true",
-                    help="write nothing; exit 1 if any URDF differs from the parameters")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; exit 1 if any URDF differs from the parameters",
+    )
     args = ap.parse_args(argv)
     stale = write_all(check=args.check)
     if args.check:
@@ -442,7 +674,10 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         print(f"all {len(GENERATORS)} URDFs match the parameter file")
         return 0
-    print(f"wrote {len(stale)} of {len(GENERATORS)} URDFs" + (f": {', '.join(stale)}" if stale else ""))
+    print(
+        f"wrote {len(stale)} of {len(GENERATORS)} URDFs"
+        + (f": {', '.join(stale)}" if stale else "")
+    )
     return 0
 
 

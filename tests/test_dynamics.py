@@ -43,12 +43,19 @@ def test_check_detects_a_wrong_reference() -> None:
     assert not all(r.passed for r in compare(pair, n=10))
 
 
-@pytest.mark.parametrize("name,side", [("double_pendulum", None),
-                                       ("double_pendulum_experimental", None),
-                                       ("frontal", "right"), ("compass", "left"),
-                                       ("five_link", "left")])
-def test_free_motion_conserves_energy(name: str, side: str | None,
-                                      rng: np.random.Generator) -> None:
+@pytest.mark.parametrize(
+    "name,side",
+    [
+        ("double_pendulum", None),
+        ("double_pendulum_experimental", None),
+        ("frontal", "right"),
+        ("compass", "left"),
+        ("five_link", "left"),
+    ],
+)
+def test_free_motion_conserves_energy(
+    name: str, side: str | None, rng: np.random.Generator
+) -> None:
     body = model(name) if side is None else model(name).stance(side)  # type: ignore[arg-type]
     n = body.nv
     zero = np.zeros(n)
@@ -58,8 +65,15 @@ def test_free_motion_conserves_energy(name: str, side: str | None,
     def f(_t: float, x: np.ndarray) -> np.ndarray:
         return np.concatenate([x[n:], body.aba(x[:n], x[n:], zero)])
 
-    sol = solve_ivp(f, (0.0, 5.0), np.concatenate([q0, v0]), method="DOP853", rtol=1e-12,
-                    atol=1e-12, dense_output=False)
+    sol = solve_ivp(
+        f,
+        (0.0, 5.0),
+        np.concatenate([q0, v0]),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        dense_output=False,
+    )
     assert sol.success
     h = np.array([body.total_energy(x[:n], x[n:]) for x in sol.y.T])
     scale = max(abs(h[0]), float(np.max([body.kinetic_energy(x[:n], x[n:]) for x in sol.y.T])))
@@ -74,10 +88,13 @@ def test_impulse_dynamics_equals_thesis_impact_equations() -> None:
         assert r.passed, f"{r.quantity}: {r.error:.2e}"
 
 
-@pytest.mark.parametrize("name,dofs", [("frontal", None), ("five_link", None), ("compass", None),
-                                       ("rotto", 14), ("rotto", 5)])
-def test_impact_conserves_momentum_about_striking_foot(name: str, dofs: int | None,
-                                                       rng: np.random.Generator) -> None:
+@pytest.mark.parametrize(
+    "name,dofs",
+    [("frontal", None), ("five_link", None), ("compass", None), ("rotto", 14), ("rotto", 5)],
+)
+def test_impact_conserves_momentum_about_striking_foot(
+    name: str, dofs: int | None, rng: np.random.Generator
+) -> None:
     r = model(name)
     st = r.stance("left", dofs=dofs) if dofs else r.stance("left")
     im = ImpactMap(st)
@@ -89,8 +106,9 @@ def test_impact_conserves_momentum_about_striking_foot(name: str, dofs: int | No
         res = im(q, v)
         foot = fl.frame_placement(res.q, st.swing_foot).translation
         pin.forwardKinematics(fl.model, fl.data, res.q, res.v_plus)
-        vel = pin.getFrameVelocity(fl.model, fl.data, fl.frame_id(st.swing_foot),
-                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        vel = pin.getFrameVelocity(
+            fl.model, fl.data, fl.frame_id(st.swing_foot), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         rows = 3 if st.contact == "point" else 6
         # perfectly inelastic: the striking foot stops (3.65)
         assert np.allclose(vel.vector[:rows] if rows == 6 else vel.linear, 0.0, atol=1e-10)
@@ -98,9 +116,13 @@ def test_impact_conserves_momentum_about_striking_foot(name: str, dofs: int | No
         # the support swap gives a consistent state in the new stance model
         q_back, v_back = im.new_stance.to_floating(res.q_new, res.v_new)
         assert v_back is not None
-        assert np.allclose(im.new_stance.total_energy(res.q_new, res.v_new), res.energy_plus
-                           - fl.potential_energy(res.q) + im.new_stance.potential_energy(
-                               res.q_new), rtol=1e-10)
+        assert np.allclose(
+            im.new_stance.total_energy(res.q_new, res.v_new),
+            res.energy_plus
+            - fl.potential_energy(res.q)
+            + im.new_stance.potential_energy(res.q_new),
+            rtol=1e-10,
+        )
         if res.old_foot_lifts:
             lifted += 1
             assert res.old_foot_vertical_velocity >= 0.0
@@ -118,8 +140,9 @@ def test_impact_conserves_momentum_about_striking_foot(name: str, dofs: int | No
             assert np.allclose(m * (vc1 - vc0), res.impulse_new[:3], rtol=1e-9, atol=1e-9)
         else:
             pin.forwardKinematics(fl.model, fl.data, res.q, res.v_plus)
-            old = pin.getFrameVelocity(fl.model, fl.data, fl.frame_id(st.foot),
-                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            old = pin.getFrameVelocity(
+                fl.model, fl.data, fl.frame_id(st.foot), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
             assert np.allclose(old.linear, 0.0, atol=1e-9)
     assert lifted > 0
 

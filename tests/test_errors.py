@@ -34,7 +34,8 @@ def test_malformed_urdf(tmp_path) -> None:  # type: ignore[no-untyped-def]
     dangling.write_text(
         "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
         "<child link='b'/><axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' "
-        "velocity='1'/></joint></robot>")
+        "velocity='1'/></joint></robot>"
+    )
     with pytest.raises(URDFError):
         load_model(dangling)
 

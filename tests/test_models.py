@@ -48,8 +48,16 @@ def test_rotto_has_thirty_dof_and_thesis_masses() -> None:
     r = model("rotto")
     assert (r.nq, r.nv) == (31, 30)
     assert len(r.actuated_joint_names) == 24
-    heavy = {"pelvis", "torso", "left_thigh", "right_thigh", "left_shank", "right_shank",
-             "left_foot", "right_foot"}
+    heavy = {
+        "pelvis",
+        "torso",
+        "left_thigh",
+        "right_thigh",
+        "left_shank",
+        "right_shank",
+        "left_foot",
+        "right_foot",
+    }
     masses = {k: v.mass for k, v in r.link_inertias.items() if v.mass > 0}
     assert heavy <= masses.keys()
     for leg in ("left_thigh", "right_thigh", "left_shank", "right_shank"):
@@ -70,13 +78,18 @@ def test_rotto_has_thirty_dof_and_thesis_masses() -> None:
 def test_graph_model_equals_urdf_parser(name: str, rng: np.random.Generator) -> None:
     r = model(name)
     path = str(r.path)
-    ref = (pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if r.spec.base == "free_flyer"
-           else pin.buildModelFromUrdf(path))
+    ref = (
+        pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+        if r.spec.base == "free_flyer"
+        else pin.buildModelFromUrdf(path)
+    )
     ref.gravity = r.model.gravity
     rd = ref.createData()
     # joint order may differ: permutation by name
-    perm = [r.idx_v(ref.names[j]) if ref.names[j] != "root_joint" else None
-            for j in range(1, ref.njoints)]
+    perm = [
+        r.idx_v(ref.names[j]) if ref.names[j] != "root_joint" else None
+        for j in range(1, ref.njoints)
+    ]
     for _ in range(20):
         q = r.random_configuration(rng)
         v, a = rng.normal(size=r.nv), rng.normal(size=r.nv)
@@ -95,7 +108,8 @@ def test_graph_model_equals_urdf_parser(name: str, rng: np.random.Generator) -> 
             want = tau_ref[jm.idx_v : jm.idx_v + jm.nv]
             assert np.allclose(got, want, rtol=RTOL_SAME, atol=RTOL_SAME * np.abs(tau_ref).max())
         assert r.total_energy(q, v) == pytest.approx(
-            pin.computeMechanicalEnergy(ref, rd, qr, vr), rel=RTOL_SAME)
+            pin.computeMechanicalEnergy(ref, rd, qr, vr), rel=RTOL_SAME
+        )
 
 
 @pytest.mark.parametrize("name", BIPEDS)
@@ -112,8 +126,9 @@ def test_stance_conversion_round_trip(name: str, side: str, rng: np.random.Gener
         foot = fl.frame_placement(q_ff, st.foot)
         assert np.allclose(foot.translation, 0.0, atol=1e-12)
         pin.forwardKinematics(fl.model, fl.data, q_ff, v_ff)
-        vel = pin.getFrameVelocity(fl.model, fl.data, fl.frame_id(st.foot),
-                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        vel = pin.getFrameVelocity(
+            fl.model, fl.data, fl.frame_id(st.foot), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         # a point foot turns about its pivot; a sole is welded
         assert np.allclose(vel.linear, 0.0, atol=1e-12)
         if st.pivot is None:
@@ -135,8 +150,13 @@ def test_dof_ladder_sizes() -> None:
             assert prev <= set(st.joint_names)
             prev = set(st.joint_names)
     five = r.stance("left", dofs=5)
-    assert set(five.joint_names) == {"left_ankle_pitch", "left_knee_pitch", "right_knee_pitch",
-                                     "left_hip_pitch", "right_hip_pitch"}
+    assert set(five.joint_names) == {
+        "left_ankle_pitch",
+        "left_knee_pitch",
+        "right_knee_pitch",
+        "left_hip_pitch",
+        "right_hip_pitch",
+    }
 
 
 def test_reduced_model_equals_full_with_joints_held(rng: np.random.Generator) -> None:
@@ -181,7 +201,8 @@ def test_graph_lock_equals_pin_build_reduced_model(rng: np.random.Generator) -> 
             qp[pin_reduced.idx_qs[j]] = q[graph_locked.idx_q(n)]
             vp[pin_reduced.idx_vs[j]] = v[graph_locked.idx_v(n)]
         assert graph_locked.total_energy(q, v) == pytest.approx(
-            pin.computeMechanicalEnergy(pin_reduced, pd, qp, vp), rel=RTOL_SAME)
+            pin.computeMechanicalEnergy(pin_reduced, pd, qp, vp), rel=RTOL_SAME
+        )
 
 
 MIRRORED_SIGN = ("roll", "yaw")
@@ -208,8 +229,9 @@ def test_rotto_left_and_right_stance_are_mirror_images(rng: np.random.Generator)
         qr = P @ q
         assert rel(right.mass_matrix(qr), P @ left.mass_matrix(q) @ P.T) < RTOL_SAME
         assert rel(right.rnea(qr, P @ v, P @ a), P @ left.rnea(q, v, a)) < RTOL_SAME
-        assert right.total_energy(qr, P @ v) == pytest.approx(left.total_energy(q, v),
-                                                              rel=RTOL_SAME)
+        assert right.total_energy(qr, P @ v) == pytest.approx(
+            left.total_energy(q, v), rel=RTOL_SAME
+        )
         cl, cr = left.com(q), right.com(qr)
         assert np.allclose(cr, cl * np.array([1.0, -1.0, 1.0]), atol=1e-12)
 

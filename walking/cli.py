@@ -22,21 +22,30 @@ def _models(args: argparse.Namespace) -> int:
     rows = []
     for name, spec in MODELS.items():
         robot = load_model(name)
-        rows.append({
-            "name": name, "nq": robot.nq, "nv": robot.nv,
-            "total_mass_kg": round(robot.total_mass, 6), "base": spec.base,
-            "feet": dict(spec.feet) if spec.feet else None,
-            "joints": robot.actuated_joint_names, "summary": spec.summary,
-            "parameters_hash": robot.parameters_hash,
-        })
+        rows.append(
+            {
+                "name": name,
+                "nq": robot.nq,
+                "nv": robot.nv,
+                "total_mass_kg": round(robot.total_mass, 6),
+                "base": spec.base,
+                "feet": dict(spec.feet) if spec.feet else None,
+                "joints": robot.actuated_joint_names,
+                "summary": spec.summary,
+                "parameters_hash": robot.parameters_hash,
+            }
+        )
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     print(f"{'model':30s} {'nq':>3s} {'nv':>3s} {'mass/kg':>8s}  base        description")
     for r in rows:
-        print(f"{r['name']:30s} {r['nq']:3d} {r['nv']:3d} {r['total_mass_kg']:8.3f}  "
-              f"{r['base']:11s} {r['summary']}")
-        print(f"{'':30s} joints: {', '.join(r['joints'])}")
+        print(
+            f"{r['name']:30s} {r['nq']:3d} {r['nv']:3d} {r['total_mass_kg']:8.3f}  "
+            f"{r['base']:11s} {r['summary']}"
+        )
+        joints: list[str] = r["joints"]  # type: ignore[assignment]
+        print(f"{'':30s} joints: {', '.join(joints)}")
     return 0
 
 
@@ -48,8 +57,12 @@ def _check(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     failed = [r for r in results if not r.passed]
     if args.json:
-        print(json.dumps({"results": [r.as_dict() for r in results], "failed": len(failed),
-                          "wall_s": wall}, indent=2))
+        print(
+            json.dumps(
+                {"results": [r.as_dict() for r in results], "failed": len(failed), "wall_s": wall},
+                indent=2,
+            )
+        )
     else:
         print(f"{'model':38s} {'quantity':36s} {'rel. error':>10s} {'tol':>8s}  result")
         for r in results:
@@ -57,9 +70,11 @@ def _check(args: argparse.Namespace) -> int:
             verdict = "info" if r.tolerance is None else ("ok" if r.passed else "FAIL")
             print(f"{r.model:38s} {r.quantity:36s} {r.error:10.2e} {tol:>8s}  {verdict}")
         worst = max((r for r in results if r.tolerance is not None), key=lambda r: r.error)
-        print(f"\n{len(results) - len(failed)} of {len(results)} comparisons hold "
-              f"({wall:.1f} s); largest asserted error {worst.error:.2e} "
-              f"({worst.model}, {worst.quantity})")
+        print(
+            f"\n{len(results) - len(failed)} of {len(results)} comparisons hold "
+            f"({wall:.1f} s); largest asserted error {worst.error:.2e} "
+            f"({worst.model}, {worst.quantity})"
+        )
         if failed:
             print(f"{len(failed)} FAILED: " + "; ".join(f"{r.model} {r.quantity}" for r in failed))
     return 1 if failed else 0
@@ -72,19 +87,26 @@ def build_parser() -> argparse.ArgumentParser:
         "Exact dynamics of ROTTO and the thesis's models, checked against analytic mechanics.",
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    m = sub.add_parser("models", help="list the bundled models (name, nq, nv, mass, joints)",
-                       description="List the bundled models: name, configuration size nq, "
-                       "velocity size nv, total mass, base, joint names.")
+    m = sub.add_parser(
+        "models",
+        help="list the bundled models (name, nq, nv, mass, joints)",
+        description="List the bundled models: name, configuration size nq, "
+        "velocity size nv, total mass, base, joint names.",
+    )
     m.add_argument("--json", action="store_true", help="print JSON instead of a table")
     m.set_defaults(func=_models)
-    c = sub.add_parser("check", help="compare Pinocchio with the analytic references",
-                       description="Compare mass matrix, RNEA, ABA, gravity and energy of every "
-                       "thesis model with its analytic Lagrangian model at random states, the "
-                       "impact map with the thesis's impact equations, and stance models with "
-                       "contact-constrained free-flyer models. Exit 1 if any comparison fails.")
+    c = sub.add_parser(
+        "check",
+        help="compare Pinocchio with the analytic references",
+        description="Compare mass matrix, RNEA, ABA, gravity and energy of every "
+        "thesis model with its analytic Lagrangian model at random states, the "
+        "impact map with the thesis's impact equations, and stance models with "
+        "contact-constrained free-flyer models. Exit 1 if any comparison fails.",
+    )
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    c.add_argument("--states", type=int, default=None,
-                   help="random states per comparison (default 100)")
+    c.add_argument(
+        "--states", type=int, default=None, help="random states per comparison (default 100)"
+    )
     c.set_defaults(func=_check)
     return ap
 
