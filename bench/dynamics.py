@@ -9,11 +9,14 @@ rooted at its left foot, 5 DOF):
   ``pin.Model`` and ``pin.Data`` with the same inputs;
 * ``impact`` (stance models only; the free-flyer model has no impact map):
   :meth:`rotto_dyn.impact.ImpactMap.__call__` against :class:`RawImpact`, the same
-  computation written with raw ``pin`` calls on the same models and data (the
-  stance -> free-flyer conversion, the foot Jacobians, two ``impulseDynamics``, two
-  ``computeMechanicalEnergy``, the conversion into the new stance model) and without
-  rotto's input checks, error handling and result object. Before timing, each pair's
-  outputs are checked equal, so both sides do the same work.
+  computation written with raw ``pin`` and ``numpy`` calls on the same models and data
+  (the stance -> free-flyer conversion, the foot Jacobians, ``impulseDynamics`` with the
+  swing foot alone, the least-norm double-support impulse from ``computeMinverse`` and a
+  pseudo-inverse of ``J M^-1 J^T``, two ``computeMechanicalEnergy``, the conversion into
+  the new stance model) but without rotto's input checks, error handling and result
+  object. Before timing, each pair's outputs are checked bit-identical, so both sides do
+  the same work; if ``ImpactMap`` changes, the check fails until :class:`RawImpact`
+  follows it.
 
 Inputs are ``STATES`` random states from a seeded generator, cycled. Timing follows
 ``timeit``: the garbage collector is off, each measurement is ``n`` calls in a loop, and
@@ -25,7 +28,7 @@ between machines. The goal is a ratio <= :data:`GOAL` for every operation.
 
 Usage::
 
-    python bench/dynamics.py            # full run (about a minute)
+    python bench/dynamics.py            # full run (about half a minute)
     python bench/dynamics.py --quick    # smoke test (a few seconds)
     python bench/dynamics.py --json results.json
 """
@@ -35,14 +38,17 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import math
 import os
 import platform
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -60,6 +66,7 @@ SEED = 20240607
 
 State = tuple[Array, Array, Array]
 Loop = Callable[[int], float]
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -108,7 +115,8 @@ def impact_states(
     ]
 
 
-def cycled(states: Sequence[State], n: int) -> list[State]:
+def cycled(states: Sequence[T], n: int) -> list[T]:
+    """``n`` items taken from ``states`` in turn."""
     return [states[i % len(states)] for i in range(n)]
 
 
@@ -117,7 +125,8 @@ class RawImpact:
     """:class:`~rotto_dyn.impact.ImpactMap` written with bare ``pin`` calls.
 
     Same models, data, converters and order of calls as rotto; it returns the values of
-    :class:`~rotto_dyn.impact.ImpactResult` as a tuple, in the dataclass's field order.
+    the :class:`~rotto_dyn.impact.ImpactResult` fields as a tuple, in :data:`RAW_FIELDS`
+    order.
     """
 
     def __init__(self, stance: StanceModel, new_stance: StanceModel) -> None:
@@ -130,6 +139,7 @@ class RawImpact:
         self.fid_new = fl.model.getFrameId(stance.swing_foot)
         self.fid_old = fl.model.getFrameId(stance.foot)
         self.rows = 3 if stance.contact == "point" else 6
+        self.lower = np.tril_indices(fl.nv, -1)
         self.axis = new_stance.axis
         if new_stance.pivot is None:
             self.pivot_q: int | None = None
@@ -157,10 +167,15 @@ class RawImpact:
         e_minus = pin.computeMechanicalEnergy(model, data, q_ff, v_ff)
         v_single = pin.impulseDynamics(model, data, q_ff, v_ff, J_new, 0.0).copy()
         imp_single = data.impulse_c.copy()
-        v_double = pin.impulseDynamics(
-            model, data, q_ff, v_ff, np.vstack([J_new, J_old]), 0.0
-        ).copy()
-        imp_double = data.impulse_c.copy()
+        # both feet: least-norm impulse (the contacts may be redundant), as rotto does
+        J = np.vstack([J_new, J_old])
+        Minv = pin.computeMinverse(model, data, q_ff)
+        Minv[self.lower] = Minv.T[self.lower]
+        MinvJt = Minv @ J.T
+        w, U = np.linalg.eigh(J @ MinvJt)
+        keep = w > 1e-10 * w[-1]
+        imp_double = -U[:, keep] @ ((U[:, keep].T @ (J @ v_ff)) / w[keep])
+        v_double = v_ff + MinvJt @ imp_double
         old_vz = float(J_old[2] @ v_single)
         lifts = old_vz >= 0.0
         if lifts:
@@ -177,7 +192,8 @@ class RawImpact:
             q_new[self.pivot_q] = pin.log3(foot.rotation) @ self.axis
             omega = pin.getFrameVelocity(model, data, self.fid_new, LWA).angular
             v_new[self.pivot_v] = omega @ self.axis
-        tilt = np.arccos(np.clip(foot.rotation[2, 2], -1.0, 1.0))
+        tilt = math.acos(max(-1.0, min(1.0, float(foot.rotation[2, 2]))))
+        old_imp_z = imp_double[rows + 2]
         return (
             q_ff,
             v_ff,
@@ -185,8 +201,9 @@ class RawImpact:
             imp_new,
             imp_old,
             lifts,
-            imp_double[rows + 2],
+            old_imp_z,
             old_vz,
+            (old_imp_z < 0.0) == lifts,
             e_minus,
             e_plus,
             q_new,
@@ -194,6 +211,27 @@ class RawImpact:
             foot,
             tilt,
         )
+
+
+#: The :class:`~rotto_dyn.impact.ImpactResult` fields that :meth:`RawImpact.__call__`
+#: returns, in its order.
+RAW_FIELDS = (
+    "q",
+    "v_minus",
+    "v_plus",
+    "impulse_new",
+    "impulse_old",
+    "old_foot_lifts",
+    "old_vertical_impulse_double_support",
+    "old_foot_vertical_velocity",
+    "consistent",
+    "energy_minus",
+    "energy_plus",
+    "q_new",
+    "v_new",
+    "new_foot_placement",
+    "new_foot_tilt",
+)
 
 
 def _same(a: object, b: object) -> bool:
@@ -204,12 +242,20 @@ def _same(a: object, b: object) -> bool:
 
 def check_impact(rotto: ImpactMap, raw: RawImpact, states: Sequence[tuple[Array, Array]]) -> None:
     """Both sides give bit-identical results on every state (else they differ in work)."""
-    names = list(ImpactResult.__dataclass_fields__)
+    fields = set(ImpactResult.__dataclass_fields__)
+    if fields != set(RAW_FIELDS):
+        raise AssertionError(
+            f"ImpactResult fields {sorted(fields ^ set(RAW_FIELDS))} differ from RawImpact's; "
+            "update RawImpact to do what rotto_dyn/impact.py does"
+        )
     for q, v in states:
         got, want = rotto(q, v), raw(q, v)
-        for name, w in zip(names, want, strict=True):
+        for name, w in zip(RAW_FIELDS, want, strict=True):
             if not _same(getattr(got, name), w):
-                raise AssertionError(f"{rotto.stance.name}: raw impact differs in {name}")
+                raise AssertionError(
+                    f"{rotto.stance.name}: RawImpact differs from ImpactMap in {name}; "
+                    "update RawImpact to do what rotto_dyn/impact.py does"
+                )
 
 
 def check_ops(mb: MultiBody, states: Sequence[State]) -> None:
@@ -273,14 +319,14 @@ def impact_loops(stance: StanceModel, states: Sequence[tuple[Array, Array]]) -> 
     timer = time.perf_counter
 
     def raw(n: int) -> float:
-        inputs = [states[i % len(states)] for i in range(n)]
+        inputs = cycled(states, n)
         t0 = timer()
         for q, v in inputs:
             raw_map(q, v)
         return timer() - t0
 
     def rotto(n: int) -> float:
-        inputs = [states[i % len(states)] for i in range(n)]
+        inputs = cycled(states, n)
         t0 = timer()
         for q, v in inputs:
             rotto_map(q, v)
@@ -299,10 +345,23 @@ def calls_for(loop: Loop, target_s: float) -> int:
         n *= 10
 
 
+@contextmanager
+def gc_disabled() -> Iterator[None]:
+    """As ``timeit``: collect once, then no garbage collection while timing."""
+    was_enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def measure(raw: Loop, rotto: Loop, mode: Mode) -> tuple[int, float, float]:
     """(calls, raw s/call, rotto s/call): minimum over interleaved rounds."""
-    raw(max(1, STATES))  # warm up both sides (first-call allocations, caches)
-    rotto(max(1, STATES))
+    raw(STATES)  # warm up both sides (first-call allocations, caches)
+    rotto(STATES)
     n = calls_for(raw, mode.target_s)
     best_raw = best_rotto = float("inf")
     for r in range(mode.rounds):
@@ -323,28 +382,20 @@ def run(mode: Mode, log: Callable[[str], None] = print) -> list[Row]:
         ("five_link left stance", load_model("five_link").stance("left")),
     ]
     rows: list[Row] = []
-    gc_was_enabled = gc.isenabled()
-    try:
-        for label, mb in models:
-            states = random_states(mb, rng)
-            check_ops(mb, states)
-            jobs: list[tuple[str, tuple[Loop, Loop]]] = [
-                (op, op_loops(mb, op, states)) for op in ("rnea", "aba", "crba")
-            ]
-            if isinstance(mb, StanceModel):
-                jobs.append(("impact", impact_loops(mb, impact_states(mb, rng))))
-            for op, (raw, rot) in jobs:
-                gc.collect()
-                gc.disable()
+    for label, mb in models:
+        states = random_states(mb, rng)
+        check_ops(mb, states)
+        jobs: list[tuple[str, tuple[Loop, Loop]]] = [
+            (op, op_loops(mb, op, states)) for op in ("rnea", "aba", "crba")
+        ]
+        if isinstance(mb, StanceModel):
+            jobs.append(("impact", impact_loops(mb, impact_states(mb, rng))))
+        for op, (raw, rot) in jobs:
+            with gc_disabled():
                 n, t_raw, t_rotto = measure(raw, rot, mode)
-                if gc_was_enabled:
-                    gc.enable()
-                row = Row(label, op, mb.nv, n, t_raw * 1e6, t_rotto * 1e6)
-                rows.append(row)
-                log(format_row(row))
-    finally:
-        if gc_was_enabled:
-            gc.enable()
+            row = Row(label, op, mb.nv, n, t_raw * 1e6, t_rotto * 1e6)
+            rows.append(row)
+            log(format_row(row))
     return rows
 
 

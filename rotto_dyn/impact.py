@@ -19,6 +19,7 @@ and [N m s] for moments (6-D contacts of flat feet).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel, sole_tilt
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ImpactResult:
     """Everything the impact map computes (see module docstring)."""
 
@@ -49,6 +50,12 @@ class ImpactResult:
     """Vertical impulse on the old foot if both feet were held: < 0 means it lifts."""
     old_foot_vertical_velocity: float
     """Vertical velocity [m/s] of the old foot after the impact with it free."""
+    consistent: bool
+    """True when the chosen case satisfies both unilateral conditions: the old foot lifts
+    and would need a pulling impulse to stay, or it stays with a pushing impulse and would
+    move down if free. With the horizontal impulses coupled in (two 3-D or 6-D contacts
+    held without slip) the two tests can disagree; then the thesis's rule (the old foot's
+    velocity with it free) decides and this flag is False."""
     energy_minus: float
     energy_plus: float
     q_new: Array
@@ -84,6 +91,7 @@ class ImpactMap:
         self.rows = 3 if stance.contact == "point" else 6
         self.fid_new = robot.frame_id(stance.swing_foot)
         self.fid_old = robot.frame_id(stance.foot)
+        self._lower = np.tril_indices(robot.nv, -1)
 
     def _jacobian(self, fid: int) -> Array:
         J = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
@@ -95,10 +103,12 @@ class ImpactMap:
         impulses are only defined up to its null space: take the least-norm ones. The
         velocity after the impact (the M-orthogonal projection) is unique either way."""
         Minv = pin.computeMinverse(self.model, self.data, self._q)
-        Minv = np.triu(Minv) + np.triu(Minv, 1).T
-        delassus = J @ Minv @ J.T
-        impulse = -np.linalg.pinv(delassus, rcond=1e-10, hermitian=True) @ (J @ v)
-        return v + Minv @ (J.T @ impulse), impulse
+        Minv[self._lower] = Minv.T[self._lower]
+        MinvJt = Minv @ J.T
+        w, U = np.linalg.eigh(J @ MinvJt)
+        keep = w > 1e-10 * w[-1]
+        impulse = -U[:, keep] @ ((U[:, keep].T @ (J @ v)) / w[keep])
+        return v + MinvJt @ impulse, impulse
 
     def __call__(self, q: Array, v: Array) -> ImpactResult:
         """Impact at stance state (q, v): the swing foot is assumed to touch the ground."""
@@ -116,9 +126,8 @@ class ImpactMap:
             v_double, impulse_double = self._double_support(v_ff, np.vstack([J_new, J_old]))
         except (ValueError, RuntimeError) as exc:
             raise ImpactError(f"impulse dynamics failed for {self.stance.name}: {exc}") from None
-        if not (np.all(np.isfinite(v_single)) and np.all(np.isfinite(v_double))):
-            raise ImpactError(f"{self.stance.name}: singular contact at the impact")
         old_vz = float(J_old[2] @ v_single)
+        old_imp_z = float(impulse_double[self.rows + 2])
         lifts = old_vz >= 0.0
         if lifts:
             v_plus, imp_new = v_single, impulse_single
@@ -126,8 +135,10 @@ class ImpactMap:
         else:
             v_plus = v_double
             imp_new, imp_old = impulse_double[: self.rows], impulse_double[self.rows :]
+        if not math.isfinite(v_plus @ v_plus):
+            raise ImpactError(f"{self.stance.name}: singular contact at the impact")
         energy_plus = float(pin.computeMechanicalEnergy(model, data, q_ff, v_plus))
-        q_new, v_new, foot = self.new_stance.from_floating(q_ff, v_plus)
+        q_new, v_new, foot = self.new_stance._from_floating(q_ff, v_plus)
         assert v_new is not None
         return ImpactResult(
             q=q_ff,
@@ -136,8 +147,9 @@ class ImpactMap:
             impulse_new=imp_new,
             impulse_old=imp_old,
             old_foot_lifts=lifts,
-            old_vertical_impulse_double_support=float(impulse_double[self.rows + 2]),
+            old_vertical_impulse_double_support=old_imp_z,
             old_foot_vertical_velocity=old_vz,
+            consistent=(old_imp_z < 0.0) == lifts,
             energy_minus=energy_minus,
             energy_plus=energy_plus,
             q_new=q_new,

@@ -15,6 +15,7 @@ the world's axes; the ground is ``z = 0``.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -85,6 +86,8 @@ class StanceModel(MultiBody):
         self._root_fid = self.frame_id(floating.root_link)
         self._foot_fid_ff = floating.frame_id(self.foot)
         self._swing_fid = self.frame_id(self.swing_foot)
+        if self.pivot is not None:
+            self._pivot_iq, self._pivot_iv = self.idx_q(self.pivot), self.idx_v(self.pivot)
 
     @property
     def moving_mass(self) -> float:
@@ -151,22 +154,30 @@ class StanceModel(MultiBody):
         """
         fl = self.floating
         q_ff = fl.check_q(q_ff)
+        return self._from_floating(q_ff, None if v_ff is None else fl.check_v(v_ff))
+
+    def _from_floating(
+        self, q_ff: Array, v_ff: Array | None
+    ) -> tuple[Array, Array | None, pin.SE3]:
+        """:meth:`from_floating` without the size checks (inputs already checked)."""
+        fl = self.floating
         q = self._from_ff.convertConfigurationVector(q_ff)
         if v_ff is None:
             pin.forwardKinematics(fl.model, fl.data, q_ff)
         else:
-            pin.forwardKinematics(fl.model, fl.data, q_ff, fl.check_v(v_ff))
+            pin.forwardKinematics(fl.model, fl.data, q_ff, v_ff)
         foot = pin.updateFramePlacement(fl.model, fl.data, self._foot_fid_ff).copy()
         if self.pivot is not None:
             rotvec = pin.log3(foot.rotation)
             angle = float(rotvec @ self.axis)
-            off_axis = float(np.linalg.norm(rotvec - angle * self.axis))
-            if off_axis > 1e-9:
+            # |rotvec - angle axis|^2 = |rotvec|^2 - angle^2 for a unit axis
+            off_axis = math.sqrt(max(float(rotvec @ rotvec) - angle * angle, 0.0))
+            if off_axis > 1e-7:
                 raise RottoError(
                     f"{self.foot} is rotated {off_axis:.3g} rad about an axis other than the "
                     f"pivot axis {self.axis.tolist()}: the state is not planar"
                 )
-            q[self.idx_q(self.pivot)] = angle
+            q[self._pivot_iq] = angle
         if v_ff is None:
             return q, None, foot
         v = self._from_ff.convertTangentVector(q_ff, v_ff)
@@ -174,7 +185,7 @@ class StanceModel(MultiBody):
             omega = pin.getFrameVelocity(
                 fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             ).angular
-            v[self.idx_v(self.pivot)] = float(omega @ self.axis)
+            v[self._pivot_iv] = float(omega @ self.axis)
         return q, v, foot
 
     def swing_foot_placement(self, q: Array) -> pin.SE3:
@@ -206,4 +217,4 @@ class StanceModel(MultiBody):
 
 def sole_tilt(placement: pin.SE3) -> float:
     """Angle [rad] between a frame's z axis and the world's z axis."""
-    return float(np.arccos(np.clip(placement.rotation[2, 2], -1.0, 1.0)))
+    return math.acos(max(-1.0, min(1.0, float(placement.rotation[2, 2]))))
