@@ -397,6 +397,38 @@ def compass(p: ParameterSet) -> Robot:
     return r
 
 
+Axis = tuple[float, float, float]
+X_AXIS: Axis = (1.0, 0.0, 0.0)
+Y_AXIS: Axis = (0.0, 1.0, 0.0)
+Z_AXIS: Axis = (0.0, 0.0, 1.0)
+
+
+def joint_chain(
+    r: Robot,
+    parent: str,
+    child: str,
+    joints: Sequence[tuple[str, Axis, float, float]],
+    xyz: Vec = (0.0, 0.0, 0.0),
+) -> None:
+    """Revolute joints in series from ``parent`` to ``child`` meeting in one point ``xyz``
+    (of the parent); the housings between them are massless links ``<joint>_link``."""
+    links = [f"{name}_link" for name, *_ in joints[:-1]]
+    for link in links:
+        r.link(link)
+    ends = [parent, *links, child]
+    for k, (name, axis, lower, upper) in enumerate(joints):
+        r.joint(
+            name,
+            "revolute",
+            ends[k],
+            ends[k + 1],
+            xyz=xyz if k == 0 else (0, 0, 0),
+            axis=axis,
+            lower=lower,
+            upper=upper,
+        )
+
+
 def rotto(p: ParameterSet) -> Robot:
     """ROTTO: 8 heavy links (pelvis, torso, thighs, shanks, feet), light arms and head.
 
@@ -413,7 +445,7 @@ def rotto(p: ParameterSet) -> Robot:
     ha, lt, ls = p["ankle_height"], p["l_thigh"], p["l_shank"]
     j_leg = (p["J_leg_roll"], p["J_leg_pitch"], p["J_leg_yaw"])
 
-    ps, ts = p.vector("pelvis_size"), p.vector("torso_size")
+    ps, ts, th = p.vector("pelvis_size"), p.vector("torso_size"), p["torso_height"]
     r.link(
         "pelvis",
         mass=p["m_pelvis"],
@@ -421,9 +453,7 @@ def rotto(p: ParameterSet) -> Robot:
         inertia=box_inertia(p["m_pelvis"], ps),
         visuals=[Visual("box", ps, rgba=GREY)],
     )
-    th = p["torso_height"]
     tc = (0.0, 0.0, th / 2)
-    r.link("torso_yaw_link")
     r.link(
         "torso",
         mass=p["m_torso"],
@@ -431,23 +461,15 @@ def rotto(p: ParameterSet) -> Robot:
         inertia=box_inertia(p["m_torso"], ts),
         visuals=[Visual("box", ts, tc, rgba=GREY)],
     )
-    r.joint(
-        "torso_yaw",
-        "revolute",
+    joint_chain(
+        r,
         "pelvis",
-        "torso_yaw_link",
+        "torso",
+        [("torso_yaw", Z_AXIS, -1.0, 1.0), ("torso_pitch", Y_AXIS, -0.6, 0.9)],
         xyz=(0, 0, b_above_hips),
-        axis=(0, 0, 1),
-        lower=-1.0,
-        upper=1.0,
     )
-    r.joint(
-        "torso_pitch", "revolute", "torso_yaw_link", "torso", axis=(0, 1, 0), lower=-0.6, upper=0.9
-    )
-    # head
-    hr, nh, mh = p["head_radius"], p["neck_height"], p["m_head"]
+    hr, mh = p["head_radius"], p["m_head"]
     jh = 0.4 * mh * hr**2
-    r.link("neck_link")
     r.link(
         "head",
         mass=mh,
@@ -455,22 +477,19 @@ def rotto(p: ParameterSet) -> Robot:
         inertia=(jh, jh, jh),
         visuals=[Visual("sphere", (hr,), (0, 0, hr), rgba=DARK)],
     )
-    r.joint(
-        "neck_yaw",
-        "revolute",
+    joint_chain(
+        r,
         "torso",
-        "neck_link",
-        xyz=(0, 0, th + nh),
-        axis=(0, 0, 1),
-        lower=-1.2,
-        upper=1.2,
+        "head",
+        [("neck_yaw", Z_AXIS, -1.2, 1.2), ("neck_pitch", Y_AXIS, -0.6, 0.6)],
+        xyz=(0, 0, th + p["neck_height"]),
     )
-    r.joint("neck_pitch", "revolute", "neck_link", "head", axis=(0, 1, 0), lower=-0.6, upper=0.6)
-    # arms
     ua, fa, mu, mf = p["l_upper_arm"], p["l_forearm"], p["m_upper_arm"], p["m_forearm"]
+    mt, ms, mfo = p["m_thigh"], p["m_shank"], p["m_foot"]
+    foot_box = (p["foot_length"], p["foot_width"], ha)
+    fc = (p["foot_forward"], 0.0, -ha / 2)
     for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
-        r.link(f"{side}_shoulder_pitch_link")
-        r.link(f"{side}_shoulder_roll_link")
+        # arm
         r.link(
             f"{side}_upper_arm",
             mass=mu,
@@ -485,51 +504,25 @@ def rotto(p: ParameterSet) -> Robot:
             inertia=rod_inertia(mf, fa),
             visuals=[rod_visual(fa, rgba, radius=0.025)],
         )
-        r.joint(
-            f"{side}_shoulder_pitch",
-            "revolute",
+        joint_chain(
+            r,
             "torso",
-            f"{side}_shoulder_pitch_link",
-            xyz=(0, s * p["shoulder_half_width"], th),
-            axis=(0, 1, 0),
-            lower=-3.0,
-            upper=3.0,
-        )
-        r.joint(
-            f"{side}_shoulder_roll",
-            "revolute",
-            f"{side}_shoulder_pitch_link",
-            f"{side}_shoulder_roll_link",
-            axis=(1, 0, 0),
-            lower=-1.5,
-            upper=1.5,
-        )
-        r.joint(
-            f"{side}_shoulder_yaw",
-            "revolute",
-            f"{side}_shoulder_roll_link",
             f"{side}_upper_arm",
-            axis=(0, 0, 1),
-            lower=-1.5,
-            upper=1.5,
+            [
+                (f"{side}_shoulder_pitch", Y_AXIS, -3.0, 3.0),
+                (f"{side}_shoulder_roll", X_AXIS, -1.5, 1.5),
+                (f"{side}_shoulder_yaw", Z_AXIS, -1.5, 1.5),
+            ],
+            xyz=(0, s * p["shoulder_half_width"], th),
         )
-        r.joint(
-            f"{side}_elbow_pitch",
-            "revolute",
+        joint_chain(
+            r,
             f"{side}_upper_arm",
             f"{side}_forearm",
+            [(f"{side}_elbow_pitch", Y_AXIS, -2.5, 0.0)],
             xyz=(0, 0, -ua),
-            axis=(0, 1, 0),
-            lower=-2.5,
-            upper=0.0,
         )
-    # legs
-    mt, ms, mfo = p["m_thigh"], p["m_shank"], p["m_foot"]
-    fl, fw, ff = p["foot_length"], p["foot_width"], p["foot_forward"]
-    foot_box = (fl, fw, ha)
-    for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
-        r.link(f"{side}_hip_yaw_link")
-        r.link(f"{side}_hip_roll_link")
+        # leg
         r.link(
             f"{side}_thigh",
             mass=mt,
@@ -545,8 +538,6 @@ def rotto(p: ParameterSet) -> Robot:
             inertia=j_leg,
             visuals=[rod_visual(ls - ha, rgba, radius=0.03)],
         )
-        r.link(f"{side}_ankle_link")
-        fc = (ff, 0.0, -ha / 2)
         r.link(
             f"{side}_foot",
             mass=mfo,
@@ -555,62 +546,30 @@ def rotto(p: ParameterSet) -> Robot:
             visuals=[Visual("box", foot_box, fc, rgba=DARK)],
         )
         r.link(f"{side}_sole")
-        r.joint(
-            f"{side}_hip_yaw",
-            "revolute",
+        joint_chain(
+            r,
             "pelvis",
-            f"{side}_hip_yaw_link",
+            f"{side}_thigh",
+            [
+                (f"{side}_hip_yaw", Z_AXIS, -0.8, 0.8),
+                (f"{side}_hip_roll", X_AXIS, -0.6, 0.6),
+                (f"{side}_hip_pitch", Y_AXIS, -1.6, 1.0),
+            ],
             xyz=(0, s * half_hip, 0),
-            axis=(0, 0, 1),
-            lower=-0.8,
-            upper=0.8,
         )
-        r.joint(
-            f"{side}_hip_roll",
-            "revolute",
-            f"{side}_hip_yaw_link",
-            f"{side}_hip_roll_link",
-            axis=(1, 0, 0),
-            lower=-0.6,
-            upper=0.6,
-        )
-        r.joint(
-            f"{side}_hip_pitch",
-            "revolute",
-            f"{side}_hip_roll_link",
-            f"{side}_thigh",
-            axis=(0, 1, 0),
-            lower=-1.6,
-            upper=1.0,
-        )
-        r.joint(
-            f"{side}_knee_pitch",
-            "revolute",
+        joint_chain(
+            r,
             f"{side}_thigh",
             f"{side}_shank",
+            [(f"{side}_knee_pitch", Y_AXIS, 0.0, 2.2)],
             xyz=(0, 0, -lt),
-            axis=(0, 1, 0),
-            lower=0.0,
-            upper=2.2,
         )
-        r.joint(
-            f"{side}_ankle_pitch",
-            "revolute",
+        joint_chain(
+            r,
             f"{side}_shank",
-            f"{side}_ankle_link",
-            xyz=(0, 0, -(ls - ha)),
-            axis=(0, 1, 0),
-            lower=-1.0,
-            upper=1.0,
-        )
-        r.joint(
-            f"{side}_ankle_roll",
-            "revolute",
-            f"{side}_ankle_link",
             f"{side}_foot",
-            axis=(1, 0, 0),
-            lower=-0.6,
-            upper=0.6,
+            [(f"{side}_ankle_pitch", Y_AXIS, -1.0, 1.0), (f"{side}_ankle_roll", X_AXIS, -0.6, 0.6)],
+            xyz=(0, 0, -(ls - ha)),
         )
         r.joint(f"{side}_sole_fixed", "fixed", f"{side}_foot", f"{side}_sole", xyz=(0, 0, -ha))
     return r

@@ -239,3 +239,9 @@ def test_rotto_left_and_right_stance_are_mirror_images(rng: np.random.Generator)
 def test_load_by_path_fixed_base() -> None:
     r = load_model(urdf_dir() / "double_pendulum.urdf")
     assert r.nv == 2 and r.spec.base == "fixed"
+
+
+@pytest.mark.parametrize("name", ["rotto", "five_link", "vlp"])
+def test_visual_geometry_loads(name: str) -> None:
+    geom = model(name).visual_model
+    assert geom.ngeoms > 0

@@ -14,8 +14,6 @@
       <material name="c0.6_0.6_0.65_1"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
-  <link name="torso_yaw_link">
-  </link>
   <link name="torso">
     <inertial>
       <origin xyz="0 0 0.25" rpy="0 0 0"/>
@@ -28,7 +26,7 @@
       <material name="c0.6_0.6_0.65_1"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
-  <link name="neck_link">
+  <link name="torso_yaw_link">
   </link>
   <link name="head">
     <inertial>
@@ -42,9 +40,7 @@
       <material name="c0.2_0.2_0.2_1"><color rgba="0.2 0.2 0.2 1"/></material>
     </visual>
   </link>
-  <link name="left_shoulder_pitch_link">
-  </link>
-  <link name="left_shoulder_roll_link">
+  <link name="neck_yaw_link">
   </link>
   <link name="left_upper_arm">
     <inertial>
@@ -70,37 +66,9 @@
       <material name="c0.25_0.45_0.85_1"><color rgba="0.25 0.45 0.85 1"/></material>
     </visual>
   </link>
-  <link name="right_shoulder_pitch_link">
+  <link name="left_shoulder_pitch_link">
   </link>
-  <link name="right_shoulder_roll_link">
-  </link>
-  <link name="right_upper_arm">
-    <inertial>
-      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.25"/></geometry>
-      <material name="c0.85_0.3_0.25_1"><color rgba="0.85 0.3 0.25 1"/></material>
-    </visual>
-  </link>
-  <link name="right_forearm">
-    <inertial>
-      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.025" length="0.25"/></geometry>
-      <material name="c0.85_0.3_0.25_1"><color rgba="0.85 0.3 0.25 1"/></material>
-    </visual>
-  </link>
-  <link name="left_hip_yaw_link">
-  </link>
-  <link name="left_hip_roll_link">
+  <link name="left_shoulder_roll_link">
   </link>
   <link name="left_thigh">
     <inertial>
@@ -126,8 +94,6 @@
       <material name="c0.25_0.45_0.85_1"><color rgba="0.25 0.45 0.85 1"/></material>
     </visual>
   </link>
-  <link name="left_ankle_link">
-  </link>
   <link name="left_foot">
     <inertial>
       <origin xyz="0.04 0 -0.025" rpy="0 0 0"/>
@@ -142,9 +108,39 @@
   </link>
   <link name="left_sole">
   </link>
-  <link name="right_hip_yaw_link">
+  <link name="left_hip_yaw_link">
   </link>
-  <link name="right_hip_roll_link">
+  <link name="left_hip_roll_link">
+  </link>
+  <link name="left_ankle_pitch_link">
+  </link>
+  <link name="right_upper_arm">
+    <inertial>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <mass value="0.5"/>
+      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.25"/></geometry>
+      <material name="c0.85_0.3_0.25_1"><color rgba="0.85 0.3 0.25 1"/></material>
+    </visual>
+  </link>
+  <link name="right_forearm">
+    <inertial>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <mass value="0.5"/>
+      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.025" length="0.25"/></geometry>
+      <material name="c0.85_0.3_0.25_1"><color rgba="0.85 0.3 0.25 1"/></material>
+    </visual>
+  </link>
+  <link name="right_shoulder_pitch_link">
+  </link>
+  <link name="right_shoulder_roll_link">
   </link>
   <link name="right_thigh">
     <inertial>
@@ -170,8 +166,6 @@
       <material name="c0.85_0.3_0.25_1"><color rgba="0.85 0.3 0.25 1"/></material>
     </visual>
   </link>
-  <link name="right_ankle_link">
-  </link>
   <link name="right_foot">
     <inertial>
       <origin xyz="0.04 0 -0.025" rpy="0 0 0"/>
@@ -185,6 +179,12 @@
     </visual>
   </link>
   <link name="right_sole">
+  </link>
+  <link name="right_hip_yaw_link">
+  </link>
+  <link name="right_hip_roll_link">
+  </link>
+  <link name="right_ankle_pitch_link">
   </link>
   <joint name="torso_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -202,13 +202,13 @@
   </joint>
   <joint name="neck_yaw" type="revolute">
     <parent link="torso"/>
-    <child link="neck_link"/>
+    <child link="neck_yaw_link"/>
     <origin xyz="0 0 0.55" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.2" upper="1.2" effort="100" velocity="20"/>
   </joint>
   <joint name="neck_pitch" type="revolute">
-    <parent link="neck_link"/>
+    <parent link="neck_yaw_link"/>
     <child link="head"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
@@ -238,34 +238,6 @@
   <joint name="left_elbow_pitch" type="revolute">
     <parent link="left_upper_arm"/>
     <child link="left_forearm"/>
-    <origin xyz="0 0 -0.25" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.5" upper="0" effort="100" velocity="20"/>
-  </joint>
-  <joint name="right_shoulder_pitch" type="revolute">
-    <parent link="torso"/>
-    <child link="right_shoulder_pitch_link"/>
-    <origin xyz="0 -0.19 0.5" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3" upper="3" effort="100" velocity="20"/>
-  </joint>
-  <joint name="right_shoulder_roll" type="revolute">
-    <parent link="right_shoulder_pitch_link"/>
-    <child link="right_shoulder_roll_link"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-1.5" upper="1.5" effort="100" velocity="20"/>
-  </joint>
-  <joint name="right_shoulder_yaw" type="revolute">
-    <parent link="right_shoulder_roll_link"/>
-    <child link="right_upper_arm"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="100" velocity="20"/>
-  </joint>
-  <joint name="right_elbow_pitch" type="revolute">
-    <parent link="right_upper_arm"/>
-    <child link="right_forearm"/>
     <origin xyz="0 0 -0.25" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-2.5" upper="0" effort="100" velocity="20"/>
@@ -300,13 +272,13 @@
   </joint>
   <joint name="left_ankle_pitch" type="revolute">
     <parent link="left_shank"/>
-    <child link="left_ankle_link"/>
+    <child link="left_ankle_pitch_link"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1" upper="1" effort="100" velocity="20"/>
   </joint>
   <joint name="left_ankle_roll" type="revolute">
-    <parent link="left_ankle_link"/>
+    <parent link="left_ankle_pitch_link"/>
     <child link="left_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
@@ -316,6 +288,34 @@
     <parent link="left_foot"/>
     <child link="left_sole"/>
     <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+  </joint>
+  <joint name="right_shoulder_pitch" type="revolute">
+    <parent link="torso"/>
+    <child link="right_shoulder_pitch_link"/>
+    <origin xyz="0 -0.19 0.5" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="100" velocity="20"/>
+  </joint>
+  <joint name="right_shoulder_roll" type="revolute">
+    <parent link="right_shoulder_pitch_link"/>
+    <child link="right_shoulder_roll_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-1.5" upper="1.5" effort="100" velocity="20"/>
+  </joint>
+  <joint name="right_shoulder_yaw" type="revolute">
+    <parent link="right_shoulder_roll_link"/>
+    <child link="right_upper_arm"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.5" upper="1.5" effort="100" velocity="20"/>
+  </joint>
+  <joint name="right_elbow_pitch" type="revolute">
+    <parent link="right_upper_arm"/>
+    <child link="right_forearm"/>
+    <origin xyz="0 0 -0.25" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-2.5" upper="0" effort="100" velocity="20"/>
   </joint>
   <joint name="right_hip_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -347,13 +347,13 @@
   </joint>
   <joint name="right_ankle_pitch" type="revolute">
     <parent link="right_shank"/>
-    <child link="right_ankle_link"/>
+    <child link="right_ankle_pitch_link"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1" upper="1" effort="100" velocity="20"/>
   </joint>
   <joint name="right_ankle_roll" type="revolute">
-    <parent link="right_ankle_link"/>
+    <parent link="right_ankle_pitch_link"/>
     <child link="right_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
