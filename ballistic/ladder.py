@@ -1,0 +1,211 @@
+"""The DOF ladder of section 5.2.2: a ballistic step of ROTTO grown from 5 to 14 DOF.
+
+Stages (each seeded by the previous one; DOFs a stage adds start at zero angle and rate):
+
+1. ``2d-step`` (5 DOF, sagittal): a short step, reached by continuation in the step time
+   from a quick step (0.15 s), where the linearised solution is a good guess.
+2. ``2d-length``: the step length grown to the goal by pseudo-arclength continuation.
+3. ``2d-bending``: the body bending (pelvis pitch at both ends) grown to the goal.
+4. ``3d-pelvis-roll`` (7 DOF): + both hip rolls.
+5. ``3d-hip-yaw`` (9 DOF): + both hip yaws.
+6. ``3d-torso-yaw`` (10 DOF): + torso yaw.
+7. ``3d-arms`` (14 DOF): + shoulder pitch and roll of both arms.
+
+The boundary configurations are postures with straight legs: the stance leg leaning back
+by the half inter-leg angle ``a``, the swing leg forward by ``a`` at the end (the legs
+swapped, :func:`ballistic.problem.leg_swapped`), the pelvis pitched by the bending angle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ballistic.continuation import Homotopy, continue_branch
+from ballistic.linear import LinearisedModel
+from ballistic.problem import BVPResult, StepProblem, leg_swapped
+from ballistic.shooting import ShootingSettings, solve_lm
+from rotto_dyn.check import planar_absolute_map
+from rotto_dyn.model import RobotModel
+from rotto_dyn.multibody import Array
+from rotto_dyn.stance import StanceModel
+
+
+@dataclass(frozen=True)
+class LadderGoals:
+    """Targets of the ladder (section 5.2.2)."""
+
+    T: float = 0.5
+    """step time [s]"""
+    half_angle: float = np.radians(8.0)
+    """half inter-leg angle at the boundaries [rad]"""
+    start_half_angle: float = np.radians(4.0)
+    """half inter-leg angle of the first, short step [rad]"""
+    bending: float = np.radians(3.0)
+    """pelvis pitch (forward lean) at both boundaries [rad]"""
+    quick_T: float = 0.15
+    """step time where stage 1's continuation starts [s]"""
+    segments: int = 4
+    """multiple-shooting segments"""
+
+
+@dataclass
+class Stage:
+    name: str
+    dofs: int
+    description: str
+    problem: StepProblem
+    result: BVPResult
+    wall_s: float
+    turning_points: list[float] = field(default_factory=list)
+    continuation_steps: int = 0
+
+    @property
+    def converged(self) -> bool:
+        return self.result.converged
+
+    @property
+    def energy(self) -> float:
+        return self.problem.body.total_energy(self.problem.q0, self.result.v0)
+
+
+def sagittal_posture(stance: StanceModel, half_angle: float, bending: float) -> Array:
+    """Straight-legged posture of a 5-DOF stance model: stance leg at ``-a``, swing leg at
+    ``+a``, pelvis at ``bending`` (absolute pitch angles, rotation about +y)."""
+    side, other = stance.side, stance.swing_side
+    links = [
+        f"{side}_shank",
+        f"{side}_thigh",
+        stance.floating.root_link,
+        f"{other}_thigh",
+        f"{other}_shank",
+    ]
+    S = planar_absolute_map(stance, links)
+    a = half_angle
+    return np.linalg.solve(S, np.array([-a, -a, bending, a, a]))
+
+
+def lift(src: StanceModel, dst: StanceModel, x: Array) -> Array:
+    """A vector of ``src``'s joints placed in ``dst`` (joints ``dst`` adds are zero)."""
+    out = np.zeros(dst.nv)
+    for name in src.joint_names:
+        out[dst.idx_v(name)] = x[src.idx_v(name)]
+    return out
+
+
+def _problem(stance: StanceModel, q0: Array, T: float) -> StepProblem:
+    return StepProblem(stance, q0, leg_swapped(stance, q0), T)
+
+
+def run_ladder(
+    robot: RobotModel,
+    side: str = "left",
+    goals: LadderGoals | None = None,
+    progress: Callable[[Stage], None] | None = None,
+) -> list[Stage]:
+    """Run the ladder; stops at the first stage that does not converge (it is returned,
+    with ``converged = False`` and the reason in its result's message)."""
+    g = goals or LadderGoals()
+    s = ShootingSettings(segments=g.segments)
+    stages: list[Stage] = []
+
+    def done(stage: Stage) -> bool:
+        stages.append(stage)
+        if progress is not None:
+            progress(stage)
+        return stage.converged
+
+    st5 = robot.stance(side, dofs=5)  # type: ignore[arg-type]
+    # 1: short step, continuation in T from a quick step
+    t0 = time.perf_counter()
+    q0 = sagittal_posture(st5, g.start_half_angle, 0.0)
+    pa, pb = _problem(st5, q0, g.quick_T), _problem(st5, q0, g.T)
+    guess = LinearisedModel(st5).initial_velocity(pa.q0, pa.qT, pa.T)
+    cont = continue_branch(Homotopy(pa, pb), guess, s)
+    res = cont.final or _failed(pb, cont.message)
+    if not done(
+        Stage(
+            "2d-step",
+            5,
+            "sagittal step by continuation in the step time",
+            pb,
+            res,
+            time.perf_counter() - t0,
+            cont.turning_points,
+            cont.steps,
+        )
+    ):
+        return stages
+    # 2: step length
+    t0 = time.perf_counter()
+    pc = _problem(st5, sagittal_posture(st5, g.half_angle, 0.0), g.T)
+    cont = continue_branch(Homotopy(pb, pc), res.v0, s)
+    res = cont.final or _failed(pc, cont.message)
+    if not done(
+        Stage(
+            "2d-length",
+            5,
+            "step length increased stepwise",
+            pc,
+            res,
+            time.perf_counter() - t0,
+            cont.turning_points,
+            cont.steps,
+        )
+    ):
+        return stages
+    # 3: body bending
+    t0 = time.perf_counter()
+    pd = _problem(st5, sagittal_posture(st5, g.half_angle, g.bending), g.T)
+    cont = continue_branch(Homotopy(pc, pd), res.v0, s)
+    res = cont.final or _failed(pd, cont.message)
+    if not done(
+        Stage(
+            "2d-bending",
+            5,
+            "body bending increased stepwise",
+            pd,
+            res,
+            time.perf_counter() - t0,
+            cont.turning_points,
+            cont.steps,
+        )
+    ):
+        return stages
+    # 4-7: the 3-D stages, each seeded by the previous solution
+    prev_st, prev_p = st5, pd
+    for name, dofs, text in (
+        ("3d-pelvis-roll", 7, "+ both hip rolls"),
+        ("3d-hip-yaw", 9, "+ both hip yaws"),
+        ("3d-torso-yaw", 10, "+ torso yaw"),
+        ("3d-arms", 14, "+ shoulder pitch and roll of both arms"),
+    ):
+        t0 = time.perf_counter()
+        st = robot.stance(side, dofs=dofs)  # type: ignore[arg-type]
+        p = _problem(st, lift(prev_st, st, prev_p.q0), g.T)
+        res = solve_lm(p, p.pack(lift(prev_st, st, res.v0)), s)
+        if not done(Stage(name, dofs, text, p, res, time.perf_counter() - t0)):
+            return stages
+        prev_st, prev_p = st, p
+    return stages
+
+
+def _failed(problem: StepProblem, message: str) -> BVPResult:
+    n = problem.n
+    return BVPResult(
+        False,
+        np.full(n, np.nan),
+        problem.T,
+        np.full(n, np.inf),
+        float("inf"),
+        0,
+        0,
+        0,
+        0,
+        0.0,
+        message,
+        "continuation",
+    )

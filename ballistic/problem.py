@@ -1,0 +1,241 @@
+"""Ballistic step problems and their results.
+
+A step problem asks for the zero-torque motion of a stance model that starts at ``q(0)``
+and reaches ``q(T)`` at time ``T`` (section 5.2.1, (4.8)): the unknowns are the initial
+velocities ``v(0)`` (all or some of them) and optionally ``T``; the residual is
+``q(T) - q_T``, extended by linear conditions on ``q(T)``, ``v(T)`` and ``v(0)`` such as a
+zero inter-link velocity at the impact (section 5.2.3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ballistic.errors import ProblemError
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.stance import StanceModel
+
+#: a gait is ballistic when its boundary residual is below this [rad]
+RESIDUAL_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class LinearCondition:
+    """``Cq q(T) + Cv v(T) + C0 v(0) = d`` (m rows)."""
+
+    name: str
+    Cq: Array
+    Cv: Array
+    C0: Array
+    d: Array
+
+    @classmethod
+    def zero_velocity_at_end(cls, body: MultiBody, joints: list[str]) -> LinearCondition:
+        """``v_j(T) = 0`` for the named joints (the knee "frozen" at the impact, 5.2.3)."""
+        n, m = body.nv, len(joints)
+        Cv = np.zeros((m, n))
+        for i, name in enumerate(joints):
+            Cv[i, body.idx_v(name)] = 1.0
+        z = np.zeros((m, n))
+        return cls(f"v({','.join(joints)})(T) = 0", z, Cv, z.copy(), np.zeros(m))
+
+    def residual(self, qT: Array, vT: Array, v0: Array) -> Array:
+        return self.Cq @ qT + self.Cv @ vT + self.C0 @ v0 - self.d
+
+
+@dataclass(frozen=True)
+class StepProblem:
+    """Find ``v(0)`` (the ``free`` components; the others are ``v0_fixed``) and optionally
+    ``T`` such that the zero-torque motion from ``(q0, v(0))`` reaches ``qT`` at ``T``.
+
+    Attributes:
+        body: the stance model (only 1-DOF joints).
+        q0, qT: boundary configurations [rad] in the model's coordinates.
+        T: step time [s] (the initial guess when ``free_T``).
+        free: mask of the unknown components of ``v(0)`` (default all).
+        v0_fixed: values of the known components [rad/s] (default 0).
+        free_T: whether ``T`` is an unknown too.
+        conditions: extra linear conditions.
+    """
+
+    body: MultiBody
+    q0: Array
+    qT: Array
+    T: float
+    free: Array = field(default=None)  # type: ignore[arg-type]
+    v0_fixed: Array = field(default=None)  # type: ignore[arg-type]
+    free_T: bool = False
+    conditions: tuple[LinearCondition, ...] = ()
+
+    def __post_init__(self) -> None:
+        n = self.body.nv
+        for name in ("q0", "qT"):
+            val = np.asarray(getattr(self, name), dtype=float)
+            if val.shape != (n,):
+                raise ProblemError(f"{name} has shape {val.shape}; {self.body.name} has nv = {n}")
+            object.__setattr__(self, name, val)
+        free = np.ones(n, bool) if self.free is None else np.asarray(self.free, bool)
+        fixed = np.zeros(n) if self.v0_fixed is None else np.asarray(self.v0_fixed, float)
+        if free.shape != (n,) or fixed.shape != (n,):
+            raise ProblemError(f"free and v0_fixed must have shape ({n},)")
+        object.__setattr__(self, "free", free)
+        object.__setattr__(self, "v0_fixed", fixed)
+        if not self.T > 0.0:
+            raise ProblemError(f"step time T = {self.T} s must be positive")
+        if self.n_unknowns > self.n_residuals:
+            raise ProblemError(f"{self.n_unknowns} unknowns but only {self.n_residuals} conditions")
+
+    @property
+    def n(self) -> int:
+        return self.body.nv
+
+    @property
+    def n_unknowns(self) -> int:
+        return int(self.free.sum()) + int(self.free_T)
+
+    @property
+    def n_residuals(self) -> int:
+        return self.n + sum(c.d.size for c in self.conditions)
+
+    def split(self, z: Array) -> tuple[Array, float]:
+        """Unknown vector -> (v(0), T)."""
+        v0 = self.v0_fixed.copy()
+        k = int(self.free.sum())
+        v0[self.free] = z[:k]
+        return v0, (float(z[k]) if self.free_T else self.T)
+
+    def pack(self, v0: Array, T: float | None = None) -> Array:
+        z = np.asarray(v0, float)[self.free]
+        return np.append(z, T if T is not None else self.T) if self.free_T else z.copy()
+
+    def residual_from(self, qT: Array, vT: Array, v0: Array) -> Array:
+        parts = [qT - self.qT] + [c.residual(qT, vT, v0) for c in self.conditions]
+        return np.concatenate(parts)
+
+    def with_boundary(self, q0: Array, qT: Array, T: float | None = None) -> StepProblem:
+        from dataclasses import replace
+
+        return replace(self, q0=q0, qT=qT, T=self.T if T is None else T)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "model": self.body.name,
+            "n": self.n,
+            "T": self.T,
+            "q0": self.q0.tolist(),
+            "qT": self.qT.tolist(),
+            "free": self.free.tolist(),
+            "v0_fixed": self.v0_fixed.tolist(),
+            "free_T": self.free_T,
+            "conditions": [c.name for c in self.conditions],
+        }
+
+
+@dataclass
+class BVPResult:
+    """Outcome of a boundary-value solve (the qpsolvers ``Solution`` shape)."""
+
+    converged: bool
+    """residual below the tolerance"""
+    v0: Array
+    T: float
+    residual: Array
+    residual_norm: float
+    """max |residual| [rad]"""
+    iterations: int
+    nfev: int
+    """residual evaluations (integrations without sensitivities)"""
+    njev: int
+    """Jacobian evaluations (integrations with sensitivities, or FD sweeps)"""
+    rhs_evals: int
+    """right-hand-side evaluations of the ODE, all integrations together"""
+    wall_s: float
+    message: str
+    solver: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def is_ballistic(self, tol: float = RESIDUAL_TOL) -> bool:
+        return bool(self.residual_norm <= tol)
+
+
+def mirror_name(name: str) -> str:
+    if name.startswith("left_"):
+        return "right_" + name[5:]
+    if name.startswith("right_"):
+        return "left_" + name[6:]
+    return name
+
+
+def mirror_matrix(a: StanceModel, b: StanceModel) -> Array:
+    """P with ``q_b = P q_a`` for the mirror image (left <-> right; roll and yaw change
+    sign, pitch does not) between two stance models of opposite sides."""
+    P = np.zeros((b.nv, a.nv))
+    for name in a.joint_names:
+        other = mirror_name(name)
+        if other not in b.joint_names:
+            raise ProblemError(f"{b.name} has no mirror joint {other!r} of {name!r}")
+        # a reflection y -> -y keeps rotations about y and reverses those about x and z
+        P[b.idx_v(other), a.idx_v(name)] = 1.0 if _joint_axis(a, name) == "y" else -1.0
+    return P
+
+
+def leg_swapped(stance: StanceModel, q0: Array) -> Array:
+    """The end configuration of a step that starts at ``q0``: the mirror image of ``q0``
+    with the legs' roles swapped, in ``stance``'s own coordinates (the stance leg stays the
+    stance leg; its links take the swing leg's attitudes and vice versa, as in Fig. 5.6).
+
+    Joints are mirrored by name (roll and yaw change sign). A free joint whose mirror is
+    locked (the stance ankle pitch of ROTTO's reduced stages, whose mirror is the locked
+    swing ankle) is set so that the root link's pitch matches the mirror image, and a
+    point-foot pivot likewise: then every link's attitude is swapped.
+    """
+    q0 = stance.check_q(q0)
+    fl = stance.floating
+    jmap = stance.joint_map()
+    urdf = dict(fl.locked)
+    for sj, (target, sign) in jmap.items():
+        urdf[target] = sign * q0[stance.idx_q(sj)]
+    qT = np.zeros(stance.nq)
+    adjust = []
+    for sj in stance.joint_names:
+        if sj == stance.pivot:
+            adjust.append(sj)
+            continue
+        target, sign = jmap[sj]
+        src = mirror_name(target)
+        if src in fl.locked:
+            adjust.append(sj)
+            continue
+        flip = 1.0 if _joint_axis(stance, sj) == "y" else -1.0
+        qT[stance.idx_q(sj)] = sign * flip * urdf[src]
+    if len(adjust) > 1:
+        raise ProblemError(f"leg swap: cannot place {adjust} from the mirror image")
+    if adjust:
+        # the root link's world pitch at T equals its mirrored pitch at 0 (pitch is kept by
+        # the mirror); planar chains add pitches, so one correction is exact there, a few
+        # Newton steps handle the 3-D stages.
+        j = stance.idx_q(adjust[0])
+        target_pitch = _root_pitch(stance, q0)
+        for _ in range(20):
+            err = target_pitch - _root_pitch(stance, qT)
+            qT[j] += err
+            if abs(err) < 1e-14:
+                break
+    return qT
+
+
+def _root_pitch(stance: StanceModel, q: Array) -> float:
+    R = stance.frame_placement(q, stance.floating.root_link).rotation
+    return float(np.arctan2(R[0, 2], R[2, 2]))
+
+
+def _joint_axis(body: MultiBody, name: str) -> str:
+    short = body.model.joints[body.joint_id(name)].shortname()
+    for axis in "XYZ":
+        if short.endswith("R" + axis):
+            return axis.lower()
+    raise ProblemError(f"{name}: mirror needs joints about a coordinate axis, got {short}")

@@ -1,0 +1,326 @@
+"""Single and multiple shooting with Levenberg-Marquardt (section 5.2.1, Fig. 5.7).
+
+The residual ``r(z)`` of a :class:`~ballistic.problem.StepProblem` is evaluated by
+integrating the zero-torque flow; its Jacobian comes from the variational equations
+(``jacobian="exact"``, :mod:`ballistic.flow`) or from central finite differences
+(``jacobian="fd"``, the baseline). LM is MINPACK's ``lmder`` through
+``scipy.optimize.least_squares(method="lm")``.
+
+Multiple shooting splits ``[0, T]`` into ``N`` segments; the unknowns are the free
+initial velocities and the states at the inner nodes, the residuals the state defects at
+the nodes and the boundary residual at ``T``; each segment's block of the Jacobian comes
+from its own variational integration.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ballistic.errors import IntegrationError, ProblemError
+from ballistic.flow import FlowResult, ZeroTorqueFlow
+from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
+from rotto_dyn.multibody import Array
+
+Jacobian = Literal["exact", "fd"]
+#: central-difference step for the finite-difference Jacobian [rad/s]
+FD_STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class ShootingSettings:
+    """Settings of a shooting solve (recorded in results and gait files)."""
+
+    jacobian: Jacobian = "exact"
+    rtol: float = 1e-12
+    """integrator relative tolerance"""
+    atol: float = 1e-12
+    method: str = "DOP853"
+    tol: float = RESIDUAL_TOL
+    """converged when max |residual| <= tol [rad]"""
+    max_nfev: int = 200
+    segments: int = 1
+    """1 = single shooting; N > 1 = multiple shooting"""
+
+    def as_dict(self) -> dict[str, object]:
+        return dict(self.__dict__)
+
+
+class _Counter:
+    def __init__(self) -> None:
+        self.nfev = 0
+        self.njev = 0
+        self.rhs = 0
+
+
+class SingleShooting:
+    """Residual and Jacobian of a step problem by one integration over ``[0, T]``."""
+
+    def __init__(self, problem: StepProblem, settings: ShootingSettings) -> None:
+        self.p = problem
+        self.s = settings
+        self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
+        self.count = _Counter()
+        n = problem.n
+        seeds = np.zeros((2 * n, int(problem.free.sum())))
+        seeds[n + np.flatnonzero(problem.free), np.arange(seeds.shape[1])] = 1.0
+        self.seeds = seeds
+        self._cache: tuple[bytes, FlowResult] | None = None
+
+    def _run(self, z: Array, sens: bool) -> tuple[FlowResult, Array, float]:
+        v0, T = self.p.split(z)
+        key = z.tobytes()
+        if self._cache and self._cache[0] == key and (self._cache[1].Phi is not None or not sens):
+            return self._cache[1], v0, T
+        res = self.flow.integrate(np.concatenate([self.p.q0, v0]), T, self.seeds if sens else None)
+        self.count.rhs += res.nfev
+        self._cache = (key, res)
+        return res, v0, T
+
+    def residual(self, z: Array) -> Array:
+        self.count.nfev += 1
+        res, v0, _ = self._run(z, False)
+        n = self.p.n
+        return self.p.residual_from(res.xT[:n], res.xT[n:], v0)
+
+    def jacobian(self, z: Array) -> Array:
+        self.count.njev += 1
+        if self.s.jacobian == "fd":
+            return self._fd_jacobian(z)
+        res, v0, T = self._run(z, True)
+        assert res.Phi is not None
+        return self._assemble(res, v0)
+
+    def _assemble(self, res: FlowResult, v0: Array) -> Array:
+        p, n = self.p, self.p.n
+        Phi = res.Phi
+        assert Phi is not None
+        dq, dv = Phi[:n], Phi[n:]  # d q(T)/d v0_free, d v(T)/d v0_free
+        k = dq.shape[1]
+        cols = k + int(p.free_T)
+        J = np.zeros((p.n_residuals, cols))
+        J[:n, :k] = dq
+        row = n
+        free = np.flatnonzero(p.free)
+        for c in p.conditions:
+            m = c.d.size
+            J[row : row + m, :k] = c.Cq @ dq + c.Cv @ dv + c.C0[:, free]
+            row += m
+        if p.free_T:
+            f = self.flow.f(0.0, res.xT)
+            J[:n, k] = f[:n]
+            row = n
+            for c in p.conditions:
+                m = c.d.size
+                J[row : row + m, k] = c.Cq @ f[:n] + c.Cv @ f[n:]
+                row += m
+        return J
+
+    def _fd_jacobian(self, z: Array) -> Array:
+        J = np.zeros((self.p.n_residuals, z.size))
+        for i in range(z.size):
+            e = np.zeros(z.size)
+            e[i] = FD_STEP
+            J[:, i] = (self.residual(z + e) - self.residual(z - e)) / (2 * FD_STEP)
+        return J
+
+
+def solve_lm(
+    problem: StepProblem, z0: Array, settings: ShootingSettings | None = None
+) -> BVPResult:
+    """Levenberg-Marquardt on the shooting residual from the guess ``z0`` (unknowns of
+    ``problem``: free ``v(0)`` components, then ``T`` if free)."""
+    s = settings or ShootingSettings()
+    if s.segments > 1:
+        return solve_multiple_shooting(problem, z0, s)
+    shoot = SingleShooting(problem, s)
+    t0 = time.perf_counter()
+    z0 = np.asarray(z0, float)
+    if z0.shape != (problem.n_unknowns,):
+        raise ProblemError(f"initial guess has shape {z0.shape}, expected ({problem.n_unknowns},)")
+    try:
+        out = least_squares(
+            shoot.residual,
+            z0,
+            jac=shoot.jacobian,
+            method="lm",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=s.max_nfev,
+            x_scale="jac",
+        )
+        z, message = out.x, str(out.message)
+        r = shoot.residual(z)
+    except IntegrationError as exc:
+        z, r, message = z0, np.full(problem.n_residuals, np.inf), str(exc)
+    return _result(
+        problem, z, r, shoot.count, time.perf_counter() - t0, message, "lm-single-shooting", s
+    )
+
+
+def _result(
+    problem: StepProblem,
+    z: Array,
+    r: Array,
+    count: _Counter,
+    wall: float,
+    message: str,
+    solver: str,
+    s: ShootingSettings,
+) -> BVPResult:
+    v0, T = problem.split(z)
+    norm = float(np.max(np.abs(r))) if r.size else 0.0
+    converged = bool(np.isfinite(norm) and norm <= s.tol)
+    if not converged and np.isfinite(norm):
+        message = f"residual {norm:.3g} rad > {s.tol:g}: {message}"
+    return BVPResult(
+        converged=converged,
+        v0=v0,
+        T=T,
+        residual=r,
+        residual_norm=norm,
+        iterations=count.njev,
+        nfev=count.nfev,
+        njev=count.njev,
+        rhs_evals=count.rhs,
+        wall_s=wall,
+        message=message,
+        solver=solver,
+        settings=s.as_dict(),
+    )
+
+
+# ---------------------------------------------------------------------- multiple shooting
+class MultipleShooting:
+    """Unknowns ``[v0_free, x_1, ..., x_{N-1}, (T)]`` on equal segments of ``[0, T]``."""
+
+    def __init__(self, problem: StepProblem, settings: ShootingSettings) -> None:
+        if problem.free_T:
+            raise ProblemError(
+                "multiple shooting with a free step time is not supported; "
+                "use single shooting or continuation in T"
+            )
+        self.p, self.s = problem, settings
+        self.N = settings.segments
+        self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
+        self.count = _Counter()
+        self.k = int(problem.free.sum())
+        n = problem.n
+        self.first_seeds = np.zeros((2 * n, self.k))
+        self.first_seeds[n + np.flatnonzero(problem.free), np.arange(self.k)] = 1.0
+
+    def unpack(self, w: Array) -> tuple[Array, list[Array]]:
+        n = self.p.n
+        v0, _ = self.p.split(w[: self.k])
+        nodes = [np.concatenate([self.p.q0, v0])]
+        for i in range(self.N - 1):
+            nodes.append(w[self.k + 2 * n * i : self.k + 2 * n * (i + 1)])
+        return v0, nodes
+
+    def initial(self, z0: Array) -> Array:
+        """Nodes from a single-shooting guess (integrating it; runaway segments clipped)."""
+        v0, _ = self.p.split(z0)
+        x = np.concatenate([self.p.q0, v0])
+        h = self.p.T / self.N
+        w = [np.asarray(z0, float)[: self.k]]
+        for _ in range(self.N - 1):
+            try:
+                x = self.flow.integrate(x, h).xT
+            except IntegrationError:
+                pass
+            w.append(x)
+        return np.concatenate(w)
+
+    def _segments(self, w: Array, sens: bool) -> tuple[Array, list[FlowResult]]:
+        v0, nodes = self.unpack(w)
+        h = self.p.T / self.N
+        n = self.p.n
+        out = []
+        for i, x in enumerate(nodes):
+            seeds = None
+            if sens:
+                seeds = self.first_seeds if i == 0 else np.eye(2 * n)
+            res = self.flow.integrate(x, h, seeds)
+            self.count.rhs += res.nfev
+            out.append(res)
+        return v0, out
+
+    def residual(self, w: Array) -> Array:
+        self.count.nfev += 1
+        v0, segs = self._segments(w, False)
+        return self._stack(w, v0, segs)
+
+    def _stack(self, w: Array, v0: Array, segs: list[FlowResult]) -> Array:
+        n = self.p.n
+        _, nodes = self.unpack(w)
+        defects = [segs[i].xT - nodes[i + 1] for i in range(self.N - 1)]
+        xT = segs[-1].xT
+        return np.concatenate(defects + [self.p.residual_from(xT[:n], xT[n:], v0)])
+
+    def jacobian(self, w: Array) -> Array:
+        self.count.njev += 1
+        n, k, N = self.p.n, self.k, self.N
+        _, segs = self._segments(w, True)
+        rows = 2 * n * (N - 1) + self.p.n_residuals
+        J = np.zeros((rows, w.size))
+        free = np.flatnonzero(self.p.free)
+        for i, seg in enumerate(segs):
+            Phi = seg.Phi
+            assert Phi is not None
+            col = slice(0, k) if i == 0 else slice(k + 2 * n * (i - 1), k + 2 * n * i)
+            if i < N - 1:
+                r = slice(2 * n * i, 2 * n * (i + 1))
+                J[r, col] = Phi
+                J[r, k + 2 * n * i : k + 2 * n * (i + 1)] = -np.eye(2 * n)
+            else:
+                r0 = 2 * n * (N - 1)
+                J[r0 : r0 + n, col] = Phi[:n]
+                row = r0 + n
+                for c in self.p.conditions:
+                    m = c.d.size
+                    J[row : row + m, col] = c.Cq @ Phi[:n] + c.Cv @ Phi[n:]
+                    J[row : row + m, :k] += c.C0[:, free]
+                    row += m
+        return J
+
+
+def solve_multiple_shooting(
+    problem: StepProblem, z0: Array, settings: ShootingSettings
+) -> BVPResult:
+    ms = MultipleShooting(problem, settings)
+    t0 = time.perf_counter()
+    try:
+        w0 = ms.initial(np.asarray(z0, float))
+        out = least_squares(
+            ms.residual,
+            w0,
+            jac=ms.jacobian,
+            method="lm",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=settings.max_nfev,
+            x_scale="jac",
+        )
+        w, message = out.x, str(out.message)
+        r = ms.residual(w)
+    except IntegrationError as exc:
+        w, r, message = ms.initial(np.asarray(z0, float)), np.full(1, np.inf), str(exc)
+    z = w[: ms.k]
+    res = _result(
+        problem,
+        z,
+        r,
+        ms.count,
+        time.perf_counter() - t0,
+        message,
+        f"lm-multiple-shooting-{settings.segments}",
+        settings,
+    )
+    res.extras["nodes"] = w
+    return res
