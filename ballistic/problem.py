@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ballistic.errors import ProblemError
+from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
@@ -199,6 +200,7 @@ def leg_swapped(stance: StanceModel, q0: Array) -> Array:
     urdf = dict(fl.locked)
     for sj, (target, sign) in jmap.items():
         urdf[target] = sign * q0[stance.idx_q(sj)]
+    mirror = _mirror_joints(fl)
     qT = np.zeros(stance.nq)
     adjust = []
     for sj in stance.joint_names:
@@ -206,12 +208,12 @@ def leg_swapped(stance: StanceModel, q0: Array) -> Array:
             adjust.append(sj)
             continue
         target, sign = jmap[sj]
-        src = mirror_name(target)
+        src, direction = mirror[target]
         if src in fl.locked:
             adjust.append(sj)
             continue
         flip = 1.0 if _joint_axis(stance, sj) == "y" else -1.0
-        qT[stance.idx_q(sj)] = sign * flip * urdf[src]
+        qT[stance.idx_q(sj)] = sign * flip * direction * urdf[src]
     if len(adjust) > 1:
         raise ProblemError(f"leg swap: cannot place {adjust} from the mirror image")
     if adjust:
@@ -219,18 +221,37 @@ def leg_swapped(stance: StanceModel, q0: Array) -> Array:
         # the mirror); planar chains add pitches, so one correction is exact there, a few
         # Newton steps handle the 3-D stages.
         j = stance.idx_q(adjust[0])
-        target_pitch = _root_pitch(stance, q0)
+        root = fl.root_link
+        target_pitch = _pitch(stance, q0, mirror_name(root))
         for _ in range(20):
-            err = target_pitch - _root_pitch(stance, qT)
+            err = target_pitch - _pitch(stance, qT, root)
             qT[j] += err
             if abs(err) < 1e-14:
                 break
     return qT
 
 
-def _root_pitch(stance: StanceModel, q: Array) -> float:
-    R = stance.frame_placement(q, stance.floating.root_link).rotation
+def _pitch(stance: StanceModel, q: Array, link: str) -> float:
+    R = stance.frame_placement(q, link).rotation
     return float(np.arctan2(R[0, 2], R[2, 2]))
+
+
+def _mirror_joints(robot: RobotModel) -> dict[str, tuple[str, float]]:
+    """URDF joint -> (its mirror joint, +1 or -1): the mirror joint joins the mirror links;
+    -1 when it joins them the other way round (the compass's hip, from the left leg to the
+    right one, mirrors to itself reversed)."""
+    ends = {j.name: (j.parent, j.child) for j in robot.urdf.robot.joints}
+    by_ends = {v: k for k, v in ends.items()}
+    out = {}
+    for name, (parent, child) in ends.items():
+        mp, mc = mirror_name(parent), mirror_name(child)
+        if (mp, mc) in by_ends:
+            out[name] = (by_ends[(mp, mc)], 1.0)
+        elif (mc, mp) in by_ends:
+            out[name] = (by_ends[(mc, mp)], -1.0)
+        else:
+            raise ProblemError(f"{robot.name}: joint {name!r} has no mirror image")
+    return out
 
 
 def _joint_axis(body: MultiBody, name: str) -> str:

@@ -185,6 +185,9 @@ def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia])
     for frame in model.frames:
         if frame.type == pin.FrameType.BODY and frame.name in link_inertias:
             sums[frame.parentJoint] += frame.placement.act(link_inertias[frame.name])
+            frame.inertia = link_inertias[frame.name]
+        else:
+            frame.inertia = pin.Inertia.Zero()
     for j in range(1, model.njoints):
         model.inertias[j] = sums[j]
 

@@ -1,0 +1,149 @@
+"""The five-link step of section 5.2.1 (Fig. 5.5-5.9) and the thesis's published table.
+
+Our coordinates: the left-stance model of ``five_link`` (pivot, knee, hip, swing hip,
+swing knee; relative joint angles) and the absolute link angles
+``[torso, stance thigh, swing thigh, stance shank, swing shank]`` (rotation about +y from
+the vertical; the stance leg measured upwards from its foot, the swing leg downwards from
+the hip), which is the thesis's order ``[psi, alpha1, alpha2, beta1, beta2]`` under the
+reading alpha = thighs, beta = shanks, index 1 = stance. With it the thesis's
+``q(0) = [0, -12, 12, -12, 12] deg`` is the stance leg leaning back by 12 deg, the swing
+leg forward... of the walking direction +x, straight knees.
+
+The thesis does not state its conventions; :data:`CONVENTIONS` lists the readings that map
+its boundary pattern ``[0, -a, a, -a, a]`` onto ours (which entries are the stance leg,
+which are thighs, and the sign of the angles), and :func:`compare_with_thesis` seeds our
+solver with each published velocity under each reading.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballistic.flow import ZeroTorqueFlow
+from ballistic.problem import BVPResult, StepProblem, leg_swapped
+from ballistic.shooting import ShootingSettings, solve_lm
+from rotto_dyn.check import planar_absolute_map
+from rotto_dyn.model import load_model
+from rotto_dyn.multibody import Array
+from rotto_dyn.stance import StanceModel
+
+#: Table of section 5.2.1: T = 0.5 s, q(0) = [0; -12; 12; -12; 12] deg [rad/s]
+THESIS_V0 = {
+    "symmetric": np.array([2.5141, 0.4460, -4.3407, 1.2731, -2.9552]),
+    "knee forward": np.array([2.4080, 0.4835, -4.1299, -1.7022, 5.6827]),
+    "knee backward": np.array([2.5729, 0.7076, -5.0528, 4.4603, -10.5426]),
+}
+THESIS_T = 0.5
+THESIS_HALF_ANGLE = math.radians(12.0)
+
+#: our absolute-angle order
+ABS_LINKS = ("torso", "stance_thigh", "swing_thigh", "stance_shank", "swing_shank")
+
+
+@dataclass(frozen=True)
+class Convention:
+    """A reading of the thesis's vector: ``ours[perm[i]] = sign * thesis[i]``."""
+
+    name: str
+    perm: tuple[int, ...]
+    sign: float
+
+
+def _conventions() -> list[Convention]:
+    out = []
+    # thesis slots 1, 3 hold -a, slots 2, 4 hold +a; ours: stance links -a, swing links +a
+    # (sign +1) or the mirror image (sign -1: stance +a)
+    for sign in (1.0, -1.0):
+        minus, plus = ((1, 3), (2, 4)) if sign > 0 else ((2, 4), (1, 3))
+        for st_order in itertools.permutations(minus):
+            for sw_order in itertools.permutations(plus):
+                perm = [0, 0, 0, 0, 0]
+                # ours: 1 stance thigh, 3 stance shank, 2 swing thigh, 4 swing shank
+                perm[st_order[0]], perm[st_order[1]] = 1, 3
+                perm[sw_order[0]], perm[sw_order[1]] = 2, 4
+                roles = {1: "stance thigh", 3: "stance shank", 2: "swing thigh", 4: "swing shank"}
+                label = ", ".join(
+                    f"{'psi a1 a2 b1 b2'.split()[i]}={roles[perm[i]]}" for i in range(1, 5)
+                )
+                out.append(Convention(f"sign {sign:+.0f}: {label}", tuple(perm), sign))
+    return out
+
+
+#: every reading consistent with the boundary pattern of the table
+CONVENTIONS = _conventions()
+
+
+class FiveLinkStep:
+    """The five-link model, its coordinate maps and the step problem of section 5.2.1."""
+
+    def __init__(self, name: str = "five_link") -> None:
+        self.stance: StanceModel = load_model(name).stance("left")
+        links = ["left_torso_placeholder"]
+        del links
+        self.S = planar_absolute_map(
+            self.stance, ["torso", "left_thigh", "right_thigh", "left_shank", "right_shank"]
+        )
+
+    def from_absolute(self, q_abs: Array) -> Array:
+        return np.linalg.solve(self.S, q_abs)
+
+    def to_absolute(self, q: Array) -> Array:
+        return self.S @ q
+
+    def problem(self, half_angle: float = THESIS_HALF_ANGLE, T: float = THESIS_T) -> StepProblem:
+        a = half_angle
+        q0 = self.from_absolute(np.array([0.0, -a, a, -a, a]))
+        return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), T)
+
+    def velocity_jump(self, problem: StepProblem, v0: Array) -> float:
+        """Velocity jump at the change of support (Fig. 5.9): the absolute rates at ``T``
+        with the legs' roles swapped, minus those at 0 [rad/s] (max over links). Zero for a
+        step that repeats without an impact."""
+        flow = ZeroTorqueFlow(self.stance)
+        xT = flow.integrate(np.concatenate([problem.q0, v0]), problem.T).xT
+        w0, wT = self.to_absolute(v0), self.to_absolute(xT[self.stance.nv :])
+        swapped = wT[[0, 2, 1, 4, 3]]
+        # the swing leg's angle is measured downwards, the stance leg's upwards: the
+        # same physical link keeps its rate under the role swap
+        return float(np.max(np.abs(swapped - w0)))
+
+
+@dataclass
+class ThesisComparison:
+    branch: str
+    convention: str
+    seed_abs: Array
+    """the thesis's velocities read in our absolute coordinates"""
+    result: BVPResult
+    solution_abs: Array
+    distance: float
+    """max |our solution - seed| [rad/s]"""
+    velocity_jump: float
+
+
+def compare_with_thesis(
+    step: FiveLinkStep | None = None, settings: ShootingSettings | None = None
+) -> list[ThesisComparison]:
+    """Seed our solver with each published initial velocity under each reading; report
+    where it converges and how far from the seed."""
+    step = step or FiveLinkStep()
+    s = settings or ShootingSettings(segments=4)
+    p = step.problem()
+    out = []
+    for branch, v_thesis in THESIS_V0.items():
+        for conv in CONVENTIONS:
+            seed = np.zeros(5)
+            seed[list(conv.perm)] = conv.sign * v_thesis
+            res = solve_lm(p, p.pack(step.from_absolute(seed)), s)
+            sol = step.to_absolute(res.v0)
+            jump = step.velocity_jump(p, res.v0) if res.converged else float("nan")
+            out.append(
+                ThesisComparison(
+                    branch, conv.name, seed, res, sol, float(np.max(np.abs(sol - seed))), jump
+                )
+            )
+    return out

@@ -1,0 +1,651 @@
+"""Constrained trajectory optimisation of a step on casadi + IPOPT (direct collocation).
+
+The ballistic boundary-value problem of :mod:`ballistic.problem` becomes a non-linear
+programme: find a motion ``q(t), v(t)`` on ``[0, T]`` with ``q(0) = q_0``, ``q(T) = q_T``
+(``v(0)`` free: the unknown of the shooting methods) driven by torques ``tau(t)`` on the
+actuated joints, subject to the dynamics, that minimises
+
+.. math::
+
+    J = w \\int_0^T |\\tau(t)|^2 \\, dt .
+
+When a ballistic step exists nearby the optimum is ``tau = 0`` and ``v(0)`` approximates
+the shooting solution with the collocation error; when constraints (swing-foot clearance,
+joint limits) exclude the nearby ballistic motions, the optimum is the least-torque step
+that satisfies them.
+
+Dynamics are collocated on ``N`` equal intervals of length ``h = T / N``:
+
+* ``"trapezoidal"``: ``x_{k+1} - x_k = h/2 (f_k + f_{k+1})``; error ``O(h^2)``;
+* ``"hermite-simpson"`` (compressed form): the midpoint state
+  ``x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1})`` and
+  ``x_{k+1} - x_k = h/6 (f_k + 4 f_m + f_{k+1})``, torques at knots and midpoints;
+  error ``O(h^4)``;
+
+with ``x = [q, v]`` and ``f = [v, ABA(q, v, B tau)]``. With ``tau = 0`` and ``v(0)`` free
+the discretised problem has as many conditions as unknowns, like the continuous one, so
+near a (regular) ballistic step the discretised problem has a zero-torque solution too:
+at the optimum ``tau`` is zero to IPOPT's tolerance (``1e-11`` N m on the five-link
+step), not to the collocation error, which shows in ``v(0)`` instead (``O(h^4)``:
+``2.5e-4, 1.6e-5, 9.7e-7`` rad/s for ``N = 20, 40, 80``, 2 degree five-link step).
+The clearance is imposed at the knots only, and the optimum is a local one: ballistic
+steps are not unique (the five-link model has knee-folding ballistic steps besides the
+straight-kneed one), so a clearance that excludes the nearby ballistic step may still
+be met by another one that IPOPT finds from another guess.
+
+The accelerations come from Pinocchio through :class:`AbaCallback`, whose Jacobian
+``[da/dq, da/dv, M^-1]`` is ``pin.computeABADerivatives`` (analytic, no finite
+differences); the swing-foot height through :class:`FootHeightCallback` and the frame
+Jacobian.
+
+Hessian of the Lagrangian ``L = J + lambda^T g``: the callbacks give first derivatives
+only. ``"gauss-newton"`` (default) uses the exact Hessian of ``J`` and drops the
+constraints' curvature ``lambda^T g''``. At a ballistic optimum ``grad J = 0`` so the
+multipliers ``lambda`` vanish and this Hessian is exact there: IPOPT converges like
+Newton's method. Measured on the 2 degree five-link step, Hermite-Simpson, ``N = 40``,
+from the straight line: Gauss-Newton 7 iterations, 0.1 s, ``v(0)`` within ``1.6e-5``
+rad/s of shooting; ``"limited-memory"`` (IPOPT's L-BFGS) 154 iterations, 1.5 s, stops at
+"Solved To Acceptable Level" with ``v(0)`` off by ``1.7e-4`` rad/s and ``max |tau| =
+6e-5`` N m. That is why the default is Gauss-Newton. When ``tau != 0`` (an active
+clearance) the dropped curvature makes Gauss-Newton converge linearly (50-100
+iterations).
+
+After the solve the zero-torque motion is replayed with
+:class:`~ballistic.flow.ZeroTorqueFlow` in two ways. The single replay from ``(q_0,
+v(0))`` gives ``extras["replay_residual"] = max |q(T) - q_T|``, but it amplifies the
+error in ``v(0)`` by ``dq(T)/dv(0)``, whose largest singular value is ``1.7e5`` on the
+2 degree five-link step (a diverging mode with ``w = 32`` rad/s over 0.5 s). The
+segment replay starts a zero-torque motion from every knot and measures where it lands
+at the next knot (the multiple-shooting residual with the knots as nodes, the measure
+``lm-multiple-shooting-N`` uses); it is the ``residual`` of the result and decides
+whether a zero-torque optimum is a ballistic step.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ballistic.errors import IntegrationError, ProblemError
+from ballistic.flow import ZeroTorqueFlow
+from ballistic.problem import BVPResult, StepProblem
+from ballistic.shooting import MultipleShooting, ShootingSettings
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.stance import StanceModel
+
+Scheme = Literal["hermite-simpson", "trapezoidal"]
+Hessian = Literal["gauss-newton", "limited-memory"]
+#: position limits beyond this magnitude mean "no limit" [rad]
+NO_LIMIT = 1e19
+
+
+@dataclass(frozen=True)
+class IpoptSettings:
+    """Settings of a collocation solve (recorded in results and gait files)."""
+
+    scheme: Scheme = "hermite-simpson"
+    N: int = 40
+    """collocation intervals on ``[0, T]``"""
+    torque_weight: float = 1.0
+    """``w`` of the objective ``w int |tau|^2 dt`` [1 / (N^2 m^2 s)]"""
+    actuated: tuple[str, ...] | None = None
+    """joints with a torque; ``None``: all but the model's first joint (the point-foot
+    pivot or the stance ankle), which a ballistic step leaves unactuated"""
+    foot_clearance: bool = False
+    """require swing-foot height ``>= h_min`` at the knots inside ``clearance_window``"""
+    h_min: float = 0.0
+    """minimum swing-foot height [m] above the ground ``z = 0``"""
+    clearance_window: tuple[float, float] = (0.1, 0.9)
+    """fractions of ``T``: near both ends the boundary conditions put the swing foot on
+    the ground, so clearance is asked only in between"""
+    joint_limits: bool = True
+    """bound ``q`` at every knot by the model's ``lowerPositionLimit``/``upperPositionLimit``"""
+    tol: float = 1e-10
+    """IPOPT ``tol`` (scaled NLP error)"""
+    constr_viol_tol: float = 1e-10
+    """IPOPT ``constr_viol_tol``: collocation defects [rad, rad/s], clearance [m]"""
+    max_iter: int = 500
+    print_level: int = 0
+    """IPOPT ``print_level`` (0 silent, 5 the usual log)"""
+    hessian: Hessian = "gauss-newton"
+    """``"gauss-newton"``: Hessian of the objective only (exact at a ballistic optimum);
+    ``"limited-memory"``: IPOPT's L-BFGS (module docstring)"""
+    ballistic_tau_tol: float = 1e-6
+    """an optimum with ``max |tau|`` below this [N m] is a candidate ballistic step, and
+    then its segment replay must be within ``defect_tol``"""
+    defect_tol: float = 1e-4
+    """max |residual| of the segment replay of a ballistic optimum [rad, rad/s]"""
+
+    def __post_init__(self) -> None:
+        if self.scheme not in ("hermite-simpson", "trapezoidal"):
+            raise ProblemError(
+                f"unknown collocation scheme {self.scheme!r}; use 'hermite-simpson' or "
+                "'trapezoidal'"
+            )
+        if self.hessian not in ("gauss-newton", "limited-memory"):
+            raise ProblemError(
+                f"unknown hessian {self.hessian!r}; use 'gauss-newton' or 'limited-memory'"
+            )
+        if self.N < 2:
+            raise ProblemError(f"N = {self.N} collocation intervals; use at least 2")
+        lo, hi = self.clearance_window
+        if not 0.0 <= lo <= hi <= 1.0:
+            raise ProblemError(f"clearance_window {self.clearance_window} must lie in [0, 1]")
+        if not self.torque_weight > 0.0:
+            raise ProblemError(f"torque_weight = {self.torque_weight} must be positive")
+
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------- callbacks
+class CallCount:
+    """Evaluations of one callback and of its Jacobian."""
+
+    def __init__(self) -> None:
+        self.eval = 0
+        self.jac = 0
+
+
+def _vec(buffer: memoryview) -> Array:
+    """A casadi buffer (the nonzeros, column-major) as a float array sharing its memory."""
+    return np.frombuffer(buffer, dtype=np.float64)
+
+
+class AbaCallback(ca.Callback):
+    """``a = ABA(q, v, tau)`` [rad/s^2] as a casadi function of three ``n``-vectors.
+
+    Its Jacobian is :class:`AbaJacobianCallback`. casadi holds a raw pointer to the
+    object: keep it alive while any expression or solver built from it exists.
+    """
+
+    def __init__(self, body: MultiBody, name: str = "aba") -> None:
+        ca.Callback.__init__(self)
+        self.body = body
+        self.n = body.nv
+        self.data = body.model.createData()
+        self.count = CallCount()
+        self._jacobians: list[AbaJacobianCallback] = []
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return 3
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ("q", "v", "tau")[i]
+
+    def get_name_out(self, i: int) -> str:
+        return "a"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1)
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        self.count.eval += 1
+        q, v, tau = (_vec(x) for x in arg)
+        _vec(res[0])[:] = pin.aba(self.body.model, self.data, q, v, tau)
+        return 0
+
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(
+        self, name: str, inames: Sequence[str], onames: Sequence[str], opts: Mapping[str, Any]
+    ) -> ca.Function:
+        jac = AbaJacobianCallback(self, name, opts)
+        self._jacobians.append(jac)
+        return jac
+
+
+class AbaJacobianCallback(ca.Callback):
+    """``(q, v, tau, a) -> (da/dq, da/dv, da/dtau = M^-1)``, dense ``n x n`` blocks from
+    ``pin.computeABADerivatives``. ``a`` is casadi's placeholder for the nominal output
+    (empty: not used)."""
+
+    def __init__(self, parent: AbaCallback, name: str, opts: Mapping[str, Any]) -> None:
+        ca.Callback.__init__(self)
+        self.parent = parent
+        self.n = parent.n
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        return 4
+
+    def get_n_out(self) -> int:
+        return 3
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1) if i < 3 else ca.Sparsity(self.n, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, self.n)
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        p = self.parent
+        p.count.jac += 1
+        q, v, tau = (_vec(x) for x in arg[:3])
+        blocks = pin.computeABADerivatives(p.body.model, p.data, q, v, tau)
+        for out, block in zip(res, blocks, strict=True):
+            if out is not None:  # casadi passes None for an output it does not need
+                _vec(out)[:] = block.ravel(order="F")
+        return 0
+
+
+class FootHeightCallback(ca.Callback):
+    """Height ``z`` [m] of a stance model's swing foot as a casadi function of ``q``.
+
+    Its Jacobian is the ``z`` row of the swing foot's frame Jacobian in
+    ``LOCAL_WORLD_ALIGNED`` axes (``pin.computeFrameJacobian``).
+    """
+
+    def __init__(self, stance: StanceModel, name: str = "foot_height") -> None:
+        ca.Callback.__init__(self)
+        self.stance = stance
+        self.n = stance.nv
+        self.data = stance.model.createData()
+        self.fid = stance.frame_id(stance.swing_foot)
+        self.count = CallCount()
+        self._jacobians: list[FootHeightJacobianCallback] = []
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return 1
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(1, 1)
+
+    def height(self, q: Array) -> float:
+        pin.framesForwardKinematics(self.stance.model, self.data, q)
+        return float(self.data.oMf[self.fid].translation[2])
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        self.count.eval += 1
+        _vec(res[0])[0] = self.height(_vec(arg[0]))
+        return 0
+
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(
+        self, name: str, inames: Sequence[str], onames: Sequence[str], opts: Mapping[str, Any]
+    ) -> ca.Function:
+        jac = FootHeightJacobianCallback(self, name, opts)
+        self._jacobians.append(jac)
+        return jac
+
+
+class FootHeightJacobianCallback(ca.Callback):
+    """``(q, z) -> dz/dq`` (``1 x n``); ``z`` is the empty nominal-output placeholder."""
+
+    def __init__(self, parent: FootHeightCallback, name: str, opts: Mapping[str, Any]) -> None:
+        ca.Callback.__init__(self)
+        self.parent = parent
+        self.n = parent.n
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        return 2
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1) if i == 0 else ca.Sparsity(1, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(1, self.n)
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        p = self.parent
+        p.count.jac += 1
+        J = pin.computeFrameJacobian(
+            p.stance.model, p.data, _vec(arg[0]), p.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        _vec(res[0])[:] = J[2]
+        return 0
+
+
+# ---------------------------------------------------------------------- the solver
+def actuated_joints(body: MultiBody, settings: IpoptSettings) -> list[str]:
+    """The joints with a torque: ``settings.actuated`` or all but the first joint."""
+    if settings.actuated is None:
+        return body.joint_names[1:]
+    for name in settings.actuated:
+        body.idx_v(name)  # raises UnknownJointError listing the model's joints
+    return list(settings.actuated)
+
+
+def solve_ipopt(
+    problem: StepProblem,
+    settings: IpoptSettings | None = None,
+    guess: Array | BVPResult | None = None,
+) -> BVPResult:
+    """Least-torque step by direct collocation and IPOPT (module docstring).
+
+    Args:
+        problem: the step; its ``free`` mask, ``v0_fixed`` and ``conditions`` become
+            bounds and constraints; ``free_T`` is not supported.
+        settings: collocation and IPOPT settings.
+        guess: ``None`` for the straight line ``q_0 -> q_T`` at constant velocity and zero
+            torque; an initial velocity ``v(0)`` [rad/s] (e.g. a shooting solution), whose
+            zero-torque motion seeds the knots; or a :class:`BVPResult`: its trajectory
+            when it has one (``extras`` ``t, q, v, tau`` of an earlier :func:`solve_ipopt`,
+            resampled in ``t / T``), else its ``v0``.
+
+    Returns:
+        A :class:`BVPResult` with ``solver = "ipopt-<scheme>"`` and ``v0 = v(0)``.
+        ``residual`` is the segment replay (module docstring): state defects at the
+        ``N - 1`` inner knots, then the boundary residual, as ``lm-multiple-shooting-N``.
+        ``converged``: IPOPT succeeded and, when the optimum is zero-torque (``max |tau|
+        <= ballistic_tau_tol``), ``residual_norm <= defect_tol``. ``iterations`` are
+        IPOPT's; ``nfev``/``njev`` count callback/Jacobian-callback evaluations (ABA and
+        foot height); ``rhs_evals`` are ABA callback evaluations plus the replays' ODE
+        right-hand sides. ``extras``: the trajectory (``t`` [s], ``q``, ``v``, ``tau``
+        at the knots, rows in time; ``t_mid``, ``tau_mid`` at the Hermite-Simpson
+        midpoints; torques as full ``n``-vectors, zero on unactuated joints),
+        ``max_abs_tau`` [N m], ``int_tau2`` [N^2 m^2 s], ``replay_residual`` [rad],
+        ``ballistic``, ``min_foot_height`` [m] over the knots in the clearance window,
+        ``ipopt_status``, ``t_build_s``/``t_ipopt_s`` [s], ``callback_counts``,
+        ``actuated``, ``guess``.
+    """
+    s = settings or IpoptSettings()
+    t_start = time.perf_counter()
+    nlp = _Collocation(problem, s)
+    w0 = nlp.initial_guess(guess)
+    solver = ca.nlpsol("step", "ipopt", nlp.nlp, nlp.options())
+    t_solve = time.perf_counter()
+    sol = solver(x0=w0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    timing = {"t_build_s": t_solve - t_start, "t_ipopt_s": time.perf_counter() - t_solve}
+    traj = nlp.trajectory(np.asarray(sol["x"]).ravel())
+    res = nlp.result(traj, solver.stats(), float(sol["f"]))
+    res.extras.update(timing)
+    res.wall_s = time.perf_counter() - t_start
+    return res
+
+
+class _Collocation:
+    """The NLP of one step: ``w = [vec X, vec U]``, ``X = [q; v]`` (``2n x N+1``) at the
+    knots, ``U`` (``m x K``) the actuated torques at the knots, then the midpoints."""
+
+    def __init__(self, problem: StepProblem, s: IpoptSettings) -> None:
+        if problem.free_T:
+            raise ProblemError(
+                "solve_ipopt needs a fixed step time; fix T (continue in it) or use "
+                "ballistic.shooting.solve_lm"
+            )
+        body = problem.body
+        if s.foot_clearance and not isinstance(body, StanceModel):
+            raise ProblemError(f"{body.name} is not a stance model: it has no swing foot")
+        self.p, self.s = problem, s
+        self.n, self.N, self.h = problem.n, s.N, problem.T / s.N
+        self.hs = s.scheme == "hermite-simpson"
+        self.joints = actuated_joints(body, s)
+        self.m = len(self.joints)
+        self.B = np.zeros((self.n, self.m))
+        for j, name in enumerate(self.joints):
+            self.B[body.idx_v(name), j] = 1.0
+        self.K = 2 * s.N + 1 if self.hs else s.N + 1
+        self.aba = AbaCallback(body)
+        self.stance = body if isinstance(body, StanceModel) else None
+        self.foot = FootHeightCallback(self.stance) if self.stance is not None else None
+        self.t = np.linspace(0.0, problem.T, s.N + 1)
+        lo, hi = s.clearance_window
+        eps = 1e-9 * problem.T
+        inside = (self.t >= lo * problem.T - eps) & (self.t <= hi * problem.T + eps)
+        self.window = np.flatnonzero(inside)
+        self.guess_kind = ""
+        self._build()
+
+    # ---------------------------------------------------------------- the NLP
+    def _f(self, F: ca.Function, X: Any, U: Any) -> Any:
+        n = self.n
+        return ca.vertcat(X[n:, :], F(X[:n, :], X[n:, :], ca.mtimes(ca.DM(self.B), U)))
+
+    def _build(self) -> None:
+        n, N, h, s, p = self.n, self.N, self.h, self.s, self.p
+        nx = 2 * n * (N + 1)
+        w = ca.MX.sym("w", nx + self.m * self.K)
+        X = ca.reshape(w[:nx], 2 * n, N + 1)
+        U = ca.reshape(w[nx:], self.m, self.K)
+        Uk = U[:, : N + 1]
+        Fk = self._f(self.aba.map(N + 1), X, Uk)
+        xa, xb, fa, fb = X[:, :N], X[:, 1:], Fk[:, :N], Fk[:, 1:]
+        sq = ca.sum1(Uk**2)
+        knots = ca.sum2(sq[:, :N] + sq[:, 1:])
+        if self.hs:
+            Um = U[:, N + 1 :]
+            Xm = 0.5 * (xa + xb) + (h / 8.0) * (fa - fb)
+            Fm = self._f(self.aba.map(N), Xm, Um)
+            defects = xb - xa - (h / 6.0) * (fa + 4.0 * Fm + fb)
+            J = (h / 6.0) * (knots + 4.0 * ca.sum2(ca.sum1(Um**2)))  # Simpson
+        else:
+            defects = xb - xa - (h / 2.0) * (fa + fb)
+            J = (h / 2.0) * knots
+        g = [ca.vec(defects)]
+        for c in p.conditions:
+            g.append(
+                ca.mtimes(ca.DM(c.Cq), X[:n, N])
+                + ca.mtimes(ca.DM(c.Cv), X[n:, N])
+                + ca.mtimes(ca.DM(c.C0), X[n:, 0])
+                - ca.DM(c.d)
+            )
+        nclear = 0
+        if s.foot_clearance and self.foot is not None and self.window.size:
+            nclear = self.window.size
+            g.append(ca.vec(self.foot.map(nclear)(X[:n, self.window.tolist()])))
+        neq = 2 * n * N + sum(c.d.size for c in p.conditions)
+        self.lbg = np.concatenate([np.zeros(neq), np.full(nclear, s.h_min)])
+        self.ubg = np.concatenate([np.zeros(neq), np.full(nclear, np.inf)])
+        f = s.torque_weight * J
+        self.nlp = {"x": w, "f": f, "g": ca.vertcat(*g)}
+        lam_f = ca.MX.sym("lam_f")
+        self.hess_gn = ca.Function(
+            "hess_gauss_newton",
+            [w, ca.MX.sym("p", 0), lam_f, ca.MX.sym("lam_g", neq + nclear)],
+            [ca.triu(lam_f * ca.hessian(f, w)[0])],
+        )
+        self._bounds(w.size1() - nx)
+
+    def _bounds(self, nu: int) -> None:
+        n, N, p = self.n, self.N, self.p
+        lo = np.full((2 * n, N + 1), -np.inf)
+        hi = np.full((2 * n, N + 1), np.inf)
+        if self.s.joint_limits:
+            ql, qu = p.body.model.lowerPositionLimit, p.body.model.upperPositionLimit
+            lo[:n] = np.where(ql > -NO_LIMIT, ql, -np.inf)[:, None]
+            hi[:n] = np.where(qu < NO_LIMIT, qu, np.inf)[:, None]
+        lo[:n, 0] = hi[:n, 0] = p.q0
+        lo[:n, N] = hi[:n, N] = p.qT
+        fixed = np.flatnonzero(~p.free)
+        lo[n + fixed, 0] = hi[n + fixed, 0] = p.v0_fixed[fixed]
+        self.lbx = np.concatenate([lo.ravel(order="F"), np.full(nu, -np.inf)])
+        self.ubx = np.concatenate([hi.ravel(order="F"), np.full(nu, np.inf)])
+
+    def options(self) -> dict[str, Any]:
+        s = self.s
+        gn = s.hessian == "gauss-newton"
+        opts: dict[str, Any] = {
+            "ipopt": {
+                "tol": s.tol,
+                "constr_viol_tol": s.constr_viol_tol,
+                "max_iter": s.max_iter,
+                "print_level": s.print_level,
+                "hessian_approximation": "exact" if gn else "limited-memory",
+                "sb": "yes",
+            },
+            "print_time": False,
+        }
+        if gn:
+            opts["hess_lag"] = self.hess_gn
+        return opts
+
+    # ---------------------------------------------------------------- initial guess
+    def initial_guess(self, guess: Array | BVPResult | None) -> Array:
+        n, p = self.n, self.p
+        self.guess_kind = "straight-line"
+        q = p.q0[:, None] + np.outer(p.qT - p.q0, self.t / p.T)
+        v = np.repeat(((p.qT - p.q0) / p.T)[:, None], self.N + 1, axis=1)
+        tau = np.zeros((n, self.K))
+        v0: Array | None = None
+        if isinstance(guess, BVPResult):
+            if all(k in guess.extras for k in ("t", "q", "v", "tau")):
+                q, v, tau = self._resample(guess.extras)
+                self.guess_kind = "trajectory"
+            else:
+                v0 = p.body.check_v(guess.v0, "guess.v0")
+        elif guess is not None:
+            v0 = p.body.check_v(guess, "guess")
+        if v0 is not None:
+            try:
+                run = ZeroTorqueFlow(p.body).integrate(np.concatenate([p.q0, v0]), p.T, dense=True)
+                assert run.sol is not None
+                x = run.sol(self.t)
+                q, v = x[:n], x[n:]
+                q[:, -1] = p.qT
+                self.guess_kind = "zero-torque motion from v0"
+            except IntegrationError:
+                v[:, 0] = v0
+                self.guess_kind = "straight line with v(0) = v0 (its zero-torque motion blew up)"
+        X = np.concatenate([q, v])
+        return np.concatenate([X.ravel(order="F"), (self.B.T @ tau).ravel(order="F")])
+
+    def _resample(self, ex: dict[str, Any]) -> tuple[Array, Array, Array]:
+        """Knot states and torques of this grid from an earlier trajectory, in ``t / T``."""
+        T_old = float(ex["t"][-1])
+        s_old = np.asarray(ex["t"]) / T_old
+        s_new = self.t / self.p.T
+
+        def interp(s_from: Array, Y: Array, s_to: Array) -> Array:
+            Y = np.asarray(Y)
+            return np.stack([np.interp(s_to, s_from, Y[:, i]) for i in range(Y.shape[1])])
+
+        s_tau, Y_tau = s_old, np.asarray(ex["tau"])
+        if "t_mid" in ex:
+            s_tau = np.concatenate([s_old, np.asarray(ex["t_mid"]) / T_old])
+            Y_tau = np.concatenate([Y_tau, np.asarray(ex["tau_mid"])])
+            order = np.argsort(s_tau)
+            s_tau, Y_tau = s_tau[order], Y_tau[order]
+        s_k = np.concatenate([s_new, 0.5 * (s_new[:-1] + s_new[1:])]) if self.hs else s_new
+        return (
+            interp(s_old, ex["q"], s_new),
+            interp(s_old, ex["v"], s_new),
+            interp(s_tau, Y_tau, s_k),
+        )
+
+    # ---------------------------------------------------------------- results
+    def trajectory(self, w: Array) -> dict[str, Array]:
+        n, N = self.n, self.N
+        nx = 2 * n * (N + 1)
+        X = w[:nx].reshape(2 * n, N + 1, order="F")
+        U = self.B @ w[nx:].reshape(self.m, self.K, order="F")
+        out = {"t": self.t, "q": X[:n].T.copy(), "v": X[n:].T.copy(), "tau": U[:, : N + 1].T}
+        if self.hs:
+            out["t_mid"] = 0.5 * (self.t[:-1] + self.t[1:])
+            out["tau_mid"] = U[:, N + 1 :].T
+        return out
+
+    def _replay(self, v0: Array) -> tuple[float, int, str]:
+        """max ``|q(T) - q_T|`` [rad] of the zero-torque motion from ``(q_0, v0)``."""
+        p = self.p
+        try:
+            run = ZeroTorqueFlow(p.body).integrate(np.concatenate([p.q0, v0]), p.T)
+        except IntegrationError as exc:
+            return float("inf"), 0, f"; replay from v(0): {exc}"
+        return float(np.max(np.abs(run.xT[: self.n] - p.qT))), run.nfev, ""
+
+    def _segment_replay(self, traj: dict[str, Array]) -> tuple[Array, int, str]:
+        """The multiple-shooting residual of zero-torque motions from the knots."""
+        p = self.p
+        ms = MultipleShooting(p, ShootingSettings(segments=self.N))
+        X = np.concatenate([traj["q"], traj["v"]], axis=1)
+        w = np.concatenate([p.pack(traj["v"][0]), X[1:-1].ravel()])
+        try:
+            return ms.residual(w), ms.count.rhs, ""
+        except IntegrationError as exc:
+            size = 2 * self.n * (self.N - 1) + p.n_residuals
+            return np.full(size, np.inf), ms.count.rhs, f"; segment replay: {exc}"
+
+    def result(self, traj: dict[str, Array], stats: dict[str, Any], f: float) -> BVPResult:
+        p, s = self.p, self.s
+        v0 = traj["v"][0].copy()
+        taus = [traj["tau"]] + ([traj["tau_mid"]] if self.hs else [])
+        max_tau = float(max(np.abs(t).max() for t in taus))
+        replay, replay_rhs, message_replay = self._replay(v0)
+        r, seg_rhs, message_segments = self._segment_replay(traj)
+        norm = float(np.max(np.abs(r)))
+        ipopt_ok = bool(stats.get("success", False))
+        zero_torque = max_tau <= s.ballistic_tau_tol
+        defect_ok = bool(np.isfinite(norm) and norm <= s.defect_tol)
+        status = str(stats.get("return_status", ""))
+        message = status
+        if ipopt_ok and zero_torque and not defect_ok:
+            message += (
+                f"; zero torque (max |tau| = {max_tau:.3g} N m) but the zero-torque motions "
+                f"from the knots miss by {norm:.3g} > defect_tol = {s.defect_tol:g}: "
+                "increase N"
+            )
+        message += message_replay + message_segments
+        counts = {"aba": vars(self.aba.count).copy()}
+        if s.foot_clearance and self.foot is not None:
+            counts["foot_height"] = vars(self.foot.count).copy()
+        min_height = float("nan")
+        if self.foot is not None and self.window.size:
+            min_height = min(self.foot.height(traj["q"][k]) for k in self.window)
+        extras: dict[str, Any] = dict(traj)
+        extras.update(
+            max_abs_tau=max_tau,
+            int_tau2=f / s.torque_weight,
+            replay_residual=replay,
+            ballistic=bool(ipopt_ok and zero_torque and defect_ok),
+            min_foot_height=min_height,
+            ipopt_status=status,
+            callback_counts=counts,
+            actuated=list(self.joints),
+            guess=self.guess_kind,
+        )
+        return BVPResult(
+            converged=ipopt_ok and (defect_ok or not zero_torque),
+            v0=v0,
+            T=p.T,
+            residual=r,
+            residual_norm=norm,
+            iterations=int(stats.get("iter_count", 0)),
+            nfev=sum(c["eval"] for c in counts.values()),
+            njev=sum(c["jac"] for c in counts.values()),
+            rhs_evals=self.aba.count.eval + replay_rhs + seg_rhs,
+            wall_s=0.0,
+            message=message,
+            solver=f"ipopt-{s.scheme}",
+            settings=s.as_dict(),
+            extras=extras,
+        )
