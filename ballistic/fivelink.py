@@ -99,17 +99,19 @@ class FiveLinkStep:
         q0 = self.from_absolute(np.array([0.0, -a, a, -a, a]))
         return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), T)
 
-    def velocity_jump(self, problem: StepProblem, v0: Array) -> float:
-        """Velocity jump at the change of support (Fig. 5.9): the absolute rates at ``T``
-        with the legs' roles swapped, minus those at 0 [rad/s] (max over links). Zero for a
-        step that repeats without an impact."""
+    def end_rates(self, problem: StepProblem, v0: Array) -> tuple[Array, Array]:
+        """Absolute link rates at 0 and at T [rad/s] (thesis order)."""
         flow = ZeroTorqueFlow(self.stance)
         xT = flow.integrate(np.concatenate([problem.q0, v0]), problem.T).xT
-        w0, wT = self.to_absolute(v0), self.to_absolute(xT[self.stance.nv :])
-        swapped = wT[[0, 2, 1, 4, 3]]
-        # the swing leg's angle is measured downwards, the stance leg's upwards: the
-        # same physical link keeps its rate under the role swap
-        return float(np.max(np.abs(swapped - w0)))
+        return self.to_absolute(v0), self.to_absolute(xT[self.stance.nv :])
+
+    def velocity_jump(self, problem: StepProblem, v0: Array) -> float:
+        """Velocity jump of the step (Fig. 5.9): max over the links of |rate at T - rate at
+        0| [rad/s]. Zero for the symmetric step, which is time-symmetric
+        (``q(T - t) = -q(t)`` in absolute angles), so that each link ends the step turning
+        as it began; the other branches end with other rates."""
+        w0, wT = self.end_rates(problem, v0)
+        return float(np.max(np.abs(wT - w0)))
 
 
 @dataclass

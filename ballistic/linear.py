@@ -33,10 +33,24 @@ class LinearisedModel:
         self.K = 0.5 * (self.K + self.K.T)
         self.g = body.gravity(self.q_star).copy()
         w2, R = scipy.linalg.eigh(self.K, self.M)
+        # gravity does not act on some modes (a yaw joint turns about the vertical): they
+        # are neutral, x'' = 0, and move at constant rate
+        scale = max(float(np.max(np.abs(w2))), 1.0)
+        w2[np.abs(w2) < 1e-9 * scale] = 0.0
         self.w2, self.R = w2, R
-        if np.any(np.abs(w2) < 1e-12):
-            raise ProblemError(f"{body.name}: a neutral mode at the linearisation point")
-        self.d_p = -np.linalg.solve(self.K, self.g)
+        # static offset d_p = -K^-1 g* within the modes gravity acts on
+        Rinv = R.T @ self.M
+        gm = R.T @ self.g
+        xp = np.zeros_like(w2)
+        acting = w2 != 0.0
+        xp[acting] = -gm[acting] / w2[acting]
+        if np.any(np.abs(gm[~acting]) > 1e-9 * max(float(np.max(np.abs(gm))), 1.0)):
+            raise ProblemError(
+                f"{body.name}: gravity drives a neutral mode at the "
+                "linearisation point: no static offset exists"
+            )
+        self.d_p = R @ xp
+        del Rinv
 
     def initial_velocity(self, q0: Array, qT: Array, T: float) -> Array:
         """``v(0)`` of the linear motion from ``q0`` to ``qT`` in ``T`` [rad/s] (4.12)."""
@@ -46,7 +60,9 @@ class LinearisedModel:
         dx0 = np.empty_like(x0)
         for i, w2 in enumerate(self.w2):
             w = math.sqrt(abs(w2))
-            if w2 > 0:
+            if w2 == 0.0:
+                dx0[i] = (xT[i] - x0[i]) / T
+            elif w2 > 0:
                 s = math.sin(w * T)
                 if abs(s) < 1e-9:
                     raise ProblemError(
@@ -66,9 +82,12 @@ class LinearisedModel:
         t = np.asarray(t, float)[:, None]
         w = np.sqrt(np.abs(self.w2))[None, :]
         osc = self.w2 > 0
+        neutral = self.w2 == 0.0
+        w = np.where(neutral, 1.0, w)
         x = np.where(
             osc,
             x0 * np.cos(w * t) + dx0 / w * np.sin(w * t),
             x0 * np.cosh(w * t) + dx0 / w * np.sinh(w * t),
         )
+        x = np.where(neutral, x0 + dx0 * t, x)
         return self.q_star + self.d_p + x @ self.R.T

@@ -108,6 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--states", type=int, default=None, help="random states per comparison (default 100)"
     )
     c.set_defaults(func=_check)
+    from walking.ballistic_cli import add_commands
+
+    add_commands(sub)
     return ap
 
 

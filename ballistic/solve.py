@@ -1,0 +1,103 @@
+"""One entry point for a ballistic step: the solver strategies behind ``rotto ballistic solve``.
+
+``lm``: single shooting with Levenberg-Marquardt from the linearised solution.
+``ms``: multiple shooting (``segments`` segments) with LM from the same guess.
+``ipopt``: direct collocation with IPOPT from the straight-line guess, then an LM
+multiple-shooting polish from its ``v(0)`` so the result is an exact ballistic motion.
+``continuation``: pseudo-arclength continuation in the step time from a quick step
+(``T_start``), where the linearised solution is a good guess.
+``auto``: ``ms``; if that fails, ``ipopt``; if that fails, ``continuation``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Literal
+
+from ballistic.continuation import Homotopy, continue_branch
+from ballistic.linear import LinearisedModel
+from ballistic.problem import BVPResult, StepProblem
+from ballistic.shooting import ShootingSettings, solve_lm
+
+Strategy = Literal["auto", "lm", "ms", "ipopt", "continuation"]
+STRATEGIES: tuple[str, ...] = ("auto", "lm", "ms", "ipopt", "continuation")
+
+
+def solve_step(
+    problem: StepProblem,
+    strategy: Strategy = "auto",
+    segments: int = 4,
+    jacobian: Literal["exact", "fd"] = "exact",
+    T_start: float = 0.15,
+    ipopt_intervals: int = 80,
+) -> BVPResult:
+    """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried."""
+    t0 = time.perf_counter()
+    attempts: list[dict[str, object]] = []
+    ms = ShootingSettings(jacobian=jacobian, segments=segments)
+
+    def note(name: str, res: BVPResult) -> BVPResult:
+        attempts.append(
+            {
+                "strategy": name,
+                "converged": res.converged,
+                "residual_norm": res.residual_norm,
+                "wall_s": res.wall_s,
+                "message": res.message,
+            }
+        )
+        return res
+
+    def linear() -> BVPResult:
+        v0 = LinearisedModel(problem.body).initial_velocity(problem.q0, problem.qT, problem.T)
+        if strategy == "lm":
+            return note("lm", solve_lm(problem, problem.pack(v0), replace(ms, segments=1)))
+        return note("ms", solve_lm(problem, problem.pack(v0), ms))
+
+    def ipopt() -> BVPResult:
+        from ballistic.ipopt import IpoptSettings, solve_ipopt
+
+        coarse = note("ipopt", solve_ipopt(problem, IpoptSettings(N=ipopt_intervals)))
+        if not coarse.converged:
+            return coarse
+        polished = note("ms-polish", solve_lm(problem, problem.pack(coarse.v0), ms))
+        polished.extras["ipopt"] = {
+            "v0": coarse.v0.tolist(),
+            "wall_s": coarse.wall_s,
+            "iterations": coarse.iterations,
+        }
+        return polished
+
+    def continuation() -> BVPResult:
+        quick = replace(problem, T=min(T_start, problem.T))
+        v0 = LinearisedModel(problem.body).initial_velocity(quick.q0, quick.qT, quick.T)
+        cont = continue_branch(Homotopy(quick, problem), v0, ms)
+        if cont.final is None:
+            res = solve_lm(problem, problem.pack(v0), ms)
+            res.message = f"continuation in T: {cont.message}"
+            return note("continuation", res)
+        cont.final.extras["continuation"] = {
+            "steps": cont.steps,
+            "turning_points": cont.turning_points,
+            "wall_s": cont.wall_s,
+        }
+        return note("continuation", cont.final)
+
+    order = {
+        "lm": [linear],
+        "ms": [linear],
+        "ipopt": [ipopt],
+        "continuation": [continuation],
+        "auto": [linear, ipopt, continuation],
+    }[strategy]
+    res: BVPResult | None = None
+    for attempt in order:
+        res = attempt()
+        if res.converged:
+            break
+    assert res is not None
+    res.extras["attempts"] = attempts
+    res.extras["strategy"] = strategy
+    res.wall_s = time.perf_counter() - t0
+    return res

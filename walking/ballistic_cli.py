@@ -1,0 +1,358 @@
+"""``rotto ballistic solve|ladder``, ``rotto gait show`` and ``rotto demo``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rotto_dyn.errors import RottoError
+
+if TYPE_CHECKING:
+    from ballistic.ladder import Stage
+    from ballistic.problem import StepProblem
+
+
+def _angles(text: str | None, n: int, what: str) -> np.ndarray | None:
+    if text is None:
+        return None
+    parts = [p for p in text.replace(",", " ").split() if p]
+    try:
+        vals = np.radians([float(p) for p in parts])
+    except ValueError:
+        raise RottoError(f"{what}: expected {n} numbers in degrees, got {text!r}") from None
+    if vals.size != n:
+        raise RottoError(f"{what}: expected {n} angles in degrees, got {vals.size}")
+    return vals
+
+
+def _problem(args: argparse.Namespace) -> StepProblem:
+    from ballistic.problem import StepProblem, leg_swapped
+    from rotto_dyn.model import load_model
+
+    robot = load_model(args.model)
+    if not robot.is_biped:
+        raise RottoError(f"{args.model} has no feet; ballistic steps need a biped model")
+    stance = robot.stance(args.side, dofs=args.dofs) if args.dofs else robot.stance(args.side)
+    n = stance.nv
+    to_model = None
+    if args.absolute:
+        from ballistic.fivelink import FiveLinkStep
+
+        if args.model not in ("five_link", "five_mass") or args.side != "left":
+            raise RottoError(
+                "--absolute reads the thesis's [psi, alpha1, alpha2, beta1, beta2] "
+                "of the planar five-link models, left stance"
+            )
+        to_model = FiveLinkStep(args.model).from_absolute
+    q0 = _angles(args.q0, n, "--q0")
+    if q0 is None:
+        raise RottoError(f"--q0 is required: {n} angles in degrees, order {stance.joint_names}")
+    qT = _angles(args.qT, n, "--qT")
+    if to_model is not None:
+        q0 = to_model(q0)
+        qT = None if qT is None else to_model(qT)
+    if qT is None:
+        qT = leg_swapped(stance, q0)
+    return StepProblem(stance, q0, qT, args.T)
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    from ballistic.gait import Gait
+    from ballistic.solve import solve_step
+
+    problem = _problem(args)
+    if not args.json:
+        print(
+            f"solving {problem.body.name}: T = {problem.T} s, strategy {args.solver}, "
+            f"joints {problem.body.joint_names}",
+            file=sys.stderr,
+        )
+    res = solve_step(problem, args.solver, segments=args.segments, jacobian=args.jacobian)
+    summary = {
+        "converged": res.converged,
+        "residual_norm": res.residual_norm,
+        "v0_rad_s": res.v0.tolist(),
+        "T_s": res.T,
+        "wall_s": res.wall_s,
+        "nfev": res.nfev,
+        "njev": res.njev,
+        "solver": res.solver,
+        "message": res.message,
+        "attempts": res.extras.get("attempts", []),
+        "problem": problem.describe(),
+    }
+    if res.converged and args.output:
+        gait = Gait.from_solution(problem, res)
+        group = gait.save(args.output, overwrite=True)
+        summary.update(
+            output=str(args.output),
+            group=group,
+            energy_J=float(gait.energy[0]),
+            energy_drift=gait.energy_drift(),
+        )
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        state = "converged" if res.converged else "NOT converged"
+        print(
+            f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
+            f"{res.njev} Jacobian evaluations, {res.wall_s:.2f} s ({res.solver})"
+        )
+        print("v(0) [rad/s] =", np.array2string(res.v0, precision=4))
+        if not res.converged:
+            print(f"reason: {res.message}")
+        elif args.output:
+            print(f"gait written to {args.output} (group {summary['group']})")
+    return 0 if res.converged else 1
+
+
+def _stage_line(stage: Stage) -> str:
+    r = stage.result
+    return (
+        f"{stage.name:16s} {stage.dofs:4d} {'yes' if r.converged else 'NO':>9s} "
+        f"{r.residual_norm:10.1e} {stage.energy if r.converged else float('nan'):10.3f} "
+        f"{stage.wall_s:8.1f}"
+    )
+
+
+HEADER = (
+    f"{'stage':16s} {'DOF':>4s} {'converged':>9s} {'residual':>10s} {'energy/J':>10s} "
+    f"{'time/s':>8s}"
+)
+
+
+def _run_ladder(out: Path | None, side: str, quiet: bool = False) -> tuple[list[Stage], float]:
+    from ballistic.gait import Gait
+    from ballistic.ladder import run_ladder
+    from rotto_dyn.model import load_model
+
+    t0 = time.perf_counter()
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    if not quiet:
+        print(HEADER, flush=True)
+    counter = [0]
+
+    def progress(stage: Stage) -> None:
+        counter[0] += 1
+        if out is not None and stage.converged:
+            gait = Gait.from_solution(
+                stage.problem,
+                stage.result,
+                name=stage.name,
+                extras={"stage": stage.name, "dofs": stage.dofs},
+            )
+            gait.save(out / f"{counter[0]:02d}_{stage.name}.h5", overwrite=True)
+        if not quiet:
+            print(_stage_line(stage), flush=True)
+
+    stages = run_ladder(load_model("rotto"), side, progress=progress)
+    return stages, time.perf_counter() - t0
+
+
+def cmd_ladder(args: argparse.Namespace) -> int:
+    stages, wall = _run_ladder(
+        Path(args.output) if args.output else None, args.side, quiet=args.json
+    )
+    ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "converged": ok,
+                    "wall_s": wall,
+                    "stages": [
+                        {
+                            "name": s.name,
+                            "dofs": s.dofs,
+                            "converged": s.converged,
+                            "residual_norm": s.result.residual_norm,
+                            "wall_s": s.wall_s,
+                            "message": s.result.message,
+                        }
+                        for s in stages
+                    ],
+                },
+                indent=2,
+            )
+        )
+    else:
+        print(
+            f"ladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s"
+            + (f"; gaits in {args.output}/" if args.output else "")
+        )
+    return 0 if ok else 1
+
+
+def cmd_gait_show(args: argparse.Namespace) -> int:
+    from ballistic.gait import Gait, list_gaits
+
+    groups = [args.group] if args.group else list_gaits(args.file)
+    rows: list[dict[str, Any]] = []
+    for group in groups:
+        g = Gait.load(args.file, group)
+        swing_height = float(np.max(g.swing_foot[:, 2]))
+        rows.append(
+            {
+                "group": group,
+                "model": g.model,
+                "stance_side": g.stance_side,
+                "T_s": g.T,
+                "joints": list(g.joint_names),
+                "converged": g.converged,
+                "residual_norm": g.residual_norm,
+                "energy_J": float(g.energy[0]),
+                "energy_drift": g.energy_drift(),
+                "max_torque_Nm": g.max_torque(),
+                "max_swing_foot_height_m": swing_height,
+                "solver": g.solver,
+                "parameters_hash": g.parameters_hash,
+                "package_version": g.package_version,
+            }
+        )
+        if args.plot:
+            from rotto_dyn.plots import gait_report
+
+            path = Path(args.plot)
+            if len(groups) > 1:
+                path = path.with_name(f"{path.stem}_{group}{path.suffix}")
+            gait_report(g, path)
+            rows[-1]["plot"] = str(path)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        for r in rows:
+            print(
+                f"[{r['group']}] {r['model']} {r['stance_side']} stance, T = {r['T_s']} s, "
+                f"{len(r['joints'])} DOF, residual {r['residual_norm']:.1e} rad, "
+                f"H = {r['energy_J']:.4f} J (drift {r['energy_drift']:.1e}), "
+                f"max |tau| {r['max_torque_Nm']:.1e} N m, swing foot up to "
+                f"{r['max_swing_foot_height_m']:.3f} m"
+                + (f"; plot {r['plot']}" if "plot" in r else "")
+            )
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from ballistic.fivelink import THESIS_HALF_ANGLE, THESIS_T, FiveLinkStep
+    from ballistic.solve import solve_step
+
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
+    print(
+        f"1. five-link biped (section 5.2.1): T = {THESIS_T} s, half inter-leg angle "
+        f"{math.degrees(THESIS_HALF_ANGLE):.0f} deg, from the linearised guess"
+    )
+    step = FiveLinkStep()
+    p = step.problem()
+    res = solve_step(p, "auto")
+    tried = ", ".join(
+        f"{a['strategy']} ({'ok' if a['converged'] else 'failed'}, {a['wall_s']:.2f} s)"
+        for a in res.extras["attempts"]
+    )
+    print(
+        f"   {'converged' if res.converged else 'NOT converged'}: residual "
+        f"{res.residual_norm:.1e} rad in {res.wall_s:.2f} s [{tried}]"
+    )
+    print(
+        "   v(0), absolute link rates [psi, alpha1, alpha2, beta1, beta2] rad/s =",
+        np.array2string(step.to_absolute(res.v0), precision=4),
+    )
+    if res.converged:
+        from ballistic.gait import Gait
+
+        Gait.from_solution(p, res, name="five_link_12deg").save(
+            out / "five_link.h5", overwrite=True
+        )
+    print("\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF")
+    stages, wall = _run_ladder(out / "ladder", "left")
+    ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
+    print(
+        f"\nladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s; gaits in "
+        f"{out}/ (see them: rotto gait show {out}/ladder/07_3d-arms.h5 --plot step.png)"
+    )
+    return 0 if (ok and res.converged) else 1
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    from ballistic.solve import STRATEGIES
+
+    b = sub.add_parser(
+        "ballistic",
+        help="ballistic (zero-torque) steps: solve, ladder",
+        description="Ballistic steps (section 5.2): boundary-value problems "
+        "for the zero-torque single-support motion.",
+    )
+    bsub = b.add_subparsers(dest="ballistic_command", required=True, metavar="COMMAND")
+    s = bsub.add_parser(
+        "solve",
+        help="solve one step",
+        description="Find the initial "
+        "velocities of the zero-torque motion from q0 to qT in time T. Angles "
+        "in degrees, in the stance model's joint order (rotto models lists "
+        "it), or with --absolute the thesis's absolute link angles. Exit 1 "
+        "if no ballistic motion was found (nothing is written then).",
+    )
+    s.add_argument("--model", default="five_link", help="bundled biped (default five_link)")
+    s.add_argument("--side", default="left", choices=["left", "right"], help="stance foot")
+    s.add_argument("--dofs", type=int, default=None, help="ROTTO DOF set (5, 7, 9, 10, 14)")
+    s.add_argument("--T", type=float, default=0.5, help="step time [s] (default 0.5)")
+    s.add_argument("--q0", help="start configuration [deg], e.g. '0 -12 12 -12 12'")
+    s.add_argument("--qT", help="end configuration [deg] (default: q0 with the legs swapped)")
+    s.add_argument(
+        "--absolute",
+        action="store_true",
+        help="q0/qT are the thesis's [psi, alpha1, alpha2, beta1, beta2] of Fig. 5.5",
+    )
+    s.add_argument(
+        "--solver",
+        default="auto",
+        choices=STRATEGIES,
+        help="lm: single shooting; ms: multiple shooting; ipopt: collocation + "
+        "LM polish; continuation: in T from a quick step; auto (default): ms, "
+        "then ipopt, then continuation",
+    )
+    s.add_argument("--segments", type=int, default=4, help="multiple-shooting segments")
+    s.add_argument(
+        "--jacobian",
+        default="exact",
+        choices=["exact", "fd"],
+        help="LM Jacobian: variational equations (default) or finite differences",
+    )
+    s.add_argument("-o", "--output", help="gait file (HDF5) to write on success")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=cmd_solve)
+    la = bsub.add_parser(
+        "ladder",
+        help="ROTTO's DOF ladder 5 -> 14 (section 5.2.2)",
+        description="Grow a ballistic step of ROTTO from the 5-DOF planar "
+        "model to 14 DOF, stage by stage; each stage's gait is saved.",
+    )
+    la.add_argument("-o", "--output", default="ladder", help="folder for the stage gaits")
+    la.add_argument("--side", default="left", choices=["left", "right"])
+    la.add_argument("--json", action="store_true")
+    la.set_defaults(func=cmd_ladder)
+    g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")
+    gsub = g.add_subparsers(dest="gait_command", required=True, metavar="COMMAND")
+    gs = gsub.add_parser("show", help="summary and plots of a gait file")
+    gs.add_argument("file")
+    gs.add_argument("--group", help="gait group (default: all in the file)")
+    gs.add_argument("--plot", help="PNG to write: joint angles, stick figures, CoM, phase plots")
+    gs.add_argument("--json", action="store_true")
+    gs.set_defaults(func=cmd_gait_show)
+    d = sub.add_parser(
+        "demo",
+        help="the main job: five-link step and the ladder to 14 DOF",
+        description="Solve the thesis's five-link step (12 deg, 0.5 s) and "
+        "run ROTTO's DOF ladder to 14 DOF; print a summary table.",
+    )
+    d.add_argument("-o", "--output", default="rotto-demo", help="folder for the gait files")
+    d.set_defaults(func=cmd_demo)
