@@ -27,8 +27,10 @@ from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
 from rotto_dyn.multibody import Array
 
 Jacobian = Literal["exact", "fd"]
-#: central-difference step for the finite-difference Jacobian [rad/s]
-FD_STEP = 1e-6
+#: central-difference step for the finite-difference Jacobian [rad/s]: measured best for
+#: these steps (bench/ballistic.py sweeps it): the Jacobians reach 1e5, so 1e-6 is already
+#: outside the linear range (4 % error)
+FD_STEP = 1e-8
 
 
 @dataclass(frozen=True)

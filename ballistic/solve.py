@@ -6,7 +6,7 @@
 multiple-shooting polish from its ``v(0)`` so the result is an exact ballistic motion.
 ``continuation``: pseudo-arclength continuation in the step time from a quick step
 (``T_start``), where the linearised solution is a good guess.
-``auto``: ``ms``; if that fails, ``ipopt``; if that fails, ``continuation``.
+``auto``: ``ipopt``; if that fails, ``ms``; if that fails, ``continuation``.
 """
 
 from __future__ import annotations
@@ -31,11 +31,12 @@ def solve_step(
     jacobian: Literal["exact", "fd"] = "exact",
     T_start: float = 0.15,
     ipopt_intervals: int = 80,
+    max_nfev: int = 200,
 ) -> BVPResult:
     """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried."""
     t0 = time.perf_counter()
     attempts: list[dict[str, object]] = []
-    ms = ShootingSettings(jacobian=jacobian, segments=segments)
+    ms = ShootingSettings(jacobian=jacobian, segments=segments, max_nfev=max_nfev)
 
     def note(name: str, res: BVPResult) -> BVPResult:
         attempts.append(
@@ -89,7 +90,7 @@ def solve_step(
         "ms": [linear],
         "ipopt": [ipopt],
         "continuation": [continuation],
-        "auto": [linear, ipopt, continuation],
+        "auto": [ipopt, linear, continuation],
     }[strategy]
     res: BVPResult | None = None
     for attempt in order:

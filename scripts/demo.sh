@@ -11,3 +11,4 @@ bash scripts/setup_venv.sh
 
 .venv/bin/rotto models
 .venv/bin/rotto check
+.venv/bin/rotto demo -o rotto-demo

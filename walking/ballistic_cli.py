@@ -74,7 +74,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
             f"joints {problem.body.joint_names}",
             file=sys.stderr,
         )
-    res = solve_step(problem, args.solver, segments=args.segments, jacobian=args.jacobian)
+    res = solve_step(
+        problem, args.solver, segments=args.segments, jacobian=args.jacobian, max_nfev=args.max_nfev
+    )
     summary = {
         "converged": res.converged,
         "residual_norm": res.residual_norm,
@@ -317,8 +319,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default="auto",
         choices=STRATEGIES,
         help="lm: single shooting; ms: multiple shooting; ipopt: collocation + "
-        "LM polish; continuation: in T from a quick step; auto (default): ms, "
-        "then ipopt, then continuation",
+        "LM polish; continuation: in T from a quick step; auto (default): ipopt, "
+        "then ms, then continuation",
     )
     s.add_argument("--segments", type=int, default=4, help="multiple-shooting segments")
     s.add_argument(
@@ -326,6 +328,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default="exact",
         choices=["exact", "fd"],
         help="LM Jacobian: variational equations (default) or finite differences",
+    )
+    s.add_argument(
+        "--max-nfev", type=int, default=200, help="residual evaluations allowed to LM (default 200)"
     )
     s.add_argument("-o", "--output", help="gait file (HDF5) to write on success")
     s.add_argument("--json", action="store_true", help="print JSON")
