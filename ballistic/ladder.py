@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from ballistic.continuation import Homotopy, continue_branch
 from ballistic.linear import LinearisedModel
@@ -208,4 +209,54 @@ def _failed(problem: StepProblem, message: str) -> BVPResult:
         0.0,
         message,
         "continuation",
+    )
+
+
+@dataclass(frozen=True)
+class StepFeatures:
+    """What Fig. 5.10-5.11 show of a 3-D step, measured on a gait [rad, m]."""
+
+    pelvis_yaw_amplitude: float
+    """max |yaw| of the pelvis about the vertical"""
+    shoulder_yaw_amplitude: float
+    """max |yaw| of the torso (the shoulder line) about the vertical"""
+    torso_pelvis_yaw_correlation: float
+    """correlation of the torso-yaw joint angle with the pelvis yaw: -1 = the shoulders turn
+    against the pelvis"""
+    pelvis_roll_amplitude: float
+    com_outside_foot: float
+    """fraction of the step during which the CoM's ground projection is outside the sole"""
+    com_min_distance_outside: float
+    """smallest distance [m] of the CoM projection from the sole while outside it"""
+
+
+def step_features(stance: StanceModel, q: Array, com: Array) -> StepFeatures:
+    """Pelvis and shoulder yaw, pelvis roll and the CoM projection against the stance sole
+    (a rectangle from the foot's box in the URDF) along sampled configurations ``q``."""
+    from rotto_dyn.plots import foot_polygon
+
+    pelvis, torso = stance.frame_id(stance.floating.root_link), stance.frame_id("torso")
+    yaw_p, yaw_t, roll_p = [], [], []
+    for qi in q:
+        pin.framesForwardKinematics(stance.model, stance.data, qi)
+        Rp, Rt = stance.data.oMf[pelvis].rotation, stance.data.oMf[torso].rotation
+        yaw_p.append(np.arctan2(Rp[1, 0], Rp[0, 0]))
+        yaw_t.append(np.arctan2(Rt[1, 0], Rt[0, 0]))
+        roll_p.append(np.arctan2(Rp[2, 1], Rp[2, 2]))
+    yp, yt = np.array(yaw_p), np.array(yaw_t)
+    joint = yt - yp
+    corr = float(np.corrcoef(joint, yp)[0, 1]) if np.std(yp) > 0 and np.std(joint) > 0 else 0.0
+    poly = foot_polygon(stance)
+    lo, hi = poly.min(axis=0)[:2], poly.max(axis=0)[:2]
+    xy = com[:, :2]
+    outside_by = np.maximum(np.maximum(lo - xy, xy - hi), 0.0)
+    dist = np.linalg.norm(outside_by, axis=1)
+    out = dist > 0.0
+    return StepFeatures(
+        pelvis_yaw_amplitude=float(np.max(np.abs(yp))),
+        shoulder_yaw_amplitude=float(np.max(np.abs(yt))),
+        torso_pelvis_yaw_correlation=corr,
+        pelvis_roll_amplitude=float(np.max(np.abs(roll_p))),
+        com_outside_foot=float(np.mean(out)),
+        com_min_distance_outside=float(np.min(dist[out])) if np.any(out) else 0.0,
     )

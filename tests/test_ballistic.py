@@ -166,3 +166,13 @@ def test_ladder_reaches_fourteen_dof() -> None:
     assert all(s.converged for s in stages)
     last = stages[-1]
     assert last.result.residual_norm <= RESIDUAL_TOL
+    # Fig. 5.10-5.11: the shoulders turn against the pelvis, the CoM leaves the foot
+    from ballistic.gait import Gait
+    from ballistic.ladder import step_features
+
+    g = Gait.from_solution(last.problem, last.result)
+    assert g.energy_drift() < 1e-8
+    f = step_features(last.problem.body, g.q, g.com)  # type: ignore[arg-type]
+    assert f.torso_pelvis_yaw_correlation < -0.9
+    assert f.shoulder_yaw_amplitude < 0.5 * f.pelvis_yaw_amplitude
+    assert f.com_outside_foot > 0.5

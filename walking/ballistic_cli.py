@@ -277,6 +277,21 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print("\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF")
     stages, wall = _run_ladder(out / "ladder", "left")
     ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
+    if ok:
+        from ballistic.gait import Gait
+        from ballistic.ladder import step_features
+
+        g = Gait.load(out / "ladder" / "07_3d-arms.h5")
+        f = step_features(g.stance_model(), g.q, g.com)
+        print(
+            f"\n14-DOF step (Fig. 5.10-5.11): pelvis yaw up to "
+            f"{math.degrees(f.pelvis_yaw_amplitude):.1f} deg, shoulders "
+            f"{math.degrees(f.shoulder_yaw_amplitude):.1f} deg (torso-yaw joint vs pelvis yaw: "
+            f"correlation {f.torso_pelvis_yaw_correlation:+.3f}); pelvis roll up to "
+            f"{math.degrees(f.pelvis_roll_amplitude):.1f} deg; CoM projection outside the "
+            f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
+            f"{100 * f.com_min_distance_outside:.1f} cm)"
+        )
     print(
         f"\nladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s; gaits in "
         f"{out}/ (see them: rotto gait show {out}/ladder/07_3d-arms.h5 --plot step.png)"
