@@ -243,7 +243,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from ballistic.fivelink import THESIS_HALF_ANGLE, THESIS_T, FiveLinkStep
+    from ballistic.fivelink import THESIS_HALF_ANGLE, THESIS_T, THESIS_V0, FiveLinkStep
     from ballistic.solve import solve_step
 
     out = Path(args.output)
@@ -251,22 +251,33 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
     print(
         f"1. five-link biped (section 5.2.1): T = {THESIS_T} s, half inter-leg angle "
-        f"{math.degrees(THESIS_HALF_ANGLE):.0f} deg, from the linearised guess"
+        f"{math.degrees(THESIS_HALF_ANGLE):.0f} deg"
     )
     step = FiveLinkStep()
     p = step.problem()
-    res = solve_step(p, "auto")
-    tried = ", ".join(
-        f"{a['strategy']} ({'ok' if a['converged'] else 'failed'}, {a['wall_s']:.2f} s)"
-        for a in res.extras["attempts"]
-    )
-    print(
-        f"   {'converged' if res.converged else 'NOT converged'}: residual "
-        f"{res.residual_norm:.1e} rad in {res.wall_s:.2f} s [{tried}]"
-    )
+    res = solve_step(p, "continuation")
+    alt = solve_step(p, "ipopt")
+    for label, r in (
+        ("linearised guess at T = 0.15 s + continuation in T", res),
+        ("IPOPT collocation from a straight line + LM polish", alt),
+    ):
+        print(
+            f"   {label}: {'converged' if r.converged else 'NOT converged'}, residual "
+            f"{r.residual_norm:.1e} rad, {r.wall_s:.2f} s"
+        )
+    if res.converged and alt.converged:
+        print(f"   the two agree to {float(np.max(np.abs(res.v0 - alt.v0))):.1e} rad/s")
+    if not res.converged and alt.converged:
+        res = alt
     print(
         "   v(0), absolute link rates [psi, alpha1, alpha2, beta1, beta2] rad/s =",
         np.array2string(step.to_absolute(res.v0), precision=4),
+    )
+    print(
+        f"   velocity jump over the step {step.velocity_jump(p, res.v0):.1e} rad/s (the "
+        "symmetric step); the thesis's symmetric step reads",
+        np.array2string(THESIS_V0["symmetric"], precision=4),
+        "(not reproduced under any reading of its conventions: ballistic.fivelink)",
     )
     if res.converged:
         from ballistic.gait import Gait
