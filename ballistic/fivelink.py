@@ -100,10 +100,21 @@ class FiveLinkStep:
         return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), T)
 
     def end_rates(self, problem: StepProblem, v0: Array) -> tuple[Array, Array]:
-        """Absolute link rates at 0 and at T [rad/s] (thesis order)."""
-        flow = ZeroTorqueFlow(self.stance)
+        """Absolute link rates at 0 and at T [rad/s] (thesis order). Integrated at 1e-13:
+        ``dq(T)/dv(0)`` reaches 1.7e5 here, so the replay itself limits what is seen."""
+        flow = ZeroTorqueFlow(self.stance, rtol=1e-13, atol=1e-13)
         xT = flow.integrate(np.concatenate([problem.q0, v0]), problem.T).xT
         return self.to_absolute(v0), self.to_absolute(xT[self.stance.nv :])
+
+    def symmetry_defect(self, problem: StepProblem, v0: Array) -> float:
+        """max |absolute link angle| at ``T/2`` [rad]. The model is unchanged by the
+        reflection x -> -x (angles change sign) combined with time reversal, so a motion
+        through the upright posture at ``T/2`` is time-symmetric: ``q(T - t) = -q(t)``,
+        ``v(T - t) = v(t)``. Half a step amplifies errors far less than the whole one
+        (``e^(w T/2)`` instead of ``e^(w T)``), so this measures the symmetry finely."""
+        flow = ZeroTorqueFlow(self.stance, rtol=1e-13, atol=1e-13)
+        xm = flow.integrate(np.concatenate([problem.q0, v0]), 0.5 * problem.T).xT
+        return float(np.max(np.abs(self.to_absolute(xm[: self.stance.nv]))))
 
     def velocity_jump(self, problem: StepProblem, v0: Array) -> float:
         """Velocity jump of the step (Fig. 5.9): max over the links of |rate at T - rate at
@@ -149,3 +160,49 @@ def compare_with_thesis(
                 )
             )
     return out
+
+
+#: absolute initial link rates of the three branches we find at 12 deg, T = 0.5 s [rad/s]
+#: (thesis order); the symmetric one by continuation in T from the linearised guess, the
+#: other two by seeding LM with the thesis's "knee forward"/"knee backward" vectors read
+#: with some of :data:`CONVENTIONS` (see :func:`compare_with_thesis`)
+OUR_BRANCHES = {
+    "symmetric": np.array([-2.6382, 2.6056, 5.9914, 1.5754, -7.6378]),
+    "knee backward": np.array([-4.882, 4.744, 16.091, 1.589, -18.079]),
+    "knee forward": np.array([-1.866, 2.057, -11.063, 0.895, 21.226]),
+}
+
+
+@dataclass(frozen=True)
+class BranchSummary:
+    label: str
+    v0_abs: Array
+    swing_knee_range: tuple[float, float]
+    """min and max of the swing knee angle during the step [rad] (positive = the shank
+    swings back under the thigh, as a human knee bends)"""
+    velocity_jump: float
+    symmetry_defect: float
+    """:meth:`FiveLinkStep.symmetry_defect` [rad]"""
+    min_swing_foot_height: float
+    """lowest swing-foot height in the middle 90 % of the step [m]"""
+
+
+def summarise(
+    step: FiveLinkStep, problem: StepProblem, v0: Array, samples: int = 201
+) -> BranchSummary:
+    """Classify a solution: ``symmetric`` (no velocity jump), else ``knee forward`` when the
+    swing knee bends like a human knee, ``knee backward`` when it bends the other way."""
+    st = step.stance
+    sol = ZeroTorqueFlow(st).integrate(np.concatenate([problem.q0, v0]), problem.T, dense=True).sol
+    assert sol is not None
+    qs = sol(np.linspace(0.0, problem.T, samples))[: st.nv].T
+    knee = qs[:, st.idx_q(f"{st.swing_side}_knee_pitch")]
+    heights = np.array([st.swing_foot_placement(q).translation[2] for q in qs])
+    cut = samples // 20
+    jump = step.velocity_jump(problem, v0)
+    sym = step.symmetry_defect(problem, v0)
+    lo, hi = float(knee.min()), float(knee.max())
+    label = "symmetric" if sym < 1e-6 else ("knee forward" if hi > -lo else "knee backward")
+    return BranchSummary(
+        label, step.to_absolute(v0), (lo, hi), jump, sym, float(heights[cut:-cut].min())
+    )

@@ -90,8 +90,8 @@ def test_multiple_shooting_solves_a_small_step(five: FiveLinkStep) -> None:
     assert sol is not None
     H = [p.body.total_energy(x[:5], x[5:]) for x in sol(np.linspace(0, p.T, 50)).T]
     assert (max(H) - min(H)) / abs(H[0]) < 1e-8
-    # symmetric: every link ends the step turning as it began (Fig. 5.9)
-    assert five.velocity_jump(p, res.v0) < TOL_SYMMETRY * 1e3
+    # symmetric: through the upright posture at T/2 (Fig. 5.9)
+    assert five.symmetry_defect(p, res.v0) < TOL_SYMMETRY
 
 
 def test_non_convergence_is_a_result_not_an_exception(five: FiveLinkStep) -> None:
@@ -154,7 +154,30 @@ def test_twelve_degree_step_by_continuation_in_time(five: FiveLinkStep) -> None:
     res = continue_branch(Homotopy(quick, target), v0, ShootingSettings(segments=4))
     assert res.converged and res.final is not None
     assert res.final.residual_norm <= RESIDUAL_TOL
+    # the symmetric step (Fig. 5.9): through the upright posture at T/2, so time-symmetric;
+    # each link ends the step turning as it began (the replay over the whole step
+    # amplifies v0's rounding by ~1e5, hence the looser bound on the rate jump)
+    assert five.symmetry_defect(target, res.final.v0) < TOL_SYMMETRY
     assert five.velocity_jump(target, res.final.v0) < 1e-6
+
+
+@pytest.mark.parametrize("label", ["symmetric", "knee forward", "knee backward"])
+def test_three_five_link_branches(five: FiveLinkStep, label: str) -> None:
+    """Section 5.2.1 / Fig. 5.9: three branches at 12 deg; only the symmetric one has no
+    velocity jump at the change of support."""
+    from ballistic.fivelink import OUR_BRANCHES, summarise
+
+    p = five.problem()
+    seed = five.from_absolute(OUR_BRANCHES[label])
+    res = solve_lm(p, p.pack(seed), ShootingSettings(segments=4))
+    assert res.converged
+    s = summarise(five, p, res.v0)
+    assert s.label == label
+    assert np.max(np.abs(s.v0_abs - OUR_BRANCHES[label])) < 1e-3
+    if label == "symmetric":
+        assert s.symmetry_defect < TOL_SYMMETRY and s.velocity_jump < 1e-6
+    else:
+        assert s.velocity_jump > 1.0 and s.symmetry_defect > 1e-3
 
 
 @pytest.mark.slow
