@@ -120,64 +120,36 @@ def run_ladder(
         return stage.converged
 
     st5 = robot.stance(side, dofs=5)  # type: ignore[arg-type]
-    # 1: short step, continuation in T from a quick step
-    t0 = time.perf_counter()
     q0 = sagittal_posture(st5, g.start_half_angle, 0.0)
-    pa, pb = _problem(st5, q0, g.quick_T), _problem(st5, q0, g.T)
-    guess = LinearisedModel(st5).initial_velocity(pa.q0, pa.qT, pa.T)
-    cont = continue_branch(Homotopy(pa, pb), guess, s)
-    res = cont.final or _failed(pb, cont.message)
-    if not done(
-        Stage(
-            "2d-step",
-            5,
-            "sagittal step by continuation in the step time",
-            pb,
-            res,
-            time.perf_counter() - t0,
-            cont.turning_points,
-            cont.steps,
-        )
-    ):
-        return stages
-    # 2: step length
-    t0 = time.perf_counter()
-    pc = _problem(st5, sagittal_posture(st5, g.half_angle, 0.0), g.T)
-    cont = continue_branch(Homotopy(pb, pc), res.v0, s)
-    res = cont.final or _failed(pc, cont.message)
-    if not done(
-        Stage(
+    # 1-3: planar stages, each a continuation from the previous problem to the next one;
+    # the first starts from a quick step, where the linearised solution is a good guess
+    quick = _problem(st5, q0, g.quick_T)
+    planar = [
+        ("2d-step", "sagittal step by continuation in the step time", _problem(st5, q0, g.T)),
+        (
             "2d-length",
-            5,
             "step length increased stepwise",
-            pc,
-            res,
-            time.perf_counter() - t0,
-            cont.turning_points,
-            cont.steps,
-        )
-    ):
-        return stages
-    # 3: body bending
-    t0 = time.perf_counter()
-    pd = _problem(st5, sagittal_posture(st5, g.half_angle, g.bending), g.T)
-    cont = continue_branch(Homotopy(pc, pd), res.v0, s)
-    res = cont.final or _failed(pd, cont.message)
-    if not done(
-        Stage(
+            _problem(st5, sagittal_posture(st5, g.half_angle, 0.0), g.T),
+        ),
+        (
             "2d-bending",
-            5,
             "body bending increased stepwise",
-            pd,
-            res,
-            time.perf_counter() - t0,
-            cont.turning_points,
-            cont.steps,
+            _problem(st5, sagittal_posture(st5, g.half_angle, g.bending), g.T),
+        ),
+    ]
+    prev, v0 = quick, LinearisedModel(st5).initial_velocity(quick.q0, quick.qT, quick.T)
+    for name, text, target in planar:
+        t0 = time.perf_counter()
+        cont = continue_branch(Homotopy(prev, target), v0, s)
+        res = cont.final or _failed(target, cont.message)
+        stage = Stage(
+            name, 5, text, target, res, time.perf_counter() - t0, cont.turning_points, cont.steps
         )
-    ):
-        return stages
+        if not done(stage):
+            return stages
+        prev, v0 = target, res.v0
     # 4-7: the 3-D stages, each seeded by the previous solution
-    prev_st, prev_p = st5, pd
+    prev_st, prev_p = st5, prev
     for name, dofs, text in (
         ("3d-pelvis-roll", 7, "+ both hip rolls"),
         ("3d-hip-yaw", 9, "+ both hip yaws"),

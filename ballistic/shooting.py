@@ -15,11 +15,12 @@ from its own variational integration.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import OptimizeResult, least_squares
 
 from ballistic.errors import IntegrationError, ProblemError
 from ballistic.flow import FlowResult, ZeroTorqueFlow
@@ -145,23 +146,31 @@ def solve_lm(
     if z0.shape != (problem.n_unknowns,):
         raise ProblemError(f"initial guess has shape {z0.shape}, expected ({problem.n_unknowns},)")
     try:
-        out = least_squares(
-            shoot.residual,
-            z0,
-            jac=shoot.jacobian,
-            method="lm",
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-            max_nfev=s.max_nfev,
-            x_scale="jac",
-        )
+        out = _lm(shoot.residual, z0, shoot.jacobian, s.max_nfev)
         z, message = out.x, str(out.message)
         r = shoot.residual(z)
     except IntegrationError as exc:
         z, r, message = z0, np.full(problem.n_residuals, np.inf), str(exc)
     return _result(
         problem, z, r, shoot.count, time.perf_counter() - t0, message, "lm-single-shooting", s
+    )
+
+
+def _lm(
+    fun: Callable[[Array], Array], x0: Array, jac: Callable[[Array], Array], max_nfev: int
+) -> OptimizeResult:
+    """MINPACK's LM with tolerances at rounding level: convergence is judged on the
+    residual afterwards (``ShootingSettings.tol``)."""
+    return least_squares(
+        fun,
+        x0,
+        jac=jac,
+        method="lm",
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=max_nfev,
+        x_scale="jac",
     )
 
 
@@ -298,17 +307,7 @@ def solve_multiple_shooting(
     t0 = time.perf_counter()
     try:
         w0 = ms.initial(np.asarray(z0, float))
-        out = least_squares(
-            ms.residual,
-            w0,
-            jac=ms.jacobian,
-            method="lm",
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-            max_nfev=settings.max_nfev,
-            x_scale="jac",
-        )
+        out = _lm(ms.residual, w0, ms.jacobian, settings.max_nfev)
         w, message = out.x, str(out.message)
         r = ms.residual(w)
     except IntegrationError as exc:
