@@ -158,7 +158,30 @@ def _vec(buffer: memoryview) -> Array:
     return np.frombuffer(buffer, dtype=np.float64)
 
 
-class AbaCallback(ca.Callback):
+class _PinocchioCallback(ca.Callback):
+    """A casadi function evaluated by Pinocchio on raw buffers, with a Jacobian callback
+    (made by :meth:`make_jacobian`) kept alive as long as this object."""
+
+    _jacobians: list[ca.Callback]
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def has_jacobian(self) -> bool:
+        return True
+
+    def make_jacobian(self, name: str, opts: Mapping[str, Any]) -> ca.Callback:
+        raise NotImplementedError
+
+    def get_jacobian(
+        self, name: str, inames: Sequence[str], onames: Sequence[str], opts: Mapping[str, Any]
+    ) -> ca.Function:
+        jac = self.make_jacobian(name, opts)
+        self._jacobians.append(jac)
+        return jac
+
+
+class AbaCallback(_PinocchioCallback):
     """``a = ABA(q, v, tau)`` [rad/s^2] as a casadi function of three ``n``-vectors.
 
     Its Jacobian is :class:`AbaJacobianCallback`. casadi holds a raw pointer to the
@@ -171,7 +194,7 @@ class AbaCallback(ca.Callback):
         self.n = body.nv
         self.data = body.model.createData()
         self.count = CallCount()
-        self._jacobians: list[AbaJacobianCallback] = []
+        self._jacobians = []
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -192,24 +215,14 @@ class AbaCallback(ca.Callback):
     def get_sparsity_out(self, i: int) -> ca.Sparsity:
         return ca.Sparsity.dense(self.n, 1)
 
-    def has_eval_buffer(self) -> bool:
-        return True
-
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
         self.count.eval += 1
         q, v, tau = (_vec(x) for x in arg)
         _vec(res[0])[:] = pin.aba(self.body.model, self.data, q, v, tau)
         return 0
 
-    def has_jacobian(self) -> bool:
-        return True
-
-    def get_jacobian(
-        self, name: str, inames: Sequence[str], onames: Sequence[str], opts: Mapping[str, Any]
-    ) -> ca.Function:
-        jac = AbaJacobianCallback(self, name, opts)
-        self._jacobians.append(jac)
-        return jac
+    def make_jacobian(self, name: str, opts: Mapping[str, Any]) -> ca.Callback:
+        return AbaJacobianCallback(self, name, opts)
 
 
 class AbaJacobianCallback(ca.Callback):
@@ -249,7 +262,7 @@ class AbaJacobianCallback(ca.Callback):
         return 0
 
 
-class FootHeightCallback(ca.Callback):
+class FootHeightCallback(_PinocchioCallback):
     """Height ``z`` [m] of a stance model's swing foot as a casadi function of ``q``.
 
     Its Jacobian is the ``z`` row of the swing foot's frame Jacobian in
@@ -263,7 +276,7 @@ class FootHeightCallback(ca.Callback):
         self.data = stance.model.createData()
         self.fid = stance.frame_id(stance.swing_foot)
         self.count = CallCount()
-        self._jacobians: list[FootHeightJacobianCallback] = []
+        self._jacobians = []
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -282,23 +295,13 @@ class FootHeightCallback(ca.Callback):
         pin.framesForwardKinematics(self.stance.model, self.data, q)
         return float(self.data.oMf[self.fid].translation[2])
 
-    def has_eval_buffer(self) -> bool:
-        return True
-
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
         self.count.eval += 1
         _vec(res[0])[0] = self.height(_vec(arg[0]))
         return 0
 
-    def has_jacobian(self) -> bool:
-        return True
-
-    def get_jacobian(
-        self, name: str, inames: Sequence[str], onames: Sequence[str], opts: Mapping[str, Any]
-    ) -> ca.Function:
-        jac = FootHeightJacobianCallback(self, name, opts)
-        self._jacobians.append(jac)
-        return jac
+    def make_jacobian(self, name: str, opts: Mapping[str, Any]) -> ca.Callback:
+        return FootHeightJacobianCallback(self, name, opts)
 
 
 class FootHeightJacobianCallback(ca.Callback):
