@@ -1,0 +1,80 @@
+"""Hybrid simulation: length switching of the variable-length pendulum (2.12)-(2.14),
+impacts of the frontal mechanism with the pelvis joint blocked (Fig. 4.5, Zeno)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rotto_dyn.hybrid import Guard, Mode, Reset, SimulationError, simulate
+from rotto_dyn.impact import ImpactMap
+from rotto_dyn.model import load_model
+from walking.vlp import extremes, relay_modes, run_relay
+
+#: (2.13)-(2.14) hold exactly for instantaneous switching; the integrator's tolerance
+#: (1e-10) leaves this much
+RTOL_SWING = 1e-6
+
+
+def test_swing_law_multiplies_one_minus_cos_by_the_length_ratio_cubed() -> None:
+    log = run_relay("swing", -0.1, 6.0)
+    assert log.status == "completed"
+    ex = extremes(log)
+    assert ex.size >= 6
+    _, l_min, l_max = relay_modes()
+    ratio = (1 - np.cos(ex[1:])) / (1 - np.cos(ex[:-1]))
+    assert np.allclose(ratio, (l_max / l_min) ** 3, rtol=RTOL_SWING)
+    # energy constant between switches, changed only at them (2.15)-(2.17)
+    for i in range(1, len(log.t)):
+        if log.t[i] != log.t[i - 1] and log.mode[i] == log.mode[i - 1]:
+            assert abs(log.energy[i] - log.energy[i - 1]) < 1e-8
+
+
+def test_damping_law_shrinks_the_amplitude() -> None:
+    ex = extremes(run_relay("damp", -1.2, 4.0))
+    assert np.all(np.diff(ex) < 0)
+    _, l_min, l_max = relay_modes()
+    ratio = (1 - np.cos(ex[1:])) / (1 - np.cos(ex[:-1]))
+    assert np.allclose(ratio, (l_min / l_max) ** 3, rtol=RTOL_SWING)
+
+
+def _blocked_frontal() -> dict[str, Mode]:
+    robot = load_model("frontal").locked_variant({"body_roll": 0.0})
+    stances = {"right": robot.stance("right"), "left": robot.stance("left")}
+    modes = {}
+    for side, st in stances.items():
+        other = "left" if side == "right" else "right"
+        im = ImpactMap(st, stances[other])
+
+        def fn(t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, st=st) -> float:  # type: ignore[no-untyped-def]
+            return float(st.swing_foot_placement(q).translation[2])
+
+        def reset(
+            t: float,
+            q: np.ndarray,
+            v: np.ndarray,
+            z: np.ndarray,
+            im=im,  # type: ignore[no-untyped-def]
+            other=other,
+        ) -> Reset:
+            r = im(q, v)
+            return Reset(other, r.q_new, r.v_new)
+
+        modes[side] = Mode(side, st, guards=(Guard("touchdown", fn, -1.0, reset),))
+    return modes
+
+
+def test_blocked_frontal_mechanism_loses_energy_at_every_impact_and_ends_zeno() -> None:
+    log = simulate(_blocked_frontal(), "right", np.radians([3.0]), np.zeros(1), 60.0)
+    assert log.status == "zeno", log.message
+    assert len(log.events) > 50
+    losses = [e.energy_before - e.energy_after for e in log.events]
+    assert all(loss > 0 for loss in losses)
+    gaps = np.diff([e.t for e in log.events])
+    assert np.all(np.diff(gaps[:50]) < 0)  # impacts come ever faster
+
+
+def test_bad_mode_is_refused() -> None:
+    modes = _blocked_frontal()
+    with pytest.raises(SimulationError, match="unknown mode"):
+        simulate(modes, "middle", np.zeros(1), np.zeros(1), 1.0)
