@@ -111,6 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     from walking.ballistic_cli import add_commands
 
     add_commands(sub)
+    from walking.simulate_cli import add_commands as add_simulate
+
+    add_simulate(sub)
     return ap
 
 

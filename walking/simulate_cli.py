@@ -1,0 +1,140 @@
+"""``rotto simulate NAME|--all [--plot PNG] [--json] [--compare]``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rotto_dyn.errors import RottoError
+from walking.scenarios import SCENARIOS, ScenarioResult
+
+#: modules that register scenarios (each imported if present)
+SCENARIO_MODULES = ("walking.vlp_scenarios", "walking.dp_scenarios", "walking.frontal_scenarios")
+
+
+def load_scenarios() -> dict[str, Any]:
+    for mod in SCENARIO_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:
+                raise
+    return SCENARIOS
+
+
+def figure(res: ScenarioResult, path: Path) -> None:
+    """Thesis-style transients (angles, rates, energy with its set point, control) and the
+    phase portrait of the main coordinate."""
+    from matplotlib.figure import Figure
+
+    log = res.log
+    fig = Figure(figsize=(12, 8), constrained_layout=True)
+    axes = fig.subplot_mosaic([["q", "phase"], ["v", "phase"], ["H", "tau"]])
+    names = log_names(res)
+    for k, name in enumerate(names):
+        axes["q"].plot(log.t, np.degrees(log.q[:, k]), label=name)
+        axes["v"].plot(log.t, log.v[:, k], label=name)
+        axes["tau"].plot(log.t, log.tau[:, k], label=name)
+    axes["q"].set_ylabel("angle [deg] / length x 57.3 [m]")
+    axes["v"].set_ylabel("rate [rad/s or m/s]")
+    axes["tau"].set_ylabel("control torque / force [N m or N]")
+    axes["H"].plot(log.t, log.energy, label="H")
+    if res.setpoint is not None:
+        axes["H"].plot(log.t, res.setpoint, "--", label="set point")
+    axes["H"].set_ylabel("total energy [J]")
+    i = res.angle_index
+    axes["phase"].plot(np.degrees(log.q[:, i]), np.degrees(log.v[:, i]), lw=0.8)
+    axes["phase"].set_xlabel(f"{names[i]} [deg]")
+    axes["phase"].set_ylabel(f"d/dt {names[i]} [deg/s]")
+    for key in ("q", "v", "H", "tau"):
+        axes[key].set_xlabel("time t [s]")
+        axes[key].legend(fontsize=7)
+        axes[key].grid(alpha=0.3)
+    axes["phase"].grid(alpha=0.3)
+    fig.suptitle(f"{res.name}: {res.description}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def log_names(res: ScenarioResult) -> list[str]:
+    n = res.log.q.shape[1]
+    names = res.metrics.get("coordinates")
+    return list(names) if names else [f"q{k}" for k in range(n)]
+
+
+def summary(res: ScenarioResult) -> dict[str, Any]:
+    log = res.log
+    return {
+        "scenario": res.name,
+        "description": res.description,
+        "status": log.status,
+        "message": log.message,
+        "duration_s": log.duration,
+        "events": len(log.events),
+        "wall_s": log.wall_s,
+        "metrics": res.metrics,
+        "thesis": res.thesis,
+    }
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    scenarios = load_scenarios()
+    if args.all:
+        names = list(scenarios)
+    elif args.name:
+        if args.name not in scenarios:
+            raise RottoError(f"unknown scenario {args.name!r}; scenarios are {sorted(scenarios)}")
+        names = [args.name]
+    else:
+        raise RottoError(f"name a scenario or give --all; scenarios are {sorted(scenarios)}")
+    out = []
+    for name in names:
+        res = scenarios[name][1](args.short)
+        row = summary(res)
+        if args.plot:
+            path = Path(args.plot)
+            if len(names) > 1:
+                path = path.with_name(f"{path.stem}_{name}{path.suffix or '.png'}")
+            figure(res, path)
+            row["plot"] = str(path)
+        out.append(row)
+        if not args.json:
+            m = res.metrics
+            print(
+                f"{name:22s} {res.log.status:10s} t = {res.log.duration:6.2f} s, "
+                f"{len(res.log.events):4d} events, "
+                + ", ".join(
+                    f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                    for k, v in m.items()
+                    if k != "coordinates"
+                ),
+                flush=True,
+            )
+            if args.compare and res.thesis:
+                for k, v in res.thesis.items():
+                    print(f"{'':22s} thesis {k}: {v}")
+    if args.json:
+        print(json.dumps(out, indent=2, default=float))
+    return 0 if all(r["status"] in ("completed", "zeno") for r in out) else 1
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "simulate",
+        help="energy-control scenarios of chapters 2-4",
+        description="Run a scenario of the thesis's chapters 2-4 (variable-length "
+        "pendulum, double pendulum, frontal biped with impacts) and report its "
+        "metrics; --plot writes the transients and the phase portrait.",
+    )
+    s.add_argument("name", nargs="?", help="scenario (see --all)")
+    s.add_argument("--all", action="store_true", help="every scenario")
+    s.add_argument("--compare", action="store_true", help="print the thesis's numbers beside")
+    s.add_argument("--short", action="store_true", help="shortened runs (tests)")
+    s.add_argument("--plot", help="PNG file for the figure")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_simulate)
