@@ -26,3 +26,20 @@ def test_dynamics_benchmark_quick(tmp_path: Path) -> None:
     text = json.dumps(data)
     for op in ("rnea", "aba", "crba", "impact"):
         assert f'"{op}"' in text
+
+
+def test_simulation_benchmark_quick(tmp_path: Path) -> None:
+    out = tmp_path / "sim.json"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "simulation.py"), "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(out.read_text())["rows"]
+    assert {r["family"] for r in rows} == {"vlp-relay", "frontal-impacts"}
+    for r in rows:
+        assert r["rotto_events"] == r["baseline_events"] > 0

@@ -78,3 +78,25 @@ def test_bad_mode_is_refused() -> None:
     modes = _blocked_frontal()
     with pytest.raises(SimulationError, match="unknown mode"):
         simulate(modes, "middle", np.zeros(1), np.zeros(1), 1.0)
+
+
+def test_rocking_matches_the_rigid_block_impact_law() -> None:
+    """The welded frontal mechanism rocks like one rigid body: the impact times from the
+    Pinocchio hybrid run equal those of the analytic rocking model (angular momentum about
+    the striking foot conserved), written independently in bench/simulation.py."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "bench" / "simulation.py"
+    spec = importlib.util.spec_from_file_location("bench_simulation", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    times: list[float] = []
+    bench.frontal_blocked_baseline(np.radians(3.0), 8.0, times)
+    log = simulate(
+        _blocked_frontal(), "right", np.radians([3.0]), np.zeros(1), 8.0, rtol=1e-11, atol=1e-11
+    )
+    ours = [e.t for e in log.events]
+    assert len(ours) == len(times) >= 8
+    assert np.allclose(ours, times, atol=1e-6)
