@@ -1,0 +1,188 @@
+"""Double-pendulum control laws (3.15)-(3.30) and the chapter-3 scenarios."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+
+from rotto_dyn.analytic import TwoLinkPendulum
+from rotto_dyn.errors import RottoError
+from walking import dp_scenarios
+from walking.dp_controllers import (
+    AdjustedAngleControl,
+    DPControlError,
+    SpeedGradientControl,
+    adjustment,
+    energy_above_rest,
+    j_inertias,
+    speed_gradient_direction,
+    step_setpoint,
+)
+from walking.scenarios import SCENARIOS, ScenarioResult
+
+FD_STEP = 1e-6
+"""central-difference step for F'(alpha) [rad]"""
+FD_TOL = 1e-8
+IDENTITY_TOL = 1e-10
+"""(3.15)'s bracket equals alpha' to rounding"""
+MONOTONE_TOL = 1e-9
+"""allowed growth of |H - H_s| between log samples [J] (integrator tolerance 1e-8)"""
+
+DP_NAMES = (
+    "dp-speed-gradient",
+    "dp-optimal-up",
+    "dp-optimal-down",
+    "dp-friction",
+    "dp-friction-10x",
+    "dp-static-torque",
+)
+
+
+@cache
+def run(name: str, short: bool = True) -> ScenarioResult:
+    return SCENARIOS[name][1](short)
+
+
+def pendulum(name: str = "double_pendulum") -> TwoLinkPendulum:
+    return TwoLinkPendulum.double_pendulum(name)
+
+
+@pytest.mark.parametrize("name", ["double_pendulum", "double_pendulum_experimental"])
+def test_adjustment_is_the_integral_of_j2_over_j1(name: str) -> None:
+    m = pendulum(name)
+    alpha = np.linspace(-3.0, 3.0, 61)
+    j1, j2 = j_inertias(m, alpha)
+    dF = (adjustment(m, alpha + FD_STEP) - adjustment(m, alpha - FD_STEP)) / (2 * FD_STEP)
+    np.testing.assert_allclose(dF, j2 / j1, atol=FD_TOL)
+    assert float(adjustment(m, 0.0)) == 0.0
+
+
+def test_speed_gradient_bracket_is_the_interlink_rate(rng: np.random.Generator) -> None:
+    m = pendulum()
+    for _ in range(20):
+        q, v = rng.uniform(-2, 2, 2), rng.uniform(-5, 5, 2)
+        assert math.isclose(speed_gradient_direction(m, q, v), v[1], abs_tol=IDENTITY_TOL)
+
+
+def test_unsaturated_speed_gradient_never_increases_the_energy_error() -> None:
+    m = pendulum()
+    steps = (0.0, 1.5, 3.0)
+    hs = step_setpoint(steps, (3.8, 6.0, 2.0))
+    law = SpeedGradientControl(m, gamma=0.1, setpoint=hs)
+    log = dp_scenarios._run("double_pendulum", law, np.array([0.2, 0.0]), 4.5)
+    assert log.status == "completed"
+    Hs = np.array([hs(t) for t in log.t])
+    # power of M_c: dH/dt = M_c alpha' (no friction, no torque at O)
+    dH = log.tau[:, 1] * log.v[:, 1]
+    assert np.all(dH * (log.energy - Hs) <= MONOTONE_TOL)
+    for a, b in zip(steps, (*steps[1:], math.inf), strict=False):
+        s = (log.t >= a) & (log.t < b)
+        err = np.abs(log.energy[s] - Hs[s])
+        assert np.all(np.diff(err) <= MONOTONE_TOL)
+
+
+def test_energy_of_the_controller_matches_the_log() -> None:
+    m = pendulum()
+    res = run("dp-speed-gradient")
+    for k in (0, len(res.log.t) // 2, -1):
+        H = energy_above_rest(m, res.log.q[k], res.log.v[k])
+        assert math.isclose(H, res.log.energy[k], abs_tol=1e-9)
+
+
+@pytest.mark.parametrize(("law", "e0", "grows"), [("swing", 0.05, True), ("damp", 2.0, False)])
+def test_optimal_swinging_and_damping(law: str, e0: float, grows: bool) -> None:
+    """(3.27) pumps, (3.28) drains: the energy at successive turning points is monotone."""
+    m = pendulum("double_pendulum_experimental")
+    ctrl = AdjustedAngleControl(m, law)  # type: ignore[arg-type]
+    q0 = dp_scenarios.turning_point(m, e0)
+    log = dp_scenarios._run("double_pendulum_experimental", ctrl, q0, 6.0)
+    phi_dot = log.v[:, 0]
+    turns = np.flatnonzero(np.diff(np.signbit(phi_dot)))[1:]
+    e_turn = log.energy[turns]
+    assert e_turn.size >= 4
+    d = np.diff(e_turn)
+    assert np.all(d > 0) if grows else np.all(d < 0)
+
+
+def test_every_scenario_is_registered_with_its_thesis_source() -> None:
+    for name in DP_NAMES:
+        assert name in SCENARIOS
+    res = run("dp-optimal-down")
+    assert res.metrics["coordinates"] == ["phi", "alpha"]
+    assert "Table 3.1" in res.thesis["source"]
+
+
+def test_speed_gradient_reaches_every_set_point() -> None:
+    res = run("dp-speed-gradient")
+    assert all(t is not None for t in res.metrics["transient_times_s"])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="at H = H_s the law (3.15) vanishes and what remains is the free double "
+    "pendulum, which at 8 J above rest is not periodic (Poincare spread ~ 5 rad/s)",
+)
+def test_speed_gradient_reaches_a_periodic_orbit() -> None:
+    assert run("dp-speed-gradient", short=False).metrics["periodic_orbit"]
+
+
+@pytest.mark.parametrize("name", ["dp-optimal-up", "dp-optimal-down", "dp-friction"])
+def test_energy_law_reaches_set_point_and_a_periodic_orbit(name: str) -> None:
+    m = run(name).metrics
+    assert m["transient_time_s"] is not None
+    assert m["periodic_orbit"]
+    # the angle law never asks for more than alpha_0 = 10 deg (the PD loop lags below it)
+    assert m["max_interlink_angle_deg"] <= 10.5
+
+
+def test_tenfold_friction_leaves_an_energy_deficit_on_a_periodic_orbit() -> None:
+    """Table 3.1: the law cannot compensate; the amplitude drops but the swing persists."""
+    weak, strong = run("dp-friction").metrics, run("dp-friction-10x").metrics
+    assert strong["periodic_orbit"]
+    assert strong["steady_energy_error_J"] < -0.05 * strong["final_setpoint_J"]
+    assert strong["amplitude_rad"] < weak["amplitude_rad"]
+
+
+def test_static_torque_shifts_the_oscillation_centre() -> None:
+    res = run("dp-static-torque", short=False)
+    m = res.metrics
+    p = pendulum("double_pendulum_experimental")
+    # equilibrium of the rigid pendulum (alpha = 0) under the torque: M = |b1 + b2| sin phi
+    static_shift = math.degrees(math.asin(dp_scenarios.STATIC_TORQUE / -(p.b11 + p.b12 + p.b13)))
+    assert m["periodic_orbit"]
+    assert 0.5 * static_shift < m["oscillation_centre_deg"] < 2.0 * static_shift
+    assert abs(m["steady_energy_error_J"]) < 0.1 * m["final_setpoint_J"]
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda m: SpeedGradientControl(m, gamma=-1.0, setpoint=lambda t: 1.0),
+        lambda m: SpeedGradientControl(m, gamma=0.1, setpoint=lambda t: 1.0, m_max=-5.0),
+        lambda m: SpeedGradientControl(m, gamma=math.nan, setpoint=lambda t: 1.0),
+        lambda m: AdjustedAngleControl(m, "swing", k_p=-50.0),
+        lambda m: AdjustedAngleControl(m, "swing", k_d=-1.0),
+        lambda m: AdjustedAngleControl(m, "swing", alpha_0=4.0),
+        lambda m: AdjustedAngleControl(m, "energy"),
+        lambda m: AdjustedAngleControl(m, "pump"),
+        lambda m: step_setpoint((1.0, 2.0), (1.0, 2.0)),
+        lambda m: step_setpoint((0.0, 0.0), (1.0, 2.0)),
+    ],
+)
+def test_bad_parameters_raise(make) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(DPControlError) as info:
+        make(pendulum())
+    assert isinstance(info.value, RottoError)
+
+
+def test_non_finite_state_raises() -> None:
+    m = pendulum()
+    for ctrl in (
+        SpeedGradientControl(m, gamma=0.1, setpoint=lambda t: 1.0),
+        AdjustedAngleControl(m, "swing"),
+    ):
+        with pytest.raises(DPControlError):
+            ctrl.torque(0.0, np.array([math.nan, 0.0]), np.zeros(2), np.zeros(0))

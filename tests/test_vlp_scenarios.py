@@ -1,0 +1,185 @@
+"""Chapter 2: the variable-length pendulum scenarios, (2.19) and the energy feedback."""
+
+from __future__ import annotations
+
+import math
+import time
+from functools import cache
+
+import numpy as np
+import pytest
+
+import walking.vlp_scenarios  # noqa: F401  (registers the scenarios)
+from rotto_dyn.errors import RottoError
+from rotto_dyn.params import gravity, parameters
+from tests.conftest import model
+from walking.scenarios import SCENARIOS, ScenarioResult
+from walking.vlp import run_relay
+from walking.vlp_controllers import (
+    EnergyFeedback,
+    VLPControlError,
+    energy_gain_per_period,
+    run_energy_feedback,
+    step_setpoint,
+)
+from walking.vlp_scenarios import _swing_energy
+
+GAIN_RTOL = 1e-6
+"""(2.19) against the simulated energy jumps (integrator tolerance 1e-10)"""
+SHORT_WALL_S = 5.0
+VLP_SCENARIOS = sorted(name for name in SCENARIOS if name.startswith("vlp-"))
+ENERGY_SCENARIOS = [
+    "vlp-energy-steps",
+    "vlp-energy-steps-down",
+    "vlp-friction",
+    "vlp-experimental",
+]
+
+
+def _vlp() -> tuple[float, float, float]:
+    p = parameters("vlp")
+    return p["mass"], p["l_min"], p["l_max"]
+
+
+def test_all_scenarios_registered() -> None:
+    assert set(VLP_SCENARIOS) == {"vlp-swing", "vlp-damp", *ENERGY_SCENARIOS}
+
+
+@cache
+def _short(name: str) -> tuple[ScenarioResult, float]:
+    t0 = time.perf_counter()
+    res = SCENARIOS[name][1](True)
+    return res, time.perf_counter() - t0
+
+
+@pytest.mark.parametrize("name", VLP_SCENARIOS)
+def test_scenario_runs_short(name: str) -> None:
+    res, wall = _short(name)
+    assert wall < SHORT_WALL_S
+    assert res.log.status == "completed"
+    assert res.metrics["coordinates"] == ["phi", "l"]
+    assert res.log.q.shape[1] == 2
+    assert res.thesis
+    if name in ENERGY_SCENARIOS:
+        assert res.setpoint is not None
+        assert res.metrics["transient_time_s"] is not None
+        assert res.metrics["periodic_orbit"], res.metrics["poincare_spread"]
+    else:
+        ratio = np.array(res.metrics["one_minus_cos_ratio"])
+        assert ratio.size >= 3
+        assert res.metrics["one_minus_cos_ratio_max_rel_error"] < GAIN_RTOL
+
+
+def test_frictionless_tracking_has_no_steady_error() -> None:
+    """Without friction the fixed point is H = Hs with the slide at l0: the error vanishes
+    (with friction, a P-regulator, it does not)."""
+    for name in ("vlp-energy-steps", "vlp-energy-steps-down", "vlp-experimental"):
+        assert abs(_short(name)[0].metrics["steady_energy_error_J"]) < 1e-3
+    fr = _short("vlp-friction")[0].metrics
+    assert fr["steady_energy_error_J"] < -1e-2  # losses leave the energy below Hs
+
+
+@pytest.mark.parametrize("phi01", [-0.1, -0.5, -1.2])
+def test_gain_per_period_matches_relay_simulation(phi01: float) -> None:
+    """(2.19), corrected, equals the energy after the first semi-oscillation of (2.39)
+    minus the initial one; the printed factor 1/2 m l_max does not."""
+    m, l_min, l_max = _vlp()
+    g = gravity()
+    log = run_relay("swing", phi01, 2.0)
+    extreme = next(e for e in log.events if "phi' = 0" in e.guard)
+    measured = extreme.energy_after - log.energy[0]
+    i = int(np.searchsorted(log.t, extreme.t))
+    phi04 = float(log.q[i, 0])
+    predicted = energy_gain_per_period(m, g, l_min, l_max, phi01, phi04)
+    assert predicted == pytest.approx(measured, rel=GAIN_RTOL)
+    # phi04 from (2.13) gives the same
+    assert energy_gain_per_period(m, g, l_min, l_max, phi01) == pytest.approx(
+        measured, rel=GAIN_RTOL
+    )
+    as_printed = m * g * (l_max - l_min) * (1 - math.cos(phi04)) + 0.5 * m * l_max * (
+        1 - math.cos(phi01)
+    ) * ((l_max / l_min) ** 2 - 1)
+    assert abs(as_printed / measured - 1) > 0.1
+
+
+def test_slide_held_and_energy_conserved_between_switches() -> None:
+    """Physics residual of the hold controller: between events the slide does not move
+    and, without friction, the energy is constant."""
+    m, l_min, l_max = _vlp()
+    law = EnergyFeedback(l_min, l_max, 2.0)
+    Hs = -m * gravity() * law.x0 + _swing_energy((0.7,))[0]
+    log = run_energy_feedback(model("vlp"), law, step_setpoint((Hs,), (4.0,)), -0.2, 4.0)
+    assert len(log.events) >= 4
+    bounds = [0.0, *(e.t for e in log.events), log.t[-1]]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        inside = (log.t > a) & (log.t < b)
+        if inside.sum() < 3:
+            continue
+        assert np.ptp(log.q[inside, 1]) < 1e-9
+        assert np.max(np.abs(log.v[inside, 1])) < 1e-8
+        assert np.ptp(log.energy[inside]) < 1e-8
+
+
+def test_switch_conserves_angular_momentum() -> None:
+    """(2.12): m l^2 phi' is the same just before and just after each length change."""
+    m, l_min, l_max = _vlp()
+    law = EnergyFeedback(l_min, l_max, 2.0)
+    Hs = -m * gravity() * law.x0 + _swing_energy((1.0,))[0]
+    log = run_energy_feedback(model("vlp"), law, step_setpoint((Hs,), (3.0,)), -0.3, 3.0)
+    same_t = np.flatnonzero(np.diff(log.t) == 0)
+    assert same_t.size >= 3
+    L = m * log.q[:, 1] ** 2 * log.v[:, 0]
+    np.testing.assert_allclose(L[same_t + 1], L[same_t], rtol=1e-12, atol=1e-14)
+
+
+def test_printed_sign_of_2_44_drives_energy_away() -> None:
+    """With the sign printed in (2.44) (``+dl`` for phi phi' > 0), which is what
+    ``distance=False`` gives on the point-mass pendulum, the energy moves away from a
+    set point above it: the law used (opposite sign) is the consistent one."""
+    m, l_min, l_max = _vlp()
+    H_rest = -m * gravity() * 0.5 * (l_min + l_max)
+    Hs = H_rest + _swing_energy((0.7,))[0]
+    sp = step_setpoint((Hs,), (6.0,))
+    body = model("vlp")
+    good = run_energy_feedback(body, EnergyFeedback(l_min, l_max, 2.0), sp, -0.3, 6.0)
+    printed = run_energy_feedback(
+        body, EnergyFeedback(l_min, l_max, 2.0, distance=False), sp, -0.3, 6.0
+    )
+    e0 = abs(Hs - good.energy[0])
+    assert abs(Hs - good.energy[-1]) < 0.05 * e0
+    assert np.max(np.abs(printed.q[:, 0])) < 0.3 + 1e-9  # never swings higher
+    assert abs(Hs - printed.energy[-1]) > 0.5 * e0
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: EnergyFeedback(0.6, 0.5, 1.0),
+        lambda: EnergyFeedback(0.5, 0.5, 1.0),
+        lambda: EnergyFeedback(0.5, 0.6, -1.0),
+        lambda: EnergyFeedback(0.5, 0.6, math.nan),
+        lambda: energy_gain_per_period(0.5, 9.81, 0.6, 0.5, -0.1),
+        lambda: energy_gain_per_period(-0.5, 9.81, 0.5, 0.6, -0.1),
+        lambda: energy_gain_per_period(0.5, 9.81, 0.5, 0.6, math.inf),
+        lambda: run_energy_feedback(
+            model("vlp"), EnergyFeedback(0.5, 0.6, 1.0), lambda t: -2.0, math.nan, 1.0
+        ),
+        lambda: run_energy_feedback(
+            model("vlp"), EnergyFeedback(0.5, 0.6, 1.0), lambda t: -2.0, -0.1, 1.0, -0.1
+        ),
+        lambda: step_setpoint((1.0, 2.0), (1.0,)),
+    ],
+)
+def test_bad_parameters_rejected(make: object) -> None:
+    with pytest.raises(VLPControlError) as info:
+        make()  # type: ignore[operator]
+    assert isinstance(info.value, RottoError)
+    assert str(info.value)
+
+
+def test_saturation_2_46() -> None:
+    law = EnergyFeedback(0.5, 0.6, 2.0)
+    assert law.length(-3.0, 0.0, outward=True) == 0.5  # far below Hs: raise, l_min
+    assert law.length(-3.0, 0.0, outward=False) == 0.6
+    assert law.length(0.0, 0.0, outward=True) == pytest.approx(0.55)
+    assert law.length(0.1, 0.0, outward=True) == pytest.approx(0.55 + 0.1 * 2.0 * 0.05)

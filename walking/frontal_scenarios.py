@@ -1,0 +1,332 @@
+"""Scenarios of chapter 4: the frontal two-link mechanism with impacts (Figs. 4.5-4.21).
+
+Each stance is a mode; the swing foot's touchdown (its height crossing 0 downwards) fires
+the impact map of section 4.2 with the support swap. Energies are oscillation energies
+(:mod:`walking.frontal_controllers`). Scenarios:
+
+* ``frontal-blocked``: body welded, released at 3 deg: impacts come ever faster (Zeno,
+  Fig. 4.5);
+* ``frontal-pd``: the actuator chain holding ``body_roll = 0`` (Fig. 4.8);
+* ``frontal-intuitive``: law (3.83), set point 0.25 J then 0.4 J (Figs. 4.18-4.19);
+* ``frontal-friction``: (3.83) at 0.38 J with viscous friction ``D = 1.5 N m s`` at the
+  support joint (Fig. 4.20);
+* ``frontal-optimal``: laws (3.80)-(3.81), 0.25 J then 0.35 J then 0.45 J (Fig. 4.11).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from rotto_dyn.hybrid import Controller, Guard, GuardFn, Mode, Reset, SimLog, simulate
+from rotto_dyn.impact import ImpactMap
+from rotto_dyn.model import load_model
+from rotto_dyn.multibody import Array
+from rotto_dyn.stance import StanceModel
+from walking.actuators import ActuatedController, constant_setpoint
+from walking.frontal_controllers import (
+    IntuitiveLaw,
+    OptimalLaw,
+    StepSchedule,
+    oscillation_energy,
+)
+from walking.scenarios import (
+    ScenarioResult,
+    energy_metrics,
+    orbit_metrics,
+    poincare_crossings,
+    scenario,
+)
+
+SIDES = {"right": 1.0, "left": -1.0}
+#: initial pivot angle of Figs. 4.5 and 4.8 [rad]
+PHI0 = math.radians(3.0)
+COORDINATES = ["phi", "body_roll"]
+SOURCE = "thesis section 4.4-4.5, Figs. 4.5-4.21"
+
+#: a second touchdown guard fires at this depth [m] of the swing foot: when the velocity
+#: after an impact drives the new swing foot straight into the ground (it starts at
+#: height 0, so the guard at 0 cannot see a crossing) the next impact still happens
+TOUCHDOWN_SLACK = 1e-7
+
+#: the run ends (status "terminated") when the lower part or the body leans this far [rad]
+FALL_ANGLE = math.radians(30.0)
+
+
+def _fallen(t: float, q: Array, v: Array, z: Array) -> float:
+    return FALL_ANGLE - float(np.max(np.abs(q)))
+
+
+ControllerFactory = Callable[[float, StanceModel], Controller | None]
+
+
+def frontal_modes(
+    controller: ControllerFactory | None = None,
+    blocked: bool = False,
+    friction: float = 0.0,
+) -> dict[str, Mode]:
+    """The two stance modes with the touchdown guard and the impact map.
+
+    Args:
+        controller: ``controller(side_sign, stance)`` for each stance (+1 right, -1 left).
+        blocked: weld the body (``body_roll = 0``): one DOF.
+        friction: viscous friction at the support joint [N m s].
+    """
+    robot = load_model("frontal")
+    if blocked:
+        robot = robot.locked_variant({"body_roll": 0.0})
+    stances = {side: robot.stance(side) for side in SIDES}  # type: ignore[arg-type]
+    modes = {}
+    for side, st in stances.items():
+        other = "left" if side == "right" else "right"
+        im = ImpactMap(st, stances[other])
+
+        def height(t: float, q: Array, v: Array, z: Array, st: StanceModel = st) -> float:
+            return float(st.swing_foot_placement(q).translation[2])
+
+        def late(t: float, q: Array, v: Array, z: Array, height: GuardFn = height) -> float:
+            return height(t, q, v, z) + TOUCHDOWN_SLACK
+
+        def reset(
+            t: float, q: Array, v: Array, z: Array, im: ImpactMap = im, other: str = other
+        ) -> Reset:
+            r = im(q, v)
+            return Reset(other, r.q_new, r.v_new)
+
+        fr = np.zeros(st.nv)
+        fr[0] = friction
+        modes[side] = Mode(
+            side,
+            st,
+            controller=controller(SIDES[side], st) if controller else None,
+            guards=(
+                Guard("touchdown", height, -1.0, reset),
+                Guard("touchdown-late", late, -1.0, reset),
+                Guard("fall", _fallen),
+            ),
+            friction=fr,
+        )
+    return modes
+
+
+def _run(modes: dict[str, Mode], nq: int, t_end: float, **kw: Any) -> SimLog:
+    """Released at ``phi = 3 deg`` at rest in the right stance; the log's energy is the
+    oscillation energy (each sample's own stance model gives its total energy)."""
+    q0 = np.zeros(nq)
+    q0[0] = PHI0
+    z0 = np.zeros(2) if modes["right"].controller is not None else None
+    log = simulate(modes, "right", q0, np.zeros(nq), t_end, z0=z0, **kw)
+    rest = modes["right"].body.total_energy(np.zeros(nq), np.zeros(nq))
+    log.energy = log.energy - rest
+    for ev in log.events:
+        ev.energy_before -= rest
+        ev.energy_after -= rest
+    return log
+
+
+def decay_time(log: SimLog, fraction: float = 0.1) -> float:
+    """Time [s] for the oscillation energy to fall below ``fraction`` of its start."""
+    h = log.energy
+    below = np.flatnonzero(h < fraction * h[0])
+    return float(log.t[below[0]]) if below.size else math.inf
+
+
+def apex_section(log: SimLog, settle: float = 0.5, rel: float = 1e-3) -> dict[str, Any]:
+    """Poincare section at the right-stance apex, once per cycle.
+
+    The apex is where ``phi'`` crosses 0 downwards with ``phi`` above half its late
+    maximum: the upward ``phi`` crossings of :func:`orbit_metrics` also count the short
+    rebounds after an impact. Periodic when the last three apex states agree to ``rel``
+    (relative) over the last ``1 - settle`` of the run."""
+    tc, xs = poincare_crossings(log.t, -log.v, log.q, 0)  # states (-v, q)
+    nq = log.q.shape[1]
+    late = tc >= log.t[0] + settle * log.duration
+    phi_top = float(np.max(xs[late, nq])) if late.any() else 0.0
+    keep = late & (xs[:, nq] > 0.5 * phi_top)  # the swing's apex, not a rebound's
+    xs = np.hstack([xs[keep, nq:], -xs[keep, :nq]])
+    if xs.shape[0] < 3:
+        return {"apex_periodic_orbit": False, "apex_spread": None, "apex_count": int(xs.shape[0])}
+    spread = float(np.max(np.ptp(xs[-3:], axis=0)))
+    return {
+        "apex_periodic_orbit": spread <= rel * float(np.max(np.abs(xs))),
+        "apex_spread": spread,
+        "apex_count": int(xs.shape[0]),
+        "apex_phi_deg": float(np.degrees(xs[-1, 0])),
+    }
+
+
+def _result(
+    name: str,
+    description: str,
+    log: SimLog,
+    Hs: Array | None,
+    thesis: dict[str, Any],
+    extra: dict[str, Any] | None = None,
+) -> ScenarioResult:
+    metrics: dict[str, Any] = {"status": log.status, "impacts": len(log.events)}
+    if Hs is not None:
+        metrics |= energy_metrics(log, Hs)
+    metrics |= orbit_metrics(log, index=0)
+    metrics |= apex_section(log)
+    metrics["coordinates"] = COORDINATES
+    metrics["energy_convention"] = "H = total energy - energy at rest in double support [J]"
+    metrics |= extra or {}
+    return ScenarioResult(name, description, log, Hs, metrics, thesis, angle_index=0)
+
+
+@functools.cache
+def _blocked_decay() -> tuple[SimLog, float]:
+    log = _run(frontal_modes(blocked=True), 1, 60.0)
+    return log, decay_time(log)
+
+
+def _pd_modes() -> dict[str, Mode]:
+    return frontal_modes(lambda s, st: ActuatedController(constant_setpoint(0.0)))
+
+
+@scenario("frontal-blocked", "frontal mechanism, body welded, released at 3 deg (Fig. 4.5)")
+def blocked(short: bool) -> ScenarioResult:
+    log, t10 = _blocked_decay()
+    return _result(
+        "frontal-blocked",
+        "body welded: impacts accumulate (Zeno)",
+        log,
+        None,
+        {"behaviour": "oscillation dies out in finite time, frequency grows", "source": SOURCE},
+        {"decay_time_10pct_s": t10, "zeno_time_s": log.t[-1]},
+    )
+
+
+@scenario("frontal-pd", "frontal mechanism, PD holding the body upright (Fig. 4.8)")
+def pd(short: bool) -> ScenarioResult:
+    modes = _pd_modes()
+    t_end = 6.0 if short else 20.0
+    log = _run(modes, 2, t_end, rtol=1e-8, atol=1e-9)
+    _, t10_blocked = _blocked_decay()
+    t10 = decay_time(log)
+    return _result(
+        "frontal-pd",
+        "K_p = 200, K_D = 10, M_max = 5 N m, torque lag T = 9 ms, alpha_s = 0",
+        log,
+        None,
+        {
+            "damping_slowdown_vs_blocked": 2.5,
+            "note": "section 4.5 says 'twice as slow' for the same comparison",
+            "source": "thesis section 4.2, Fig. 4.8",
+        },
+        {
+            "decay_time_10pct_s": t10,
+            "blocked_decay_time_10pct_s": t10_blocked,
+            "damping_slowdown_vs_blocked": t10 / t10_blocked,
+        },
+    )
+
+
+def _energy_run(
+    law: str, schedule: StepSchedule, t_end: float, friction: float = 0.0
+) -> tuple[SimLog, Array]:
+    def make(s: float, st: StanceModel) -> Controller:
+        H = oscillation_energy(st)
+        lw = (
+            IntuitiveLaw(H, schedule, side=s)
+            if law == "intuitive"
+            else OptimalLaw(H, schedule, side=s)
+        )
+        return ActuatedController(lw)
+
+    log = _run(frontal_modes(make, friction=friction), 2, t_end, rtol=1e-8, atol=1e-9)
+    return log, np.array([schedule(t) for t in log.t])
+
+
+def _transients(log: SimLog, Hs: Array) -> dict[str, Any]:
+    """Transient time and oscillation count after each set-point change (5 % band)."""
+    h = log.energy
+    change = np.flatnonzero(np.diff(Hs) != 0) + 1
+    bounds = [0, *change.tolist(), len(Hs)]
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        t, e, s = log.t[a:b], h[a:b], Hs[a:b]
+        outside = np.flatnonzero(np.abs(e - s) > 0.05 * np.abs(s))
+        settled = outside.size == 0 or outside[-1] < e.size - 1
+        ts = float(t[outside[-1] + 1] - t[0]) if outside.size and settled else 0.0
+        n_imp = sum(1 for ev in log.events if t[0] <= ev.t <= t[0] + ts)
+        out.append(
+            {
+                "from_J": float(Hs[a - 1]) if a else None,
+                "to_J": float(s[0]),
+                "transient_s": ts if settled else None,
+                "oscillations": n_imp / 2.0,
+                "mean_energy_last_second_J": float(np.mean(e[t >= t[-1] - 1.0])),
+            }
+        )
+    return {"steps": out}
+
+
+@scenario("frontal-intuitive", "frontal mechanism, intuitive energy law (3.83) (Fig. 4.18)")
+def intuitive(short: bool) -> ScenarioResult:
+    t1, t_end = (3.0, 6.0) if short else (6.0, 12.0)
+    schedule = StepSchedule((0.25, 0.4), (0.0, t1))
+    log, Hs = _energy_run("intuitive", schedule, t_end)
+    return _result(
+        "frontal-intuitive",
+        "(3.83) gamma = 0.14 rad/J, set point 0.25 J then 0.4 J",
+        log,
+        Hs,
+        {
+            "transient_0.25_to_0.4_J_s": 1.0,
+            "oscillations_0.25_to_0.4_J": 3,
+            "limit_cycles_J": [0.25, 0.32, 0.4],
+            "source": "thesis section 4.5, Figs. 4.18-4.19",
+        },
+        _transients(log, Hs),
+    )
+
+
+@scenario("frontal-friction", "frontal mechanism, (3.83) with friction D = 1.5 N m s (Fig. 4.20)")
+def friction(short: bool) -> ScenarioResult:
+    t_end = 6.0 if short else 12.0
+    schedule = StepSchedule((0.38,))
+    log, Hs = _energy_run("intuitive", schedule, t_end, friction=1.5)
+    ref, _ = _energy_run("intuitive", schedule, t_end)
+    late = slice(int(0.8 * len(log.t)), None)
+    compare = {
+        "energy_without_friction_J": float(np.mean(ref.energy[int(0.8 * len(ref.t)) :])),
+        "energy_with_friction_J": float(np.mean(log.energy[late])),
+    }
+    return _result(
+        "frontal-friction",
+        "(3.83) at 0.38 J, viscous friction 1.5 N m s at the support joint",
+        log,
+        Hs,
+        {
+            "energy_without_friction_J": 0.38,
+            "energy_with_friction_J": 0.3,
+            "source": "thesis section 4.5, Fig. 4.20",
+        },
+        _transients(log, Hs) | compare,
+    )
+
+
+@scenario("frontal-optimal", "frontal mechanism, optimal laws (3.80)-(3.81) (Fig. 4.11)")
+def optimal(short: bool) -> ScenarioResult:
+    t1, t2, t_end = (2.5, 5.0, 7.5) if short else (5.0, 10.0, 15.0)
+    schedule = StepSchedule((0.25, 0.35, 0.45), (0.0, t1, t2))
+    log, Hs = _energy_run("optimal", schedule, t_end)
+    return _result(
+        "frontal-optimal",
+        "(3.80)-(3.81), gamma = 0.14 rad/J, alpha0 = 10 deg, 0.25 -> 0.35 -> 0.45 J",
+        log,
+        Hs,
+        {
+            "transient_0.25_to_0.35_J_s": 0.8,
+            "oscillations_0.25_to_0.35_J": 2,
+            "transient_0.35_to_0.45_J_s": 0.9,
+            "oscillations_0.35_to_0.45_J": 2,
+            "source": "thesis section 4.4, Fig. 4.11",
+        },
+        _transients(log, Hs),
+    )
