@@ -8,9 +8,11 @@ few rounds (the machine is shared and noisy; the minimum is kept):
   events and resets written out by hand, the same integrator (DOP853) and tolerances.
 
 Families: ``vlp-relay`` (variable-length pendulum under the swing law (2.39), 2 length
-switches per half period) and ``frontal-impacts`` (the frontal mechanism with its pelvis
+switches per half period), ``frontal-impacts`` (the frontal mechanism with its pelvis
 joint blocked, rocking from foot to foot with a perfectly inelastic impact at each
-change of support, Fig. 4.5). Goal of the issue: >= 20x real time for two-DOF systems with
+change of support, Fig. 4.5) and ``dp-speed-gradient`` (the double pendulum (3.17) under
+the speed-gradient law (3.15), no events; the baseline integrates (3.3)-(3.5) with the same
+controller object). Goal of the issue: >= 20x real time for two-DOF systems with
 impacts.
 
     python bench/simulation.py [--quick] [--json PATH]
@@ -117,6 +119,37 @@ def frontal_blocked_baseline(phi0: float, t_end: float, times: list[float] | Non
     return events
 
 
+def dp_speed_gradient_baseline(q0: np.ndarray, t_end: float) -> int:
+    """(3.3)-(3.5) in closed form (``TwoLinkPendulum``) driven by the same controller."""
+    from rotto_dyn.analytic import TwoLinkPendulum
+    from walking.dp_controllers import SpeedGradientControl
+
+    ref = TwoLinkPendulum.double_pendulum("double_pendulum")
+    ctrl = SpeedGradientControl(ref, 0.1, lambda t: 6.0)
+    z = np.zeros(0)
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        q, v = y[:2], y[2:]
+        return np.concatenate([v, ref.aba(q, v, ctrl.torque(t, q, v, z))])
+
+    solve_ivp(
+        f, (0.0, t_end), np.concatenate([q0, np.zeros(2)]), method="DOP853", rtol=RTOL, atol=ATOL
+    )
+    return 0
+
+
+def dp_speed_gradient_rotto(q0: np.ndarray, t_end: float) -> int:
+    from rotto_dyn.analytic import TwoLinkPendulum
+    from walking.dp_controllers import SpeedGradientControl
+
+    ctrl = SpeedGradientControl(
+        TwoLinkPendulum.double_pendulum("double_pendulum"), 0.1, lambda t: 6.0
+    )
+    mode = Mode("dp", load_model("double_pendulum"), controller=ctrl)
+    log = simulate({"dp": mode}, "dp", q0, np.zeros(2), t_end, rtol=RTOL, atol=ATOL)
+    return len(log.events)
+
+
 # ------------------------------------------------------------------ rotto
 def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
     robot = load_model("frontal").locked_variant({"body_roll": 0.0})
@@ -170,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="write the results to this file")
     args = ap.parse_args(argv)
     t_end, rounds = (2.0, 1) if args.quick else (10.0, 3)
-    phi_vlp, phi_fr = -0.1, math.radians(3.0)
+    phi_vlp, phi_fr, q_dp = -0.1, math.radians(3.0), np.array([0.3, 0.0])
     cases = [
         (
             "vlp-relay",
@@ -181,6 +214,11 @@ def main(argv: list[str] | None = None) -> int:
             "frontal-impacts",
             lambda: frontal_blocked_rotto(phi_fr, t_end),
             lambda: frontal_blocked_baseline(phi_fr, t_end),
+        ),
+        (
+            "dp-speed-gradient",
+            lambda: dp_speed_gradient_rotto(q_dp, t_end),
+            lambda: dp_speed_gradient_baseline(q_dp, t_end),
         ),
     ]
     print(

@@ -40,6 +40,6 @@ def test_simulation_benchmark_quick(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(out.read_text())["rows"]
-    assert {r["family"] for r in rows} == {"vlp-relay", "frontal-impacts"}
+    assert {r["family"] for r in rows} == {"vlp-relay", "frontal-impacts", "dp-speed-gradient"}
     for r in rows:
-        assert r["rotto_events"] == r["baseline_events"] > 0
+        assert r["rotto_events"] == r["baseline_events"]
