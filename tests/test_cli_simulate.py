@@ -1,0 +1,45 @@
+"""``rotto simulate``: one scenario with a figure, the JSON, and bad names."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from walking.cli import main
+from walking.simulate_cli import load_scenarios
+
+EXPECTED = {
+    "vlp-swing",
+    "vlp-damp",
+    "vlp-energy-steps",
+    "vlp-friction",
+    "vlp-experimental",
+    "dp-speed-gradient",
+    "dp-optimal-up",
+    "dp-optimal-down",
+    "dp-friction",
+    "dp-friction-10x",
+    "dp-static-torque",
+    "frontal-blocked",
+    "frontal-pd",
+    "frontal-intuitive",
+    "frontal-friction",
+    "frontal-optimal",
+}
+
+
+def test_every_issue_scenario_is_registered() -> None:
+    assert EXPECTED <= set(load_scenarios())
+
+
+def test_simulate_writes_figure_and_json(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    png = tmp_path / "swing.png"
+    assert main(["simulate", "vlp-swing", "--short", "--json", "--plot", str(png)]) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["scenario"] == "vlp-swing" and row["status"] == "completed"
+    assert png.stat().st_size > 10_000
+
+
+def test_unknown_scenario(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["simulate", "vlp-swingg"]) == 2
+    assert "vlp-swing" in capsys.readouterr().err
