@@ -25,6 +25,7 @@ EXPECTED = {
     "frontal-intuitive",
     "frontal-friction",
     "frontal-optimal",
+    "frontal-surfaces",
 }
 
 

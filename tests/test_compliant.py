@@ -80,3 +80,15 @@ def test_bad_ground_parameters() -> None:
         Ground(-1.0, 0.0, 0.0, 0.0)
     with pytest.raises(RottoError):
         Ground.surface("ice")  # type: ignore[arg-type]
+
+
+def test_intuitive_law_rocks_steadily_on_both_surfaces() -> None:
+    """Section 4.6: the controlled mechanism keeps rocking on wood and on carpet; the softer,
+    more damped carpet holds less energy (the thesis's static error on carpet)."""
+    from walking.frontal_scenarios import surfaces
+
+    res = surfaces(True)
+    m = res.metrics
+    for s in ("wood", "carpet"):
+        assert 0.5 < m[f"{s}_amplitude_deg"] < 20.0
+    assert m["carpet_mean_energy_J"] < m["wood_mean_energy_J"]

@@ -28,6 +28,7 @@ from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
 from walking.actuators import ActuatedController, constant_setpoint
+from walking.frontal_controllers import GAMMA as INTUITIVE_GAMMA
 from walking.frontal_controllers import (
     IntuitiveLaw,
     OptimalLaw,
@@ -329,4 +330,69 @@ def optimal(short: bool) -> ScenarioResult:
             "source": "thesis section 4.4, Fig. 4.11",
         },
         _transients(log, Hs),
+    )
+
+
+def surface_run(surface: str, Hs: float, t_end: float) -> tuple[SimLog, float]:
+    """The mechanism on a compliant ground (:mod:`rotto_dyn.compliant`) under the intuitive
+    law (3.83) through the actuator chain; ``q = [base_y, base_z, base_roll, body_roll]``.
+    Returns the log (energy above the upright rest posture standing on the unloaded ground;
+    the ground springs' energy is not counted) and the rest energy."""
+    from rotto_dyn.compliant import CompliantGround, Ground, planar_floating
+    from rotto_dyn.params import parameters
+
+    body = planar_floating(load_model("frontal"), "frontal")
+    ground = CompliantGround(
+        body,
+        ["left_foot", "right_foot"],
+        Ground.surface(surface),  # type: ignore[arg-type]
+        "frontal",
+    )
+    p = parameters("frontal")
+    ob, g1 = p["OB"], p["gamma1"]
+    rest = body.total_energy(np.array([0.0, ob * math.cos(g1), 0.0, 0.0]), np.zeros(4))
+
+    def H(q: Array, v: Array) -> float:
+        return body.total_energy(q, v) - rest
+
+    def law(t: float, q: Array, v: Array) -> float:
+        s = float(np.sign(q[2])) or 1.0
+        return -INTUITIVE_GAMMA * (Hs - H(q, v)) * s
+
+    ctrl = ActuatedController(law, joint=3, nv=4)
+    q0 = np.array([-ob * math.sin(PHI0 - g1), ob * math.cos(PHI0 - g1) + 1e-4, PHI0, 0.0])
+    mode = Mode("ground", body, controller=ctrl, external=ground)
+    log = simulate(
+        {"ground": mode}, "ground", q0, np.zeros(4), t_end, z0=np.zeros(2), rtol=1e-8, atol=1e-8
+    )
+    log.energy = log.energy - rest
+    return log, rest
+
+
+@scenario("frontal-surfaces", "frontal mechanism, (3.83) on compliant wood vs carpet (section 4.6)")
+def surfaces(short: bool) -> ScenarioResult:
+    Hs, t_end = 0.3, (3.0 if short else 8.0)
+    out: dict[str, Any] = {"coordinates": ["base_y", "base_z", "base_roll", "body_roll"]}
+    logs = {}
+    for surface in ("wood", "carpet"):
+        log, _ = surface_run(surface, Hs, t_end)
+        logs[surface] = log
+        late = log.t >= 0.5 * t_end
+        out[f"{surface}_amplitude_deg"] = float(np.degrees(np.max(np.abs(log.q[late, 2]))))
+        out[f"{surface}_mean_energy_J"] = float(np.mean(log.energy[late]))
+    out["amplitude_difference_deg"] = out["wood_amplitude_deg"] - out["carpet_amplitude_deg"]
+    out["surface_values"] = "assumed (urdf/parameters.toml [ground_wood], [ground_carpet])"
+    log = logs["wood"]
+    return ScenarioResult(
+        "frontal-surfaces",
+        "(3.83) gamma = 0.14 rad/J, set point 0.3 J, on wood (log) and carpet (metrics)",
+        log,
+        np.full(log.t.size, Hs),
+        out,
+        {
+            "amplitude_difference_deg": "about 1 deg less on carpet than on wood (experiment)",
+            "carpet": "static energy error on carpet (experiment)",
+            "source": "thesis section 4.6, Figs. 4.24-4.26",
+        },
+        angle_index=2,
     )
