@@ -26,6 +26,7 @@ EXPECTED = {
     "frontal-friction",
     "frontal-optimal",
     "frontal-surfaces",
+    "frontal-static-torque",
 }
 
 

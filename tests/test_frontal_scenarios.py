@@ -224,3 +224,13 @@ def test_optimal_law_raises_energy_with_each_set_point_step() -> None:
     levels = [step["mean_energy_last_second_J"] for step in res.metrics["steps"]]
     assert res.log.status == "completed"
     assert np.all(np.diff(levels) > 0.05), levels
+
+
+def test_static_moment_shifts_the_oscillation_centre() -> None:
+    """Fig. 4.15-4.16: a constant moment at the support moves the oscillation's centre in its
+    direction, and the energy law still holds the energy near where it holds it without."""
+    from walking.frontal_scenarios import static_torque
+
+    m = static_torque(True).metrics
+    assert m["oscillation_centre_deg"] > m["oscillation_centre_without_torque_deg"]
+    assert abs(m["mean_energy_J"] - m["mean_energy_without_torque_J"]) < 0.05

@@ -65,10 +65,22 @@ def _fallen(t: float, q: Array, v: Array, z: Array) -> float:
 ControllerFactory = Callable[[float, StanceModel], Controller | None]
 
 
+def _constant_moment(nv: int, torque: float) -> Callable[[float, Array, Array], Array]:
+    """A constant moment [N m] on the support joint (the first coordinate)."""
+    tau = np.zeros(nv)
+    tau[0] = torque
+
+    def external(t: float, q: Array, v: Array) -> Array:
+        return tau
+
+    return external
+
+
 def frontal_modes(
     controller: ControllerFactory | None = None,
     blocked: bool = False,
     friction: float = 0.0,
+    static_torque: float = 0.0,
 ) -> dict[str, Mode]:
     """The two stance modes with the touchdown guard and the impact map.
 
@@ -76,6 +88,7 @@ def frontal_modes(
         controller: ``controller(side_sign, stance)`` for each stance (+1 right, -1 left).
         blocked: weld the body (``body_roll = 0``): one DOF.
         friction: viscous friction at the support joint [N m s].
+        static_torque: constant moment at the support joint about +x [N m] (Fig. 4.15).
     """
     robot = load_model("frontal")
     if blocked:
@@ -110,6 +123,7 @@ def frontal_modes(
                 Guard("fall", _fallen),
             ),
             friction=fr,
+            external=_constant_moment(st.nv, static_torque) if static_torque else None,
         )
     return modes
 
@@ -228,7 +242,11 @@ def pd(short: bool) -> ScenarioResult:
 
 
 def _energy_run(
-    law: str, schedule: StepSchedule, t_end: float, friction: float = 0.0
+    law: str,
+    schedule: StepSchedule,
+    t_end: float,
+    friction: float = 0.0,
+    static_torque: float = 0.0,
 ) -> tuple[SimLog, Array]:
     def make(s: float, st: StanceModel) -> Controller:
         H = oscillation_energy(st)
@@ -239,7 +257,8 @@ def _energy_run(
         )
         return ActuatedController(lw)
 
-    log = _run(frontal_modes(make, friction=friction), 2, t_end, rtol=1e-8, atol=1e-9)
+    modes = frontal_modes(make, friction=friction, static_torque=static_torque)
+    log = _run(modes, 2, t_end, rtol=1e-8, atol=1e-9)
     return log, np.array([schedule(t) for t in log.t])
 
 
@@ -395,4 +414,41 @@ def surfaces(short: bool) -> ScenarioResult:
             "source": "thesis section 4.6, Figs. 4.24-4.26",
         },
         angle_index=2,
+    )
+
+
+#: constant moment at the support joint [N m] (Fig. 4.15; the thesis gives no value)
+STATIC_TORQUE = 0.3
+
+
+@scenario(
+    "frontal-static-torque",
+    "frontal mechanism, (3.83) with a constant moment at the support (Fig. 4.15)",
+)
+def static_torque(short: bool) -> ScenarioResult:
+    t_end = 6.0 if short else 12.0
+    schedule = StepSchedule((0.3,))
+    log, Hs = _energy_run("intuitive", schedule, t_end, static_torque=STATIC_TORQUE)
+    ref, _ = _energy_run("intuitive", schedule, t_end)
+    late = log.t >= 0.5 * t_end
+    ref_late = ref.t >= 0.5 * t_end
+    extra = {
+        "static_torque_Nm": STATIC_TORQUE,
+        "oscillation_centre_deg": float(np.degrees(np.mean(log.q[late, 0]))),
+        "oscillation_centre_without_torque_deg": float(np.degrees(np.mean(ref.q[ref_late, 0]))),
+        "mean_energy_J": float(np.mean(log.energy[late])),
+        "mean_energy_without_torque_J": float(np.mean(ref.energy[ref_late])),
+    }
+    return _result(
+        "frontal-static-torque",
+        f"(3.83) at 0.3 J with a constant {STATIC_TORQUE} N m at the support joint",
+        log,
+        Hs,
+        {
+            "behaviour": "the oscillations shift away from the vertical; the energy varies "
+            "around the preset level",
+            "torque": "not given",
+            "source": "thesis section 4.4, Figs. 4.15-4.16",
+        },
+        _transients(log, Hs) | extra,
     )
