@@ -35,8 +35,7 @@ sys.path[:] = [p for p in sys.path if p not in ("", _HERE)]
 import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from rotto_dyn.hybrid import Guard, Mode, Reset, simulate  # noqa: E402
-from rotto_dyn.impact import ImpactMap  # noqa: E402
+from rotto_dyn.hybrid import Mode, simulate  # noqa: E402
 from rotto_dyn.model import load_model  # noqa: E402
 from rotto_dyn.params import gravity, parameters  # noqa: E402
 from walking.vlp import run_relay  # noqa: E402
@@ -152,30 +151,10 @@ def dp_speed_gradient_rotto(q0: np.ndarray, t_end: float) -> int:
 
 # ------------------------------------------------------------------ rotto
 def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
-    robot = load_model("frontal").locked_variant({"body_roll": 0.0})
-    stances = {"right": robot.stance("right"), "left": robot.stance("left")}
-    modes = {}
-    for side, st in stances.items():
-        other = "left" if side == "right" else "right"
-        im = ImpactMap(st, stances[other])
+    from walking.frontal_scenarios import frontal_modes
 
-        def fn(t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, st=st) -> float:  # type: ignore[no-untyped-def]
-            return float(st.swing_foot_placement(q).translation[2])
-
-        def reset(
-            t: float,
-            q: np.ndarray,
-            v: np.ndarray,
-            z: np.ndarray,
-            im=im,  # type: ignore[no-untyped-def]
-            other=other,
-        ) -> Reset:
-            r = im(q, v)
-            return Reset(other, r.q_new, r.v_new)
-
-        modes[side] = Mode(side, st, guards=(Guard("touchdown", fn, -1.0, reset),))
     log = simulate(
-        modes,
+        frontal_modes(blocked=True),
         "right",
         np.array([phi0]),
         np.zeros(1),

@@ -2,27 +2,15 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import run_bench
+
 
 
 def test_ballistic_benchmark_quick(tmp_path: Path) -> None:
-    out = tmp_path / "ballistic.json"
-    proc = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "ballistic.py"), "--quick", "--json", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=ROOT,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert "fd/exact" in proc.stdout
-    data = json.loads(out.read_text())
+    stdout, data = run_bench("ballistic.py", tmp_path / "ballistic.json")
+    assert "fd/exact" in stdout
     for key in ("environment", "mode", "five_link", "ladder", "jacobian", "lm_vs_ipopt", "goals"):
         assert key in data, key
     assert data["mode"]["quick"] is True

@@ -6,9 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rotto_dyn.hybrid import Guard, Mode, Reset, SimulationError, simulate
-from rotto_dyn.impact import ImpactMap
-from rotto_dyn.model import load_model
+from rotto_dyn.hybrid import Mode, SimulationError, simulate
 from walking.vlp import extremes, relay_modes, run_relay
 
 #: (2.13)-(2.14) hold exactly for instantaneous switching; the integrator's tolerance
@@ -39,29 +37,9 @@ def test_damping_law_shrinks_the_amplitude() -> None:
 
 
 def _blocked_frontal() -> dict[str, Mode]:
-    robot = load_model("frontal").locked_variant({"body_roll": 0.0})
-    stances = {"right": robot.stance("right"), "left": robot.stance("left")}
-    modes = {}
-    for side, st in stances.items():
-        other = "left" if side == "right" else "right"
-        im = ImpactMap(st, stances[other])
+    from walking.frontal_scenarios import frontal_modes
 
-        def fn(t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, st=st) -> float:  # type: ignore[no-untyped-def]
-            return float(st.swing_foot_placement(q).translation[2])
-
-        def reset(
-            t: float,
-            q: np.ndarray,
-            v: np.ndarray,
-            z: np.ndarray,
-            im=im,  # type: ignore[no-untyped-def]
-            other=other,
-        ) -> Reset:
-            r = im(q, v)
-            return Reset(other, r.q_new, r.v_new)
-
-        modes[side] = Mode(side, st, guards=(Guard("touchdown", fn, -1.0, reset),))
-    return modes
+    return frontal_modes(blocked=True)
 
 
 def test_blocked_frontal_mechanism_loses_energy_at_every_impact_and_ends_zeno() -> None:
