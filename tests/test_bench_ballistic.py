@@ -7,7 +7,6 @@ from pathlib import Path
 from conftest import run_bench
 
 
-
 def test_ballistic_benchmark_quick(tmp_path: Path) -> None:
     stdout, data = run_bench("ballistic.py", tmp_path / "ballistic.json")
     assert "fd/exact" in stdout
