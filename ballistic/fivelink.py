@@ -82,8 +82,6 @@ class FiveLinkStep:
 
     def __init__(self, name: str = "five_link") -> None:
         self.stance: StanceModel = load_model(name).stance("left")
-        links = ["left_torso_placeholder"]
-        del links
         self.S = planar_absolute_map(
             self.stance, ["torso", "left_thigh", "right_thigh", "left_shank", "right_shank"]
         )

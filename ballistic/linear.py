@@ -39,7 +39,6 @@ class LinearisedModel:
         w2[np.abs(w2) < 1e-9 * scale] = 0.0
         self.w2, self.R = w2, R
         # static offset d_p = -K^-1 g* within the modes gravity acts on
-        Rinv = R.T @ self.M
         gm = R.T @ self.g
         xp = np.zeros_like(w2)
         acting = w2 != 0.0
@@ -50,7 +49,6 @@ class LinearisedModel:
                 "linearisation point: no static offset exists"
             )
         self.d_p = R @ xp
-        del Rinv
 
     def initial_velocity(self, q0: Array, qT: Array, T: float) -> Array:
         """``v(0)`` of the linear motion from ``q0`` to ``qT`` in ``T`` [rad/s] (4.12)."""
