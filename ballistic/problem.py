@@ -16,6 +16,7 @@ import numpy as np
 
 from ballistic.errors import ProblemError
 from rotto_dyn.model import RobotModel
+from rotto_dyn.motion import mirror_name
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
@@ -161,14 +162,6 @@ class BVPResult:
 
     def is_ballistic(self, tol: float = RESIDUAL_TOL) -> bool:
         return bool(self.residual_norm <= tol)
-
-
-def mirror_name(name: str) -> str:
-    if name.startswith("left_"):
-        return "right_" + name[5:]
-    if name.startswith("right_"):
-        return "left_" + name[6:]
-    return name
 
 
 def mirror_matrix(a: StanceModel, b: StanceModel) -> Array:

@@ -35,3 +35,11 @@ class ParameterError(RottoError, ValueError):
 
 class ImpactError(RottoError):
     """An impact map that cannot be evaluated (no swing foot, singular contact)."""
+
+
+class ViewerError(RottoError):
+    """A motion that cannot be shown or exported (unknown file, bad frame rate, geometry)."""
+
+
+class LogFileError(RottoError):
+    """A simulation-log file that cannot be written or read back."""

@@ -109,6 +109,8 @@ class SimLog:
     wall_s: float
     rhs_evals: int = 0
     info: dict[str, object] = field(default_factory=dict)
+    bodies: dict[str, MultiBody] = field(default_factory=dict, repr=False)
+    """the model of each mode that occurs in the log (to place, show or save it)"""
 
     @property
     def duration(self) -> float:
@@ -285,4 +287,5 @@ def simulate(
         message=message,
         wall_s=time.perf_counter() - wall0,
         rhs_evals=rhs[0],
+        bodies={m: modes[m].body for m in dict.fromkeys(ms)},
     )

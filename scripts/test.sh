@@ -8,6 +8,8 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
 bash scripts/setup_venv.sh
+# Headless Chromium for the browser tests; without it they skip (and fail under CI).
+bash scripts/install_browser.sh || true
 
 # Notebooks and plots must never try to open a window.
 export MPLBACKEND="${MPLBACKEND:-Agg}"

@@ -40,3 +40,23 @@ def run_bench(script: str, out: object) -> tuple[str, object]:
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout, json.loads(Path(str(out)).read_text())
+
+
+@pytest.fixture(scope="session")
+def ladder_stages() -> list:
+    """The DOF ladder 5 -> 14 on ROTTO, run once per session (about 12 s)."""
+    from ballistic.ladder import run_ladder
+
+    return run_ladder(load_model("rotto"))
+
+
+@pytest.fixture(scope="session")
+def rotto_gait_file(ladder_stages: list, tmp_path_factory: pytest.TempPathFactory) -> object:
+    """The 14-DOF ROTTO step of the ladder, saved as a gait file."""
+    from ballistic.gait import Gait
+
+    last = ladder_stages[-1]
+    assert last.dofs == 14 and last.converged
+    path = tmp_path_factory.mktemp("gait") / "rotto14.h5"
+    Gait.from_solution(last.problem, last.result, name="rotto14").save(path)
+    return path

@@ -181,10 +181,8 @@ def test_three_five_link_branches(five: FiveLinkStep, label: str) -> None:
 
 
 @pytest.mark.slow
-def test_ladder_reaches_fourteen_dof() -> None:
-    from ballistic.ladder import run_ladder
-
-    stages = run_ladder(load_model("rotto"))
+def test_ladder_reaches_fourteen_dof(ladder_stages: list) -> None:
+    stages = ladder_stages
     assert [s.dofs for s in stages] == [5, 5, 5, 7, 9, 10, 14]
     assert all(s.converged for s in stages)
     last = stages[-1]

@@ -303,6 +303,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
             f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
             f"{100 * f.com_min_distance_outside:.1f} cm)"
         )
+        from rotto_dyn.motion import Motion
+        from rotto_dyn.viewer import export_html
+
+        html = out / "rotto_gait.html"
+        size = export_html(Motion.from_gait(g, duration=2.0), html)
+        print(
+            f"\n3. the 14-DOF step walked for 2 s, as one HTML animation that plays offline: "
+            f"{html} ({size / 1e6:.1f} MB; live: rotto view {out}/ladder/07_3d-arms.h5)"
+        )
     print(
         f"\nladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s; gaits in "
         f"{out}/ (see them: rotto gait show {out}/ladder/07_3d-arms.h5 --plot step.png)"

@@ -114,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
     from walking.simulate_cli import add_commands as add_simulate
 
     add_simulate(sub)
+    from walking.view_cli import add_commands as add_view
+
+    add_view(sub)
     return ap
 
 

@@ -102,6 +102,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                 path = path.with_name(f"{path.stem}_{name}{path.suffix or '.png'}")
             figure(res, path)
             row["plot"] = str(path)
+        if args.save_log:
+            from rotto_dyn.logfile import save_log
+
+            path = Path(args.save_log)
+            if len(names) > 1:
+                path = path.with_name(f"{path.stem}_{name}{path.suffix or '.h5'}")
+            save_log(path, res.log, name=name, metrics=res.metrics)
+            row["log"] = str(path)
         out.append(row)
         if not args.json:
             m = res.metrics
@@ -136,5 +144,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--compare", action="store_true", help="print the thesis's numbers beside")
     s.add_argument("--short", action="store_true", help="shortened runs (tests)")
     s.add_argument("--plot", help="PNG file for the figure")
+    s.add_argument(
+        "--save-log",
+        metavar="H5",
+        help="write the run (HDF5) for `rotto view` / `rotto export-html`; with --all one "
+        "file per scenario (the name gets _SCENARIO)",
+    )
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_simulate)

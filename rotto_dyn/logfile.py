@@ -1,0 +1,217 @@
+"""Simulation logs on disk (HDF5), so a run can be shown, exported or analysed later.
+
+One file holds one :class:`~rotto_dyn.hybrid.SimLog` with what is needed to rebuild its
+models: for each mode the robot (a bundled name or a URDF path), the stance side (empty for
+a fixed-base model) and the locked joints. Like a gait file it records the parameters'
+hash, the package version and when it was written; it is written atomically (a temporary
+file renamed into place), so a failed write leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from rotto_dyn.errors import LogFileError
+from rotto_dyn.hybrid import Event, SimLog
+from rotto_dyn.model import MODELS, RobotModel, load_model
+from rotto_dyn.multibody import MultiBody
+from rotto_dyn.stance import StanceModel
+
+FORMAT = "rotto.simlog"
+FORMAT_VERSION = 1
+_ARRAYS = {
+    "t": "s",
+    "q": "rad or m",
+    "v": "rad/s or m/s",
+    "tau": "N m or N",
+    "z": "",
+    "energy": "J",
+}
+
+
+@dataclass(frozen=True)
+class ModeBody:
+    """How to rebuild one mode's model."""
+
+    model: str
+    side: str
+    """stance side, ``""`` for a fixed-base model"""
+    locked: dict[str, float]
+
+    @classmethod
+    def of(cls, body: MultiBody) -> ModeBody:
+        robot = body.floating if isinstance(body, StanceModel) else body
+        if not isinstance(robot, RobotModel):
+            raise LogFileError(
+                f"cannot save a log of {body.name}: only models built from a URDF (a "
+                "RobotModel or its stance models) can be rebuilt from a file"
+            )
+        name = robot.spec.name if robot.spec.name in MODELS else str(robot.path)
+        side = body.side if isinstance(body, StanceModel) else ""
+        return cls(name, side, dict(robot.locked))
+
+    def build(self) -> MultiBody:
+        robot = load_model(self.model)
+        if self.locked:
+            robot = robot.locked_variant(self.locked)
+        return robot.stance(self.side) if self.side else robot  # type: ignore[arg-type]
+
+
+@dataclass
+class SavedLog:
+    """A log read back: the log, its modes' models and what was recorded with it."""
+
+    log: SimLog
+    bodies: dict[str, MultiBody]
+    meta: dict[str, Any]
+
+    @property
+    def model(self) -> str:
+        return str(self.meta["modes"][self.log.mode[0]]["model"])
+
+
+def _package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rotto")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def save_log(
+    path: str | Path,
+    log: SimLog,
+    bodies: Mapping[str, MultiBody] | None = None,
+    name: str = "",
+    metrics: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write ``log`` with the models of its modes (``bodies``: mode name -> model; by
+    default those :func:`~rotto_dyn.hybrid.simulate` recorded in the log)."""
+    path = Path(path)
+    bodies = dict(bodies if bodies is not None else log.bodies)
+    if not path.parent.is_dir():
+        raise LogFileError(f"cannot write {path}: folder {path.parent} does not exist")
+    missing = sorted(set(log.mode) - set(bodies))
+    if missing:
+        raise LogFileError(f"no model given for the log's modes {missing}")
+    bodies = {m: bodies[m] for m in dict.fromkeys(log.mode)}
+    modes = {m: ModeBody.of(b).__dict__ for m, b in bodies.items()}
+    hashes = {m: _robot(b).parameters_hash for m, b in bodies.items()}
+    mode_names = sorted(set(log.mode))
+    index = np.array([mode_names.index(m) for m in log.mode], dtype=np.int32)
+    events = [e.__dict__ for e in log.events]
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["name"] = name
+            f.attrs["status"] = log.status
+            f.attrs["message"] = log.message
+            f.attrs["wall_s"] = log.wall_s
+            f.attrs["rhs_evals"] = log.rhs_evals
+            f.attrs["modes"] = json.dumps(modes)
+            f.attrs["mode_names"] = json.dumps(mode_names)
+            f.attrs["parameters_hash"] = json.dumps(hashes)
+            f.attrs["events"] = json.dumps(events)
+            f.attrs["metrics"] = json.dumps(dict(metrics or {}), default=_jsonable)
+            f.attrs["info"] = json.dumps(log.info, default=_jsonable)
+            f.attrs["package_version"] = _package_version()
+            f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+            for key, unit in _ARRAYS.items():
+                f.create_dataset(key, data=np.asarray(getattr(log, key)), compression="gzip")
+                f[key].attrs["unit"] = unit
+            f.create_dataset("mode", data=index)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _robot(body: MultiBody) -> RobotModel:
+    robot = body.floating if isinstance(body, StanceModel) else body
+    if not isinstance(robot, RobotModel):
+        raise LogFileError(f"{body.name} is not built from a URDF")
+    return robot
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    return str(x)
+
+
+def is_log_file(path: str | Path) -> bool:
+    try:
+        with h5py.File(path, "r") as f:
+            return bool(f.attrs.get("format") == FORMAT)
+    except (OSError, ValueError):
+        return False
+
+
+def load_log(path: str | Path) -> SavedLog:
+    """Read a file written by :func:`save_log` and rebuild its models.
+
+    Raises:
+        LogFileError: not a readable simulation-log file, a newer format, or a model whose
+            parameters changed since the run.
+    """
+    path = Path(path)
+    if not is_log_file(path):
+        raise LogFileError(f"{path} is not a rotto simulation log (format {FORMAT})")
+    with h5py.File(path, "r") as f:
+        found = int(f.attrs["format_version"])
+        if found > FORMAT_VERSION:
+            raise LogFileError(
+                f"{path} has log format version {found}; this rotto reads up to "
+                f"{FORMAT_VERSION}: upgrade rotto"
+            )
+        meta = {k: f.attrs[k] for k in f.attrs}
+        arrays = {k: f[k][()] for k in _ARRAYS}
+        index = f["mode"][()]
+    for key in ("modes", "mode_names", "parameters_hash", "events", "metrics", "info"):
+        meta[key] = json.loads(meta[key])
+    names = meta["mode_names"]
+    bodies: dict[str, MultiBody] = {}
+    for m, spec in meta["modes"].items():
+        body = ModeBody(spec["model"], spec["side"], spec["locked"]).build()
+        robot = _robot(body)
+        if robot.parameters_hash != meta["parameters_hash"][m]:
+            raise LogFileError(
+                f"{path}: mode {m!r} was simulated on {spec['model']} with parameters hash "
+                f"{meta['parameters_hash'][m]}, but the current model has "
+                f"{robot.parameters_hash}: its URDF changed since"
+            )
+        bodies[m] = body
+    log = SimLog(
+        t=arrays["t"],
+        q=arrays["q"],
+        v=arrays["v"],
+        tau=arrays["tau"],
+        z=arrays["z"],
+        energy=arrays["energy"],
+        mode=[names[i] for i in index],
+        events=[Event(**e) for e in meta["events"]],
+        status=str(meta["status"]),  # type: ignore[arg-type]
+        message=str(meta["message"]),
+        wall_s=float(meta["wall_s"]),
+        rhs_evals=int(meta["rhs_evals"]),
+        info=meta["info"],
+        bodies=bodies,
+    )
+    return SavedLog(log, bodies, meta)

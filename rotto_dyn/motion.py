@@ -1,0 +1,310 @@
+"""Motions in the world frame: what the viewer shows, from gaits and simulation logs.
+
+A :class:`Motion` is a sampled trajectory of a bundled robot's *full* pelvis-rooted model
+(every URDF joint, locked ones at their locked values), placed in one world frame. Stance
+models put the stance foot at the origin; a motion chains them: at each change of support
+the new stance foot is put where the old swing foot touched down, so a walker walks on.
+
+* :meth:`Motion.from_gait` repeats a ballistic step, alternating legs by the mirror image
+  (left and right swap, ``y -> -y``), for as long as asked.
+* :meth:`Motion.from_log` places a hybrid simulation's samples (one stance model per mode).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.errors import ViewerError
+from rotto_dyn.model import RobotModel, load_model
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.stance import StanceModel
+
+#: reflection of the world in its x-z plane (the sagittal plane through the origin)
+MIRROR = np.diag([1.0, -1.0, 1.0])
+
+
+class GaitLike(Protocol):
+    """What :meth:`Motion.from_gait` reads of a :class:`ballistic.gait.Gait`."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def model(self) -> str: ...
+    @property
+    def t(self) -> Array: ...
+    @property
+    def q(self) -> Array: ...
+    def stance_model(self) -> StanceModel: ...
+
+
+def mirror_name(name: str) -> str:
+    """``left_x`` <-> ``right_x``; other names are their own mirror."""
+    if name.startswith("left_"):
+        return "right_" + name[5:]
+    if name.startswith("right_"):
+        return "left_" + name[6:]
+    return name
+
+
+def _joint_axis(robot: RobotModel, name: str) -> str:
+    short = robot.model.joints[robot.joint_id(name)].shortname()
+    for axis in "XYZ":
+        if short in (f"JointModelR{axis}", f"JointModelP{axis}"):
+            return axis.lower()
+    raise ViewerError(
+        f"{robot.name}: joint {name!r} ({short}) is not about a principal axis; its mirror "
+        "image is not defined"
+    )
+
+
+@dataclass
+class Motion:
+    """Samples ``q[i]`` (full model of ``model``, world frame) at times ``t[i]`` [s].
+
+    ``supports`` lists the times [s] at which the support changed (impacts, step ends).
+    """
+
+    model: str
+    t: Array
+    q: Array
+    label: str = ""
+    supports: list[float] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.t = np.asarray(self.t, dtype=float)
+        self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        if self.t.ndim != 1 or self.t.size == 0 or self.q.shape[0] != self.t.size:
+            raise ViewerError(
+                f"a motion needs one configuration per time; got {self.t.size} times and "
+                f"{self.q.shape[0]} configurations"
+            )
+        if np.any(np.diff(self.t) < 0):
+            raise ViewerError("a motion's times must not decrease")
+        if not (np.all(np.isfinite(self.t)) and np.all(np.isfinite(self.q))):
+            raise ViewerError("a motion's times and configurations must be finite")
+        robot = self.robot
+        if self.q.shape[1] != robot.nq:
+            raise ViewerError(
+                f"{self.model} has nq = {robot.nq}; the motion's configurations have "
+                f"{self.q.shape[1]} entries"
+            )
+
+    # ------------------------------------------------------------ basics
+    @property
+    def robot(self) -> RobotModel:
+        return _full_model(self.model)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def frame_indices(self, fps: float) -> Array:
+        """Indices of the samples nearest to ``t0 + k / fps``, ``k = 0 .. duration * fps``."""
+        if not (math.isfinite(fps) and fps > 0):
+            raise ViewerError(
+                f"frame rate must be a positive number of frames per second, not {fps}"
+            )
+        n = int(math.floor(self.duration * fps + 1e-6)) + 1
+        times = self.t[0] + np.arange(n) / fps
+        right = np.clip(np.searchsorted(self.t, times), 1, self.t.size - 1)
+        left = right - 1
+        pick = np.where(times - self.t[left] <= self.t[right] - times, left, right)
+        return pick if self.t.size > 1 else np.zeros(n, dtype=int)
+
+    def com(self) -> Array:
+        """Centre-of-mass path [m], ``(N, 3)``."""
+        robot = self.robot
+        return np.array([np.asarray(robot.com(q)) for q in self.q])
+
+    def foot_paths(self) -> dict[str, Array]:
+        """Each foot's ground-contact frame position [m], ``(N, 3)`` (empty: no feet)."""
+        robot = self.robot
+        if not robot.spec.feet:
+            return {}
+        return {
+            side: np.array([robot.frame_placement(q, frame).translation for q in self.q])
+            for side, frame in robot.spec.feet.items()
+        }
+
+    # ------------------------------------------------------------ builders
+    @classmethod
+    def from_gait(
+        cls, gait: GaitLike, duration: float | None = 2.0, steps: int | None = None
+    ) -> Motion:
+        """The step of ``gait`` repeated, legs alternating, for ``duration`` seconds (or
+        ``steps`` whole steps). Each new step starts with its stance foot where the last
+        step's swing foot ended."""
+        stance = gait.stance_model()
+        full = _full_model(gait.model)
+        period = float(gait.t[-1] - gait.t[0])
+        if period <= 0:
+            raise ViewerError(f"gait {gait.name!r} has no duration")
+        if steps is None:
+            if duration is None or not (math.isfinite(duration) and duration > 0):
+                raise ViewerError(f"duration must be positive seconds, not {duration}")
+            steps = max(1, math.ceil(duration / period - 1e-9))
+        elif steps < 1:
+            raise ViewerError(f"steps must be at least 1, not {steps}")
+        else:
+            duration = None
+        one = np.array([_to_full(full, stance, q) for q in gait.q])
+        mirrored = np.array([mirror_configuration(full, q) for q in one])
+        swing_frame = {
+            False: full.foot_frame(stance.swing_side),
+            True: full.foot_frame(stance.side),
+        }
+        ts, qs, supports = [], [], []
+        offset = np.zeros(3)
+        t_rel = np.asarray(gait.t, float) - float(gait.t[0])
+        for k in range(steps):
+            odd = bool(k % 2)
+            block = (mirrored if odd else one).copy()
+            if full.spec.base == "free_flyer":
+                block[:, :3] += offset
+            tk = t_rel + k * period
+            first = 0 if k == 0 else 1  # the step's first sample is the last one's end
+            ts.append(tk[first:])
+            qs.append(block[first:])
+            if k:
+                supports.append(float(k * period))
+            end = full.frame_placement(block[-1], swing_frame[odd]).translation
+            offset = np.array([end[0], end[1], 0.0])
+        t = np.concatenate(ts)
+        q = np.concatenate(qs)
+        if duration is not None:
+            keep = t <= duration + 1e-12
+            t, q = t[keep], q[keep]
+            supports = [s for s in supports if s <= duration]
+        return cls(
+            gait.model,
+            t,
+            q,
+            label=f"gait {gait.name}: {steps} step(s) of {period:.3f} s",
+            supports=supports,
+            info={"gait": gait.name, "period_s": period, "steps": steps},
+        )
+
+    @classmethod
+    def from_simlog(cls, log: Any, label: str = "") -> Motion:
+        """A :class:`~rotto_dyn.hybrid.SimLog` with the models it recorded."""
+        if not log.bodies:
+            raise ViewerError("this log records no models of its modes; pass them to from_log")
+        return cls.from_log(log.t, log.q, log.mode, log.bodies, label=label)
+
+    @classmethod
+    def from_log(
+        cls,
+        t: Array,
+        q: Array,
+        modes: Sequence[str],
+        bodies: Mapping[str, MultiBody],
+        label: str = "",
+    ) -> Motion:
+        """A hybrid run's samples: ``q[i]`` in the coordinates of ``bodies[modes[i]]`` (a
+        :class:`StanceModel` or a fixed-base :class:`RobotModel`)."""
+        t = np.asarray(t, float)
+        q = np.atleast_2d(np.asarray(q, float))
+        if len(modes) != t.size or q.shape[0] != t.size:
+            raise ViewerError(
+                f"a log needs one mode and one configuration per sample; got {t.size} times, "
+                f"{len(modes)} modes, {q.shape[0]} configurations"
+            )
+        unknown = sorted(set(modes) - set(bodies))
+        if unknown:
+            raise ViewerError(f"no model given for the log's modes {unknown}")
+        names = {_model_name(b) for b in bodies.values()}
+        if len(names) != 1:
+            raise ViewerError(f"the log's modes use several robots {sorted(names)}")
+        name = names.pop()
+        full = _full_model(name)
+        out = np.empty((t.size, full.nq))
+        offset = np.zeros(3)
+        supports = []
+        for i in range(t.size):
+            body = bodies[modes[i]]
+            qi = _to_full(full, body, q[i])
+            if i and modes[i] != modes[i - 1]:
+                prev, cur = bodies[modes[i - 1]], body
+                if (
+                    isinstance(prev, StanceModel)
+                    and isinstance(cur, StanceModel)
+                    and prev.side != cur.side
+                ):
+                    end = full.frame_placement(out[i - 1], full.foot_frame(prev.swing_side))
+                    offset = np.array([end.translation[0], end.translation[1], 0.0])
+                supports.append(float(t[i]))
+            if full.spec.base == "free_flyer":
+                qi[:3] += offset
+            out[i] = qi
+        return cls(name, t, out, label=label, supports=supports)
+
+
+def mirror_configuration(robot: RobotModel, q: Array) -> Array:
+    """The mirror image (``y -> -y``, left and right swapped) of a full configuration."""
+    out = np.array(q, dtype=float)
+    if robot.spec.base == "free_flyer":
+        H = pin.XYZQUATToSE3(q[:7]).homogeneous
+        Hm = np.eye(4)
+        Hm[:3, :3] = MIRROR @ H[:3, :3] @ MIRROR
+        Hm[:3, 3] = MIRROR @ H[:3, 3]
+        out[:7] = pin.SE3ToXYZQUAT(pin.SE3(Hm))
+    for name in robot.actuated_joint_names:
+        other = mirror_name(name)
+        if other not in robot.actuated_joint_names:
+            raise ViewerError(f"{robot.name} has no mirror joint {other!r} of {name!r}")
+        sign = 1.0 if _joint_axis(robot, name) == "y" else -1.0
+        out[robot.idx_q(other)] = sign * q[robot.idx_q(name)]
+    return out
+
+
+# ---------------------------------------------------------------- helpers
+_FULL: dict[str, RobotModel] = {}
+
+
+def _full_model(name: str) -> RobotModel:
+    if name not in _FULL:
+        _FULL[name] = load_model(name)
+    return _FULL[name]
+
+
+def _model_name(body: MultiBody) -> str:
+    robot = body.floating if isinstance(body, StanceModel) else body
+    if not isinstance(robot, RobotModel):
+        raise ViewerError(
+            f"cannot show {body.name}: it is not built from a URDF (a RobotModel or one of "
+            "its stance models is needed)"
+        )
+    return robot.spec.name if robot.spec.name in _bundled() else str(robot.path)
+
+
+def _bundled() -> set[str]:
+    from rotto_dyn.model import MODELS
+
+    return set(MODELS)
+
+
+def _to_full(full: RobotModel, body: MultiBody, q: Array) -> Array:
+    """A configuration of ``body`` (stance or locked variant) -> the full model's."""
+    if isinstance(body, StanceModel):
+        variant = body.floating
+        qv, _ = body.to_floating(q)
+    elif isinstance(body, RobotModel):
+        variant, qv = body, np.asarray(q, float)
+    else:
+        raise ViewerError(f"cannot place {body.name}: it is not built from a URDF")
+    out = full.neutral()
+    if full.spec.base == "free_flyer":
+        out[:7] = qv[:7]
+    for name in full.actuated_joint_names:
+        if name in variant.locked:
+            out[full.idx_q(name)] = variant.locked[name]
+        else:
+            out[full.idx_q(name)] = qv[variant.idx_q(name)]
+    return out

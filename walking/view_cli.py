@@ -1,0 +1,177 @@
+"""``rotto view FILE`` (live Meshcat) and ``rotto export-html FILE -o out.html``.
+
+FILE is a gait file (``rotto ballistic solve|ladder``, ``rotto demo``), a simulation log
+(``rotto simulate NAME --save-log run.h5``), or a bundled model name / URDF path (shown
+standing still).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rotto_dyn.errors import ViewerError
+from rotto_dyn.motion import Motion
+from rotto_dyn.viewer import DEFAULT_FPS, VIEWS
+
+
+def load_motion(source: str, gait: str | None = None, duration: float | None = None) -> Motion:
+    """A :class:`Motion` from a gait file, a simulation log, or a model (still).
+
+    ``duration`` [s]: how long a gait is walked (default 2 s) or a log is cut to (default:
+    all of it).
+    """
+    from rotto_dyn.logfile import is_log_file, load_log
+    from rotto_dyn.model import MODELS
+
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ViewerError(f"--duration must be positive seconds, not {duration}")
+    path = Path(source)
+    if source in MODELS or (path.suffix == ".urdf" and path.is_file()):
+        return still_motion(source)
+    if not path.is_file():
+        raise ViewerError(
+            f"{source}: no such file, and not a bundled model (those are {sorted(MODELS)})"
+        )
+    if is_log_file(path):
+        saved = load_log(path)
+        log = saved.log
+        keep = slice(None) if duration is None else log.t <= log.t[0] + duration + 1e-9
+        name = str(saved.meta.get("name") or path.stem)
+        return Motion.from_log(
+            log.t[keep],
+            log.q[keep],
+            list(np.asarray(log.mode)[keep]),
+            saved.bodies,
+            label=f"simulation {name}: status {log.status}",
+        )
+    from ballistic.gait import Gait, list_gaits
+
+    try:
+        groups = list_gaits(path)
+    except Exception as exc:  # not HDF5, or not ours
+        raise ViewerError(f"{path} is neither a gait file nor a simulation log ({exc})") from exc
+    if not groups:
+        raise ViewerError(f"{path} is neither a gait file nor a simulation log")
+    if gait is None and len(groups) > 1:
+        raise ViewerError(f"{path} holds {len(groups)} gaits {groups}; choose one with --gait")
+    g = Gait.load(path, gait)
+    return Motion.from_gait(g, duration=2.0 if duration is None else duration)
+
+
+def still_motion(model: str) -> Motion:
+    """One frame: a walker standing on its left foot, joints at zero; a pendulum at rest."""
+    from rotto_dyn.model import load_model
+    from rotto_dyn.motion import _to_full
+
+    robot = load_model(model)
+    if robot.is_biped:
+        st = robot.stance("left")
+        q = _to_full(robot, st, np.zeros(st.nq))
+    else:
+        q = robot.neutral()
+    return Motion(model, np.zeros(1), q[None, :], label=f"{model} at rest")
+
+
+def cmd_export_html(args: argparse.Namespace) -> int:
+    from rotto_dyn.viewer import export_html
+
+    motion = load_motion(args.file, args.gait, args.duration)
+    out = Path(args.output)
+    t0 = time.perf_counter()
+    size = export_html(motion, out, fps=args.fps, view=args.view)
+    frames = motion.frame_indices(args.fps).size
+    print(
+        f"wrote {out}: {size / 1e6:.2f} MB, {frames} frames at {args.fps:g} fps of "
+        f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
+        "it plays offline in any browser"
+    )
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from rotto_dyn.viewer import LiveViewer
+
+    motion = load_motion(args.file, args.gait, args.duration)
+    with LiveViewer(open_browser=not args.no_open) as viewer:
+        scene = viewer.play(motion, fps=args.fps, view=args.view)
+        print(f"Meshcat viewer at {viewer.url}", flush=True)
+        print(
+            f"showing {motion.label}: {scene.info['frames']} frames at {args.fps:g} fps "
+            f"({scene.info['view']} view); "
+            + (
+                f"serving for {args.serve:g} s"
+                if args.serve is not None
+                else "press Ctrl-C to stop the server"
+            ),
+            flush=True,
+        )
+        try:
+            if args.serve is not None:
+                time.sleep(max(args.serve, 0.0))
+            else:
+                while True:
+                    time.sleep(3600)
+        except KeyboardInterrupt:
+            print("stopped", file=sys.stderr)
+    return 0
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "file",
+        metavar="FILE",
+        help="gait file (.h5 from `rotto ballistic`/`rotto demo`), simulation log (.h5 from "
+        "`rotto simulate NAME --save-log`), or a model name / URDF (shown at rest)",
+    )
+    p.add_argument("--gait", help="which gait of a file holding several")
+    p.add_argument(
+        "--duration",
+        type=float,
+        help="seconds to show: a gait is walked step after step for this long (default 2); "
+        "a log is cut (default: all)",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        default=DEFAULT_FPS,
+        help=f"frames per second of the animation (default {DEFAULT_FPS:g}); the motion "
+        "is sampled at this rate",
+    )
+    p.add_argument(
+        "--view",
+        choices=sorted(VIEWS),
+        help="camera preset (default: frontal for the frontal model, sagittal for the "
+        "planar ones, 3d for ROTTO)",
+    )
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    v = sub.add_parser(
+        "view",
+        help="show a gait, a simulation log or a model in a live Meshcat page",
+        description="Start a Meshcat server, print its URL and play FILE there (robot, "
+        "ground, centre-of-mass and foot traces; the page's Open Controls -> Animations "
+        "pauses and scrubs). Stops with Ctrl-C, or after --serve seconds.",
+    )
+    _common(v)
+    v.add_argument("--no-open", action="store_true", help="do not open a browser")
+    v.add_argument(
+        "--serve", type=float, metavar="S", help="stop after S seconds (default: Ctrl-C)"
+    )
+    v.set_defaults(func=cmd_view)
+    e = sub.add_parser(
+        "export-html",
+        help="write a gait or a simulation log as one self-contained HTML animation",
+        description="Write FILE's motion as one HTML file that plays offline (Meshcat's "
+        "viewer inlined, no network): robot, ground, centre-of-mass and foot traces, "
+        "looping, with play/pause and a time slider under Open Controls -> Animations.",
+    )
+    _common(e)
+    e.add_argument("-o", "--output", required=True, metavar="HTML", help="file to write")
+    e.set_defaults(func=cmd_export_html)
