@@ -118,18 +118,21 @@ class Motion:
         pick = np.where(times - self.t[left] <= self.t[right] - times, left, right)
         return pick if self.t.size > 1 else np.zeros(n, dtype=int)
 
-    def com(self) -> Array:
-        """Centre-of-mass path [m], ``(N, 3)``."""
+    def com(self, indices: Array | None = None) -> Array:
+        """Centre-of-mass path [m], ``(N, 3)`` (or at the samples ``indices``)."""
         robot = self.robot
-        return np.array([np.asarray(robot.com(q)) for q in self.q])
+        qs = self.q if indices is None else self.q[indices]
+        return np.array([np.asarray(robot.com(q)) for q in qs]).reshape(-1, 3)
 
-    def foot_paths(self) -> dict[str, Array]:
-        """Each foot's ground-contact frame position [m], ``(N, 3)`` (empty: no feet)."""
+    def foot_paths(self, indices: Array | None = None) -> dict[str, Array]:
+        """Each foot's ground-contact frame position [m], ``(N, 3)`` (or at the samples
+        ``indices``); empty for a model without feet."""
         robot = self.robot
         if not robot.spec.feet:
             return {}
+        qs = self.q if indices is None else self.q[indices]
         return {
-            side: np.array([robot.frame_placement(q, frame).translation for q in self.q])
+            side: np.array([robot.frame_placement(q, frame).translation for q in qs]).reshape(-1, 3)
             for side, frame in robot.spec.feet.items()
         }
 

@@ -45,6 +45,8 @@ VIEWS: dict[str, tuple[float, float, float]] = {
     "3d": (0.75, -0.9, 0.45),
 }
 DEFAULT_FPS = 30.0
+#: the traces (centre of mass, feet) are sampled at this rate at least [1/s]
+TRACE_RATE = 120.0
 #: how long the live viewer waits for the Meshcat server to take a command [s]
 SEND_TIMEOUT_S = 20.0
 ROBOT = "/meshcat/robot"
@@ -95,8 +97,10 @@ class Scene:
         self.commands.append(command)
 
     def packed(self) -> Iterator[bytes]:
+        """The commands as MessagePack, floats in single precision (what WebGL draws
+        with anyway; a tenth of a micrometre at a metre): half the size of doubles."""
         for c in self.commands:
-            yield umsgpack.packb(c)
+            yield umsgpack.packb(c, force_float_precision="single")
 
 
 # ------------------------------------------------------------------ geometry
@@ -238,8 +242,10 @@ def build_scene(
     scene.add(set_property("/Axes", "visible", False))
     pts = np.array([H[:3, 3] for f in frames for H in f])
     rad = np.tile([p.radius for p in geo.parts], len(frames))[:, None]
-    com = motion.com()
-    feet = motion.foot_paths()
+    fine = motion.frame_indices(max(TRACE_RATE, fps))
+    com = motion.com(fine)
+    feet = motion.foot_paths(fine)
+    com_frames = motion.com(idx)
     lo = np.minimum((pts - rad).min(axis=0), com.min(axis=0))
     hi = np.maximum((pts + rad).max(axis=0), com.max(axis=0))
     import meshcat.geometry as mg
@@ -266,12 +272,12 @@ def build_scene(
             if len(path) > 1 and np.ptp(path, axis=0).max() > 1e-6:
                 scene.add(set_object(f"{TRACES}/{side}_foot", _line(path, _COLOURS[side])))
         marker = np.eye(4)
-        marker[:3, 3] = com[idx[0]]
+        marker[:3, 3] = com_frames[0]
         scene.add(set_object(f"{TRACES}/com_marker", _mesh(mg.Sphere(0.025), _COLOURS["com"])))
         scene.add(set_transform(f"{TRACES}/com_marker", marker))
     _camera(scene, view, lo, hi)
     if len(idx) > 1:
-        scene.add(_animation(geo, frames, com[idx] if traces else None, fps, loop))
+        scene.add(_animation(geo, frames, com_frames if traces else None, fps, loop))
     return scene
 
 
