@@ -30,6 +30,7 @@ from walking.frontal_controllers import (
 from walking.scenarios import SCENARIOS, ScenarioResult
 
 STEP_TOL = 1e-6  # [N m] lag step response vs closed form
+IMPACT_RTOL = 1e-6  # blocked impact energy ratio vs the rigid-body closed form
 OVERSHOOT_XI_0707 = 0.0432  # exp(-pi 0.707 / sqrt(1 - 0.707^2))
 
 
@@ -234,3 +235,30 @@ def test_static_moment_shifts_the_oscillation_centre() -> None:
     m = static_torque(True).metrics
     assert m["oscillation_centre_deg"] > m["oscillation_centre_without_torque_deg"]
     assert abs(m["mean_energy_J"] - m["mean_energy_without_torque_J"]) < 0.05
+
+
+def test_blocked_impact_loss_equals_the_rigid_body_closed_form(blocked: ScenarioResult) -> None:
+    """The welded mechanism is one rigid body rocking from foot O onto foot F: angular
+    momentum about F is conserved, so ``w+ / w- = (I_C + m (C - F).(C - O)) / I_F`` and, at
+    ``phi = 0`` where the potential is the same before and after, the energy ratio is
+    ``I_F w+^2 / (I_O w-^2)``. Built from (3.82) alone, without Pinocchio or the URDF."""
+    from rotto_dyn.params import parameters
+
+    p = parameters("frontal")
+    m1, m2, ob, oc, bd = p["m1"], p["m2"], p["OB"], p["OC"], p["BD"]
+    g0, g1 = p["gamma0"], p["gamma1"]
+    # right stance at phi = 0, lateral axis towards the other foot F, heights up
+    O = np.zeros(2)
+    B = ob * np.array([math.sin(g1), math.cos(g1)])
+    C1 = oc * np.array([math.sin(g0), math.cos(g0)])
+    D = B + np.array([0.0, bd])  # the body upright (body_roll = 0)
+    F = np.array([2.0 * B[0], 0.0])
+    m = m1 + m2
+    C = (m1 * C1 + m2 * D) / m
+    I_O = p["I_O"] + p["J2"] + m2 * float(D @ D)
+    I_C = I_O - m * float(C @ C)
+    I_F = I_C + m * float((C - F) @ (C - F))
+    ratio_w = (I_C + m * float((C - F) @ (C - O))) / I_F
+    expected = I_F * ratio_w**2 / I_O
+    first = blocked.log.events[0]
+    assert first.energy_after / first.energy_before == pytest.approx(expected, rel=IMPACT_RTOL)

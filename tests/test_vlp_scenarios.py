@@ -33,6 +33,8 @@ ENERGY_SCENARIOS = [
     "vlp-energy-steps-down",
     "vlp-friction",
     "vlp-experimental",
+    "vlp-experimental-down",
+    "vlp-gamma",
 ]
 
 
@@ -74,7 +76,7 @@ def test_frictionless_tracking_has_no_steady_error() -> None:
     """Without friction the fixed point is H = Hs with the slide at l0: the error vanishes
     (with friction, a P-regulator, it does not)."""
     for name in ("vlp-energy-steps", "vlp-energy-steps-down", "vlp-experimental"):
-        assert abs(_short(name)[0].metrics["steady_energy_error_J"]) < 1e-3
+        assert abs(_short(name)[0].metrics["steady_energy_error_J"]) < 1e-3, name
     fr = _short("vlp-friction")[0].metrics
     assert fr["steady_energy_error_J"] < -1e-2  # losses leave the energy below Hs
 
@@ -183,3 +185,26 @@ def test_saturation_2_46() -> None:
     assert law.length(-3.0, 0.0, outward=False) == 0.6
     assert law.length(0.0, 0.0, outward=True) == pytest.approx(0.55)
     assert law.length(0.1, 0.0, outward=True) == pytest.approx(0.55 + 0.1 * 2.0 * 0.05)
+
+
+def test_smaller_gain_slows_the_transient() -> None:
+    """Fig. 2.21: (2.44) behaves as a P-regulator."""
+    m = _short("vlp-gamma")[0].metrics
+    slow, fast = m["transient_time_by_gamma_s"]
+    assert m["gammas_per_J"][0] < m["gammas_per_J"][1]
+    assert slow > 1.3 * fast
+
+
+def test_experimental_setup_goes_down_from_3_to_1_joule() -> None:
+    """Fig. 2.20. Without the setup's dissipation the last part of the approach is slow
+    (the energy error decays about tenfold per 12 s), so the short run ends with a small
+    error that is still shrinking, not with none."""
+    res = _short("vlp-experimental-down")[0]
+    m = res.metrics
+    assert m["setpoints_above_reference_J"] == [3.0, 1.0]
+    assert m["transient_3J_to_1J_s"] is not None and m["periodic_orbit"]
+    t, err = res.log.t, res.log.energy - res.setpoint
+    early = np.mean(err[(t > 28.0) & (t <= 33.0)])
+    late = np.mean(err[(t > 43.0) & (t <= 48.0)])
+    assert 0 < late < 0.3 * early
+    assert late < 0.01 * 1.0

@@ -129,13 +129,15 @@ def _energy(
     durations: tuple[float, ...],
     friction: float = 0.0,
     experimental: bool = False,
+    gamma: float | None = None,
 ) -> tuple[ScenarioResult, Array]:
     """The feedback (2.44)-(2.46) with set points ``levels`` [J above the reference] held
-    ``durations`` [s]. Returns the result and the per-level transient times [s]."""
+    ``durations`` [s], gain ``gamma`` (default :data:`GAMMA_VLP` or
+    :data:`GAMMA_EXPERIMENTAL`). Returns the result and the per-level transient times [s]."""
     if experimental:
         body = load_model("vlp_experimental")
         stroke = parameters("vlp_experimental")["stroke"]
-        law = EnergyFeedback(0.0, stroke, GAMMA_EXPERIMENTAL, distance=False)
+        law = EnergyFeedback(0.0, stroke, gamma or GAMMA_EXPERIMENTAL, distance=False)
         # E_0 of (2.48) is not given: the energy of rest hanging with the slide at x0,
         # the position the law holds at the set point
         x0 = law.x0
@@ -143,7 +145,7 @@ def _energy(
     else:
         body = load_model("vlp")
         p = parameters("vlp")
-        law = EnergyFeedback(p["l_min"], p["l_max"], GAMMA_VLP)
+        law = EnergyFeedback(p["l_min"], p["l_max"], gamma or GAMMA_VLP)
         reference = -p["mass"] * gravity() * law.x0
     setpoint = step_setpoint(tuple(reference + h for h in levels), durations)
     log = run_energy_feedback(body, law, setpoint, phi0, sum(durations), friction)
@@ -250,10 +252,59 @@ def vlp_experimental(short: bool) -> ScenarioResult:
         "source": "§2.4.2, Figs. 2.17-2.20 (experiment on the real setup, not a simulation)",
         "transient_1J_to_3J_s": "of the order of 14 s (experiment; longer than simulated "
         "because of dissipation the model omits)",
-        "transient_3J_to_1J_s": "approximately 8 s (experiment; dissipation helps); "
-        "not simulated here",
+        "transient_3J_to_1J_s": "approximately 8 s (experiment; dissipation helps): "
+        "scenario vlp-experimental-down",
         "assumptions": "E_0 of (2.48) not given: energies measured from rest hanging with the "
         "slide mid-stroke; switching at the hanging angle (0.07 rad, off-axis masses); "
         "m1 and the stroke assumed (urdf/parameters.toml); no friction",
+    }
+    return res
+
+
+@scenario("vlp-experimental-down", "energy feedback on the setup model (2.47), 3 J -> 1 J")
+def vlp_experimental_down(short: bool) -> ScenarioResult:
+    res, times = _energy(
+        "vlp-experimental-down",
+        "energy feedback on the two-mass setup (2.47)-(2.49), steps down, Figs. 2.19-2.20",
+        (3.0, 1.0),
+        -0.6,
+        (8.0, 40.0) if short else (20.0, 80.0),
+        experimental=True,
+    )
+    res.metrics["transient_3J_to_1J_s"] = times[1]
+    res.thesis = {
+        "source": "§2.4.2, Figs. 2.19-2.20 (experiment on the real setup)",
+        "transient_3J_to_1J_s": "approximately 8 s (experiment; shorter than going up "
+        "because the setup's dissipation helps damping, which the model omits)",
+        "assumptions": "as vlp-experimental",
+    }
+    return res
+
+
+GAMMA_FACTORS = (0.25, 0.5, 1.0, 2.0)
+"""``vlp-gamma``: the gains tried, as multiples of :data:`GAMMA_VLP` (short runs: the
+middle two)"""
+
+
+@scenario("vlp-gamma", "energy feedback (2.44): influence of the gain gamma (Fig. 2.21)")
+def vlp_gamma(short: bool) -> ScenarioResult:
+    """One set-point step (rest at -0.1 rad to the 0.7 rad swing) for each gain of
+    :data:`GAMMA_FACTORS`; the log and figure are those of the nominal gain."""
+    level = _swing_energy(AMPLITUDES[1:2])
+    factors = GAMMA_FACTORS[1:3] if short else GAMMA_FACTORS
+    duration = (20.0,) if short else (40.0,)
+    runs = {
+        f: _energy("vlp-gamma", "", level, -0.1, duration, gamma=f * GAMMA_VLP) for f in factors
+    }
+    res, _ = runs[1.0]
+    res.description = "energy feedback (2.44), gamma x " + " / ".join(f"{f:g}" for f in factors)
+    res.metrics["gammas_per_J"] = [f * GAMMA_VLP for f in factors]
+    times = [runs[f][1][0] for f in factors]
+    res.metrics["transient_time_by_gamma_s"] = [None if t is None else float(t) for t in times]
+    res.thesis = {
+        "source": "§2.4.2, Fig. 2.21 (experiment; values not printed)",
+        "behaviour": "as for a P-regulator: the smaller gamma, the slower the transient",
+        "note": "gamma x 2 (full run) keeps an energy ripple wider than the 5 % band: no "
+        "transient time (None) although the swing is periodic",
     }
     return res
