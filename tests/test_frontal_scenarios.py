@@ -248,7 +248,6 @@ def test_blocked_impact_loss_equals_the_rigid_body_closed_form(blocked: Scenario
     m1, m2, ob, oc, bd = p["m1"], p["m2"], p["OB"], p["OC"], p["BD"]
     g0, g1 = p["gamma0"], p["gamma1"]
     # right stance at phi = 0, lateral axis towards the other foot F, heights up
-    O = np.zeros(2)
     B = ob * np.array([math.sin(g1), math.cos(g1)])
     C1 = oc * np.array([math.sin(g0), math.cos(g0)])
     D = B + np.array([0.0, bd])  # the body upright (body_roll = 0)
@@ -258,7 +257,7 @@ def test_blocked_impact_loss_equals_the_rigid_body_closed_form(blocked: Scenario
     I_O = p["I_O"] + p["J2"] + m2 * float(D @ D)
     I_C = I_O - m * float(C @ C)
     I_F = I_C + m * float((C - F) @ (C - F))
-    ratio_w = (I_C + m * float((C - F) @ (C - O))) / I_F
+    ratio_w = (I_C + m * float((C - F) @ C)) / I_F  # O is the origin
     expected = I_F * ratio_w**2 / I_O
     first = blocked.log.events[0]
     assert first.energy_after / first.energy_before == pytest.approx(expected, rel=IMPACT_RTOL)
