@@ -5,11 +5,21 @@ no window and no global figure registry, so it runs under any backend (Agg inclu
 figures are freed with their last reference. Each returns its figure; pass ``fig`` (a
 figure or a sub-figure) to draw into an existing layout, as :func:`gait_report` does.
 All functions share one style (:data:`STYLE`) and label every axis with its unit.
+
+Two families: the gait figures (:func:`joint_angles`, :func:`energy`,
+:func:`phase_portrait`, :func:`stick_figure`, :func:`com_projection`, :func:`gait_report`)
+and the scenario figures of the energy-control chapters (:func:`transients`, the figure of
+``rotto simulate --plot``, and its parts :func:`coordinates`, :func:`energy_tracking`,
+:func:`coordinate_phase`), which plot angle coordinates in deg and deg/s and length
+coordinates in m and m/s (:func:`coordinate_units`). :func:`curves` draws any other
+curves with unit-checked axis labels, and :func:`layout` composes figures into one.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import wraps
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, ParamSpec, TypeVar
@@ -20,6 +30,7 @@ import pinocchio as pin
 from cycler import cycler
 from matplotlib.figure import Figure, FigureBase
 
+from rotto_dyn.errors import DimensionError, ParameterError
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
@@ -132,6 +143,315 @@ def phase_portrait(
     for ax in axes[len(names) :]:
         ax.set_axis_off()
     return root
+
+
+# ---------------------------------------------------------------------- scenario figures
+#: coordinate unit -> (axis unit, rate unit, generalised-force unit, quantity, factor):
+#: angles are plotted in deg (``factor`` converts the rad of the data), lengths in m
+UNITS: dict[str, tuple[str, str, str, str, float]] = {
+    "rad": ("deg", "deg/s", "N m", "angle", float(np.degrees(1.0))),
+    "m": ("m", "m/s", "N", "length", 1.0),
+}
+#: names of length coordinates (anything else is an angle): the variable-length
+#: pendulum's ``l``, a planar floating base's ``base_y``, ``base_z`` ...
+_LENGTHS = re.compile(r"^(l|x|y|z|length|l_\w+|(base|com|foot|hip)_[xyz])$")
+
+
+def coordinate_units(names: Sequence[str]) -> list[str]:
+    """The SI unit of each coordinate: ``"m"`` for lengths, ``"rad"`` for angles."""
+    return ["m" if _LENGTHS.match(name) else "rad" for name in names]
+
+
+def _check_units(names: Sequence[str], units: Sequence[str] | None) -> list[str]:
+    units = coordinate_units(names) if units is None else list(units)
+    if len(units) != len(names):
+        raise DimensionError(f"{len(units)} units for {len(names)} coordinates {list(names)}")
+    bad = [u for u in units if u not in UNITS]
+    if bad:
+        raise ParameterError(f"unknown coordinate units {bad}; choose among {list(UNITS)}")
+    return units
+
+
+def _samples(t: Array, **columns: Array | float | None) -> dict[str, Array]:
+    """The arrays of a time series as float arrays, checked against ``len(t)`` rows."""
+    t = np.asarray(t, float)
+    if t.ndim != 1:
+        raise DimensionError(f"time must be a 1-D array, got shape {t.shape}")
+    out = {"t": t}
+    for key, value in columns.items():
+        if value is None:
+            continue
+        a = np.asarray(value, float)
+        if a.ndim == 0:
+            a = np.full(t.shape, float(a))
+        if a.shape[0] != t.size:
+            raise DimensionError(f"{key} has {a.shape[0]} samples, time has {t.size}")
+        out[key] = a
+    return out
+
+
+def _columns(a: Array, names: Sequence[str], what: str) -> Array:
+    a = a.reshape(len(a), -1)
+    if a.shape[1] != len(names):
+        raise DimensionError(f"{what} has {a.shape[1]} columns for {len(names)} names")
+    return a
+
+
+def _unit_panels(
+    ax_of: Callable[[str], Any],
+    t: Array,
+    y: Array,
+    names: Sequence[str],
+    units: Sequence[str],
+    order: int,
+) -> None:
+    """Plot the columns of ``y`` (coordinates: order 0, rates: 1, generalised forces: 2)
+    grouped by unit, each group on the axes ``ax_of(unit)``, converted to plot units."""
+    for unit in UNITS:
+        cols = [k for k, u in enumerate(units) if u == unit]
+        if not cols:
+            continue
+        ax = ax_of(unit)
+        plot_unit, rate_unit, force_unit, quantity, factor = UNITS[unit]
+        scale = 1.0 if order == 2 else factor
+        for k in cols:
+            ax.plot(t, scale * y[:, k], color=f"C{k % 10}", label=names[k])
+        label = {
+            0: f"{quantity} [{plot_unit}]",
+            1: f"{quantity} rate [{rate_unit}]",
+            2: f"{'torque' if unit == 'rad' else 'force'} [{force_unit}]",
+        }[order]
+        ax.set(xlabel="time t [s]", ylabel=label)
+        ax.legend(loc="best")
+
+
+@_styled
+def transients(
+    t: Array,
+    q: Array,
+    v: Array,
+    tau: Array,
+    energy: Array,
+    names: Sequence[str],
+    setpoint: Array | float | None = None,
+    angle_index: int = 0,
+    title: str = "",
+    units: Sequence[str] | None = None,
+    fig: FigureBase | None = None,
+) -> Figure:
+    """The thesis-style figure of a controlled run: coordinates, rates, energy with its set
+    point, control torques / forces against time [s], and the phase portrait of coordinate
+    ``angle_index``.
+
+    Args:
+        t: sample times [s] (k).
+        q, v, tau: coordinates [rad or m], rates [rad/s or m/s], generalised control
+            forces [N m or N] (k x n).
+        energy: total energy [J] (k); ``setpoint``: its set point [J] (k or a scalar).
+        names: the n coordinate names.
+        units: ``"rad"`` or ``"m"`` per coordinate (default :func:`coordinate_units`);
+            angles are plotted in deg and deg/s, lengths in m and m/s, with one panel per
+            unit.
+    """
+    data = _samples(t, q=q, v=v, tau=tau, energy=energy, setpoint=setpoint)
+    t = data["t"]
+    q, v, tau = (_columns(data[k], names, k) for k in ("q", "v", "tau"))
+    units = _check_units(names, units)
+    if not 0 <= angle_index < len(names):
+        raise DimensionError(f"angle_index {angle_index} is not one of {len(names)} coordinates")
+    present = [u for u in UNITS if u in units]
+    rows = [f"q_{u}" for u in present] + [f"v_{u}" for u in present] + ["H"]
+    rows += [f"tau_{u}" for u in present]
+    target, root = _target(fig, (12.0, 1.1 + 1.75 * len(rows)))
+    axes = target.subplot_mosaic([[row, "phase"] for row in rows], width_ratios=[1.6, 1.0])
+    for key, order, y in (("q", 0, q), ("v", 1, v), ("tau", 2, tau)):
+        panels = {u: axes[f"{key}_{u}"] for u in present}
+        _unit_panels(panels.__getitem__, t, y, names, units, order)
+    _energy_axes(axes["H"], t, data["energy"], data.get("setpoint"))
+    _phase_axes(
+        axes["phase"], q[:, angle_index], v[:, angle_index], names[angle_index], units[angle_index]
+    )
+    if title:
+        target.suptitle(title)
+    return root
+
+
+def _energy_axes(
+    ax: Any,
+    t: Array,
+    H: Array,
+    setpoint: Array | None,
+    reference: float = 0.0,
+    ylabel: str = "total energy H",
+) -> None:
+    ax.plot(t, H - reference, color="C3", label="H - reference" if reference else "H")
+    if setpoint is not None:
+        ax.plot(t, setpoint - reference, "--", color="k", lw=1.0, label="set point Hs")
+    ax.set(xlabel="time t [s]", ylabel=f"{ylabel} [J]")
+    ax.legend(loc="best")
+
+
+def _phase_axes(
+    ax: Any,
+    x: Array,
+    xdot: Array,
+    name: str,
+    unit: str,
+    groups: Array | None = None,
+    group_format: str = "{}",
+) -> None:
+    plot_unit, rate_unit, _, _, factor = UNITS[unit]
+    x, xdot = factor * x, factor * xdot
+    if groups is None:
+        ax.plot(x, xdot, lw=0.8, color="C0")
+    else:
+        for k, level in enumerate(np.unique(groups)):
+            sel = groups == level
+            ax.plot(x[sel], xdot[sel], lw=0.6, color=f"C{k % 10}", label=group_format.format(level))
+        ax.legend(loc="best")
+    ax.plot(x[0], xdot[0], "o", color="k", ms=4)
+    ax.plot(x[-1], xdot[-1], "x", color="k", ms=5)
+    ax.set(
+        xlabel=f"{name} [{plot_unit}]",
+        ylabel=f"d/dt {name} [{rate_unit}]",
+        title=f"phase portrait of {name} (start o, end x)",
+    )
+
+
+@_styled
+def coordinates(
+    t: Array,
+    q: Array,
+    names: Sequence[str],
+    units: Sequence[str] | None = None,
+    rates: bool = False,
+    title: str | None = None,
+    fig: FigureBase | None = None,
+) -> Figure:
+    """Coordinates (or their rates) against time [s], one panel per unit: angles in deg
+    (deg/s), lengths in m (m/s); ``q`` is in rad and m (rad/s and m/s), k x n."""
+    data = _samples(t, q=q)
+    y = _columns(data["q"], names, "q")
+    units = _check_units(names, units)
+    present = [u for u in UNITS if u in units]
+    target, root = _target(fig, (6.0, 0.5 + 2.6 * len(present)))
+    axes = np.atleast_1d(target.subplots(len(present), 1, sharex=True, squeeze=False)).ravel()
+    by_unit = dict(zip(present, axes, strict=True))
+    _unit_panels(by_unit.__getitem__, data["t"], y, names, units, int(rates))
+    if title:
+        axes[0].set_title(title)
+    return root
+
+
+@_styled
+def energy_tracking(
+    t: Array,
+    H: Array,
+    setpoint: Array | float | None = None,
+    reference: float = 0.0,
+    ylabel: str = "total energy H",
+    title: str | None = None,
+    fig: FigureBase | None = None,
+) -> Figure:
+    """Energy [J] against time [s], with its set point dashed when given; both shifted
+    by ``reference`` [J] (say so in ``ylabel``, e.g. "energy above the reference")."""
+    data = _samples(t, H=H, setpoint=setpoint)
+    target, root = _target(fig, (6.0, 3.0))
+    ax = target.subplots()
+    _energy_axes(ax, data["t"], data["H"], data.get("setpoint"), reference, ylabel)
+    if title:
+        ax.set_title(title)
+    return root
+
+
+@_styled
+def coordinate_phase(
+    x: Array,
+    xdot: Array,
+    name: str,
+    unit: str | None = None,
+    groups: Array | None = None,
+    group_format: str = "{}",
+    title: str | None = None,
+    fig: FigureBase | None = None,
+) -> Figure:
+    """Phase portrait of one coordinate: rate against value, in deg and deg/s for an angle
+    (data in rad, rad/s), m and m/s for a length (``unit``: "rad" or "m", default from
+    the name); ``groups`` (one value per sample) colours the samples by value, e.g. the
+    set-point level, labelled with ``group_format.format(value)``."""
+    data = _samples(np.arange(len(np.asarray(x))), x=x, xdot=xdot, groups=groups)
+    (unit,) = _check_units([name], None if unit is None else [unit])
+    target, root = _target(fig, (4.5, 4.0))
+    ax = target.subplots()
+    _phase_axes(ax, data["x"], data["xdot"], name, unit, data.get("groups"), group_format)
+    if title:
+        ax.set_title(title)
+    return root
+
+
+@dataclass
+class Curve:
+    """One line of :func:`curves`: ``y`` against ``x`` in the units of the axes."""
+
+    x: Array
+    y: Array
+    label: str | None = None
+    style: str = "-"
+    color: str | None = None
+
+
+@_styled
+def curves(
+    lines: Sequence[Curve],
+    xlabel: str,
+    ylabel: str,
+    title: str | None = None,
+    logy: bool = False,
+    vlines: Sequence[tuple[float, str | None, str]] = (),
+    fig: FigureBase | None = None,
+) -> Figure:
+    """Generic curves on one axes. ``xlabel`` and ``ylabel`` must end with their unit in
+    brackets, e.g. ``"step time T [s]"`` ([-] for a ratio); ``vlines``: (x, label, style)
+    vertical lines, e.g. turning points."""
+    for axis_label in (xlabel, ylabel):
+        if not _UNIT.search(axis_label):
+            raise ParameterError(f"axis label {axis_label!r} has no unit in brackets, e.g. [s]")
+    target, root = _target(fig, (6.0, 3.6))
+    ax = target.subplots()
+    for k, line in enumerate(lines):
+        x, y = np.asarray(line.x, float), np.asarray(line.y, float)
+        if len(x) != len(y):
+            raise DimensionError(f"curve {line.label!r}: {len(x)} x values, {len(y)} y values")
+        ax.plot(x, y, line.style, color=line.color or f"C{k % 10}", label=line.label, ms=4)
+    for x0, label, style in vlines:
+        ax.axvline(x0, ls=style, color="k" if style == ":" else "C3", lw=1, label=label)
+    if logy:
+        ax.set_yscale("log")
+    ax.set(xlabel=xlabel, ylabel=ylabel)
+    if title:
+        ax.set_title(title)
+    if any(line.label for line in lines) or any(label for _, label, _ in vlines):
+        ax.legend(loc="best", ncols=2 if len(lines) > 6 else 1)
+    return root
+
+
+_UNIT = re.compile(r"\[[^\]]+\]\s*$")
+
+
+def layout(
+    rows: int,
+    cols: int = 1,
+    panel: tuple[float, float] = (5.5, 3.2),
+    title: str | None = None,
+) -> tuple[Figure, Any]:
+    """A figure of ``rows x cols`` sub-figures (``panel`` inches each) for composing the
+    functions of this module through their ``fig`` argument; returns the figure and the
+    sub-figures as a (rows x cols) array."""
+    fig = Figure(figsize=(panel[0] * cols, panel[1] * rows), layout="constrained")
+    subs = fig.subfigures(rows, cols, squeeze=False)
+    if title:
+        fig.suptitle(title)
+    return fig, subs
 
 
 # ---------------------------------------------------------------------- geometry

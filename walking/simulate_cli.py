@@ -8,8 +8,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from rotto_dyn.errors import RottoError
 from walking.scenarios import SCENARIOS, ScenarioResult
 
@@ -28,37 +26,24 @@ def load_scenarios() -> dict[str, Any]:
 
 
 def figure(res: ScenarioResult, path: Path) -> None:
-    """Thesis-style transients (angles, rates, energy with its set point, control) and the
-    phase portrait of the main coordinate."""
-    from matplotlib.figure import Figure
+    """Thesis-style transients (coordinates, rates, energy with its set point, control)
+    and the phase portrait of the main coordinate (:func:`rotto_dyn.plots.transients`)."""
+    from rotto_dyn.plots import STYLE, transients
 
     log = res.log
-    fig = Figure(figsize=(12, 8), constrained_layout=True)
-    axes = fig.subplot_mosaic([["q", "phase"], ["v", "phase"], ["H", "tau"]])
-    names = log_names(res)
-    for k, name in enumerate(names):
-        axes["q"].plot(log.t, np.degrees(log.q[:, k]), label=name)
-        axes["v"].plot(log.t, log.v[:, k], label=name)
-        axes["tau"].plot(log.t, log.tau[:, k], label=name)
-    axes["q"].set_ylabel("angle [deg] / length x 57.3 [m]")
-    axes["v"].set_ylabel("rate [rad/s or m/s]")
-    axes["tau"].set_ylabel("control torque / force [N m or N]")
-    axes["H"].plot(log.t, log.energy, label="H")
-    if res.setpoint is not None:
-        axes["H"].plot(log.t, res.setpoint, "--", label="set point")
-    axes["H"].set_ylabel("total energy [J]")
-    i = res.angle_index
-    axes["phase"].plot(np.degrees(log.q[:, i]), np.degrees(log.v[:, i]), lw=0.8)
-    axes["phase"].set_xlabel(f"{names[i]} [deg]")
-    axes["phase"].set_ylabel(f"d/dt {names[i]} [deg/s]")
-    for key in ("q", "v", "H", "tau"):
-        axes[key].set_xlabel("time t [s]")
-        axes[key].legend(fontsize=7)
-        axes[key].grid(alpha=0.3)
-    axes["phase"].grid(alpha=0.3)
-    fig.suptitle(f"{res.name}: {res.description}")
+    fig = transients(
+        log.t,
+        log.q,
+        log.v,
+        log.tau,
+        log.energy,
+        log_names(res),
+        setpoint=res.setpoint,
+        angle_index=res.angle_index,
+        title=f"{res.name}: {res.description}",
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=STYLE["savefig.dpi"])
 
 
 def log_names(res: ScenarioResult) -> list[str]:
