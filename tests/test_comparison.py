@@ -25,3 +25,18 @@ def test_rows_fill_from_a_run_and_render_as_markdown() -> None:
     text = markdown(rows)
     assert text.count("\n") == len(rows) + 1
     assert "| frontal-blocked |" in text and "zeno" in text
+
+
+def test_simulate_compare_prints_the_table_and_puts_it_in_the_json(capsys) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from walking.cli import main
+
+    assert main(["simulate", "vlp-damp", "--short", "--compare"]) == 0
+    text = capsys.readouterr().out
+    assert "| vlp-damp |" in text and "(l_min/l_max)^3 = 0.5787" in text
+    assert "short runs" in text
+    assert main(["simulate", "vlp-damp", "--short", "--compare", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["scenarios"][0]["scenario"] == "vlp-damp"
+    assert doc["comparison"][0]["ours"].startswith("0.5787037")

@@ -78,8 +78,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     else:
         raise RottoError(f"name a scenario or give --all; scenarios are {sorted(scenarios)}")
     out = []
+    results: dict[str, ScenarioResult] = {}
     for name in names:
         res = scenarios[name][1](args.short)
+        results[name] = res
         row = summary(res)
         if args.plot:
             path = Path(args.plot)
@@ -108,11 +110,26 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                 ),
                 flush=True,
             )
-            if args.compare and res.thesis:
-                for k, v in res.thesis.items():
-                    print(f"{'':22s} thesis {k}: {v}")
+    table = None
+    if args.compare:
+        from walking.comparison import comparison, markdown
+
+        table = comparison(results)
+        if not args.json:
+            print(
+                "\nThe thesis beside rotto"
+                + (
+                    " (short runs: multi-step protocols start at their last step, so their "
+                    "transient times are not the thesis's; run without --short)"
+                    if args.short
+                    else ""
+                )
+                + ":\n"
+            )
+            print(markdown(table))
     if args.json:
-        print(json.dumps(out, indent=2, default=float))
+        doc: Any = {"scenarios": out, "comparison": table} if table is not None else out
+        print(json.dumps(doc, indent=2, default=float))
     return 0 if all(r["status"] in ("completed", "zeno") for r in out) else 1
 
 
@@ -126,7 +143,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("name", nargs="?", help="scenario (see --all)")
     s.add_argument("--all", action="store_true", help="every scenario")
-    s.add_argument("--compare", action="store_true", help="print the thesis's numbers beside")
+    s.add_argument(
+        "--compare",
+        action="store_true",
+        help="after the runs, a table of the thesis's numbers beside ours, with the "
+        "conventions (energy zero, sign of g) and why they differ where they do",
+    )
     s.add_argument("--short", action="store_true", help="shortened runs (tests)")
     s.add_argument("--plot", help="PNG file for the figure")
     s.add_argument(
