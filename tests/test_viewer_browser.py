@@ -88,9 +88,27 @@ def _open(chromium: Any, url: str) -> tuple[Any, list[str]]:
 def test_exported_rotto_gait_plays_offline_in_chromium(
     chromium: Any, rotto_gait_file: Path, tmp_path: Path
 ) -> None:
-    motion = load_motion(str(rotto_gait_file))
-    size = export_html(motion, tmp_path / "gait.html", fps=30)
-    assert size < 5_000_000
+    """``rotto export-html`` of the 14-DOF ROTTO gait, served from localhost."""
+    out = tmp_path / "gait.html"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "walking.cli",
+            "export-html",
+            str(rotto_gait_file),
+            "-o",
+            str(out),
+            "--fps",
+            "30",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size < 5_000_000
     with serve(tmp_path) as base:
         page, requests = _open(chromium, f"{base}/gait.html")
         page.wait_for_selector("body[data-rotto-ready]", timeout=30_000)
@@ -163,7 +181,22 @@ def test_live_viewer_shows_the_gait_and_leaves_nothing_behind(
         viewer.show(Scene())
 
 
+def _meshcat_servers() -> set[int]:
+    """PIDs of running Meshcat server processes."""
+    found = set()
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"meshcat.servers.zmqserver" in cmd and _alive(int(d.name)):
+                found.add(int(d.name))
+    return found
+
+
 def test_rotto_view_prints_its_url_and_stops_cleanly(rotto_gait_file: Path) -> None:
+    before = _meshcat_servers()
     r = subprocess.run(
         [
             sys.executable,
@@ -185,3 +218,4 @@ def test_rotto_view_prints_its_url_and_stops_cleanly(rotto_gait_file: Path) -> N
     assert m, r.stdout
     assert "61 frames at 30 fps" in r.stdout
     assert _port_free(int(m.group(2)))
+    assert _meshcat_servers() <= before  # its server went with it
