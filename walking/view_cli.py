@@ -87,7 +87,8 @@ def cmd_export_html(args: argparse.Namespace) -> int:
     size = export_html(motion, out, fps=args.fps, view=args.view)
     frames = motion.frame_indices(args.fps).size
     print(
-        f"wrote {out}: {size / 1e6:.2f} MB, {frames} frames at {args.fps:g} fps of "
+        f"wrote {out}: {size / 1e6:.2f} MB, {frames} frame{'' if frames == 1 else 's'} at "
+        f"{args.fps:g} fps of "
         f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
         "it plays offline in any browser"
     )
