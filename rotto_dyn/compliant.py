@@ -52,7 +52,30 @@ class Ground:
         return cls(p["stiffness"], p["damping"], p["tangential_damping"], p["friction"])
 
 
-def planar_floating(robot: RobotModel, plane: Plane) -> MultiBody:
+class PlanarFloating(MultiBody):
+    """A :func:`planar_floating` model: it keeps the ``robot`` it was built from and its
+    ``plane`` (to place it in the world, or to rebuild it from a log file)."""
+
+    def __init__(self, model: pin.Model, robot: RobotModel, plane: Plane) -> None:
+        super().__init__(model, model.name)
+        self.robot = robot
+        self.plane = plane
+        h = "y" if plane == "frontal" else "x"
+        self.base_joints = (
+            f"base_{h}",
+            "base_z",
+            "base_roll" if plane == "frontal" else "base_pitch",
+        )
+
+    def root_placement(self, q: Array) -> pin.SE3:
+        """World placement of the robot's root link at ``q``."""
+        h, z, angle = (float(q[self.idx_q(n)]) for n in self.base_joints)
+        if self.plane == "frontal":
+            return pin.SE3(pin.utils.rotate("x", angle), np.array([0.0, h, z]))
+        return pin.SE3(pin.utils.rotate("y", angle), np.array([h, 0.0, z]))
+
+
+def planar_floating(robot: RobotModel, plane: Plane) -> PlanarFloating:
     """``robot`` with its root link free in the ``plane`` (three 1-DOF joints), so that
     ``q = [horizontal, z, angle, joints...]`` with the root link's origin at
     ``(horizontal, z)`` and its attitude ``angle`` (about x for frontal, y for sagittal)."""
@@ -97,7 +120,7 @@ def planar_floating(robot: RobotModel, plane: Plane) -> MultiBody:
     rebuild_inertias(model, robot.link_inertias)
     model.gravity = robot.model.gravity
     model.name = f"{robot.name}/planar_{plane}"
-    return MultiBody(model, model.name)
+    return PlanarFloating(model, robot, plane)
 
 
 class CompliantGround:

@@ -47,23 +47,38 @@ class ModeBody:
     side: str
     """stance side, ``""`` for a fixed-base model"""
     locked: dict[str, float]
+    base: str = ""
+    """``""``, or ``planar_frontal`` / ``planar_sagittal`` for a model on compliant ground
+    (:func:`rotto_dyn.compliant.planar_floating`)"""
 
     @classmethod
     def of(cls, body: MultiBody) -> ModeBody:
-        robot = body.floating if isinstance(body, StanceModel) else body
+        from rotto_dyn.compliant import PlanarFloating
+        from rotto_dyn.motion import _robot_of
+
+        robot = _robot_of(body)
         if not isinstance(robot, RobotModel):
             raise LogFileError(
                 f"cannot save a log of {body.name}: only models built from a URDF (a "
-                "RobotModel or its stance models) can be rebuilt from a file"
+                "RobotModel, its stance models or its planar-floating models) can be rebuilt "
+                "from a file"
             )
         name = robot.spec.name if robot.spec.name in MODELS else str(robot.path)
         side = body.side if isinstance(body, StanceModel) else ""
-        return cls(name, side, dict(robot.locked))
+        base = f"planar_{body.plane}" if isinstance(body, PlanarFloating) else ""
+        return cls(name, side, dict(robot.locked), base)
 
     def build(self) -> MultiBody:
         robot = load_model(self.model)
         if self.locked:
             robot = robot.locked_variant(self.locked)
+        if self.base:
+            from rotto_dyn.compliant import planar_floating
+
+            plane = self.base.removeprefix("planar_")
+            if plane not in ("frontal", "sagittal"):
+                raise LogFileError(f"unknown base {self.base!r} in a log file")
+            return planar_floating(robot, plane)  # type: ignore[arg-type]
         return robot.stance(self.side) if self.side else robot  # type: ignore[arg-type]
 
 
@@ -142,7 +157,9 @@ def save_log(
 
 
 def _robot(body: MultiBody) -> RobotModel:
-    robot = body.floating if isinstance(body, StanceModel) else body
+    from rotto_dyn.motion import _robot_of
+
+    robot = _robot_of(body)
     if not isinstance(robot, RobotModel):
         raise LogFileError(f"{body.name} is not built from a URDF")
     return robot
@@ -189,7 +206,7 @@ def load_log(path: str | Path) -> SavedLog:
     names = meta["mode_names"]
     bodies: dict[str, MultiBody] = {}
     for m, spec in meta["modes"].items():
-        body = ModeBody(spec["model"], spec["side"], spec["locked"]).build()
+        body = ModeBody(spec["model"], spec["side"], spec["locked"], spec.get("base", "")).build()
         robot = _robot(body)
         if robot.parameters_hash != meta["parameters_hash"][m]:
             raise LogFileError(

@@ -277,8 +277,19 @@ def _full_model(name: str) -> RobotModel:
     return _FULL[name]
 
 
+def _robot_of(body: MultiBody) -> MultiBody:
+    """The robot (a :class:`RobotModel`, if built from a URDF) behind a model."""
+    from rotto_dyn.compliant import PlanarFloating
+
+    if isinstance(body, StanceModel):
+        return body.floating
+    if isinstance(body, PlanarFloating):
+        return body.robot
+    return body
+
+
 def _model_name(body: MultiBody) -> str:
-    robot = body.floating if isinstance(body, StanceModel) else body
+    robot = _robot_of(body)
     if not isinstance(robot, RobotModel):
         raise ViewerError(
             f"cannot show {body.name}: it is not built from a URDF (a RobotModel or one of "
@@ -294,10 +305,19 @@ def _bundled() -> set[str]:
 
 
 def _to_full(full: RobotModel, body: MultiBody, q: Array) -> Array:
-    """A configuration of ``body`` (stance or locked variant) -> the full model's."""
+    """A configuration of ``body`` (stance model, planar-floating model or locked variant)
+    -> the full model's."""
+    from rotto_dyn.compliant import PlanarFloating
+
     if isinstance(body, StanceModel):
         variant = body.floating
         qv, _ = body.to_floating(q)
+    elif isinstance(body, PlanarFloating):
+        variant = body.robot
+        qv = variant.neutral()
+        qv[:7] = pin.SE3ToXYZQUAT(body.root_placement(q))
+        for name in variant.actuated_joint_names:
+            qv[variant.idx_q(name)] = q[body.idx_q(name)]
     elif isinstance(body, RobotModel):
         variant, qv = body, np.asarray(q, float)
     else:

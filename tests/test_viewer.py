@@ -292,3 +292,28 @@ def test_cli_reports_bad_files_and_options(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.h5"]
     r = _rotto("export-html", "--help")
     assert r.returncode == 0 and "offline" in r.stdout and "--fps" in r.stdout
+
+
+def test_compliant_ground_runs_are_saved_and_placed(tmp_path: Path) -> None:
+    """A planar-floating model (compliant ground, section 4.6) round-trips through a log
+    file, and the motion puts its root link where the planar base says."""
+    log, _ = fs.surface_run("wood", 0.25, 0.5)
+    saved = load_log(save_log(tmp_path / "wood.h5", log))
+    body = saved.bodies[log.mode[0]]
+    assert saved.meta["modes"][log.mode[0]]["base"] == "planar_frontal"
+    i = log.t.size // 2
+    assert body.total_energy(log.q[i], log.v[i]) == pytest.approx(
+        log.bodies[log.mode[0]].total_energy(log.q[i], log.v[i]), abs=1e-12
+    )
+    m = Motion.from_simlog(saved.log)
+    root = pin.XYZQUATToSE3(m.q[i, :7])
+    y, z, roll = (log.q[i, body.idx_q(n)] for n in ("base_y", "base_z", "base_roll"))
+    np.testing.assert_allclose(root.translation, [0.0, y, z], atol=1e-12)
+    np.testing.assert_allclose(root.rotation, pin.utils.rotate("x", roll), atol=1e-12)
+    # the feet of the full model are where the planar model has them
+    for side, frame in m.robot.spec.feet.items():
+        np.testing.assert_allclose(
+            m.robot.frame_placement(m.q[i], frame).translation,
+            body.frame_placement(log.q[i], frame).translation,
+            atol=1e-12,
+        )
