@@ -227,7 +227,12 @@ def test_simulation_log_round_trips_with_its_models(frontal_log: object, tmp_pat
     assert [e.t for e in log.events] == [e.t for e in frontal_log.events]  # type: ignore[attr-defined]
     assert log.status == frontal_log.status  # type: ignore[attr-defined]
     assert saved.meta["metrics"] == {"x": 1.5}
-    assert saved.meta["modes"]["right"] == {"model": "frontal", "side": "right", "locked": {}}
+    assert saved.meta["modes"]["right"] == {
+        "model": "frontal",
+        "side": "right",
+        "locked": {},
+        "base": "",
+    }
     assert saved.meta["package_version"]
     # the rebuilt stance models are the same models: same energies
     for m, body in saved.bodies.items():
@@ -311,7 +316,7 @@ def test_compliant_ground_runs_are_saved_and_placed(tmp_path: Path) -> None:
     np.testing.assert_allclose(root.translation, [0.0, y, z], atol=1e-12)
     np.testing.assert_allclose(root.rotation, pin.utils.rotate("x", roll), atol=1e-12)
     # the feet of the full model are where the planar model has them
-    for side, frame in m.robot.spec.feet.items():
+    for frame in m.robot.spec.feet.values():
         np.testing.assert_allclose(
             m.robot.frame_placement(m.q[i], frame).translation,
             body.frame_placement(log.q[i], frame).translation,
