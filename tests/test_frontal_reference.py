@@ -1,0 +1,195 @@
+"""The independent analytic simulator of the frontal mechanism (walking.frontal_reference)
+against the project's Pinocchio scenarios, and the readings of the thesis it implements."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import walking.frontal_scenarios as fs
+from rotto_dyn.errors import RottoError
+from rotto_dyn.hybrid import SimLog
+from rotto_dyn.stance import StanceModel
+from walking import frontal_reference as fr
+from walking.actuators import ActuatedController, PositionLoop, TorqueLoop
+from walking.frontal_controllers import GAMMA, IntuitiveLaw, StepSchedule, oscillation_energy
+from walking.scenarios import SCENARIOS, ScenarioResult
+
+# Tolerances of the cross-checks, reading A against the Pinocchio scenarios. Measured
+# agreement (this machine) in brackets; each tolerance leaves a margin of 3-20 x.
+#: first impact's energy ratio, relative: the bundled URDF's left and right halves differ
+#: by ~1e-4 in M[0, 0] (see tests/test_frontal_scenarios.py) [0.962297 vs 0.962244: 5.5e-5]
+IMPACT_RATIO_RTOL = 2e-4
+#: times of the first three PD impacts [s] [8e-11, 4.1e-5, 9.2e-6 s]
+IMPACT_TIME_ATOL = 2e-4
+#: PD time to 10 % of H0, relative: sampled at the integrators' steps (here at most
+#: MAX_STEP = 5 ms apart, i.e. 3e-3 of 1.64 s) [1.63786 vs 1.63840 s: 3.3e-4]
+PD_DECAY_RTOL = 5e-3
+#: blocked time to 10 %, relative: the URDF's asymmetry shifts each left-stance half-cycle
+#: by ~5 ms, which accumulates over 30 impacts [25.8954 vs 25.9288 s: 1.3e-3]
+BLOCKED_DECAY_RTOL = 5e-3
+#: intuitive law (3.83) at 0.25 J, mean H over 4-8 s [J] [0.118179 vs 0.118130: 5e-5 J]
+INTUITIVE_MEAN_ATOL = 2e-3
+#: the welded map against the rigid-body closed form (both exact)
+WELDED_RTOL = 1e-9
+
+A = "A_exact_mirror"
+
+
+# --------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def blocked() -> ScenarioResult:
+    return SCENARIOS["frontal-blocked"][1](True)
+
+
+@pytest.fixture(scope="module")
+def pd() -> ScenarioResult:
+    return SCENARIOS["frontal-pd"][1](True)
+
+
+@pytest.fixture(scope="module")
+def ref_blocked() -> fr.Run:
+    return fr.simulate(A, "blocked", t_end=40.0)
+
+
+@pytest.fixture(scope="module")
+def ref_pd() -> fr.Run:
+    return fr.simulate(A, "pd", t_end=3.0)
+
+
+def _project_intuitive(Hs: float, t_end: float) -> SimLog:
+    """As tests/test_frontal_scenarios.py's ``_intuitive``: (3.83) at one set point."""
+    schedule = StepSchedule((Hs,))
+
+    def make(s: float, st: StanceModel) -> ActuatedController:
+        return ActuatedController(IntuitiveLaw(oscillation_energy(st), schedule, side=s))
+
+    return fs._run(fs.frontal_modes(make), 2, t_end, rtol=1e-8, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- cross-checks
+def test_model_constants_are_the_projects() -> None:
+    pos, lag = PositionLoop(), TorqueLoop()
+    assert (fr.K_P, fr.K_D, fr.ALPHA_MAX) == (pos.K_p, pos.K_D, pos.alpha_max)
+    assert (fr.T_LAG, fr.XI_LAG, fr.M_MAX) == (lag.T, lag.xi, lag.M_max)
+    assert (fr.GAMMA, fr.PHI0, fr.FALL_ANGLE) == (GAMMA, fs.PHI0, fs.FALL_ANGLE)
+
+
+def test_blocked_first_impact_and_decay_agree_with_pinocchio(
+    blocked: ScenarioResult, ref_blocked: fr.Run
+) -> None:
+    e, r = blocked.log.events[0], ref_blocked.impacts[0]
+    assert ref_blocked.H[0] == pytest.approx(blocked.log.energy[0], rel=1e-6)
+    assert r.H_after / r.H_before == pytest.approx(
+        e.energy_after / e.energy_before, rel=IMPACT_RATIO_RTOL
+    )
+    assert r.t == pytest.approx(e.t, abs=IMPACT_TIME_ATOL)
+    assert fr.decay_time(ref_blocked) == pytest.approx(
+        blocked.metrics["decay_time_10pct_s"], rel=BLOCKED_DECAY_RTOL
+    )
+    assert all(i.H_after < i.H_before for i in ref_blocked.impacts)
+    assert ref_blocked.status == "rest"  # Zeno: at rest in double support in finite time
+    assert ref_blocked.t_end < 40.0
+
+
+def test_pd_impacts_and_decay_agree_with_pinocchio(pd: ScenarioResult, ref_pd: fr.Run) -> None:
+    ours = [i.t for i in ref_pd.impacts[:3]]
+    theirs = [e.t for e in pd.log.events[:3]]
+    np.testing.assert_allclose(ours, theirs, atol=IMPACT_TIME_ATOL, rtol=0)
+    assert fr.decay_time(ref_pd) == pytest.approx(
+        pd.metrics["decay_time_10pct_s"], rel=PD_DECAY_RTOL
+    )
+    # the physical angles follow the project's convention: phi changes sign at impacts
+    assert np.all(ref_pd.phi[ref_pd.side > 0] >= -1e-12)
+    assert np.all(ref_pd.phi[ref_pd.side < 0] <= 1e-12)
+
+
+def test_intuitive_mean_energy_agrees_with_pinocchio() -> None:
+    log = _project_intuitive(0.25, 8.0)
+    m = (log.t >= 4.0) & (log.t <= 8.0)
+    theirs = float(np.trapezoid(log.energy[m], log.t[m]) / (log.t[m][-1] - log.t[m][0]))
+    run = fr.simulate(A, "intuitive", setpoint=0.25, t_end=8.0)
+    assert run.status == log.status == "completed"
+    assert fr.mean_energy(run, 4.0, 8.0) == pytest.approx(theirs, abs=INTUITIVE_MEAN_ATOL)
+
+
+def test_welded_map_equals_the_rigid_body_closed_form() -> None:
+    """As tests/test_frontal_scenarios.py: angular momentum about F is conserved."""
+    from rotto_dyn.params import parameters
+
+    p = parameters("frontal")
+    m1, m2, ob, oc, bd = p["m1"], p["m2"], p["OB"], p["OC"], p["BD"]
+    g0, g1 = p["gamma0"], p["gamma1"]
+    B = ob * np.array([math.sin(g1), math.cos(g1)])
+    C1 = oc * np.array([math.sin(g0), math.cos(g0)])
+    D = B + np.array([0.0, bd])
+    F = np.array([2.0 * B[0], 0.0])
+    m = m1 + m2
+    C = (m1 * C1 + m2 * D) / m
+    I_O = p["I_O"] + p["J2"] + m2 * float(D @ D)
+    I_C = I_O - m * float(C @ C)
+    I_F = I_C + m * float((C - F) @ (C - F))
+    ratio_w = (I_C + m * float((C - F) @ C)) / I_F
+    # the reference's stance velocity before the impact is -|w| (phi_t falling to 0)
+    assert fr.welded_impact(fr.IMPACT, 0.0, -1.0) == pytest.approx(-ratio_w, rel=WELDED_RTOL)
+
+
+# --------------------------------------------------------------------------- readings
+def test_printed_map_adds_energy_at_the_welded_impact_the_exact_map_loses_it() -> None:
+    """(3.72)-(3.73) with psi = body roll (reading B1): the upright welded body gains ~5 %
+    at its first impact, a rigid inelastic impact cannot."""
+    ratios = {}
+    for name in (A, "B1_printed_mirror_psi=roll"):
+        run = fr.simulate(name, "blocked", t_end=0.6)  # the first impact is at 0.455 s
+        assert len(run.impacts) == 1
+        ratios[name] = run.impacts[0].H_after / run.impacts[0].H_before
+    assert ratios[A] < 1.0
+    assert ratios["B1_printed_mirror_psi=roll"] > 1.0
+    assert ratios["B1_printed_mirror_psi=roll"] == pytest.approx(1.048, abs=1e-3)
+
+
+def test_every_reading_runs_and_terminates() -> None:
+    for name in fr.READINGS:
+        run = fr.simulate(name, "pd", t_end=0.5)
+        assert run.status in ("completed", "fell"), (name, run.status)
+        assert run.t.shape == run.H.shape == run.side.shape == run.alpha_t.shape
+
+
+def test_impact_cap_ends_the_run_with_a_status() -> None:
+    run = fr.simulate(A, "blocked", t_end=40.0, max_impacts=5)
+    assert run.status == "max_impacts"
+    assert len(run.impacts) == 5
+
+
+def test_bad_input_raises_rotto_errors() -> None:
+    with pytest.raises(fr.UnknownReadingError) as err:
+        fr.simulate("no-such-reading")
+    assert isinstance(err.value, RottoError)
+    for name in fr.READINGS:
+        assert name in str(err.value)
+    with pytest.raises(fr.UnknownReadingError, match="pd"):
+        fr.simulate(A, "optimal")
+    with pytest.raises(fr.FrontalReferenceError):
+        fr.simulate(A, t_end=0.0)
+    with pytest.raises(fr.FrontalReferenceError):
+        fr.simulate(A, max_impacts=0)
+    assert fr.main(["--reading", "nope"]) == 2
+
+
+def test_help_explains_the_command(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as ex:
+        fr.main(["--help"])
+    assert ex.value.code == 0
+    out = capsys.readouterr().out
+    assert "reading" in out and A in out
+
+
+def test_table_row_of_reading_A(capsys: pytest.CaptureFixture[str]) -> None:
+    assert fr.main(["--json", "--reading", A, "--jobs", "2"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["blocked_first_impact_ratio"] == pytest.approx(0.9623, abs=1e-4)
+    assert row["pd_over_blocked_decay"] == pytest.approx(0.063, abs=1e-3)
+    assert not row["reproduces_thesis"]
