@@ -413,6 +413,25 @@ class FrontalImpactParameters:
         )
 
 
+def frontal_kinetic_matrix(prm: FrontalImpactParameters, psi: float, phi: float = 0.0) -> Array:
+    """The kinetic-energy matrix (3.60) of the free mechanism ``z = [x, y, phi, psi]`` (B's
+    position, the lower part's angle, the body's absolute angle)."""
+    m1, m2, bc, bd = prm.m1, prm.m2, prm.BC, prm.BD
+    cph, sph = math.cos(phi + prm.delta), math.sin(phi + prm.delta)
+    cps, sps = math.cos(psi), math.sin(psi)
+    m = m1 + m2
+    # (3.54)-(3.60): x_C = x + BC sin(phi), y_C = y - BC cos(phi) (here with C's small
+    # offset delta from the midline); x_D = x - BD sin(psi), y_D = y + BD cos(psi)
+    return np.array(
+        [
+            [m, 0.0, m1 * bc * cph, -m2 * bd * cps],
+            [0.0, m, m1 * bc * sph, -m2 * bd * sps],
+            [m1 * bc * cph, m1 * bc * sph, prm.I1 + m1 * bc**2, 0.0],
+            [-m2 * bd * cps, -m2 * bd * sps, 0.0, prm.I2 + m2 * bd**2],
+        ]
+    )
+
+
 def frontal_impact_reference(
     prm: FrontalImpactParameters, psi: float, dphi: float, dalpha: float
 ) -> tuple[float, float, Array]:
@@ -424,21 +443,8 @@ def frontal_impact_reference(
     after the impact (3.65); O carries no impulse. Returns ``(dphi+, dalpha+, E_F)``
     where ``E_F`` is F's impulse (x lateral towards F, y up) [N s].
     """
-    m1, m2, bc, bd, ob, g1 = prm.m1, prm.m2, prm.BC, prm.BD, prm.OB, prm.gamma1
-    phi, dl = 0.0, prm.delta
-    cph, sph = math.cos(phi + dl), math.sin(phi + dl)
-    cps, sps = math.cos(psi), math.sin(psi)
-    m = m1 + m2
-    # (3.54)-(3.60): x_C = x + BC sin(phi), y_C = y - BC cos(phi) (here with C's small
-    # offset delta from the midline); x_D = x - BD sin(psi), y_D = y + BD cos(psi)
-    M = np.array(
-        [
-            [m, 0.0, m1 * bc * cph, -m2 * bd * cps],
-            [0.0, m, m1 * bc * sph, -m2 * bd * sps],
-            [m1 * bc * cph, m1 * bc * sph, prm.I1 + m1 * bc**2, 0.0],
-            [-m2 * bd * cps, -m2 * bd * sps, 0.0, prm.I2 + m2 * bd**2],
-        ]
-    )
+    ob, g1, phi = prm.OB, prm.gamma1, 0.0
+    M = frontal_kinetic_matrix(prm, psi, phi)
     # F = B + OB (sin(phi + gamma1), -cos(phi + gamma1)); its Jacobian (3.64)
     J_F = np.array(
         [[1.0, 0.0, ob * math.cos(phi + g1), 0.0], [0.0, 1.0, ob * math.sin(phi + g1), 0.0]]

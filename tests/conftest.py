@@ -60,3 +60,21 @@ def rotto_gait_file(ladder_stages: list, tmp_path_factory: pytest.TempPathFactor
     path = tmp_path_factory.mktemp("gait") / "rotto14.h5"
     Gait.from_solution(last.problem, last.result, name="rotto14").save(path)
     return path
+
+
+@pytest.fixture(scope="session")
+def blocked() -> object:
+    """``frontal-blocked`` (short), run once per session."""
+    import walking.frontal_scenarios  # noqa: F401  (registers the scenarios)
+    from walking.scenarios import SCENARIOS
+
+    return SCENARIOS["frontal-blocked"][1](True)
+
+
+@pytest.fixture(scope="session")
+def pd() -> object:
+    """``frontal-pd`` (short), run once per session."""
+    import walking.frontal_scenarios  # noqa: F401
+    from walking.scenarios import SCENARIOS
+
+    return SCENARIOS["frontal-pd"][1](True)

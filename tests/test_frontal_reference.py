@@ -16,7 +16,7 @@ from rotto_dyn.stance import StanceModel
 from walking import frontal_reference as fr
 from walking.actuators import ActuatedController, PositionLoop, TorqueLoop
 from walking.frontal_controllers import GAMMA, IntuitiveLaw, StepSchedule, oscillation_energy
-from walking.scenarios import SCENARIOS, ScenarioResult
+from walking.scenarios import ScenarioResult
 
 # Tolerances of the cross-checks, reading A against the Pinocchio scenarios. Measured
 # agreement (this machine) in brackets; each tolerance leaves a margin of 3-20 x.
@@ -40,14 +40,6 @@ A = "A_exact_mirror"
 
 
 # --------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def blocked() -> ScenarioResult:
-    return SCENARIOS["frontal-blocked"][1](True)
-
-
-@pytest.fixture(scope="module")
-def pd() -> ScenarioResult:
-    return SCENARIOS["frontal-pd"][1](True)
 
 
 @pytest.fixture(scope="module")

@@ -145,16 +145,6 @@ def test_scenarios_are_registered() -> None:
         assert name in SCENARIOS
 
 
-@pytest.fixture(scope="module")
-def blocked() -> ScenarioResult:
-    return SCENARIOS["frontal-blocked"][1](True)
-
-
-@pytest.fixture(scope="module")
-def pd() -> ScenarioResult:
-    return SCENARIOS["frontal-pd"][1](True)
-
-
 def test_blocked_case_ends_zeno_losing_energy_at_every_impact(blocked: ScenarioResult) -> None:
     log = blocked.log
     assert log.status == "zeno", log.message

@@ -73,6 +73,7 @@ from rotto_dyn.analytic import (
     TwoLinkPendulum,
     frontal_impact_reference,
     frontal_impact_thesis,
+    frontal_kinetic_matrix,
 )
 from rotto_dyn.errors import RottoError
 
@@ -197,18 +198,8 @@ def welded_impact(prm: FrontalImpactParameters, psi: float, dphi: float) -> floa
     :func:`rotto_dyn.analytic.frontal_impact_reference`, restricted to the rigid mechanism
     ``psi' = phi'``; F's velocity vanishes after the impact (3.65), O carries no impulse.
     """
-    m1, m2, bc, bd, ob, g1 = prm.m1, prm.m2, prm.BC, prm.BD, prm.OB, prm.gamma1
-    cph, sph = math.cos(prm.delta), math.sin(prm.delta)
-    cps, sps = math.cos(psi), math.sin(psi)
-    m = m1 + m2
-    M = np.array(
-        [
-            [m, 0.0, m1 * bc * cph, -m2 * bd * cps],
-            [0.0, m, m1 * bc * sph, -m2 * bd * sps],
-            [m1 * bc * cph, m1 * bc * sph, prm.I1 + m1 * bc**2, 0.0],
-            [-m2 * bd * cps, -m2 * bd * sps, 0.0, prm.I2 + m2 * bd**2],
-        ]
-    )
+    ob, g1 = prm.OB, prm.gamma1
+    M = frontal_kinetic_matrix(prm, psi)
     S = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
     M_w = S.T @ M @ S  # z = S [x, y, phi]
     J_F = np.array([[1.0, 0.0, ob * math.cos(g1)], [0.0, 1.0, ob * math.sin(g1)]])
