@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -33,6 +32,7 @@ import numpy as np
 from ballistic.errors import GaitError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
+from rotto_dyn.files import temporary_beside
 from rotto_dyn.model import SIDES, Side, load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
@@ -388,9 +388,7 @@ def _rewrite(path: Path, drop: str) -> Iterator[tuple[h5py.File, list[str]]]:
     overwritten group and keeps ``path`` intact until the new file is complete.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    # os.open honours the umask, unlike tempfile.mkstemp's 0600
-    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    tmp = temporary_beside(path)
     try:
         with h5py.File(tmp, "w") as dst:
             old: list[str] = []

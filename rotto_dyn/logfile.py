@@ -12,7 +12,6 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,7 @@ import h5py
 import numpy as np
 
 from rotto_dyn.errors import LogFileError
+from rotto_dyn.files import temporary_beside
 from rotto_dyn.hybrid import Event, SimLog
 from rotto_dyn.model import MODELS, RobotModel, load_model
 from rotto_dyn.multibody import MultiBody
@@ -126,8 +126,7 @@ def save_log(
     mode_names = sorted(set(log.mode))
     index = np.array([mode_names.index(m) for m in log.mode], dtype=np.int32)
     events = [e.__dict__ for e in log.events]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5", dir=path.parent)
-    os.close(fd)
+    tmp = temporary_beside(path)
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT

@@ -22,7 +22,6 @@ import base64
 import html
 import math
 import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -34,6 +33,7 @@ import pinocchio as pin
 import umsgpack
 
 from rotto_dyn.errors import ViewerError
+from rotto_dyn.files import temporary_beside
 from rotto_dyn.model import RobotModel
 from rotto_dyn.motion import Motion
 from rotto_dyn.multibody import Array
@@ -396,13 +396,12 @@ def write_atomically(path: Path, text: str) -> int:
     path = Path(path)
     if not path.parent.is_dir():
         raise ViewerError(f"cannot write {path}: folder {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    tmp = temporary_beside(path)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     return path.stat().st_size
 

@@ -322,3 +322,21 @@ def test_compliant_ground_runs_are_saved_and_placed(tmp_path: Path) -> None:
             body.frame_placement(log.q[i], frame).translation,
             atol=1e-12,
         )
+
+
+def test_written_files_honour_the_umask(
+    gait_motion: Motion, frontal_log: object, tmp_path: Path
+) -> None:
+    """Shared or served files must be readable by others (not mkstemp's 0600)."""
+    import os
+
+    old = os.umask(0o022)
+    try:
+        html = tmp_path / "gait.html"
+        export_html(gait_motion, html, fps=5)
+        log = save_log(tmp_path / "run.h5", frontal_log)
+    finally:
+        os.umask(old)
+    assert html.stat().st_mode & 0o777 == 0o644
+    assert log.stat().st_mode & 0o777 == 0o644
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gait.html", "run.h5"]
