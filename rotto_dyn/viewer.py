@@ -429,10 +429,21 @@ class _Raw:
         return self.data
 
 
+def _has_display() -> bool:
+    """Whether a graphical browser can open here (on Linux: an X or Wayland display; a
+    console browser would take over the terminal)."""
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class LiveViewer:
     """A Meshcat server (child process) and its browser page; a context manager.
 
-    ``open_browser=False`` (tests, remote machines) only prints where to point a browser.
+    ``open_browser=False`` (tests, remote machines) only prints where to point a browser;
+    ``open_browser=True`` opens one when there is a display (``opened`` says whether).
     :meth:`close` (or leaving the ``with`` block) stops the server and frees its ports.
     """
 
@@ -453,10 +464,11 @@ class LiveViewer:
         self.vis.window.zmq_socket.setsockopt(zmq.SNDTIMEO, int(SEND_TIMEOUT_S * 1000))
         self.url: str = self.vis.url()
         self.closed = False
-        if open_browser:
+        self.opened = False
+        if open_browser and _has_display():
             import webbrowser
 
-            webbrowser.open(self.url)
+            self.opened = bool(webbrowser.open(self.url))
 
     @property
     def pid(self) -> int | None:

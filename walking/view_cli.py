@@ -78,6 +78,10 @@ def still_motion(model: str) -> Motion:
     return Motion(model, np.zeros(1), q[None, :], label=f"{model} at rest")
 
 
+def _frames(n: int) -> str:
+    return f"{n} frame" if n == 1 else f"{n} frames"
+
+
 def cmd_export_html(args: argparse.Namespace) -> int:
     from rotto_dyn.viewer import export_html
 
@@ -87,7 +91,7 @@ def cmd_export_html(args: argparse.Namespace) -> int:
     size = export_html(motion, out, fps=args.fps, view=args.view)
     frames = motion.frame_indices(args.fps).size
     print(
-        f"wrote {out}: {size / 1e6:.2f} MB, {frames} frame{'' if frames == 1 else 's'} at "
+        f"wrote {out}: {size / 1e6:.2f} MB, {_frames(frames)} at "
         f"{args.fps:g} fps of "
         f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
         "it plays offline in any browser"
@@ -102,8 +106,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     with LiveViewer(open_browser=not args.no_open) as viewer:
         scene = viewer.play(motion, fps=args.fps, view=args.view)
         print(f"Meshcat viewer at {viewer.url}", flush=True)
+        if not args.no_open and not viewer.opened:
+            print("(no browser opened here: point one at that address)", flush=True)
         print(
-            f"showing {motion.label}: {scene.info['frames']} frames at {args.fps:g} fps "
+            f"showing {motion.label}: {_frames(scene.info['frames'])} at {args.fps:g} fps "
             f"({scene.info['view']} view); "
             + (
                 f"serving for {args.serve:g} s"
