@@ -105,6 +105,21 @@ class Motion:
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0])
 
+    def cut(self, duration: float) -> Motion:
+        """The first ``duration`` seconds of the motion."""
+        if not (math.isfinite(duration) and duration > 0):
+            raise ViewerError(f"duration must be positive seconds, not {duration}")
+        end = self.t[0] + duration + 1e-9
+        keep = self.t <= end
+        return Motion(
+            self.model,
+            self.t[keep],
+            self.q[keep],
+            self.label,
+            [s for s in self.supports if s <= end],
+            dict(self.info),
+        )
+
     def frame_indices(self, fps: float) -> Array:
         """Indices of the samples nearest to ``t0 + k / fps``, ``k = 0 .. duration * fps``."""
         if not (math.isfinite(fps) and fps > 0):
