@@ -22,7 +22,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from datetime import UTC, datetime
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, cast
 
@@ -32,7 +31,7 @@ import numpy as np
 from ballistic.errors import GaitError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
-from rotto_dyn.files import temporary_beside
+from rotto_dyn.files import package_version, temporary_beside
 from rotto_dyn.model import SIDES, Side, load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
@@ -67,14 +66,6 @@ _SCALARS: dict[str, type] = {
     "package_version": str,
     "created": str,
 }
-
-
-def package_version() -> str:
-    """The installed version of rotto, ``"unknown"`` when run from an uninstalled tree."""
-    try:
-        return version("rotto")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,9 +20,9 @@ import h5py
 import numpy as np
 
 from rotto_dyn.errors import LogFileError
-from rotto_dyn.files import temporary_beside
+from rotto_dyn.files import atomic, package_version
 from rotto_dyn.hybrid import Event, SimLog
-from rotto_dyn.model import MODELS, RobotModel, load_model
+from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.stance import StanceModel
 
@@ -54,7 +53,7 @@ class ModeBody:
     @classmethod
     def of(cls, body: MultiBody) -> ModeBody:
         from rotto_dyn.compliant import PlanarFloating
-        from rotto_dyn.motion import _robot_of
+        from rotto_dyn.motion import _model_name, _robot_of
 
         robot = _robot_of(body)
         if not isinstance(robot, RobotModel):
@@ -63,7 +62,7 @@ class ModeBody:
                 "RobotModel, its stance models or its planar-floating models) can be rebuilt "
                 "from a file"
             )
-        name = robot.spec.name if robot.spec.name in MODELS else str(robot.path)
+        name = _model_name(body)
         side = body.side if isinstance(body, StanceModel) else ""
         base = f"planar_{body.plane}" if isinstance(body, PlanarFloating) else ""
         return cls(name, side, dict(robot.locked), base)
@@ -95,15 +94,6 @@ class SavedLog:
         return str(self.meta["modes"][self.log.mode[0]]["model"])
 
 
-def _package_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("rotto")
-    except PackageNotFoundError:
-        return "unknown"
-
-
 def save_log(
     path: str | Path,
     log: SimLog,
@@ -126,32 +116,26 @@ def save_log(
     mode_names = sorted(set(log.mode))
     index = np.array([mode_names.index(m) for m in log.mode], dtype=np.int32)
     events = [e.__dict__ for e in log.events]
-    tmp = temporary_beside(path)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["name"] = name
-            f.attrs["status"] = log.status
-            f.attrs["message"] = log.message
-            f.attrs["wall_s"] = log.wall_s
-            f.attrs["rhs_evals"] = log.rhs_evals
-            f.attrs["modes"] = json.dumps(modes)
-            f.attrs["mode_names"] = json.dumps(mode_names)
-            f.attrs["parameters_hash"] = json.dumps(hashes)
-            f.attrs["events"] = json.dumps(events)
-            f.attrs["metrics"] = json.dumps(dict(metrics or {}), default=_jsonable)
-            f.attrs["info"] = json.dumps(log.info, default=_jsonable)
-            f.attrs["package_version"] = _package_version()
-            f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-            for key, unit in _ARRAYS.items():
-                f.create_dataset(key, data=np.asarray(getattr(log, key)), compression="gzip")
-                f[key].attrs["unit"] = unit
-            f.create_dataset("mode", data=index)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["name"] = name
+        f.attrs["status"] = log.status
+        f.attrs["message"] = log.message
+        f.attrs["wall_s"] = log.wall_s
+        f.attrs["rhs_evals"] = log.rhs_evals
+        f.attrs["modes"] = json.dumps(modes)
+        f.attrs["mode_names"] = json.dumps(mode_names)
+        f.attrs["parameters_hash"] = json.dumps(hashes)
+        f.attrs["events"] = json.dumps(events)
+        f.attrs["metrics"] = json.dumps(dict(metrics or {}), default=_jsonable)
+        f.attrs["info"] = json.dumps(log.info, default=_jsonable)
+        f.attrs["package_version"] = package_version()
+        f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        for key, unit in _ARRAYS.items():
+            f.create_dataset(key, data=np.asarray(getattr(log, key)), compression="gzip")
+            f[key].attrs["unit"] = unit
+        f.create_dataset("mode", data=index)
     return path
 
 

@@ -33,7 +33,7 @@ import pinocchio as pin
 import umsgpack
 
 from rotto_dyn.errors import ViewerError
-from rotto_dyn.files import temporary_beside
+from rotto_dyn.files import atomic
 from rotto_dyn.model import RobotModel
 from rotto_dyn.motion import Motion
 from rotto_dyn.multibody import Array
@@ -187,8 +187,6 @@ def _quat_xyzw(H: Array) -> list[float]:
 
 
 def _camera(scene: Scene, view: str, lo: Array, hi: Array) -> None:
-    if view not in VIEWS:
-        raise ViewerError(f"unknown view {view!r}; choose one of {sorted(VIEWS)}")
     target = 0.5 * (lo + hi)
     extent = float(max(np.max(hi - lo), 0.5))
     d = np.asarray(VIEWS[view], float)
@@ -288,35 +286,25 @@ def _animation(
     fps: float,
     loop: bool,
 ) -> dict[str, Any]:
-    clips = []
-    for k, part in enumerate(geo.parts):
-        pos = [{"time": n, "value": f[k][:3, 3].tolist()} for n, f in enumerate(frames)]
-        rot = [{"time": n, "value": _quat_xyzw(f[k])} for n, f in enumerate(frames)]
-        clips.append(
-            {
-                "path": f"{ROBOT}/{part.name}",
-                "clip": {
-                    "fps": fps,
-                    "name": "default",
-                    "tracks": [
-                        {"name": ".position", "type": "vector3", "keys": pos},
-                        {"name": ".quaternion", "type": "quaternion", "keys": rot},
-                    ],
-                },
-            }
+    def clip(path: str, tracks: list[dict[str, Any]]) -> dict[str, Any]:
+        return {"path": path, "clip": {"fps": fps, "name": "default", "tracks": tracks}}
+
+    def track(name: str, kind: str, values: Sequence[list[float]]) -> dict[str, Any]:
+        keys = [{"time": n, "value": v} for n, v in enumerate(values)]
+        return {"name": name, "type": kind, "keys": keys}
+
+    clips = [
+        clip(
+            f"{ROBOT}/{part.name}",
+            [
+                track(".position", "vector3", [f[k][:3, 3].tolist() for f in frames]),
+                track(".quaternion", "quaternion", [_quat_xyzw(f[k]) for f in frames]),
+            ],
         )
+        for k, part in enumerate(geo.parts)
+    ]
     if com is not None:
-        keys = [{"time": n, "value": c.tolist()} for n, c in enumerate(com)]
-        clips.append(
-            {
-                "path": f"{TRACES}/com_marker",
-                "clip": {
-                    "fps": fps,
-                    "name": "default",
-                    "tracks": [{"name": ".position", "type": "vector3", "keys": keys}],
-                },
-            }
-        )
+        clips.append(clip(f"{TRACES}/com_marker", [track(".position", "vector3", com.tolist())]))
     return {
         "type": "set_animation",
         "path": "",
@@ -396,13 +384,8 @@ def write_atomically(path: Path, text: str) -> int:
     path = Path(path)
     if not path.parent.is_dir():
         raise ViewerError(f"cannot write {path}: folder {path.parent} does not exist")
-    tmp = temporary_beside(path)
-    try:
+    with atomic(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return path.stat().st_size
 
 

@@ -190,6 +190,15 @@ def reading(name: str | Reading) -> Reading:
         ) from None
 
 
+def _end_status(sol: Any, fall_event: int) -> str | None:
+    """``"solver_failed"`` or ``"fell"`` when an integration segment ends the run."""
+    if sol.status < 0:
+        return "solver_failed"
+    if sol.status == 1 and sol.t_events[fall_event].size:
+        return "fell"
+    return None
+
+
 # --------------------------------------------------------------------------- impacts
 def welded_impact(prm: FrontalImpactParameters, psi: float, dphi: float) -> float:
     """``phi'+`` of the welded mechanism (body at absolute angle ``psi``) landing on F.
@@ -460,11 +469,9 @@ class _Simulation:
                     record(sol)
                     t, x = float(sol.t[-1]), sol.y[:, -1].copy()
                     x[0] = x[2] = 0.0
-                    if sol.status < 0:
-                        status = "solver_failed"
-                        break
-                    if sol.status == 1 and sol.t_events[2].size:
-                        status = "fell"
+                    ended = _end_status(sol, fall_event=2)
+                    if ended:
+                        status = ended
                         break
                     if sol.status == 1 and sol.t_events[1].size:
                         x, side = _swap(rd, x), -side
@@ -475,11 +482,9 @@ class _Simulation:
                 )
                 record(sol)
                 t, x = float(sol.t[-1]), sol.y[:, -1].copy()
-                if sol.status < 0:
-                    status = "solver_failed"
-                    break
-                if sol.status == 1 and sol.t_events[1].size:
-                    status = "fell"
+                ended = _end_status(sol, fall_event=1)
+                if ended:
+                    status = ended
                     break
                 if sol.status == 1 and sol.t_events[0].size:
                     side, in_ds = self._impacts(t, x, side, impacts)
