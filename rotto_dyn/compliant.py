@@ -60,19 +60,10 @@ class PlanarFloating(MultiBody):
         super().__init__(model, model.name)
         self.robot = robot
         self.plane = plane
-        h = "y" if plane == "frontal" else "x"
-        self.base_joints = (
-            f"base_{h}",
-            "base_z",
-            "base_roll" if plane == "frontal" else "base_pitch",
-        )
 
     def root_placement(self, q: Array) -> pin.SE3:
         """World placement of the robot's root link at ``q``."""
-        h, z, angle = (float(q[self.idx_q(n)]) for n in self.base_joints)
-        if self.plane == "frontal":
-            return pin.SE3(pin.utils.rotate("x", angle), np.array([0.0, h, z]))
-        return pin.SE3(pin.utils.rotate("y", angle), np.array([h, 0.0, z]))
+        return self.frame_placement(q, self.robot.root_link)
 
 
 def planar_floating(robot: RobotModel, plane: Plane) -> PlanarFloating:
