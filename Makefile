@@ -21,4 +21,4 @@ bench: venv
 	$(VENV_PY) bench/dynamics.py
 
 urdf: venv
-	$(VENV_PY) -m rotto_dyn.urdfgen
+	.venv/bin/rotto urdf

@@ -1,1 +1,54 @@
-"""Ballistic walking: the thesis's passive swing-phase models built on :mod:`rotto_dyn`."""
+"""ballistic: zero-torque (ballistic) steps as boundary-value problems, section 5.2.
+
+A :class:`StepProblem` asks for the initial velocities that carry a stance model from one
+configuration to another in a step time with no joint torque; :func:`solve_step` solves it
+(Levenberg-Marquardt shooting with exact sensitivities, multiple shooting, continuation
+from the linearised guess), :func:`continue_branch` follows a family of solutions, and
+:func:`run_ladder` grows ROTTO's step from the 5-DOF planar model to 14 DOF. Gaits are
+stored as HDF5 files (:class:`Gait`). Imports :mod:`rotto_dyn`, never :mod:`walking`.
+"""
+
+from ballistic.continuation import BranchPoint, ContinuationResult, Homotopy, continue_branch
+from ballistic.dofsets import LADDER, dof_set, locks_for, stage_stance
+from ballistic.errors import GaitError, IntegrationError, ProblemError
+from ballistic.fivelink import FiveLinkStep
+from ballistic.flow import FlowResult, ZeroTorqueFlow
+from ballistic.gait import Gait, list_gaits
+from ballistic.ladder import LadderGoals, Stage, run_ladder, sagittal_posture
+from ballistic.linear import LinearisedModel
+from ballistic.problem import RESIDUAL_TOL, BVPResult, LinearCondition, StepProblem
+from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
+from ballistic.solve import STRATEGIES, solve_step
+
+__all__ = [
+    "LADDER",
+    "RESIDUAL_TOL",
+    "STRATEGIES",
+    "BVPResult",
+    "BranchPoint",
+    "ContinuationResult",
+    "FiveLinkStep",
+    "FlowResult",
+    "Gait",
+    "GaitError",
+    "Homotopy",
+    "IntegrationError",
+    "LadderGoals",
+    "LinearCondition",
+    "LinearisedModel",
+    "MultipleShooting",
+    "ProblemError",
+    "ShootingSettings",
+    "Stage",
+    "StepProblem",
+    "ZeroTorqueFlow",
+    "continue_branch",
+    "dof_set",
+    "list_gaits",
+    "locks_for",
+    "run_ladder",
+    "sagittal_posture",
+    "solve_lm",
+    "solve_step",
+    "stage_stance",
+]

@@ -230,7 +230,7 @@ def swapped_end(q0: Array) -> Array:
     ``q(T) = [phi + alpha, -alpha]``; ``-q(0)`` of (4.14) when the swing foot of ``q0`` is on
     the ground (``alpha = -2 phi``).
 
-    ``ballistic.problem.leg_swapped`` returns ``q0`` itself for the compass: its one hip
+    ``rotto_dyn.mirror.leg_swapped`` returns ``q0`` itself for the compass: its one hip
     joint is its own mirror by name, so it is copied instead of negated, and the pivot is
     matched to the stance leg's own pitch instead of the swing leg's.
     """

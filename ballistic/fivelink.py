@@ -24,9 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballistic.flow import ZeroTorqueFlow
-from ballistic.problem import BVPResult, StepProblem, leg_swapped
+from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
 from rotto_dyn.check import planar_absolute_map
+from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel

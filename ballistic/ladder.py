@@ -13,7 +13,7 @@ Stages (each seeded by the previous one; DOFs a stage adds start at zero angle a
 
 The boundary configurations are postures with straight legs: the stance leg leaning back
 by the half inter-leg angle ``a``, the swing leg forward by ``a`` at the end (the legs
-swapped, :func:`ballistic.problem.leg_swapped`), the pelvis pitched by the bending angle.
+swapped, :func:`rotto_dyn.mirror.leg_swapped`), the pelvis pitched by the bending angle.
 """
 
 from __future__ import annotations
@@ -26,10 +26,12 @@ import numpy as np
 import pinocchio as pin
 
 from ballistic.continuation import Homotopy, continue_branch
+from ballistic.dofsets import stage_stance
 from ballistic.linear import LinearisedModel
-from ballistic.problem import BVPResult, StepProblem, leg_swapped
+from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
 from rotto_dyn.check import planar_absolute_map
+from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
@@ -119,7 +121,7 @@ def run_ladder(
             progress(stage)
         return stage.converged
 
-    st5 = robot.stance(side, dofs=5)  # type: ignore[arg-type]
+    st5 = stage_stance(robot, side, 5)  # type: ignore[arg-type]
     q0 = sagittal_posture(st5, g.start_half_angle, 0.0)
     # 1-3: planar stages, each a continuation from the previous problem to the next one;
     # the first starts from a quick step, where the linearised solution is a good guess
@@ -157,7 +159,7 @@ def run_ladder(
         ("3d-arms", 14, "+ shoulder pitch and roll of both arms"),
     ):
         t0 = time.perf_counter()
-        st = robot.stance(side, dofs=dofs)  # type: ignore[arg-type]
+        st = stage_stance(robot, side, dofs)  # type: ignore[arg-type]
         p = _problem(st, lift(prev_st, st, prev_p.q0), g.T)
         res = solve_lm(p, p.pack(lift(prev_st, st, res.v0)), s)
         if not done(Stage(name, dofs, text, p, res, time.perf_counter() - t0)):
@@ -205,8 +207,6 @@ class StepFeatures:
 def step_features(stance: StanceModel, q: Array, com: Array) -> StepFeatures:
     """Pelvis and shoulder yaw, pelvis roll and the CoM projection against the stance sole
     (a rectangle from the foot's box in the URDF) along sampled configurations ``q``."""
-    from rotto_dyn.plots import foot_polygon
-
     pelvis, torso = stance.frame_id(stance.floating.root_link), stance.frame_id("torso")
     yaw_p, yaw_t, roll_p = [], [], []
     for qi in q:
@@ -218,7 +218,7 @@ def step_features(stance: StanceModel, q: Array, com: Array) -> StepFeatures:
     yp, yt = np.array(yaw_p), np.array(yaw_t)
     joint = yt - yp
     corr = float(np.corrcoef(joint, yp)[0, 1]) if np.std(yp) > 0 and np.std(joint) > 0 else 0.0
-    poly = foot_polygon(stance)
+    poly = stance.sole_polygon()
     lo, hi = poly.min(axis=0)[:2], poly.max(axis=0)[:2]
     xy = com[:, :2]
     outside_by = np.maximum(np.maximum(lo - xy, xy - hi), 0.0)

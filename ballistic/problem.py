@@ -15,10 +15,7 @@ from typing import Any
 import numpy as np
 
 from ballistic.errors import ProblemError
-from rotto_dyn.model import RobotModel
-from rotto_dyn.motion import mirror_name
 from rotto_dyn.multibody import Array, MultiBody
-from rotto_dyn.stance import StanceModel
 
 #: a gait is ballistic when its boundary residual is below this [rad]
 RESIDUAL_TOL = 1e-9
@@ -162,94 +159,3 @@ class BVPResult:
 
     def is_ballistic(self, tol: float = RESIDUAL_TOL) -> bool:
         return bool(self.residual_norm <= tol)
-
-
-def mirror_matrix(a: StanceModel, b: StanceModel) -> Array:
-    """P with ``q_b = P q_a`` for the mirror image (left <-> right; roll and yaw change
-    sign, pitch does not) between two stance models of opposite sides."""
-    P = np.zeros((b.nv, a.nv))
-    for name in a.joint_names:
-        other = mirror_name(name)
-        if other not in b.joint_names:
-            raise ProblemError(f"{b.name} has no mirror joint {other!r} of {name!r}")
-        # a reflection y -> -y keeps rotations about y and reverses those about x and z
-        P[b.idx_v(other), a.idx_v(name)] = 1.0 if _joint_axis(a, name) == "y" else -1.0
-    return P
-
-
-def leg_swapped(stance: StanceModel, q0: Array) -> Array:
-    """The end configuration of a step that starts at ``q0``: the mirror image of ``q0``
-    with the legs' roles swapped, in ``stance``'s own coordinates (the stance leg stays the
-    stance leg; its links take the swing leg's attitudes and vice versa, as in Fig. 5.6).
-
-    Joints are mirrored by name (roll and yaw change sign). A free joint whose mirror is
-    locked (the stance ankle pitch of ROTTO's reduced stages, whose mirror is the locked
-    swing ankle) is set so that the root link's pitch matches the mirror image, and a
-    point-foot pivot likewise: then every link's attitude is swapped.
-    """
-    q0 = stance.check_q(q0)
-    fl = stance.floating
-    jmap = stance.joint_map()
-    urdf = dict(fl.locked)
-    for sj, (target, sign) in jmap.items():
-        urdf[target] = sign * q0[stance.idx_q(sj)]
-    mirror = _mirror_joints(fl)
-    qT = np.zeros(stance.nq)
-    adjust = []
-    for sj in stance.joint_names:
-        if sj == stance.pivot:
-            adjust.append(sj)
-            continue
-        target, sign = jmap[sj]
-        src, direction = mirror[target]
-        if src in fl.locked:
-            adjust.append(sj)
-            continue
-        flip = 1.0 if _joint_axis(stance, sj) == "y" else -1.0
-        qT[stance.idx_q(sj)] = sign * flip * direction * urdf[src]
-    if len(adjust) > 1:
-        raise ProblemError(f"leg swap: cannot place {adjust} from the mirror image")
-    if adjust:
-        # the root link's world pitch at T equals its mirrored pitch at 0 (pitch is kept by
-        # the mirror); planar chains add pitches, so one correction is exact there, a few
-        # Newton steps handle the 3-D stages.
-        j = stance.idx_q(adjust[0])
-        root = fl.root_link
-        target_pitch = _pitch(stance, q0, mirror_name(root))
-        for _ in range(20):
-            err = target_pitch - _pitch(stance, qT, root)
-            qT[j] += err
-            if abs(err) < 1e-14:
-                break
-    return qT
-
-
-def _pitch(stance: StanceModel, q: Array, link: str) -> float:
-    R = stance.frame_placement(q, link).rotation
-    return float(np.arctan2(R[0, 2], R[2, 2]))
-
-
-def _mirror_joints(robot: RobotModel) -> dict[str, tuple[str, float]]:
-    """URDF joint -> (its mirror joint, +1 or -1): the mirror joint joins the mirror links;
-    -1 when it joins them the other way round (the compass's hip, from the left leg to the
-    right one, mirrors to itself reversed)."""
-    ends = {j.name: (j.parent, j.child) for j in robot.urdf.robot.joints}
-    by_ends = {v: k for k, v in ends.items()}
-    out = {}
-    for name, (parent, child) in ends.items():
-        mp, mc = mirror_name(parent), mirror_name(child)
-        if (mp, mc) in by_ends:
-            out[name] = (by_ends[(mp, mc)], 1.0)
-        elif (mc, mp) in by_ends:
-            out[name] = (by_ends[(mc, mp)], -1.0)
-        else:
-            raise ProblemError(f"{robot.name}: joint {name!r} has no mirror image")
-    return out
-
-
-def _joint_axis(body: MultiBody, name: str) -> str:
-    short = body.model.joints[body.joint_id(name)].shortname()
-    for axis in "XYZ":
-        if short.endswith("R" + axis):
-            return axis.lower()
-    raise ProblemError(f"{name}: mirror needs joints about a coordinate axis, got {short}")

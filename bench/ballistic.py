@@ -76,9 +76,10 @@ _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _HERE]
 
 from ballistic.continuation import ContinuationResult, Homotopy, continue_branch  # noqa: E402
+from ballistic.dofsets import stage_stance  # noqa: E402
 from ballistic.ladder import Stage, lift, run_ladder, sagittal_posture  # noqa: E402
 from ballistic.linear import LinearisedModel  # noqa: E402
-from ballistic.problem import BVPResult, StepProblem, leg_swapped  # noqa: E402
+from ballistic.problem import BVPResult, StepProblem  # noqa: E402
 from ballistic.shooting import (  # noqa: E402
     FD_STEP,
     Jacobian,
@@ -86,6 +87,7 @@ from ballistic.shooting import (  # noqa: E402
     SingleShooting,
     solve_lm,
 )
+from rotto_dyn.mirror import leg_swapped  # noqa: E402
 from rotto_dyn.model import load_model  # noqa: E402
 from rotto_dyn.multibody import Array  # noqa: E402
 from rotto_dyn.stance import StanceModel  # noqa: E402
@@ -173,7 +175,7 @@ def fallback_14dof() -> tuple[StepProblem, Array]:
     """A 14-DOF ROTTO step (the ladder's boundary posture) and ``v(0) = 0``, used when the
     ladder did not reach its last stage."""
     robot = load_model("rotto")
-    st5, st14 = robot.stance("left", dofs=5), robot.stance("left", dofs=14)
+    st5, st14 = stage_stance(robot, "left", 5), stage_stance(robot, "left", 14)
     q0 = lift(st5, st14, sagittal_posture(st5, np.radians(8.0), np.radians(3.0)))
     p = StepProblem(st14, q0, leg_swapped(st14, q0), 0.5)
     return p, np.zeros(p.n_unknowns)

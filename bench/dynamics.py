@@ -53,10 +53,16 @@ from typing import TypeVar
 import numpy as np
 import pinocchio as pin
 
-from rotto_dyn.impact import ImpactMap, ImpactResult
-from rotto_dyn.model import load_model
-from rotto_dyn.multibody import Array, MultiBody
-from rotto_dyn.stance import StanceModel
+# Run as a script, this file's folder comes first on sys.path, and bench/ballistic.py would
+# shadow the ``ballistic`` package: drop the folder before importing the packages.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _HERE]
+
+from ballistic.dofsets import stage_stance  # noqa: E402
+from rotto_dyn.impact import ImpactMap, ImpactResult  # noqa: E402
+from rotto_dyn.model import load_model  # noqa: E402
+from rotto_dyn.multibody import Array, MultiBody  # noqa: E402
+from rotto_dyn.stance import StanceModel  # noqa: E402
 
 #: Target for every ratio rotto / raw.
 GOAL = 1.1
@@ -378,7 +384,7 @@ def run(mode: Mode, log: Callable[[str], None] = print) -> list[Row]:
     rotto = load_model("rotto")
     models: list[tuple[str, MultiBody]] = [
         ("rotto free-flyer", rotto),
-        ("rotto left stance 14-DOF", rotto.stance("left", dofs=14)),
+        ("rotto left stance 14-DOF", stage_stance(rotto, "left", 14)),
         ("five_link left stance", load_model("five_link").stance("left")),
     ]
     rows: list[Row] = []

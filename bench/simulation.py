@@ -35,10 +35,10 @@ sys.path[:] = [p for p in sys.path if p not in ("", _HERE)]
 import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from rotto_dyn.hybrid import Mode, simulate  # noqa: E402
+from rotto_dyn.hybrid import Mode, SimulationSettings, simulate  # noqa: E402
 from rotto_dyn.model import load_model  # noqa: E402
 from rotto_dyn.params import gravity, parameters  # noqa: E402
-from walking.vlp import run_relay  # noqa: E402
+from walking.vlp.relay import run_relay  # noqa: E402
 
 RTOL = ATOL = 1e-10
 
@@ -120,8 +120,8 @@ def frontal_blocked_baseline(phi0: float, t_end: float, times: list[float] | Non
 
 def dp_speed_gradient_baseline(q0: np.ndarray, t_end: float) -> int:
     """(3.3)-(3.5) in closed form (``TwoLinkPendulum``) driven by the same controller."""
-    from rotto_dyn.analytic import TwoLinkPendulum
-    from walking.dp_controllers import SpeedGradientControl
+    from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
+    from walking.double_pendulum.controllers import SpeedGradientControl
 
     ref = TwoLinkPendulum.double_pendulum("double_pendulum")
     ctrl = SpeedGradientControl(ref, 0.1, lambda t: 6.0)
@@ -138,20 +138,27 @@ def dp_speed_gradient_baseline(q0: np.ndarray, t_end: float) -> int:
 
 
 def dp_speed_gradient_rotto(q0: np.ndarray, t_end: float) -> int:
-    from rotto_dyn.analytic import TwoLinkPendulum
-    from walking.dp_controllers import SpeedGradientControl
+    from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
+    from walking.double_pendulum.controllers import SpeedGradientControl
 
     ctrl = SpeedGradientControl(
         TwoLinkPendulum.double_pendulum("double_pendulum"), 0.1, lambda t: 6.0
     )
     mode = Mode("dp", load_model("double_pendulum"), controller=ctrl)
-    log = simulate({"dp": mode}, "dp", q0, np.zeros(2), t_end, rtol=RTOL, atol=ATOL)
+    log = simulate(
+        {"dp": mode},
+        "dp",
+        q0,
+        np.zeros(2),
+        t_end,
+        settings=SimulationSettings(rtol=RTOL, atol=ATOL),
+    )
     return len(log.events)
 
 
 # ------------------------------------------------------------------ rotto
 def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
-    from walking.frontal_scenarios import frontal_modes
+    from walking.frontal.scenarios import frontal_modes
 
     log = simulate(
         frontal_modes(blocked=True),
@@ -159,10 +166,7 @@ def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
         np.array([phi0]),
         np.zeros(1),
         t_end,
-        rtol=RTOL,
-        atol=ATOL,
-        zeno_events=10**9,
-        max_events=2000,
+        settings=SimulationSettings(rtol=RTOL, atol=ATOL, zeno_events=10**9, max_events=2000),
     )
     return len(log.events)
 

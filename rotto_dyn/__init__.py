@@ -1,0 +1,97 @@
+"""rotto_dyn: robots on Pinocchio, the lowest layer of rotto.
+
+Models from URDF (:func:`load_model`), stance models rooted at a foot, locked-joint
+variants, energies, the impact map, compliant ground, hybrid simulation and its log files,
+mirror images, and the analytic reference models (:mod:`rotto_dyn.analytic`) the checks
+(:func:`run_checks`) compare Pinocchio with. Nothing here imports :mod:`ballistic` or
+:mod:`walking`.
+"""
+
+from rotto_dyn.bodies import full_configuration, model_name, robot_of
+from rotto_dyn.check import CheckResult
+from rotto_dyn.check import run_all as run_checks
+from rotto_dyn.compliant import CompliantGround, Ground, PlanarFloating, planar_floating
+from rotto_dyn.errors import (
+    DimensionError,
+    ImpactError,
+    LogFileError,
+    MirrorError,
+    ParameterError,
+    RottoError,
+    UnknownJointError,
+    UnknownModelError,
+    URDFError,
+    ViewerError,
+)
+from rotto_dyn.hybrid import (
+    Controller,
+    Event,
+    Guard,
+    Mode,
+    Reset,
+    SimLog,
+    SimulationError,
+    SimulationSettings,
+    simulate,
+)
+from rotto_dyn.impact import ImpactMap, ImpactResult, impact
+from rotto_dyn.logfile import SavedLog, is_log_file, load_log, save_log
+from rotto_dyn.mirror import leg_swapped, mirror_configuration, mirror_matrix, mirror_name
+from rotto_dyn.model import MODELS, SIDES, ModelSpec, RobotModel, Side, load_model, model_names
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.params import gravity, parameters
+from rotto_dyn.stance import StanceModel
+
+__all__ = [
+    "MODELS",
+    "SIDES",
+    "Array",
+    "CheckResult",
+    "CompliantGround",
+    "Controller",
+    "DimensionError",
+    "Event",
+    "Ground",
+    "Guard",
+    "ImpactError",
+    "ImpactMap",
+    "ImpactResult",
+    "LogFileError",
+    "MirrorError",
+    "Mode",
+    "ModelSpec",
+    "MultiBody",
+    "ParameterError",
+    "PlanarFloating",
+    "Reset",
+    "RobotModel",
+    "RottoError",
+    "SavedLog",
+    "Side",
+    "SimLog",
+    "SimulationError",
+    "SimulationSettings",
+    "StanceModel",
+    "URDFError",
+    "UnknownJointError",
+    "UnknownModelError",
+    "ViewerError",
+    "full_configuration",
+    "gravity",
+    "impact",
+    "is_log_file",
+    "leg_swapped",
+    "load_log",
+    "load_model",
+    "mirror_configuration",
+    "mirror_matrix",
+    "mirror_name",
+    "model_name",
+    "model_names",
+    "parameters",
+    "planar_floating",
+    "robot_of",
+    "run_checks",
+    "save_log",
+    "simulate",
+]

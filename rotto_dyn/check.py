@@ -1,7 +1,7 @@
 """Pinocchio against the independent references: the comparisons behind ``rotto check``.
 
 Each comparison draws seeded random states, evaluates the rotto model and the analytic
-model of :mod:`rotto_dyn.analytic`, and reports the largest error of each quantity
+model of :mod:`rotto_dyn.analytic.lagrangian`, and reports the largest error of each quantity
 relative to the largest magnitude of the reference (so 1e-9 means nine digits).
 The tests in ``tests/`` call the same functions with the same tolerances.
 """
@@ -252,7 +252,8 @@ def check_frontal_impact(n: int = N_STATES, seed: int = SEED) -> list[CheckResul
             relative_error(thesis, want),
             None,
             n,
-            "informational: the printed formula, not asserted (see docs)",
+            "the thesis's printed closed form, transcribed literally, disagrees with the exact "
+            "map of its own (3.60)-(3.71) that impulseDynamics matches: reported, not asserted",
         ),
     ]
 

@@ -18,9 +18,10 @@ import numpy as np
 import pinocchio as pin
 
 from rotto_dyn.errors import RottoError
-from rotto_dyn.model import RobotModel, graph_from_urdf, rebuild_inertias
+from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.params import parameters
+from rotto_dyn.urdf_graph import graph_from_urdf, rebuild_inertias
 
 G = pin.graph
 Plane = Literal["frontal", "sagittal"]

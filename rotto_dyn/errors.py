@@ -43,3 +43,12 @@ class ViewerError(RottoError):
 
 class LogFileError(RottoError):
     """A simulation-log file that cannot be written or read back."""
+
+
+class MirrorError(RottoError, ValueError):
+    """A model whose mirror image is not defined (a joint off the principal axes, a joint
+    or link with no left/right counterpart)."""
+
+
+class OutputError(RottoError):
+    """An output path that cannot be written, or holds a file that must not be replaced."""

@@ -42,3 +42,56 @@ def atomic(path: Path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def hdf5_formats(path: Path) -> set[str] | None:
+    """The ``format`` attributes of an HDF5 file and of its top-level groups (a gait file
+    has ``rotto.gait`` groups, a simulation log is ``rotto.simlog``); None if ``path`` is
+    not an HDF5 file."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            found = {str(f.attrs["format"])} if "format" in f.attrs else set()
+            for obj in f.values():
+                if isinstance(obj, h5py.Group) and "format" in obj.attrs:
+                    found.add(str(obj.attrs["format"]))
+            return found
+    except (OSError, ValueError):
+        return None
+
+
+def check_output(path: str | Path, fmt: str | None = None) -> Path:
+    """Check, before any work, that ``path`` can be written: its folder exists and is
+    writable, it is not a folder, and (for an HDF5 result of format ``fmt``) an existing
+    file there is of the same format, never a file of another kind.
+
+    Raises:
+        OutputError: naming the path and what is wrong.
+    """
+    from rotto_dyn.errors import OutputError
+
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{p} is a folder; give a file name inside it")
+    folder = p.parent
+    if not folder.is_dir():
+        raise OutputError(f"cannot write {p}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {p}: folder {folder} is not writable")
+    if p.exists():
+        if not os.access(p, os.W_OK):
+            raise OutputError(f"cannot write {p}: the file is read-only")
+        if fmt is not None:
+            found = hdf5_formats(p)
+            if found is None:
+                raise OutputError(
+                    f"{p} exists and is not an HDF5 file; refusing to replace it with a {fmt} file"
+                )
+            others = found - {fmt}
+            if others:
+                raise OutputError(
+                    f"{p} is a {', '.join(sorted(others))} file; refusing to replace it with a "
+                    f"{fmt} file (choose another name)"
+                )
+    return p

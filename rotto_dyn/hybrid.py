@@ -10,11 +10,14 @@ integrate alongside.
 
 Zeno behaviour (events accumulating in finite time, as for the frontal mechanism with its
 pelvis joint blocked, Fig. 4.5) ends the run with status ``"zeno"``: when
-``zeno_events`` events fall within ``zeno_window`` seconds.
+``zeno_events`` events fall within ``zeno_window`` seconds. A state that blows up (a rate
+above ``max_speed``, or not finite) ends it with status ``"diverged"``, and a run over its
+wall-clock budget with ``"timeout"``; both say when and where.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -27,7 +30,9 @@ from scipy.integrate import solve_ivp
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
 
-Status = Literal["completed", "zeno", "terminated", "max_events", "failed"]
+Status = Literal["completed", "zeno", "terminated", "max_events", "failed", "diverged", "timeout"]
+#: statuses of a run that ended as its hybrid system says (not cut short by a failure)
+FINISHED: tuple[Status, ...] = ("completed", "zeno", "terminated")
 
 
 class SimulationError(RottoError):
@@ -92,9 +97,56 @@ class Event:
     energy_after: float
 
 
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How :func:`simulate` integrates and when it stops."""
+
+    dt_log: float = 1e-3
+    """spacing of the logged samples [s] (event instants are logged too)"""
+    rtol: float = 1e-10
+    """relative tolerance of the integrator (DOP853)"""
+    atol: float = 1e-10
+    """absolute tolerance of the integrator"""
+    max_events: int = 10_000
+    """stop after this many events (status ``"max_events"``)"""
+    zeno_events: int = 20
+    """Zeno: this many events ..."""
+    zeno_window: float = 1e-2
+    """... within this many seconds [s] end the run (status ``"zeno"``)"""
+    max_step: float = math.inf
+    """largest integration step [s]"""
+    max_speed: float = 1e4
+    """a joint rate above this [rad/s or m/s] means the run blew up (status ``"diverged"``)"""
+    timeout_s: float = 3600.0
+    """wall-clock budget [s] (status ``"timeout"``)"""
+
+    def __post_init__(self) -> None:
+        positive = {
+            "dt_log": self.dt_log,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "zeno_window": self.zeno_window,
+            "max_step": self.max_step,
+            "max_speed": self.max_speed,
+            "timeout_s": self.timeout_s,
+        }
+        for name, value in positive.items():
+            if not value > 0 or math.isnan(value):
+                raise SimulationError(f"simulation setting {name} = {value}: must be positive")
+        if self.max_events < 1 or self.zeno_events < 1:
+            raise SimulationError(
+                f"max_events = {self.max_events} and zeno_events = {self.zeno_events} "
+                "must be at least 1"
+            )
+
+
 @dataclass
 class SimLog:
-    """Dense log of a hybrid run; ``mode[i]`` names the mode of sample ``i``."""
+    """Dense log of a hybrid run; ``mode[i]`` names the mode of sample ``i``.
+
+    The result convention of rotto: ``status`` and :attr:`converged` (here: the run
+    finished as its hybrid system says), ``message``, ``wall_s``, ``extras``.
+    """
 
     t: Array
     q: Array
@@ -108,13 +160,18 @@ class SimLog:
     message: str
     wall_s: float
     rhs_evals: int = 0
-    info: dict[str, object] = field(default_factory=dict)
+    extras: dict[str, object] = field(default_factory=dict)
     bodies: dict[str, MultiBody] = field(default_factory=dict, repr=False)
     """the model of each mode that occurs in the log (to place, show or save it)"""
 
     @property
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    @property
+    def converged(self) -> bool:
+        """The run ended as its hybrid system says: completed, Zeno or a terminal guard."""
+        return self.status in FINISHED
 
 
 def _torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:
@@ -128,6 +185,96 @@ def _torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:
     return tau
 
 
+class _Recorder:
+    """The samples of a run as it goes."""
+
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.q: list[Array] = []
+        self.v: list[Array] = []
+        self.z: list[Array] = []
+        self.tau: list[Array] = []
+        self.energy: list[float] = []
+        self.mode: list[str] = []
+
+    def add(self, t: float, q: Array, v: Array, z: Array, m: Mode) -> None:
+        self.t.append(t)
+        self.q.append(q.copy())
+        self.v.append(v.copy())
+        self.z.append(z.copy())
+        self.tau.append(_torque(m, t, q, v, z))
+        self.energy.append(m.body.total_energy(q, v))
+        self.mode.append(m.name)
+
+
+class _RunStopError(Exception):
+    """Ends a run early with a status and a message."""
+
+    def __init__(self, status: Status, message: str) -> None:
+        super().__init__(message)
+        self.status: Status = status
+        self.message = message
+
+
+def _flow(m: Mode, counter: list[int]) -> Callable[[float, Array], Array]:
+    """``d/dt (q, v, z)`` in mode ``m`` (ABA with the controller's torques)."""
+    n, model, data = m.body.nv, m.body.model, m.body.data
+
+    def f(tt: float, y: Array) -> Array:
+        counter[0] += 1
+        qq, vv, zz = y[:n], y[n : 2 * n], y[2 * n :]
+        a = pin.aba(model, data, qq, vv, _torque(m, tt, qq, vv, zz))
+        dz = m.controller.dz(tt, qq, vv, zz) if (m.controller and zz.size) else zz * 0.0
+        return np.concatenate([vv, a, dz])
+
+    return f
+
+
+def _guard_events(m: Mode) -> list[Callable[[float, Array], float]]:
+    n = m.body.nv
+    out: list[Callable[[float, Array], float]] = []
+    for g in m.guards:
+
+        def ev(tt: float, y: Array, fn: GuardFn = g.fn) -> float:
+            return fn(tt, y[:n], y[n : 2 * n], y[2 * n :])
+
+        ev.terminal = True  # type: ignore[attr-defined]
+        ev.direction = g.direction  # type: ignore[attr-defined]
+        out.append(ev)
+    return out
+
+
+def _blow_up_event(m: Mode, limit: float) -> Callable[[float, Array], float]:
+    """Crosses zero (and ends the segment) when a joint rate exceeds ``limit``."""
+    n = m.body.nv
+
+    def ev(tt: float, y: Array) -> float:
+        speed = float(np.max(np.abs(y[n : 2 * n]))) if n else 0.0
+        return limit - speed if math.isfinite(speed) else -1.0
+
+    ev.terminal = True  # type: ignore[attr-defined]
+    ev.direction = -1.0  # type: ignore[attr-defined]
+    return ev
+
+
+def _check_modes(modes: Mapping[str, Mode], mode: str) -> None:
+    if mode not in modes:
+        raise SimulationError(f"unknown mode {mode!r}; modes are {sorted(modes)}")
+    for m in modes.values():
+        if m.body.nq != m.body.nv:
+            raise SimulationError(f"mode {m.name}: nq != nv; use a stance or fixed-base model")
+
+
+def _initial_state(m: Mode, q0: Array, v0: Array, z0: Array | None) -> tuple[Array, Array, Array]:
+    q = m.body.check_q(q0).copy()
+    v = m.body.check_v(v0).copy()
+    nz = m.controller.n_states if m.controller is not None else 0
+    z = np.zeros(nz) if z0 is None else np.asarray(z0, float).copy()
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(z))):
+        raise SimulationError(f"non-finite initial state q = {q}, v = {v}, z = {z}")
+    return q, v, z
+
+
 def simulate(
     modes: Mapping[str, Mode],
     mode: str,
@@ -135,157 +282,145 @@ def simulate(
     v0: Array,
     t_end: float,
     z0: Array | None = None,
-    dt_log: float = 1e-3,
-    rtol: float = 1e-10,
-    atol: float = 1e-10,
-    max_events: int = 10_000,
-    zeno_events: int = 20,
-    zeno_window: float = 1e-2,
-    max_step: float = np.inf,
+    settings: SimulationSettings | None = None,
 ) -> SimLog:
-    """Simulate from ``(q0, v0)`` in ``mode`` until ``t_end`` or until the run stops.
+    """Simulate from ``(q0, v0)`` in ``mode`` until ``t_end`` [s] or until the run stops.
 
     Args:
         modes: the modes by name.
         mode: the initial mode.
-        dt_log: spacing of the logged samples [s] (event instants are logged too).
-        rtol, atol: integrator tolerances (DOP853).
-        max_events: stop after this many events (status ``"max_events"``).
-        zeno_events, zeno_window: Zeno detection (module docstring).
+        z0: initial controller states (default zeros).
+        settings: tolerances, logging and the stopping rules (:class:`SimulationSettings`).
     """
-    if mode not in modes:
-        raise SimulationError(f"unknown mode {mode!r}; modes are {sorted(modes)}")
-    for m in modes.values():
-        if m.body.nq != m.body.nv:
-            raise SimulationError(f"mode {m.name}: nq != nv; use a stance or fixed-base model")
+    s = settings or SimulationSettings()
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise SimulationError(f"t_end = {t_end} s: must be a positive, finite time")
+    _check_modes(modes, mode)
     cur = modes[mode]
-    q = cur.body.check_q(q0).copy()
-    v = cur.body.check_v(v0).copy()
-    nz = cur.controller.n_states if cur.controller is not None else 0
-    z = np.zeros(nz) if z0 is None else np.asarray(z0, float).copy()
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(z))):
-        raise SimulationError("non-finite initial state")
-    t = 0.0
-    wall0 = time.perf_counter()
-    ts: list[float] = []
-    qs: list[Array] = []
-    vs: list[Array] = []
-    zs: list[Array] = []
-    taus: list[Array] = []
-    es: list[float] = []
-    ms: list[str] = []
+    q, v, z = _initial_state(cur, q0, v0, z0)
+    rec = _Recorder()
     events: list[Event] = []
     rhs = [0]
+    t = 0.0
+    wall0 = time.perf_counter()
     status: Status = "completed"
     message = f"reached t = {t_end} s"
-
-    def log(tt: float, qq: Array, vv: Array, zz: Array, m: Mode) -> None:
-        ts.append(tt)
-        qs.append(qq.copy())
-        vs.append(vv.copy())
-        zs.append(zz.copy())
-        taus.append(_torque(m, tt, qq, vv, zz))
-        es.append(m.body.total_energy(qq, vv))
-        ms.append(m.name)
-
-    while t < t_end:
-        m = cur
-        n = m.body.nv
-        model, data = m.body.model, m.body.data
-
-        def f(
-            tt: float,
-            y: Array,
-            m: Mode = m,
-            n: int = n,
-            model: pin.Model = model,
-            data: pin.Data = data,
-        ) -> Array:
-            rhs[0] += 1
-            qq, vv, zz = y[:n], y[n : 2 * n], y[2 * n :]
-            tau = _torque(m, tt, qq, vv, zz)
-            a = pin.aba(model, data, qq, vv, tau)
-            dz = m.controller.dz(tt, qq, vv, zz) if (m.controller and zz.size) else zz * 0.0
-            return np.concatenate([vv, a, dz])
-
-        def make_event(g: Guard, n: int = n) -> Callable[[float, Array], float]:
-            def ev(tt: float, y: Array) -> float:
-                return g.fn(tt, y[:n], y[n : 2 * n], y[2 * n :])
-
-            ev.terminal = True  # type: ignore[attr-defined]
-            ev.direction = g.direction  # type: ignore[attr-defined]
-            return ev
-
-        evs = [make_event(g) for g in m.guards]
-        y0 = np.concatenate([q, v, z])
-        sol = solve_ivp(
-            f,
-            (t, t_end),
-            y0,
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-            events=evs or None,
-            dense_output=True,
-            max_step=max_step,
-        )
-        if sol.status == -1:
-            status, message = "failed", f"integration failed in mode {m.name}: {sol.message}"
-            break
-        t_stop = float(sol.t[-1])
-        grid = np.arange(t, t_stop, dt_log) if t_stop > t else np.array([t])
-        for ti in grid:
-            yy = sol.sol(ti)
-            log(float(ti), yy[:n], yy[n : 2 * n], yy[2 * n :], m)
-        y_end = sol.y[:, -1]
-        if not np.all(np.isfinite(y_end)):
-            status, message = "failed", f"non-finite state in mode {m.name} at t = {t_stop:.6g}"
-            break
-        q, v, z = y_end[:n].copy(), y_end[n : 2 * n].copy(), y_end[2 * n :].copy()
-        t = t_stop
-        if sol.status == 0:
-            log(t, q, v, z, m)
-            break
-        # an event: which guard fired
-        fired = next(i for i, te in enumerate(sol.t_events) if te.size)
-        g = m.guards[fired]
-        log(t, q, v, z, m)
-        e_before = m.body.total_energy(q, v)
-        if g.reset is None:
-            events.append(Event(t, g.name, m.name, None, e_before, e_before))
-            status, message = "terminated", f"guard {g.name} at t = {t:.6g} s"
-            break
-        r = g.reset(t, q, v, z)
-        if r.mode not in modes:
-            raise SimulationError(f"guard {g.name} resets to unknown mode {r.mode!r}")
-        cur = modes[r.mode]
-        q, v = cur.body.check_q(r.q).copy(), cur.body.check_v(r.v).copy()
-        if r.z is not None:
-            z = np.asarray(r.z, float).copy()
-        events.append(Event(t, g.name, m.name, cur.name, e_before, cur.body.total_energy(q, v)))
-        log(t, q, v, z, cur)
-        if len(events) >= max_events:
-            status, message = "max_events", f"{max_events} events by t = {t:.6g} s"
-            break
-        if len(events) >= zeno_events and t - events[-zeno_events].t < zeno_window:
-            status = "zeno"
-            message = (
-                f"Zeno: {zeno_events} events within {t - events[-zeno_events].t:.3g} s "
-                f"ending at t = {t:.6g} s"
-            )
-            break
+    try:
+        while t < t_end:
+            if time.perf_counter() - wall0 > s.timeout_s:
+                raise _RunStopError(
+                    "timeout", f"wall-clock budget {s.timeout_s:g} s spent at t = {t:.6g} s"
+                )
+            m = cur
+            t, q, v, z, fired = _segment(m, t, t_end, q, v, z, s, rec, rhs)
+            if fired is None:
+                break
+            cur, q, v, z = _apply_event(modes, m, fired, t, q, v, z, rec, events)
+            _check_event_limits(events, t, s)
+    except _RunStopError as stop:
+        status, message = stop.status, stop.message
     return SimLog(
-        t=np.array(ts),
-        q=np.array(qs),
-        v=np.array(vs),
-        tau=np.array(taus),
-        z=np.array(zs),
-        energy=np.array(es),
-        mode=ms,
+        t=np.array(rec.t),
+        q=np.array(rec.q),
+        v=np.array(rec.v),
+        tau=np.array(rec.tau),
+        z=np.array(rec.z),
+        energy=np.array(rec.energy),
+        mode=rec.mode,
         events=events,
         status=status,
         message=message,
         wall_s=time.perf_counter() - wall0,
         rhs_evals=rhs[0],
-        bodies={m: modes[m].body for m in dict.fromkeys(ms)},
+        bodies={name: modes[name].body for name in dict.fromkeys(rec.mode)},
     )
+
+
+def _segment(
+    m: Mode,
+    t: float,
+    t_end: float,
+    q: Array,
+    v: Array,
+    z: Array,
+    s: SimulationSettings,
+    rec: _Recorder,
+    rhs: list[int],
+) -> tuple[float, Array, Array, Array, Guard | None]:
+    """Integrate in mode ``m`` from ``t`` to the next guard or ``t_end``; log the samples.
+    Returns the end state and the guard that fired (None at ``t_end``)."""
+    n = m.body.nv
+    guards = _guard_events(m)
+    sol = solve_ivp(
+        _flow(m, rhs),
+        (t, t_end),
+        np.concatenate([q, v, z]),
+        method="DOP853",
+        rtol=s.rtol,
+        atol=s.atol,
+        events=[*guards, _blow_up_event(m, s.max_speed)],
+        dense_output=True,
+        max_step=s.max_step,
+    )
+    if sol.status == -1:
+        raise _RunStopError(
+            "failed", f"integration failed in mode {m.name} at t = {t:.6g} s: {sol.message}"
+        )
+    t_stop = float(sol.t[-1])
+    for ti in np.arange(t, t_stop, s.dt_log) if t_stop > t else np.array([t]):
+        yy = sol.sol(ti)
+        rec.add(float(ti), yy[:n], yy[n : 2 * n], yy[2 * n :], m)
+    y_end = sol.y[:, -1]
+    q, v, z = y_end[:n].copy(), y_end[n : 2 * n].copy(), y_end[2 * n :].copy()
+    blown = sol.status == 1 and sol.t_events[-1].size > 0
+    if blown or not np.all(np.isfinite(y_end)):
+        raise _RunStopError(
+            "diverged",
+            f"the state blew up in mode {m.name} at t = {t_stop:.6g} s "
+            f"(largest rate {np.max(np.abs(v)):.3g}, limit {s.max_speed:g}; q = "
+            f"{np.array2string(q, precision=4)})",
+        )
+    rec.add(t_stop, q, v, z, m)
+    if sol.status == 0:
+        return t_stop, q, v, z, None
+    fired = next(i for i, te in enumerate(sol.t_events[:-1]) if te.size)
+    return t_stop, q, v, z, m.guards[fired]
+
+
+def _apply_event(
+    modes: Mapping[str, Mode],
+    m: Mode,
+    g: Guard,
+    t: float,
+    q: Array,
+    v: Array,
+    z: Array,
+    rec: _Recorder,
+    events: list[Event],
+) -> tuple[Mode, Array, Array, Array]:
+    """The reset of guard ``g`` at ``t``: the new mode and state (logged)."""
+    e_before = m.body.total_energy(q, v)
+    if g.reset is None:
+        events.append(Event(t, g.name, m.name, None, e_before, e_before))
+        raise _RunStopError("terminated", f"guard {g.name} at t = {t:.6g} s")
+    r = g.reset(t, q, v, z)
+    if r.mode not in modes:
+        raise SimulationError(f"guard {g.name} resets to unknown mode {r.mode!r}")
+    cur = modes[r.mode]
+    q, v = cur.body.check_q(r.q).copy(), cur.body.check_v(r.v).copy()
+    if r.z is not None:
+        z = np.asarray(r.z, float).copy()
+    events.append(Event(t, g.name, m.name, cur.name, e_before, cur.body.total_energy(q, v)))
+    rec.add(t, q, v, z, cur)
+    return cur, q, v, z
+
+
+def _check_event_limits(events: list[Event], t: float, s: SimulationSettings) -> None:
+    if len(events) >= s.max_events:
+        raise _RunStopError("max_events", f"{s.max_events} events by t = {t:.6g} s")
+    k = s.zeno_events
+    if len(events) >= k and t - events[-k].t < s.zeno_window:
+        raise _RunStopError(
+            "zeno",
+            f"Zeno: {k} events within {t - events[-k].t:.3g} s ending at t = {t:.6g} s",
+        )

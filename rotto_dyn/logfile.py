@@ -19,6 +19,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from rotto_dyn.bodies import model_name, robot_of
+from rotto_dyn.compliant import PlanarFloating, planar_floating
 from rotto_dyn.errors import LogFileError
 from rotto_dyn.files import atomic, package_version
 from rotto_dyn.hybrid import Event, SimLog
@@ -52,17 +54,14 @@ class ModeBody:
 
     @classmethod
     def of(cls, body: MultiBody) -> ModeBody:
-        from rotto_dyn.compliant import PlanarFloating
-        from rotto_dyn.motion import _model_name, _robot_of
-
-        robot = _robot_of(body)
+        robot = robot_of(body)
         if not isinstance(robot, RobotModel):
             raise LogFileError(
                 f"cannot save a log of {body.name}: only models built from a URDF (a "
                 "RobotModel, its stance models or its planar-floating models) can be rebuilt "
                 "from a file"
             )
-        name = _model_name(body)
+        name = model_name(body)
         side = body.side if isinstance(body, StanceModel) else ""
         base = f"planar_{body.plane}" if isinstance(body, PlanarFloating) else ""
         return cls(name, side, dict(robot.locked), base)
@@ -72,8 +71,6 @@ class ModeBody:
         if self.locked:
             robot = robot.locked_variant(self.locked)
         if self.base:
-            from rotto_dyn.compliant import planar_floating
-
             plane = self.base.removeprefix("planar_")
             if plane not in ("frontal", "sagittal"):
                 raise LogFileError(f"unknown base {self.base!r} in a log file")
@@ -129,7 +126,7 @@ def save_log(
         f.attrs["parameters_hash"] = json.dumps(hashes)
         f.attrs["events"] = json.dumps(events)
         f.attrs["metrics"] = json.dumps(dict(metrics or {}), default=_jsonable)
-        f.attrs["info"] = json.dumps(log.info, default=_jsonable)
+        f.attrs["extras"] = json.dumps(log.extras, default=_jsonable)
         f.attrs["package_version"] = package_version()
         f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         for key, unit in _ARRAYS.items():
@@ -140,9 +137,7 @@ def save_log(
 
 
 def _robot(body: MultiBody) -> RobotModel:
-    from rotto_dyn.motion import _robot_of
-
-    robot = _robot_of(body)
+    robot = robot_of(body)
     if not isinstance(robot, RobotModel):
         raise LogFileError(f"{body.name} is not built from a URDF")
     return robot
@@ -184,7 +179,9 @@ def load_log(path: str | Path) -> SavedLog:
         meta = {k: f.attrs[k] for k in f.attrs}
         arrays = {k: f[k][()] for k in _ARRAYS}
         index = f["mode"][()]
-    for key in ("modes", "mode_names", "parameters_hash", "events", "metrics", "info"):
+    if "extras" not in meta:  # files written before 0.2 call it "info"
+        meta["extras"] = meta.pop("info", "{}")
+    for key in ("modes", "mode_names", "parameters_hash", "events", "metrics", "extras"):
         meta[key] = json.loads(meta[key])
     names = meta["mode_names"]
     bodies: dict[str, MultiBody] = {}
@@ -211,7 +208,7 @@ def load_log(path: str | Path) -> SavedLog:
         message=str(meta["message"]),
         wall_s=float(meta["wall_s"]),
         rhs_evals=int(meta["rhs_evals"]),
-        info=meta["info"],
+        extras=meta["extras"],
         bodies=bodies,
     )
     return SavedLog(log, bodies, meta)

@@ -17,7 +17,7 @@ from contextlib import redirect_stderr
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 from xml.etree import ElementTree
 
 import numpy as np
@@ -27,9 +27,8 @@ import yourdfpy
 from rotto_dyn.errors import RottoError, UnknownJointError, UnknownModelError, URDFError
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
-
-if TYPE_CHECKING:
-    from rotto_dyn.stance import StanceModel
+from rotto_dyn.stance import StanceModel
+from rotto_dyn.urdf_graph import graph_from_urdf, link_inertia, rebuild_inertias
 
 G = pin.graph
 Side = Literal["left", "right"]
@@ -110,86 +109,6 @@ MODELS: dict[str, ModelSpec] = {
 
 def model_names() -> list[str]:
     return list(MODELS)
-
-
-# ---------------------------------------------------------------------------- graph
-def _se3(matrix: np.ndarray | None) -> pin.SE3:
-    if matrix is None:
-        return pin.SE3.Identity()
-    m = np.asarray(matrix, dtype=float)
-    return pin.SE3(m[:3, :3].copy(), m[:3, 3].copy())
-
-
-def _inertia(link: yourdfpy.Link) -> pin.Inertia:
-    inertial = link.inertial
-    if inertial is None or inertial.mass is None or inertial.mass == 0.0:
-        return pin.Inertia.Zero()
-    pose = _se3(inertial.origin)
-    i_local = np.asarray(inertial.inertia, dtype=float)
-    i_link = pose.rotation @ i_local @ pose.rotation.T
-    return pin.Inertia(float(inertial.mass), pose.translation, i_link)
-
-
-def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.ModelGraph:
-    """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint."""
-    graph = G.ModelGraph()
-    for link in urdf.robot.links:
-        graph.addBody(link.name, _inertia(link))
-    for joint in urdf.robot.joints:
-        axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
-        if joint.type == "revolute":
-            jt = G.JointRevolute(axis)
-        elif joint.type == "continuous":
-            jt = G.JointRevoluteUnbounded(axis)
-        elif joint.type == "prismatic":
-            jt = G.JointPrismatic(axis)
-        elif joint.type == "fixed":
-            jt = G.JointFixed()
-        else:
-            raise URDFError(
-                f"{source}: joint {joint.name!r} has type {joint.type!r}; rotto handles "
-                "revolute, continuous, prismatic and fixed joints"
-            )
-        builder = (
-            graph.edgeBuilder()
-            .withName(joint.name)
-            .withJointType(jt)
-            .withSourceVertex(joint.parent)
-            .withSourcePose(_se3(joint.origin))
-            .withTargetVertex(joint.child)
-            .withTargetPose(pin.SE3.Identity())
-        )
-        lim = joint.limit
-        if joint.type in ("revolute", "prismatic") and lim is not None:
-            if lim.lower is not None and lim.upper is not None:
-                builder = builder.withMinConfig(np.array([lim.lower])).withMaxConfig(
-                    np.array([lim.upper])
-                )
-            if lim.velocity is not None:
-                builder = builder.withMaxVel(np.array([lim.velocity]))
-            if lim.effort is not None:
-                builder = builder.withMaxEffort(np.array([lim.effort]))
-        builder.build()
-    return graph
-
-
-def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia]) -> None:
-    """Set each joint's inertia to the sum of its links' inertias, moved to the joint frame.
-
-    ``pinocchio.graph`` 4.1 keeps a link's inertia in the link's own frame when it reverses
-    the joint above it (so a shank rooted at the foot got its centre of mass mirrored); the
-    body frames' placements are right, so the inertias are rebuilt from them. A test checks
-    that this leaves the pelvis-rooted model equal to Pinocchio's URDF parser's.
-    """
-    sums = [pin.Inertia.Zero() for _ in range(model.njoints)]
-    for frame in model.frames:
-        if frame.type == pin.FrameType.BODY and frame.name in link_inertias:
-            sums[frame.parentJoint] += frame.placement.act(link_inertias[frame.name])
-            frame.inertia = link_inertias[frame.name]
-        else:
-            frame.inertia = pin.Inertia.Zero()
-    for j in range(1, model.njoints):
-        model.inertias[j] = sums[j]
 
 
 def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
@@ -276,7 +195,7 @@ class RobotModel(MultiBody):
             model, self.build_info = G.buildModelWithBuildInfo(
                 self.graph, self.root_link, pin.SE3.Identity()
             )
-        self.link_inertias = {lk.name: _inertia(lk) for lk in self.urdf.robot.links}
+        self.link_inertias = {lk.name: link_inertia(lk) for lk in self.urdf.robot.links}
         rebuild_inertias(model, self.link_inertias)
         model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity(), 0.0, 0.0, 0.0]))
         model.name = spec.name
@@ -318,28 +237,15 @@ class RobotModel(MultiBody):
         merged = {**self.locked, **{k: float(v) for k, v in locked.items()}}
         return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text))
 
-    def stance(
-        self,
-        side: Side,
-        lock: Mapping[str, float] | None = None,
-        dofs: int | None = None,
-        reference: Mapping[str, float] | None = None,
-    ) -> StanceModel:
+    def stance(self, side: Side, lock: Mapping[str, float] | None = None) -> StanceModel:
         """The robot rooted at its ``side`` foot, the foot fixed to the ground.
 
         Args:
             side: ``"left"`` or ``"right"``, the stance foot.
-            lock: joints to hold fixed (name -> value), on top of this model's locks.
-            dofs: a named DOF set of the ballistic ladder (:data:`rotto_dyn.dofsets.LADDER`);
-                every other joint is locked at ``reference`` (default 0).
-            reference: values of joints locked by ``dofs``.
+            lock: joints to hold fixed (name -> value [rad or m]), on top of this model's
+                locks (:func:`ballistic.dofsets.stage_stance` locks all but a ladder stage's).
         """
-        from rotto_dyn.dofsets import locks_for
-        from rotto_dyn.stance import StanceModel
-
-        locks = dict(lock or {})
-        if dofs is not None:
-            locks = {**locks_for(self, side, dofs, reference or {}), **locks}
+        locks = {k: float(v) for k, v in (lock or {}).items()}
         key = (side, tuple(sorted(locks.items())))
         if key not in self._stance_cache:
             base = self.locked_variant(locks) if locks else self
@@ -378,9 +284,7 @@ def load_model(
         spec = MODELS[key]
         path = urdf_dir() / f"{key}.urdf"
         if not path.exists():
-            raise URDFError(
-                f"bundled URDF {path} is missing; regenerate it: python -m rotto_dyn.urdfgen"
-            )
+            raise URDFError(f"bundled URDF {path} is missing; regenerate it: rotto urdf")
         return RobotModel(path, spec)
     path = Path(key)
     if not path.exists() or path.is_dir():

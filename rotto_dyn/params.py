@@ -13,6 +13,7 @@ import os
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -23,11 +24,16 @@ URDF_DIR_ENV = "ROTTO_URDF_DIR"
 
 
 def urdf_dir() -> Path:
-    """Folder holding ``parameters.toml`` and the generated URDFs."""
+    """Folder holding ``parameters.toml`` and the generated URDFs: ``$ROTTO_URDF_DIR`` if
+    set, else the package data ``rotto_dyn.urdf`` (the repository's ``urdf/`` folder,
+    installed inside the wheel)."""
     env = os.environ.get(URDF_DIR_ENV)
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent / "urdf"
+    try:
+        return Path(str(resources.files("rotto_dyn.urdf")))
+    except ModuleNotFoundError:  # run from a source tree that is not installed
+        return Path(__file__).resolve().parent.parent / "urdf"
 
 
 def parameter_file() -> Path:

@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.urdf_graph import rebuild_inertias
 
 if TYPE_CHECKING:
     from rotto_dyn.model import RobotModel
@@ -62,8 +63,6 @@ class StanceModel(MultiBody):
         else:
             self.pivot = None
             model, info = G.buildModelWithBuildInfo(floating.graph, self.foot, pin.SE3.Identity())
-        from rotto_dyn.model import rebuild_inertias
-
         rebuild_inertias(model, floating.link_inertias)
         model.gravity = floating.model.gravity
         model.name = f"{floating.name}/{side}_stance"
@@ -193,6 +192,28 @@ class StanceModel(MultiBody):
         q = self.check_q(q)
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._swing_fid].copy()
+
+    def sole_polygon(self) -> Array:
+        """Outline (k x 3) [m] of the stance foot on the ground, in the stance world frame: the
+        sole box of a flat foot (from the URDF's box visual of the foot link), the single
+        point of a point foot."""
+        urdf = self.floating.urdf
+        link: str | None = self.foot
+        parent_of = {j.child: j for j in urdf.robot.joints}
+        while link is not None:
+            for visual in urdf.link_map[link].visuals:
+                if visual.geometry.box is not None:
+                    sx, sy, _ = np.asarray(visual.geometry.box.size, float) / 2
+                    corners = np.array([[sx, sy, 0], [-sx, sy, 0], [-sx, -sy, 0], [sx, -sy, 0]])
+                    origin = np.eye(4) if visual.origin is None else np.asarray(visual.origin)
+                    box = origin[:3, :3] @ corners.T + origin[:3, 3:4]
+                    place = self.frame_placement(self.neutral(), link)
+                    world = place.rotation @ box + place.translation[:, None]
+                    world[2] = 0.0
+                    return np.asarray(world.T)
+            joint = parent_of.get(link)
+            link = joint.parent if joint is not None and joint.type == "fixed" else None
+        return np.zeros((1, 3))
 
     def joint_map(self) -> dict[str, tuple[str, float]]:
         """Stance joint -> (pelvis-rooted joint, sign) for the joints both models share.

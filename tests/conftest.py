@@ -65,16 +65,16 @@ def rotto_gait_file(ladder_stages: list, tmp_path_factory: pytest.TempPathFactor
 @pytest.fixture(scope="session")
 def blocked() -> object:
     """``frontal-blocked`` (short), run once per session."""
-    import walking.frontal_scenarios  # noqa: F401  (registers the scenarios)
-    from walking.scenarios import SCENARIOS
+    import walking.frontal.scenarios  # noqa: F401  (registers the scenarios)
+    from walking import run_scenario
 
-    return SCENARIOS["frontal-blocked"][1](True)
+    return run_scenario("frontal-blocked", True)
 
 
 @pytest.fixture(scope="session")
 def pd() -> object:
     """``frontal-pd`` (short), run once per session."""
-    import walking.frontal_scenarios  # noqa: F401
-    from walking.scenarios import SCENARIOS
+    import walking.frontal.scenarios  # noqa: F401
+    from walking import run_scenario
 
-    return SCENARIOS["frontal-pd"][1](True)
+    return run_scenario("frontal-pd", True)

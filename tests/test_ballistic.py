@@ -7,12 +7,14 @@ import pytest
 from scipy.linalg import expm
 
 from ballistic.continuation import Homotopy, continue_branch
+from ballistic.dofsets import stage_stance
 from ballistic.errors import IntegrationError, ProblemError
 from ballistic.fivelink import FiveLinkStep
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.linear import LinearisedModel
-from ballistic.problem import RESIDUAL_TOL, LinearCondition, StepProblem, leg_swapped
+from ballistic.problem import RESIDUAL_TOL, LinearCondition, StepProblem
 from ballistic.shooting import ShootingSettings, SingleShooting, solve_lm
+from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.model import load_model
 
 #: exact and finite-difference Jacobians agree to this (relative to the largest entry)
@@ -51,7 +53,7 @@ def test_exact_and_fd_shooting_jacobians_agree(dofs: int) -> None:
         st = load_model("five_link").stance("left")
         q0 = np.radians([-4.0, 0, 4, 4, 0])
     else:
-        st = load_model("rotto").stance("left", dofs=14)
+        st = stage_stance(load_model("rotto"), "left", 14)
         q0 = np.zeros(14)
         q0[st.idx_q("left_ankle_pitch")] = -0.05
         q0[st.idx_q("right_hip_pitch")] = -0.1

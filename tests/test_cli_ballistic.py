@@ -49,8 +49,8 @@ def test_solve_writes_a_gait_and_show_reads_it(tmp_path: Path, capsys) -> None: 
         (["ballistic", "solve", "--model", "nope", "--q0", "0"], "unknown model"),
     ],
 )
-def test_bad_input_exits_2_with_a_message(argv: list[str], needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
-    assert main(argv) == 2
+def test_bad_input_exits_3_with_a_message(argv: list[str], needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(argv) == 3
     assert needle in capsys.readouterr().err
 
 

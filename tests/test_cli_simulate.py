@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from walking import all_scenarios
 from walking.cli import main
-from walking.simulate_cli import load_scenarios
 
 EXPECTED = {
     "vlp-swing",
@@ -31,7 +31,7 @@ EXPECTED = {
 
 
 def test_every_issue_scenario_is_registered() -> None:
-    assert EXPECTED <= set(load_scenarios())
+    assert EXPECTED <= set(all_scenarios())
 
 
 def test_simulate_writes_figure_and_json(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -43,5 +43,5 @@ def test_simulate_writes_figure_and_json(tmp_path: Path, capsys) -> None:  # typ
 
 
 def test_unknown_scenario(capsys) -> None:  # type: ignore[no-untyped-def]
-    assert main(["simulate", "vlp-swingg"]) == 2
+    assert main(["simulate", "vlp-swingg"]) == 3
     assert "vlp-swing" in capsys.readouterr().err

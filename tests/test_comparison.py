@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+from walking import all_scenarios, run_scenario
 from walking.comparison import ROWS, comparison, markdown
-from walking.simulate_cli import load_scenarios
 
 
 def test_every_scenario_has_a_row_with_a_thesis_number_and_a_convention() -> None:
-    names = set(load_scenarios())
+    names = set(all_scenarios())
     covered = {r.scenario for r in ROWS}
     assert covered == names
     for r in ROWS:
@@ -15,9 +15,8 @@ def test_every_scenario_has_a_row_with_a_thesis_number_and_a_convention() -> Non
 
 
 def test_rows_fill_from_a_run_and_render_as_markdown() -> None:
-    scenarios = load_scenarios()
     picked = ("vlp-swing", "dp-optimal-down", "frontal-blocked")  # in ROWS order
-    results = {n: scenarios[n][1](True) for n in picked}
+    results = {n: run_scenario(n, True) for n in picked}
     rows = comparison(results)
     assert [r["scenario"] for r in rows] == list(picked)
     assert all("not in this run" not in r["ours"] for r in rows)

@@ -7,7 +7,7 @@ import pytest
 
 from rotto_dyn.compliant import CompliantGround, Ground, planar_floating
 from rotto_dyn.errors import RottoError
-from rotto_dyn.hybrid import Mode, simulate
+from rotto_dyn.hybrid import Mode, SimulationSettings, simulate
 from rotto_dyn.model import load_model
 from rotto_dyn.params import parameters
 
@@ -45,8 +45,7 @@ def test_elastic_ground_conserves_energy(body) -> None:  # type: ignore[no-untyp
         _start(np.radians(3.0)),
         np.zeros(3),
         1.5,
-        rtol=1e-11,
-        atol=1e-11,
+        settings=SimulationSettings(rtol=1e-11, atol=1e-11),
     )
     total = log.energy + np.array([ground.elastic_energy(q) for q in log.q])
     assert np.max(np.abs(total - total[0])) / abs(total[0]) < RTOL_ELASTIC
@@ -65,8 +64,7 @@ def test_damped_ground_never_gains_energy_and_carpet_damps_more(body) -> None:  
             _start(np.radians(3.0)),
             np.zeros(3),
             2.0,
-            rtol=1e-9,
-            atol=1e-9,
+            settings=SimulationSettings(rtol=1e-9, atol=1e-9),
         )
         total = log.energy + np.array([ground.elastic_energy(q) for q in log.q])
         assert np.max(np.diff(total)) < 1e-6
@@ -85,7 +83,7 @@ def test_bad_ground_parameters() -> None:
 def test_intuitive_law_rocks_steadily_on_both_surfaces() -> None:
     """Section 4.6: the controlled mechanism keeps rocking on wood and on carpet; the softer,
     more damped carpet holds less energy (the thesis's static error on carpet)."""
-    from walking.frontal_scenarios import surfaces
+    from walking.frontal.scenarios import surfaces
 
     res = surfaces(True)
     m = res.metrics

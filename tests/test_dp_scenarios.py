@@ -8,20 +8,20 @@ from functools import cache
 import numpy as np
 import pytest
 
-from rotto_dyn.analytic import TwoLinkPendulum
+from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.errors import RottoError
-from walking import dp_scenarios
-from walking.dp_controllers import (
+from walking import ScenarioResult, all_scenarios, run_scenario
+from walking.double_pendulum import scenarios as dp_scenarios
+from walking.double_pendulum.controllers import (
     AdjustedAngleControl,
-    DPControlError,
     SpeedGradientControl,
     adjustment,
     energy_above_rest,
     j_inertias,
     speed_gradient_direction,
-    step_setpoint,
 )
-from walking.scenarios import SCENARIOS, ScenarioResult
+from walking.errors import ControllerError
+from walking.setpoints import StepSchedule
 
 FD_STEP = 1e-6
 """central-difference step for F'(alpha) [rad]"""
@@ -43,7 +43,7 @@ DP_NAMES = (
 
 @cache
 def run(name: str, short: bool = True) -> ScenarioResult:
-    return SCENARIOS[name][1](short)
+    return run_scenario(name, short)
 
 
 def pendulum(name: str = "double_pendulum") -> TwoLinkPendulum:
@@ -70,7 +70,7 @@ def test_speed_gradient_bracket_is_the_interlink_rate(rng: np.random.Generator) 
 def test_unsaturated_speed_gradient_never_increases_the_energy_error() -> None:
     m = pendulum()
     steps = (0.0, 1.5, 3.0)
-    hs = step_setpoint(steps, (3.8, 6.0, 2.0))
+    hs = StepSchedule((3.8, 6.0, 2.0), steps)
     law = SpeedGradientControl(m, gamma=0.1, setpoint=hs)
     log = dp_scenarios._run("double_pendulum", law, np.array([0.2, 0.0]), 4.5)
     assert log.status == "completed"
@@ -109,7 +109,7 @@ def test_optimal_swinging_and_damping(law: str, e0: float, grows: bool) -> None:
 
 def test_every_scenario_is_registered_with_its_thesis_source() -> None:
     for name in DP_NAMES:
-        assert name in SCENARIOS
+        assert name in all_scenarios()
     res = run("dp-optimal-down")
     assert res.metrics["coordinates"] == ["phi", "alpha"]
     assert "Table 3.1" in res.thesis["source"]
@@ -168,12 +168,12 @@ def test_static_torque_shifts_the_oscillation_centre() -> None:
         lambda m: AdjustedAngleControl(m, "swing", alpha_0=4.0),
         lambda m: AdjustedAngleControl(m, "energy"),
         lambda m: AdjustedAngleControl(m, "pump"),
-        lambda m: step_setpoint((1.0, 2.0), (1.0, 2.0)),
-        lambda m: step_setpoint((0.0, 0.0), (1.0, 2.0)),
+        lambda m: StepSchedule((1.0, 2.0), (1.0, 2.0)),
+        lambda m: StepSchedule((1.0, 2.0), (0.0, 0.0)),
     ],
 )
 def test_bad_parameters_raise(make) -> None:  # type: ignore[no-untyped-def]
-    with pytest.raises(DPControlError) as info:
+    with pytest.raises(ControllerError) as info:
         make(pendulum())
     assert isinstance(info.value, RottoError)
 
@@ -184,5 +184,5 @@ def test_non_finite_state_raises() -> None:
         SpeedGradientControl(m, gamma=0.1, setpoint=lambda t: 1.0),
         AdjustedAngleControl(m, "swing"),
     ):
-        with pytest.raises(DPControlError):
+        with pytest.raises(ControllerError):
             ctrl.torque(0.0, np.array([math.nan, 0.0]), np.zeros(2), np.zeros(0))

@@ -8,6 +8,7 @@ import pytest
 from conftest import model
 from scipy.integrate import solve_ivp
 
+from ballistic.dofsets import stage_stance
 from rotto_dyn.check import (
     check_frontal_impact,
     check_stance_vs_contact,
@@ -96,7 +97,7 @@ def test_impact_conserves_momentum_about_striking_foot(
     name: str, dofs: int | None, rng: np.random.Generator
 ) -> None:
     r = model(name)
-    st = r.stance("left", dofs=dofs) if dofs else r.stance("left")
+    st = stage_stance(r, "left", dofs) if dofs else r.stance("left")
     im = ImpactMap(st)
     fl = st.floating
     lifted = 0

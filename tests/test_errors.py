@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import model
 
+from ballistic.dofsets import stage_stance
 from rotto_dyn.errors import (
     DimensionError,
     RottoError,
@@ -62,7 +63,7 @@ def test_unknown_joint_in_lock_list() -> None:
         r.stance("left", lock={"left_knee": 0.0})
     assert "left_knee" in str(exc.value) and "left_knee_pitch" in str(exc.value)
     with pytest.raises(RottoError):
-        r.stance("left", dofs=6)
+        stage_stance(r, "left", 6)
     with pytest.raises(RottoError):
         r.stance("middle")  # type: ignore[arg-type]
 

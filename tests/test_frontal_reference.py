@@ -1,4 +1,4 @@
-"""The independent analytic simulator of the frontal mechanism (walking.frontal_reference)
+"""The independent analytic simulator of the frontal mechanism (rotto_dyn.analytic.frontal)
 against the project's Pinocchio scenarios, and the readings of the thesis it implements."""
 
 from __future__ import annotations
@@ -9,14 +9,16 @@ import math
 import numpy as np
 import pytest
 
-import walking.frontal_scenarios as fs
+import walking.frontal.scenarios as fs
+from rotto_dyn.analytic import frontal as fr
 from rotto_dyn.errors import RottoError
-from rotto_dyn.hybrid import SimLog
+from rotto_dyn.hybrid import SimLog, SimulationSettings
 from rotto_dyn.stance import StanceModel
-from walking import frontal_reference as fr
 from walking.actuators import ActuatedController, PositionLoop, TorqueLoop
-from walking.frontal_controllers import GAMMA, IntuitiveLaw, StepSchedule, oscillation_energy
+from walking.cli import main
+from walking.frontal.controllers import GAMMA, IntuitiveLaw, oscillation_energy
 from walking.scenarios import ScenarioResult
+from walking.setpoints import StepSchedule
 
 # Tolerances of the cross-checks, reading A against the Pinocchio scenarios. Measured
 # agreement (this machine) in brackets; each tolerance leaves a margin of 3-20 x.
@@ -59,7 +61,9 @@ def _project_intuitive(Hs: float, t_end: float) -> SimLog:
     def make(s: float, st: StanceModel) -> ActuatedController:
         return ActuatedController(IntuitiveLaw(oscillation_energy(st), schedule, side=s))
 
-    return fs._run(fs.frontal_modes(make), 2, t_end, rtol=1e-8, atol=1e-9)
+    return fs._run(
+        fs.frontal_modes(make), 2, t_end, settings=SimulationSettings(rtol=1e-8, atol=1e-9)
+    )
 
 
 # --------------------------------------------------------------------------- cross-checks
@@ -168,19 +172,19 @@ def test_bad_input_raises_rotto_errors() -> None:
         fr.simulate(A, t_end=0.0)
     with pytest.raises(fr.FrontalReferenceError):
         fr.simulate(A, max_impacts=0)
-    assert fr.main(["--reading", "nope"]) == 2
+    assert main(["reference", "frontal", "--reading", "nope"]) == 3
 
 
 def test_help_explains_the_command(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as ex:
-        fr.main(["--help"])
+        main(["reference", "frontal", "--help"])
     assert ex.value.code == 0
     out = capsys.readouterr().out
     assert "reading" in out and A in out
 
 
 def test_table_row_of_reading_A(capsys: pytest.CaptureFixture[str]) -> None:
-    assert fr.main(["--json", "--reading", A, "--jobs", "2"]) == 0
+    assert main(["reference", "frontal", "--json", "--reading", A, "--jobs", "2"]) == 0
     (row,) = json.loads(capsys.readouterr().out)
     assert row["blocked_first_impact_ratio"] == pytest.approx(0.9623, abs=1e-4)
     assert row["pd_over_blocked_decay"] == pytest.approx(0.063, abs=1e-3)

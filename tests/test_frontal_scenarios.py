@@ -8,26 +8,16 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from rotto_dyn.analytic import TwoLinkPendulum
+from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.errors import RottoError
-from rotto_dyn.hybrid import SimLog
+from rotto_dyn.hybrid import SimLog, SimulationSettings
 from rotto_dyn.stance import StanceModel
-from walking import frontal_scenarios as fs
-from walking.actuators import (
-    ActuatedController,
-    ActuatorError,
-    PositionLoop,
-    TorqueLoop,
-    constant_setpoint,
-)
-from walking.frontal_controllers import (
-    _F,
-    IntuitiveLaw,
-    OptimalLaw,
-    StepSchedule,
-    oscillation_energy,
-)
-from walking.scenarios import SCENARIOS, ScenarioResult
+from walking import ScenarioResult, all_scenarios, run_scenario
+from walking.actuators import ActuatedController, PositionLoop, TorqueLoop, constant_setpoint
+from walking.errors import ControllerError
+from walking.frontal import scenarios as fs
+from walking.frontal.controllers import _F, IntuitiveLaw, OptimalLaw, oscillation_energy
+from walking.setpoints import StepSchedule
 
 STEP_TOL = 1e-6  # [N m] lag step response vs closed form
 IMPACT_RTOL = 1e-6  # blocked impact energy ratio vs the rigid-body closed form
@@ -89,7 +79,7 @@ def test_torque_and_angle_saturations_hold() -> None:
     ],
 )
 def test_bad_actuator_parameters_raise(make: object) -> None:
-    with pytest.raises(ActuatorError) as err:
+    with pytest.raises(ControllerError) as err:
         make()  # type: ignore[operator]
     assert isinstance(err.value, RottoError)
 
@@ -142,7 +132,7 @@ def test_intuitive_law_leans_towards_the_fall_by_the_energy_deficit() -> None:
 def test_scenarios_are_registered() -> None:
     names = ("frontal-blocked", "frontal-pd", "frontal-intuitive", "frontal-friction")
     for name in (*names, "frontal-optimal"):
-        assert name in SCENARIOS
+        assert name in all_scenarios()
 
 
 def test_blocked_case_ends_zeno_losing_energy_at_every_impact(blocked: ScenarioResult) -> None:
@@ -177,7 +167,9 @@ def _intuitive(gamma: float, t_end: float, Hs: StepSchedule) -> SimLog:
     def make(s: float, st: StanceModel) -> ActuatedController:
         return ActuatedController(IntuitiveLaw(oscillation_energy(st), Hs, gamma=gamma, side=s))
 
-    return fs._run(fs.frontal_modes(make), 2, t_end, rtol=1e-8, atol=1e-9)
+    return fs._run(
+        fs.frontal_modes(make), 2, t_end, settings=SimulationSettings(rtol=1e-8, atol=1e-9)
+    )
 
 
 def test_intuitive_law_sustains_a_periodic_orbit_and_its_reverse_dies() -> None:
@@ -194,7 +186,7 @@ def test_intuitive_law_sustains_a_periodic_orbit_and_its_reverse_dies() -> None:
 
 
 def test_intuitive_law_raises_energy_with_its_set_point() -> None:
-    res = SCENARIOS["frontal-intuitive"][1](True)
+    res = run_scenario("frontal-intuitive", True)
     steps = res.metrics["steps"]
     assert steps[1]["mean_energy_last_second_J"] > 1.5 * steps[0]["mean_energy_last_second_J"]
     assert res.log.status == "completed"
@@ -206,12 +198,12 @@ def test_intuitive_law_raises_energy_with_its_set_point() -> None:
     "point here (the thesis's simulation reaches it in 1 s)",
 )
 def test_intuitive_law_reaches_its_set_point() -> None:
-    res = SCENARIOS["frontal-intuitive"][1](True)
+    res = run_scenario("frontal-intuitive", True)
     assert res.metrics["steps"][1]["transient_s"] is not None
 
 
 def test_optimal_law_raises_energy_with_each_set_point_step() -> None:
-    res = SCENARIOS["frontal-optimal"][1](True)
+    res = run_scenario("frontal-optimal", True)
     levels = [step["mean_energy_last_second_J"] for step in res.metrics["steps"]]
     assert res.log.status == "completed"
     assert np.all(np.diff(levels) > 0.05), levels
@@ -220,7 +212,7 @@ def test_optimal_law_raises_energy_with_each_set_point_step() -> None:
 def test_static_moment_shifts_the_oscillation_centre() -> None:
     """Fig. 4.15-4.16: a constant moment at the support moves the oscillation's centre in its
     direction, and the energy law still holds the energy near where it holds it without."""
-    from walking.frontal_scenarios import static_torque
+    from walking.frontal.scenarios import static_torque
 
     m = static_torque(True).metrics
     assert m["oscillation_centre_deg"] > m["oscillation_centre_without_torque_deg"]

@@ -16,11 +16,12 @@ import pytest
 from ballistic.errors import GaitError
 from ballistic.gait import Gait, list_gaits
 from ballistic.linear import LinearisedModel
-from ballistic.problem import BVPResult, StepProblem, leg_swapped
+from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
-from rotto_dyn import plots
 from rotto_dyn.errors import RottoError
+from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.model import load_model
+from walking.viz import plots
 
 #: relative energy drift of the replay [-]
 ENERGY_TOL = 1e-8
@@ -150,7 +151,7 @@ def test_plots_draw(gait: Gait, tmp_path: Path) -> None:
         "phase": plots.phase_portrait(gait.q, gait.v, gait.joint_names),
         "sagittal": plots.stick_figure(st, gait.q[::25], "sagittal"),
         "frontal": plots.stick_figure(st, gait.q[::25], "frontal"),
-        "com": plots.com_projection(gait.com, plots.foot_polygon(st)),
+        "com": plots.com_projection(gait.com, st.sole_polygon()),
         "energy": plots.energy(gait.t, gait.energy),
     }
     for name, fig in figures.items():

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rotto_dyn.hybrid import Mode, SimulationError, simulate
-from walking.vlp import extremes, relay_modes, run_relay
+from rotto_dyn.hybrid import Mode, SimulationError, SimulationSettings, simulate
+from walking.vlp.relay import extremes, relay_modes, run_relay
 
 #: (2.13)-(2.14) hold exactly for instantaneous switching; the integrator's tolerance
 #: (1e-10) leaves this much
@@ -37,7 +37,7 @@ def test_damping_law_shrinks_the_amplitude() -> None:
 
 
 def _blocked_frontal() -> dict[str, Mode]:
-    from walking.frontal_scenarios import frontal_modes
+    from walking.frontal.scenarios import frontal_modes
 
     return frontal_modes(blocked=True)
 
@@ -73,7 +73,12 @@ def test_rocking_matches_the_rigid_block_impact_law() -> None:
     times: list[float] = []
     bench.frontal_blocked_baseline(np.radians(3.0), 8.0, times)
     log = simulate(
-        _blocked_frontal(), "right", np.radians([3.0]), np.zeros(1), 8.0, rtol=1e-11, atol=1e-11
+        _blocked_frontal(),
+        "right",
+        np.radians([3.0]),
+        np.zeros(1),
+        8.0,
+        settings=SimulationSettings(rtol=1e-11, atol=1e-11),
     )
     ours = [e.t for e in log.events]
     assert len(ours) == len(times) >= 8

@@ -15,8 +15,9 @@ from ballistic.errors import ProblemError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.ipopt import AbaCallback, FootHeightCallback, IpoptSettings, solve_ipopt
 from ballistic.linear import LinearisedModel
-from ballistic.problem import BVPResult, LinearCondition, StepProblem, leg_swapped
+from ballistic.problem import BVPResult, LinearCondition, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
+from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.stance import StanceModel
 
 #: central-difference step [rad, rad/s, N m] and the relative agreement it allows

@@ -8,8 +8,8 @@ import pytest
 import yourdfpy
 from conftest import model
 
+from ballistic.dofsets import LADDER, dof_set, stage_stance
 from rotto_dyn import urdfgen
-from rotto_dyn.dofsets import LADDER, dof_set
 from rotto_dyn.model import MODELS, load_model
 from rotto_dyn.params import load_parameters, urdf_dir
 
@@ -144,12 +144,12 @@ def test_dof_ladder_sizes() -> None:
     for side in ("left", "right"):
         prev: set[str] = set()
         for n in LADDER:
-            st = r.stance(side, dofs=n)  # type: ignore[arg-type]
+            st = stage_stance(r, side, n)  # type: ignore[arg-type]
             assert st.nv == n
             assert set(st.joint_names) == set(dof_set(n, side))
             assert prev <= set(st.joint_names)
             prev = set(st.joint_names)
-    five = r.stance("left", dofs=5)
+    five = stage_stance(r, "left", 5)
     assert set(five.joint_names) == {
         "left_ankle_pitch",
         "left_knee_pitch",
@@ -163,7 +163,7 @@ def test_reduced_model_equals_full_with_joints_held(rng: np.random.Generator) ->
     r = model("rotto")
     full = r.stance("left")
     reference = {"left_shoulder_yaw": 0.2, "right_elbow_pitch": -0.4, "neck_pitch": 0.1}
-    red = r.stance("left", dofs=14, reference=reference)
+    red = stage_stance(r, "left", 14, reference)
     for _ in range(N_STATES // 4):
         q = red.random_configuration(rng, 0.6)
         v, tau = rng.normal(size=red.nv), rng.normal(size=red.nv)

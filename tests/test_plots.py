@@ -1,4 +1,4 @@
-"""``rotto_dyn.plots``: the scenario figures label every axis with its unit and draw the
+"""``walking.viz.plots``: the scenario figures label every axis with its unit and draw the
 data they are given (angles converted to degrees), and reject mismatched inputs."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from rotto_dyn import plots
 from rotto_dyn.errors import DimensionError, ParameterError, RottoError
+from walking.cli.simulate import scenario_figure
 from walking.scenarios import ScenarioResult
-from walking.simulate_cli import figure
+from walking.viz import plots
 
 UNIT = re.compile(r"\[[^\]]+\]")
 
@@ -245,8 +245,8 @@ def test_scenario_figure_uses_transients(tmp_path: Path, monkeypatch: pytest.Mon
 
     transients = plots.transients
     monkeypatch.setattr(plots, "transients", spy)
-    path = tmp_path / "sub" / "fig.png"
-    figure(res, path)
+    path = tmp_path / "fig.png"
+    scenario_figure(res, path)
     assert path.stat().st_size > 10_000
     (fig,) = seen
     _assert_units(fig)

@@ -16,10 +16,11 @@ import umsgpack
 
 from rotto_dyn.errors import LogFileError, RottoError, ViewerError
 from rotto_dyn.logfile import load_log, save_log
-from rotto_dyn.motion import MIRROR, Motion, mirror_configuration
-from rotto_dyn.viewer import ROBOT, build_scene, export_html, scene_html
-from walking import frontal_scenarios as fs
-from walking.view_cli import load_motion
+from rotto_dyn.mirror import MIRROR, mirror_configuration
+from walking.cli.view import load_motion
+from walking.frontal import scenarios as fs
+from walking.viz.motion import Motion
+from walking.viz.viewer import ROBOT, build_scene, export_html, scene_html
 
 #: placements come from one forward-kinematics pass; they agree to rounding [m]
 POS_TOL = 1e-9
@@ -108,10 +109,10 @@ def test_log_motion_keeps_each_stance_foot_where_it_landed(frontal_log: object) 
         assert np.abs(np.array(points) - points[0]).max() < 1e-6, side
     assert abs(feet["left"][0, 1] - feet["right"][0, 1]) > 0.2
     # the centre of mass is the model's at every sample
-    from rotto_dyn.motion import _to_full
+    from rotto_dyn.bodies import full_configuration
 
     body = log.bodies[modes[-1]]  # type: ignore[attr-defined]
-    q_last = _to_full(m.robot, body, log.q[-1])  # type: ignore[attr-defined]
+    q_last = full_configuration(m.robot, body, log.q[-1])  # type: ignore[attr-defined]
     com_here = np.asarray(body.com(log.q[-1]))  # type: ignore[attr-defined]
     np.testing.assert_allclose(
         np.asarray(m.robot.com(q_last)), com_here, atol=1e-9
@@ -287,11 +288,11 @@ def test_cli_exports_a_gait_and_a_simulation_log(rotto_gait_file: Path, tmp_path
 
 def test_cli_reports_bad_files_and_options(tmp_path: Path) -> None:
     r = _rotto("export-html", str(tmp_path / "none.h5"), "-o", str(tmp_path / "x.html"))
-    assert r.returncode == 2 and "no such file" in r.stderr and "bundled model" in r.stderr
+    assert r.returncode == 3 and "no such file" in r.stderr and "bundled model" in r.stderr
     junk = tmp_path / "junk.h5"
     junk.write_text("not hdf5")
     r = _rotto("export-html", str(junk), "-o", str(tmp_path / "x.html"))
-    assert r.returncode == 2 and "neither a gait file nor a simulation log" in r.stderr
+    assert r.returncode == 3 and "neither a gait file nor a simulation log" in r.stderr
     r = _rotto("export-html", "rotto", "-o", str(tmp_path / "x.html"), "--duration", "-1")
     assert r.returncode == 2 and "--duration" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.h5"]

@@ -25,9 +25,9 @@ from browser import (
 )
 
 from rotto_dyn.errors import ViewerError
-from rotto_dyn.viewer import ROBOT, TRACES, LiveViewer, Scene, export_html
-from walking import frontal_scenarios as fs
-from walking.view_cli import load_motion
+from walking.cli.view import load_motion
+from walking.frontal import scenarios as fs
+from walking.viz.viewer import ROBOT, TRACES, LiveViewer, Scene, export_html
 
 pytestmark = pytest.mark.browser
 

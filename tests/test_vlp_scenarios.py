@@ -9,25 +9,21 @@ from functools import cache
 import numpy as np
 import pytest
 
-import walking.vlp_scenarios  # noqa: F401  (registers the scenarios)
+import walking.vlp.scenarios  # noqa: F401  (registers the scenarios)
 from rotto_dyn.errors import RottoError
 from rotto_dyn.params import gravity, parameters
 from tests.conftest import model
-from walking.scenarios import SCENARIOS, ScenarioResult
-from walking.vlp import run_relay
-from walking.vlp_controllers import (
-    EnergyFeedback,
-    VLPControlError,
-    energy_gain_per_period,
-    run_energy_feedback,
-    step_setpoint,
-)
-from walking.vlp_scenarios import _swing_energy
+from walking import ScenarioResult, all_scenarios, run_scenario
+from walking.errors import ControllerError
+from walking.setpoints import StepSchedule
+from walking.vlp.controllers import EnergyFeedback, energy_gain_per_period, run_energy_feedback
+from walking.vlp.relay import run_relay
+from walking.vlp.scenarios import _swing_energy
 
 GAIN_RTOL = 1e-6
 """(2.19) against the simulated energy jumps (integrator tolerance 1e-10)"""
 SHORT_WALL_S = 5.0
-VLP_SCENARIOS = sorted(name for name in SCENARIOS if name.startswith("vlp-"))
+VLP_SCENARIOS = sorted(name for name in all_scenarios() if name.startswith("vlp-"))
 ENERGY_SCENARIOS = [
     "vlp-energy-steps",
     "vlp-energy-steps-down",
@@ -50,7 +46,7 @@ def test_all_scenarios_registered() -> None:
 @cache
 def _short(name: str) -> tuple[ScenarioResult, float]:
     t0 = time.perf_counter()
-    res = SCENARIOS[name][1](True)
+    res = run_scenario(name, True)
     return res, time.perf_counter() - t0
 
 
@@ -110,7 +106,9 @@ def test_slide_held_and_energy_conserved_between_switches() -> None:
     m, l_min, l_max = _vlp()
     law = EnergyFeedback(l_min, l_max, 2.0)
     Hs = -m * gravity() * law.x0 + _swing_energy((0.7,))[0]
-    log = run_energy_feedback(model("vlp"), law, step_setpoint((Hs,), (4.0,)), -0.2, 4.0)
+    log = run_energy_feedback(
+        model("vlp"), law, StepSchedule.from_durations((Hs,), (4.0,)), -0.2, 4.0
+    )
     assert len(log.events) >= 4
     bounds = [0.0, *(e.t for e in log.events), log.t[-1]]
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
@@ -127,7 +125,9 @@ def test_switch_conserves_angular_momentum() -> None:
     m, l_min, l_max = _vlp()
     law = EnergyFeedback(l_min, l_max, 2.0)
     Hs = -m * gravity() * law.x0 + _swing_energy((1.0,))[0]
-    log = run_energy_feedback(model("vlp"), law, step_setpoint((Hs,), (3.0,)), -0.3, 3.0)
+    log = run_energy_feedback(
+        model("vlp"), law, StepSchedule.from_durations((Hs,), (3.0,)), -0.3, 3.0
+    )
     same_t = np.flatnonzero(np.diff(log.t) == 0)
     assert same_t.size >= 3
     L = m * log.q[:, 1] ** 2 * log.v[:, 0]
@@ -141,7 +141,7 @@ def test_printed_sign_of_2_44_drives_energy_away() -> None:
     m, l_min, l_max = _vlp()
     H_rest = -m * gravity() * 0.5 * (l_min + l_max)
     Hs = H_rest + _swing_energy((0.7,))[0]
-    sp = step_setpoint((Hs,), (6.0,))
+    sp = StepSchedule.from_durations((Hs,), (6.0,))
     body = model("vlp")
     good = run_energy_feedback(body, EnergyFeedback(l_min, l_max, 2.0), sp, -0.3, 6.0)
     printed = run_energy_feedback(
@@ -169,11 +169,11 @@ def test_printed_sign_of_2_44_drives_energy_away() -> None:
         lambda: run_energy_feedback(
             model("vlp"), EnergyFeedback(0.5, 0.6, 1.0), lambda t: -2.0, -0.1, 1.0, -0.1
         ),
-        lambda: step_setpoint((1.0, 2.0), (1.0,)),
+        lambda: StepSchedule.from_durations((1.0, 2.0), (1.0,)),
     ],
 )
 def test_bad_parameters_rejected(make: object) -> None:
-    with pytest.raises(VLPControlError) as info:
+    with pytest.raises(ControllerError) as info:
         make()  # type: ignore[operator]
     assert isinstance(info.value, RottoError)
     assert str(info.value)

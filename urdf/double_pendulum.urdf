@@ -13,7 +13,7 @@
     <inertial>
       <origin xyz="0 0 -0.3" rpy="0 0 0"/>
       <mass value="2"/>
-      <inertia ixx="0.06" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0"/>
+      <inertia ixx="0.06" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.000225"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.3" rpy="0 0 0"/>
@@ -30,7 +30,7 @@
     <inertial>
       <origin xyz="0 0 -0.3" rpy="0 0 0"/>
       <mass value="2"/>
-      <inertia ixx="0.06" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0"/>
+      <inertia ixx="0.06" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.000225"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.3" rpy="0 0 0"/>

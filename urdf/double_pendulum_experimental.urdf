@@ -13,7 +13,7 @@
     <inertial>
       <origin xyz="0 0 -0.315" rpy="0 0 0"/>
       <mass value="1.8"/>
-      <inertia ixx="0.056" ixy="0" ixz="0" iyy="0.056" iyz="0" izz="0"/>
+      <inertia ixx="0.056" ixy="0" ixz="0" iyy="0.056" iyz="0" izz="0.0002025"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.315" rpy="0 0 0"/>
@@ -30,7 +30,7 @@
     <inertial>
       <origin xyz="0 0 -0.335" rpy="0 0 0"/>
       <mass value="2.53"/>
-      <inertia ixx="0.2" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0"/>
+      <inertia ixx="0.2" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.000284625"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.315" rpy="0 0 0"/>

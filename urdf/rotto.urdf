@@ -27,6 +27,11 @@
     </visual>
   </link>
   <link name="torso_yaw_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="head">
     <inertial>
@@ -41,12 +46,17 @@
     </visual>
   </link>
   <link name="neck_yaw_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="left_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+      <inertia ixx="0.0027166666666666663" ixy="0" ixz="0" iyy="0.0027166666666666663" iyz="0" izz="0.000225"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -58,7 +68,7 @@
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+      <inertia ixx="0.0026822916666666666" ixy="0" ixz="0" iyy="0.0026822916666666666" iyz="0" izz="0.00015625000000000003"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -67,8 +77,18 @@
     </visual>
   </link>
   <link name="left_shoulder_pitch_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="left_shoulder_roll_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="left_thigh">
     <inertial>
@@ -109,16 +129,31 @@
   <link name="left_sole">
   </link>
   <link name="left_hip_yaw_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="left_hip_roll_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="left_ankle_pitch_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="right_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+      <inertia ixx="0.0027166666666666663" ixy="0" ixz="0" iyy="0.0027166666666666663" iyz="0" izz="0.000225"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -130,7 +165,7 @@
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0026041666666666665" ixy="0" ixz="0" iyy="0.0026041666666666665" iyz="0" izz="0"/>
+      <inertia ixx="0.0026822916666666666" ixy="0" ixz="0" iyy="0.0026822916666666666" iyz="0" izz="0.00015625000000000003"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -139,8 +174,18 @@
     </visual>
   </link>
   <link name="right_shoulder_pitch_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="right_shoulder_roll_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="right_thigh">
     <inertial>
@@ -181,10 +226,25 @@
   <link name="right_sole">
   </link>
   <link name="right_hip_yaw_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="right_hip_roll_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <link name="right_ankle_pitch_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
   </link>
   <joint name="torso_yaw" type="revolute">
     <parent link="pelvis"/>

@@ -10,6 +10,11 @@
     </visual>
   </link>
   <link name="rod">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-10"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 -0.3" rpy="0 0 0"/>
       <geometry><cylinder radius="0.006" length="0.6"/></geometry>
@@ -20,7 +25,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="1e-13" ixy="0" ixz="0" iyy="1e-13" iyz="0" izz="1e-13"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -1,1 +1,40 @@
-"""Walking: gaits, stance/impact maps and the ``rotto`` command line on top of :mod:`rotto_dyn`."""
+"""walking: energy control of oscillations, chapters 2-4 of the thesis.
+
+Controllers by family (:mod:`walking.vlp`, :mod:`walking.double_pendulum`,
+:mod:`walking.frontal`), the actuator chain (:mod:`walking.actuators`), set points, and the
+scenarios of ``rotto simulate`` (:func:`run_scenario`). Above this layer sit the viewer and
+plots (:mod:`walking.viz`) and the command line (:mod:`walking.cli`).
+"""
+
+from walking.actuators import ActuatedController, PositionLoop, TorqueLoop, constant_setpoint
+from walking.double_pendulum.controllers import AdjustedAngleControl, SpeedGradientControl
+from walking.errors import ControllerError
+from walking.frontal.controllers import IntuitiveLaw, OptimalLaw, oscillation_energy
+from walking.registry import UnknownScenarioError, all_scenarios, get_scenario, run_scenario
+from walking.scenarios import Scenario, ScenarioResult
+from walking.setpoints import Setpoint, StepSchedule
+from walking.vlp.controllers import EnergyFeedback, SlideHold, run_energy_feedback
+
+__all__ = [
+    "ActuatedController",
+    "AdjustedAngleControl",
+    "ControllerError",
+    "EnergyFeedback",
+    "IntuitiveLaw",
+    "OptimalLaw",
+    "PositionLoop",
+    "Scenario",
+    "ScenarioResult",
+    "Setpoint",
+    "SlideHold",
+    "SpeedGradientControl",
+    "StepSchedule",
+    "TorqueLoop",
+    "UnknownScenarioError",
+    "all_scenarios",
+    "constant_setpoint",
+    "get_scenario",
+    "oscillation_energy",
+    "run_energy_feedback",
+    "run_scenario",
+]

@@ -24,18 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array
-
-
-class ActuatorError(RottoError, ValueError):
-    """An actuator parameter that is physically impossible (non-positive time constant,
-    negative gain or limit)."""
+from walking.errors import ControllerError
 
 
 def _require(ok: bool, what: str) -> None:
     if not ok:
-        raise ActuatorError(what)
+        raise ControllerError(what)
 
 
 @dataclass(frozen=True)

@@ -239,7 +239,7 @@ ROWS: tuple[Row, ...] = (
         ),
         E_FRONTAL,
         "not reproduced: it damps ~16 times faster. An independent analytic hybrid "
-        "simulation of (3.49)-(3.50) confirms our run (python -m walking.frontal_reference); "
+        "simulation of (3.49)-(3.50) confirms our run (rotto reference frontal); "
         "the loss is between impacts (the loop and rebound impacts), not at them. No reading "
         "tested (printed impact map (3.72)-(3.73), alpha from OB, one set of equations kept "
         "across impacts; also gains per degree, other lags) gives 2.5",
@@ -262,7 +262,7 @@ ROWS: tuple[Row, ...] = (
         "not reproduced: a proportional law; with gamma = 0.14 it holds about half the "
         "set point, gamma = 0.5 gives 0.20 J for 0.25 J, gamma >= 0.8 chatters and falls. "
         "Same with the printed impact map and the other readings "
-        "(python -m walking.frontal_reference)",
+        "(rotto reference frontal)",
     ),
     Row(
         "frontal-friction",

@@ -2,7 +2,7 @@
 
 A scenario is a function ``run(short: bool) -> ScenarioResult``; it builds its hybrid system
 with the thesis's parameters, simulates, and returns the log, the energy set point(s) and
-the metrics. Register it with :func:`scenario`.
+the metrics. Register it with :func:`scenario`; :mod:`walking.registry` lists and runs them.
 """
 
 from __future__ import annotations
@@ -30,14 +30,33 @@ class ScenarioResult:
     angle_index: int = 0
     """which coordinate the phase portrait and the Poincare section use"""
 
+    def coordinate_names(self) -> list[str]:
+        """Names of the log's coordinates (``q0, q1, ...`` when the scenario names none)."""
+        names = self.metrics.get("coordinates")
+        return list(names) if names else [f"q{k}" for k in range(self.log.q.shape[1])]
+
 
 Runner = Callable[[bool], ScenarioResult]
-SCENARIOS: dict[str, tuple[str, Runner]] = {}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A registered scenario: ``run(short)`` simulates it (``short``: a shortened run)."""
+
+    name: str
+    description: str
+    run: Runner
+
+
+#: every scenario registered so far, by name (:mod:`walking.registry` imports the families)
+REGISTERED: dict[str, Scenario] = {}
 
 
 def scenario(name: str, description: str) -> Callable[[Runner], Runner]:
+    """Register ``fn`` as the scenario ``name`` (a one-line ``description``)."""
+
     def register(fn: Runner) -> Runner:
-        SCENARIOS[name] = (description, fn)
+        REGISTERED[name] = Scenario(name, description, fn)
         return fn
 
     return register

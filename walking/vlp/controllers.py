@@ -19,24 +19,19 @@ with its ``g = -9.81``); the set points are in the same convention.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from rotto_dyn.errors import RottoError
-from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, simulate
+from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, simulate
 from rotto_dyn.multibody import Array, MultiBody
-
-
-class VLPControlError(RottoError, ValueError):
-    """Bad parameters or state for the variable-length pendulum controllers (e.g.
-    ``l_min >= l_max``, a negative gain, a non-finite initial state)."""
+from walking.errors import ControllerError
+from walking.setpoints import Setpoint
 
 
 def _check_limits(l_min: float, l_max: float) -> None:
     if not (math.isfinite(l_min) and math.isfinite(l_max) and l_min < l_max):
-        raise VLPControlError(
+        raise ControllerError(
             f"need finite l_min < l_max, got l_min = {l_min}, l_max = {l_max}; "
             "swap them or widen the stroke"
         )
@@ -74,14 +69,14 @@ def energy_gain_per_period(
     """
     _check_limits(l_min, l_max)
     if not (m > 0 and g > 0 and math.isfinite(phi01)):
-        raise VLPControlError(f"need m > 0, g > 0 and a finite phi01, got {m}, {g}, {phi01}")
+        raise ControllerError(f"need m > 0, g > 0 and a finite phi01, got {m}, {g}, {phi01}")
     one_minus_cos01 = 1.0 - math.cos(phi01)
     if phi04 is None:
         one_minus_cos04 = (l_max / l_min) ** 3 * one_minus_cos01  # (2.14)
     elif math.isfinite(phi04):
         one_minus_cos04 = 1.0 - math.cos(phi04)
     else:
-        raise VLPControlError(f"phi04 must be finite, got {phi04}")
+        raise ControllerError(f"phi04 must be finite, got {phi04}")
     return m * g * (l_max - l_min) * one_minus_cos04 + m * g * l_max * one_minus_cos01 * (
         (l_max / l_min) ** 2 - 1.0
     )
@@ -116,7 +111,7 @@ class EnergyFeedback:
     def __post_init__(self) -> None:
         _check_limits(self.x_min, self.x_max)
         if not (math.isfinite(self.gamma) and self.gamma >= 0):
-            raise VLPControlError(f"gain gamma must be finite and >= 0 [1/J], got {self.gamma}")
+            raise ControllerError(f"gain gamma must be finite and >= 0 [1/J], got {self.gamma}")
 
     @property
     def x0(self) -> float:
@@ -155,9 +150,6 @@ class SlideHold:
         return np.zeros(0)
 
 
-Setpoint = Callable[[float], float]
-
-
 def hanging_angle(body: MultiBody, x: float) -> float:
     """Angle of stable rest with the slide at ``x`` [rad]: 0 for the point-mass pendulum,
     about 0.07 rad for the setup (2.47), whose centres of mass are 0.04 m off the rod
@@ -176,7 +168,7 @@ def feedback_modes(
     the guards re-choose the slide position from (2.44)-(2.46) with the energy before
     the switch. ``body`` has ``q = [phi, x]``."""
     if body.nq != 2 or body.nv != 2:
-        raise VLPControlError(f"need a 2-DOF model q = [phi, slide], got nq = {body.nq}")
+        raise ControllerError(f"need a 2-DOF model q = [phi, slide], got nq = {body.nq}")
 
     def switch(to: str) -> Guard:
         def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
@@ -212,27 +204,19 @@ def run_energy_feedback(
     """From rest at ``phi0`` [rad] with the slide at the "inward" position for the energy
     at rest; ``setpoint(t)`` [J] may step."""
     if not (math.isfinite(phi0) and math.isfinite(t_end) and t_end > 0):
-        raise VLPControlError(f"need a finite phi0 and t_end > 0, got {phi0}, {t_end}")
+        raise ControllerError(f"need a finite phi0 and t_end > 0, got {phi0}, {t_end}")
     if not (math.isfinite(friction) and friction >= 0):
-        raise VLPControlError(f"friction must be finite and >= 0 [N m s], got {friction}")
+        raise ControllerError(f"friction must be finite and >= 0 [N m s], got {friction}")
     q_rest = np.array([phi0, law.x0])
     x0 = law.length(body.total_energy(q_rest, np.zeros(2)), setpoint(0.0), outward=False)
     # just off rest so that (phi - phi_eq) phi' < 0 (inward) holds from the first instant
     v0 = np.array([-1e-12 * math.copysign(1.0, phi0 - hanging_angle(body, x0)), 0.0])
     modes = feedback_modes(body, law, setpoint, friction)
     return simulate(
-        modes, "inward", np.array([phi0, x0]), v0, t_end, zeno_events=10**9, max_events=10**6
+        modes,
+        "inward",
+        np.array([phi0, x0]),
+        v0,
+        t_end,
+        settings=SimulationSettings(zeno_events=10**9, max_events=10**6),
     )
-
-
-def step_setpoint(levels: tuple[float, ...], durations: tuple[float, ...]) -> Setpoint:
-    """``levels[k]`` [J] for ``durations[k]`` [s] each, one after the other; the last
-    level is held after its duration too."""
-    if not levels or len(levels) != len(durations) or not all(d > 0 for d in durations):
-        raise VLPControlError(f"need one positive duration per level, got {levels} and {durations}")
-    starts = np.cumsum((0.0, *durations[:-1]))
-
-    def Hs(t: float) -> float:
-        return levels[int(np.searchsorted(starts, t, side="right")) - 1]
-
-    return Hs

@@ -18,15 +18,16 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-import pinocchio as pin
 
-from rotto_dyn.errors import ViewerError
+from rotto_dyn.bodies import full_configuration, model_name
+from rotto_dyn.errors import RottoError, ViewerError
+from rotto_dyn.mirror import mirror_configuration
 from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
-#: reflection of the world in its x-z plane (the sagittal plane through the origin)
-MIRROR = np.diag([1.0, -1.0, 1.0])
+#: most frames (and trace samples) a motion is sampled into: 10 min at 120 Hz
+MAX_FRAMES = 72_000
 
 
 class GaitLike(Protocol):
@@ -41,26 +42,6 @@ class GaitLike(Protocol):
     @property
     def q(self) -> Array: ...
     def stance_model(self) -> StanceModel: ...
-
-
-def mirror_name(name: str) -> str:
-    """``left_x`` <-> ``right_x``; other names are their own mirror."""
-    if name.startswith("left_"):
-        return "right_" + name[5:]
-    if name.startswith("right_"):
-        return "left_" + name[6:]
-    return name
-
-
-def _joint_axis(robot: RobotModel, name: str) -> str:
-    short = robot.model.joints[robot.joint_id(name)].shortname()
-    for axis in "XYZ":
-        if short in (f"JointModelR{axis}", f"JointModelP{axis}"):
-            return axis.lower()
-    raise ViewerError(
-        f"{robot.name}: joint {name!r} ({short}) is not about a principal axis; its mirror "
-        "image is not defined"
-    )
 
 
 @dataclass
@@ -99,7 +80,7 @@ class Motion:
     # ------------------------------------------------------------ basics
     @property
     def robot(self) -> RobotModel:
-        return _full_model(self.model)
+        return full_model(self.model)
 
     @property
     def duration(self) -> float:
@@ -121,12 +102,21 @@ class Motion:
         )
 
     def frame_indices(self, fps: float) -> Array:
-        """Indices of the samples nearest to ``t0 + k / fps``, ``k = 0 .. duration * fps``."""
+        """Indices of the samples nearest to ``t0 + k / fps``, ``k = 0 .. duration * fps``.
+
+        Raises:
+            ViewerError: ``fps`` not positive and finite, or more than :data:`MAX_FRAMES`.
+        """
         if not (math.isfinite(fps) and fps > 0):
             raise ViewerError(
                 f"frame rate must be a positive number of frames per second, not {fps}"
             )
         n = int(math.floor(self.duration * fps + 1e-6)) + 1
+        if n > MAX_FRAMES:
+            raise ViewerError(
+                f"{self.duration:.4g} s at {fps:g} fps is {n} frames; at most {MAX_FRAMES} "
+                "frames are sampled (lower --fps or --duration)"
+            )
         times = self.t[0] + np.arange(n) / fps
         right = np.clip(np.searchsorted(self.t, times), 1, self.t.size - 1)
         left = right - 1
@@ -160,7 +150,7 @@ class Motion:
         ``steps`` whole steps). Each new step starts with its stance foot where the last
         step's swing foot ended."""
         stance = gait.stance_model()
-        full = _full_model(gait.model)
+        full = full_model(gait.model)
         period = float(gait.t[-1] - gait.t[0])
         if period <= 0:
             raise ViewerError(f"gait {gait.name!r} has no duration")
@@ -172,7 +162,7 @@ class Motion:
             raise ViewerError(f"steps must be at least 1, not {steps}")
         else:
             duration = None
-        one = np.array([_to_full(full, stance, q) for q in gait.q])
+        one = np.array([full_configuration(full, stance, q) for q in gait.q])
         mirrored = np.array([mirror_configuration(full, q) for q in one])
         swing_frame = {
             False: full.foot_frame(stance.swing_side),
@@ -237,17 +227,17 @@ class Motion:
         unknown = sorted(set(modes) - set(bodies))
         if unknown:
             raise ViewerError(f"no model given for the log's modes {unknown}")
-        names = {_model_name(b) for b in bodies.values()}
+        names = {_shown_name(b) for b in bodies.values()}
         if len(names) != 1:
             raise ViewerError(f"the log's modes use several robots {sorted(names)}")
         name = names.pop()
-        full = _full_model(name)
+        full = full_model(name)
         out = np.empty((t.size, full.nq))
         offset = np.zeros(3)
         supports = []
         for i in range(t.size):
             body = bodies[modes[i]]
-            qi = _to_full(full, body, q[i])
+            qi = full_configuration(full, body, q[i])
             if i and modes[i] != modes[i - 1]:
                 prev, cur = bodies[modes[i - 1]], body
                 if (
@@ -264,85 +254,19 @@ class Motion:
         return cls(name, t, out, label=label, supports=supports)
 
 
-def mirror_configuration(robot: RobotModel, q: Array) -> Array:
-    """The mirror image (``y -> -y``, left and right swapped) of a full configuration."""
-    out = np.array(q, dtype=float)
-    if robot.spec.base == "free_flyer":
-        H = pin.XYZQUATToSE3(q[:7]).homogeneous
-        Hm = np.eye(4)
-        Hm[:3, :3] = MIRROR @ H[:3, :3] @ MIRROR
-        Hm[:3, 3] = MIRROR @ H[:3, 3]
-        out[:7] = pin.SE3ToXYZQUAT(pin.SE3(Hm))
-    for name in robot.actuated_joint_names:
-        other = mirror_name(name)
-        if other not in robot.actuated_joint_names:
-            raise ViewerError(f"{robot.name} has no mirror joint {other!r} of {name!r}")
-        sign = 1.0 if _joint_axis(robot, name) == "y" else -1.0
-        out[robot.idx_q(other)] = sign * q[robot.idx_q(name)]
-    return out
-
-
 # ---------------------------------------------------------------- helpers
 _FULL: dict[str, RobotModel] = {}
 
 
-def _full_model(name: str) -> RobotModel:
+def full_model(name: str) -> RobotModel:
+    """The full model of a bundled robot or URDF path, loaded once."""
     if name not in _FULL:
         _FULL[name] = load_model(name)
     return _FULL[name]
 
 
-def _robot_of(body: MultiBody) -> MultiBody:
-    """The robot (a :class:`RobotModel`, if built from a URDF) behind a model."""
-    from rotto_dyn.compliant import PlanarFloating
-
-    if isinstance(body, StanceModel):
-        return body.floating
-    if isinstance(body, PlanarFloating):
-        return body.robot
-    return body
-
-
-def _model_name(body: MultiBody) -> str:
-    robot = _robot_of(body)
-    if not isinstance(robot, RobotModel):
-        raise ViewerError(
-            f"cannot show {body.name}: it is not built from a URDF (a RobotModel or one of "
-            "its stance models is needed)"
-        )
-    return robot.spec.name if robot.spec.name in _bundled() else str(robot.path)
-
-
-def _bundled() -> set[str]:
-    from rotto_dyn.model import MODELS
-
-    return set(MODELS)
-
-
-def _to_full(full: RobotModel, body: MultiBody, q: Array) -> Array:
-    """A configuration of ``body`` (stance model, planar-floating model or locked variant)
-    -> the full model's."""
-    from rotto_dyn.compliant import PlanarFloating
-
-    if isinstance(body, StanceModel):
-        variant = body.floating
-        qv, _ = body.to_floating(q)
-    elif isinstance(body, PlanarFloating):
-        variant = body.robot
-        qv = variant.neutral()
-        qv[:7] = pin.SE3ToXYZQUAT(body.root_placement(q))
-        for name in variant.actuated_joint_names:
-            qv[variant.idx_q(name)] = q[body.idx_q(name)]
-    elif isinstance(body, RobotModel):
-        variant, qv = body, np.asarray(q, float)
-    else:
-        raise ViewerError(f"cannot place {body.name}: it is not built from a URDF")
-    out = full.neutral()
-    if full.spec.base == "free_flyer":
-        out[:7] = qv[:7]
-    for name in full.actuated_joint_names:
-        if name in variant.locked:
-            out[full.idx_q(name)] = variant.locked[name]
-        else:
-            out[full.idx_q(name)] = qv[variant.idx_q(name)]
-    return out
+def _shown_name(body: MultiBody) -> str:
+    try:
+        return model_name(body)
+    except RottoError as exc:
+        raise ViewerError(f"cannot show {exc}") from None

@@ -31,13 +31,9 @@ from walking.scenarios import (
     scenario,
     transient_time,
 )
-from walking.vlp import Law, extremes, run_relay
-from walking.vlp_controllers import (
-    EnergyFeedback,
-    hanging_angle,
-    run_energy_feedback,
-    step_setpoint,
-)
+from walking.setpoints import StepSchedule
+from walking.vlp.controllers import EnergyFeedback, hanging_angle, run_energy_feedback
+from walking.vlp.relay import Law, extremes, run_relay
 
 COORDINATES = ["phi", "l"]
 GAMMA_VLP = 2.0
@@ -147,7 +143,7 @@ def _energy(
         p = parameters("vlp")
         law = EnergyFeedback(p["l_min"], p["l_max"], gamma or GAMMA_VLP)
         reference = -p["mass"] * gravity() * law.x0
-    setpoint = step_setpoint(tuple(reference + h for h in levels), durations)
+    setpoint = StepSchedule.from_durations(tuple(reference + h for h in levels), durations)
     log = run_energy_feedback(body, law, setpoint, phi0, sum(durations), friction)
     Hs = np.array([setpoint(float(t)) for t in log.t])
     # per step, with the band relative to the energy above the reference (the swing

@@ -21,14 +21,14 @@ Conventions:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from rotto_dyn.analytic import TwoLinkPendulum
+from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.multibody import Array, MultiBody
-from walking.actuators import ActuatorError
+from walking.errors import ControllerError
 
 #: gain of the intuitive law (3.83) [rad/J], section 4.6
 GAMMA = 0.14
@@ -42,22 +42,6 @@ def oscillation_energy(body: MultiBody) -> Callable[[Array, Array], float]:
         return body.total_energy(q, v) - rest
 
     return H
-
-
-@dataclass(frozen=True)
-class StepSchedule:
-    """Piecewise-constant energy set point: ``values[k]`` from ``times[k]`` on [J]."""
-
-    values: Sequence[float]
-    times: Sequence[float] = (0.0,)
-
-    def __post_init__(self) -> None:
-        if len(self.values) != len(self.times) or list(self.times) != sorted(self.times):
-            raise ActuatorError("StepSchedule needs one value per time, times ascending")
-
-    def __call__(self, t: float) -> float:
-        k = int(np.searchsorted(np.asarray(self.times), t, side="right")) - 1
-        return float(self.values[max(k, 0)])
 
 
 @dataclass(frozen=True)
@@ -102,7 +86,7 @@ class OptimalLaw:
 
     def __post_init__(self) -> None:
         if self.gamma <= 0 or self.alpha0 <= 0 or self.n_grid < 3:
-            raise ActuatorError("OptimalLaw needs gamma > 0, alpha0 > 0, n_grid >= 3")
+            raise ControllerError("OptimalLaw needs gamma > 0, alpha0 > 0, n_grid >= 3")
 
     def __call__(self, t: float, q: Array, v: Array) -> float:
         dH = self.Hs(t) - self.H(q, v)

@@ -580,29 +580,6 @@ def _polyline(segments: Sequence[tuple[Array, Array]], h: int, z: int) -> Array:
     return out
 
 
-def foot_polygon(stance: StanceModel) -> Array:
-    """Outline (k x 3) [m] of the stance foot on the ground, in the stance world frame: the
-    sole box of a flat foot (from the URDF's box visual of the foot link), the single
-    point of a point foot."""
-    urdf = stance.floating.urdf
-    link: str | None = stance.foot
-    parent_of = {j.child: j for j in urdf.robot.joints}
-    while link is not None:
-        for visual in urdf.link_map[link].visuals:
-            if visual.geometry.box is not None:
-                sx, sy, _ = np.asarray(visual.geometry.box.size, float) / 2
-                corners = np.array([[sx, sy, 0], [-sx, sy, 0], [-sx, -sy, 0], [sx, -sy, 0]])
-                origin = np.eye(4) if visual.origin is None else np.asarray(visual.origin)
-                box = origin[:3, :3] @ corners.T + origin[:3, 3:4]
-                place = stance.frame_placement(stance.neutral(), link)
-                world = place.rotation @ box + place.translation[:, None]
-                world[2] = 0.0
-                return np.asarray(world.T)
-        joint = parent_of.get(link)
-        link = joint.parent if joint is not None and joint.type == "fixed" else None
-    return np.zeros((1, 3))
-
-
 @_styled
 def com_projection(
     com: Array, foot_polygon: Array | None = None, fig: FigureBase | None = None
@@ -632,13 +609,13 @@ def com_projection(
 def gait_report(
     gait: Gait, path: str | Path, stick_samples: int = 7, dpi: float | None = None
 ) -> Figure:
-    """Write a PNG summary of a gait: joint angles, energy drift, centre-of-mass
-    projection, stick figures (the sagittal plane, the frontal one, or both for a 3-D
-    model) and phase portraits; returns the figure.
+    """Write a summary figure of a gait (PNG, SVG or PDF by ``path``'s extension): joint
+    angles, energy drift, centre-of-mass projection, stick figures (the sagittal plane, the
+    frontal one, or both for a 3-D model) and phase portraits; returns the figure.
 
     Args:
         gait: the gait; its stance model is rebuilt (:meth:`Gait.stance_model`).
-        path: the PNG file to write.
+        path: the file to write.
         stick_samples: configurations overlaid in the stick figures, ends included.
         dpi: resolution [dots/inch] (default :data:`STYLE`'s ``savefig.dpi``).
     """
@@ -667,7 +644,30 @@ def gait_report(
     joint_angles(gait.t, gait.q, gait.joint_names, fig=panels.ravel()[-1])
     left, right = middle.subfigures(1, 2, squeeze=False).ravel()
     energy(gait.t, gait.energy, fig=left)
-    com_projection(gait.com, foot_polygon(stance), fig=right)
+    com_projection(gait.com, stance.sole_polygon(), fig=right)
     phase_portrait(gait.q, gait.v, gait.joint_names, fig=bottom)
-    fig.savefig(path, dpi=dpi or STYLE["savefig.dpi"])
+    save(fig, path, dpi)
     return fig
+
+
+#: file extensions :func:`save` writes, and the format each means
+FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def save(fig: Figure, path: str | Path, dpi: float | None = None) -> Path:
+    """Write ``fig`` in the format of ``path``'s extension (PNG, SVG or PDF; no extension:
+    PNG is added).
+
+    Raises:
+        ParameterError: another extension, or a folder that does not exist.
+    """
+    p = Path(path)
+    if not p.suffix:
+        p = p.with_suffix(".png")
+    fmt = FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise ParameterError(f"cannot write a figure as {p.name}: use one of {', '.join(FORMATS)}")
+    if not p.parent.is_dir():
+        raise ParameterError(f"cannot write {p}: folder {p.parent} does not exist")
+    fig.savefig(p, format=fmt, dpi=dpi or STYLE["savefig.dpi"])
+    return p

@@ -2,7 +2,7 @@
 
 Each stance is a mode; the swing foot's touchdown (its height crossing 0 downwards) fires
 the impact map of section 4.2 with the support swap. Energies are oscillation energies
-(:mod:`walking.frontal_controllers`). Scenarios:
+(:mod:`walking.frontal.controllers`). Scenarios:
 
 * ``frontal-blocked``: body welded, released at 3 deg: impacts come ever faster (Zeno,
   Fig. 4.5);
@@ -22,19 +22,23 @@ from typing import Any
 
 import numpy as np
 
-from rotto_dyn.hybrid import Controller, Guard, GuardFn, Mode, Reset, SimLog, simulate
+from rotto_dyn.hybrid import (
+    Controller,
+    Guard,
+    GuardFn,
+    Mode,
+    Reset,
+    SimLog,
+    SimulationSettings,
+    simulate,
+)
 from rotto_dyn.impact import ImpactMap
 from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
 from walking.actuators import ActuatedController, constant_setpoint
-from walking.frontal_controllers import GAMMA as INTUITIVE_GAMMA
-from walking.frontal_controllers import (
-    IntuitiveLaw,
-    OptimalLaw,
-    StepSchedule,
-    oscillation_energy,
-)
+from walking.frontal.controllers import GAMMA as INTUITIVE_GAMMA
+from walking.frontal.controllers import IntuitiveLaw, OptimalLaw, oscillation_energy
 from walking.scenarios import (
     ScenarioResult,
     energy_metrics,
@@ -42,6 +46,7 @@ from walking.scenarios import (
     poincare_crossings,
     scenario,
 )
+from walking.setpoints import StepSchedule
 
 SIDES = {"right": 1.0, "left": -1.0}
 #: initial pivot angle of Figs. 4.5 and 4.8 [rad]
@@ -220,7 +225,7 @@ def blocked(short: bool) -> ScenarioResult:
 def pd(short: bool) -> ScenarioResult:
     modes = _pd_modes()
     t_end = 6.0 if short else 20.0
-    log = _run(modes, 2, t_end, rtol=1e-8, atol=1e-9)
+    log = _run(modes, 2, t_end, settings=SimulationSettings(rtol=1e-8, atol=1e-9))
     _, t10_blocked = _blocked_decay()
     t10 = decay_time(log)
     return _result(
@@ -258,7 +263,7 @@ def _energy_run(
         return ActuatedController(lw)
 
     modes = frontal_modes(make, friction=friction, static_torque=static_torque)
-    log = _run(modes, 2, t_end, rtol=1e-8, atol=1e-9)
+    log = _run(modes, 2, t_end, settings=SimulationSettings(rtol=1e-8, atol=1e-9))
     return log, np.array([schedule(t) for t in log.t])
 
 
@@ -382,7 +387,13 @@ def surface_run(surface: str, Hs: float, t_end: float) -> tuple[SimLog, float]:
     q0 = np.array([-ob * math.sin(PHI0 - g1), ob * math.cos(PHI0 - g1) + 1e-4, PHI0, 0.0])
     mode = Mode("ground", body, controller=ctrl, external=ground)
     log = simulate(
-        {"ground": mode}, "ground", q0, np.zeros(4), t_end, z0=np.zeros(2), rtol=1e-8, atol=1e-8
+        {"ground": mode},
+        "ground",
+        q0,
+        np.zeros(4),
+        t_end,
+        z0=np.zeros(2),
+        settings=SimulationSettings(rtol=1e-8, atol=1e-8),
     )
     log.energy = log.energy - rest
     return log, rest

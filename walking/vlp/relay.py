@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 
-from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, simulate
+from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, simulate
 from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
 from rotto_dyn.params import parameters
@@ -66,7 +66,14 @@ def run_relay(law: Law, phi0: float, t_end: float, friction: float = 0.0) -> Sim
     start = "l_max" if law == "swing" else "l_min"
     # start just off rest so that phi * phi' < 0 holds from the first instant
     v0 = -1e-12 * math.copysign(1.0, phi0)
-    return simulate(modes, start, np.array([phi0]), np.array([v0]), t_end, zeno_events=10**9)
+    return simulate(
+        modes,
+        start,
+        np.array([phi0]),
+        np.array([v0]),
+        t_end,
+        settings=SimulationSettings(zeno_events=10**9),
+    )
 
 
 def extremes(log: SimLog) -> Array:

@@ -3,7 +3,7 @@
 q = [phi, alpha]: phi the first link from the downward vertical, alpha the second link
 relative to the first; the control is the interlink torque ``M_c`` (the second generalized
 force), the pivot O is passive. The laws take the planar coefficients a11, a12, a22, b1, b2
-of (3.1)-(3.5) from :class:`rotto_dyn.analytic.TwoLinkPendulum` (thesis convention,
+of (3.1)-(3.5) from :class:`rotto_dyn.analytic.lagrangian.TwoLinkPendulum` (thesis convention,
 ``g = -9.81``, so ``b1, b2 < 0`` and ``V = b1 cos phi + b2 cos(phi + alpha)``).
 
 Energy convention: every energy here (``H`` and the set point ``H_s``) is measured from the
@@ -31,22 +31,17 @@ Two families:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
-from rotto_dyn.analytic import TwoLinkPendulum
-from rotto_dyn.errors import RottoError
+from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.multibody import Array
+from walking.errors import ControllerError
+from walking.setpoints import Setpoint
 
-Setpoint = Callable[[float], float]
 AngleLaw = Literal["swing", "damp", "energy"]
-
-
-class DPControlError(RottoError, ValueError):
-    """A double-pendulum control law given bad parameters or a non-finite state."""
 
 
 def _check_nonneg(name: str, value: float | None, positive: bool = False) -> None:
@@ -54,12 +49,12 @@ def _check_nonneg(name: str, value: float | None, positive: bool = False) -> Non
         return
     if not math.isfinite(value) or value < 0 or (positive and value == 0):
         need = "positive" if positive else "non-negative"
-        raise DPControlError(f"{name} = {value!r}: must be finite and {need}")
+        raise ControllerError(f"{name} = {value!r}: must be finite and {need}")
 
 
 def _check_state(q: Array, v: Array) -> None:
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-        raise DPControlError(f"non-finite state q = {q}, v = {v}: the simulation has diverged")
+        raise ControllerError(f"non-finite state q = {q}, v = {v}: the simulation has diverged")
 
 
 def saturate(u: float, m_max: float | None) -> float:
@@ -70,7 +65,7 @@ def saturate(u: float, m_max: float | None) -> float:
 def b_coefficients(model: TwoLinkPendulum) -> tuple[float, float]:
     """``b1 = b11 + b12``, ``b2 = b13`` of (3.1) [N m] (a symmetric model: no gammas)."""
     if model.gamma0 or model.gamma1 or model.gamma2 or model.eps:
-        raise DPControlError(
+        raise ControllerError(
             "the chapter-3 laws need centres of mass on the link axes (gamma = eps = 0); "
             "use TwoLinkPendulum.double_pendulum(...)"
         )
@@ -208,18 +203,18 @@ class AdjustedAngleControl:
 
     def __post_init__(self) -> None:
         if self.law not in ("swing", "damp", "energy"):
-            raise DPControlError(f"law = {self.law!r}: use 'swing', 'damp' or 'energy'")
+            raise ControllerError(f"law = {self.law!r}: use 'swing', 'damp' or 'energy'")
         _check_nonneg("alpha_0", self.alpha_0, positive=True)
         if self.alpha_0 >= math.pi:
-            raise DPControlError(f"alpha_0 = {self.alpha_0}: (3.22) needs |alpha| < pi")
+            raise ControllerError(f"alpha_0 = {self.alpha_0}: (3.22) needs |alpha| < pi")
         _check_nonneg("gamma", self.gamma, positive=True)
         _check_nonneg("k_p", self.k_p, positive=True)
         _check_nonneg("k_d", self.k_d)
         _check_nonneg("m_max", self.m_max, positive=True)
         if self.n_grid < 3:
-            raise DPControlError(f"n_grid = {self.n_grid}: need at least 3 angles")
+            raise ControllerError(f"n_grid = {self.n_grid}: need at least 3 angles")
         if self.law == "energy" and self.setpoint is None:
-            raise DPControlError("the energy law (3.29) needs a setpoint H_s(t)")
+            raise ControllerError("the energy law (3.29) needs a setpoint H_s(t)")
         b_coefficients(self.model)
 
     def alpha_setpoint(self, t: float, q: Array, v: Array) -> float:
@@ -240,19 +235,3 @@ class AdjustedAngleControl:
 
     def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
         return np.zeros(0)
-
-
-def step_setpoint(times: tuple[float, ...], values: tuple[float, ...]) -> Setpoint:
-    """``H_s(t) = values[i]`` for ``times[i] <= t < times[i+1]`` (times[0] = 0) [J]."""
-    if len(times) != len(values) or not times or times[0] != 0.0:
-        raise DPControlError(f"step set point: times {times} must start at 0 and match values")
-    if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-        raise DPControlError(f"step set point: times {times} must increase")
-    if not all(math.isfinite(x) for x in values):
-        raise DPControlError(f"step set point: values {values} must be finite")
-    ts = np.asarray(times)
-
-    def hs(t: float) -> float:
-        return float(values[int(np.searchsorted(ts, t, side="right")) - 1])
-
-    return hs

@@ -2,32 +2,32 @@
 
 It shares no code with Pinocchio, the URDF or the project's hybrid simulator
 :mod:`rotto_dyn.hybrid`: the continuous dynamics are the thesis's equations (3.49)-(3.50)
-(:meth:`rotto_dyn.analytic.TwoLinkPendulum.frontal`, parameters (3.82)), integrated by
+(:meth:`rotto_dyn.analytic.lagrangian.TwoLinkPendulum.frontal`, parameters (3.82)), integrated by
 scipy's ``solve_ivp`` with event functions; the touchdown of the swing foot (``phi``
 crossing 0) fires the impact of section 4.2. It serves two purposes:
 
 * reading ``A`` (the physical model) reproduces the project's Pinocchio scenarios
-  ``frontal-blocked``, ``frontal-pd`` and ``frontal-intuitive`` (:mod:`walking.frontal_scenarios`)
+  ``frontal-blocked``, ``frontal-pd`` and ``frontal-intuitive`` (:mod:`walking.frontal.scenarios`)
   by another route, which ``tests/test_frontal_reference.py`` checks;
 * the other readings try the ways the thesis's text can be read where it is ambiguous or
   contradicts itself, to see whether any of them gives its claims: the PD-held mechanism
   damps 2.5 times slower than the welded one (section 4.2, Fig. 4.8; "twice as slow" in
   section 4.5), and the intuitive law (3.83) reaches its energy set points 0.25 J and 0.4 J
-  (Fig. 4.18). ``python -m walking.frontal_reference`` prints the table.
+  (Fig. 4.18). ``rotto reference frontal`` prints the table.
 
 Coordinates. The state is in the *stance* coordinates of the thesis: ``phi_t >= 0`` during
 a stance, ``alpha_t`` the inter-link angle measured from OB as in (3.42)-(3.50), so the
 body is upright at ``alpha_t = gamma1``; ``x = [phi_t, alpha_t, phi_t', alpha_t', M, M']``
 with ``(M, M')`` the torque lag's state. ``side`` is +1 in the right stance, -1 in the left;
 the project's physical angles are ``phi = side phi_t`` and
-``body_roll = side (alpha_t - gamma1)`` (:mod:`walking.frontal_controllers`).
+``body_roll = side (alpha_t - gamma1)`` (:mod:`walking.frontal.controllers`).
 
 A *reading* (:class:`Reading`) fixes what the text leaves open:
 
-* ``impact_map``: ``"exact"`` is :func:`rotto_dyn.analytic.frontal_impact_reference`, the
+* ``impact_map``: ``"exact"`` is :func:`rotto_dyn.analytic.lagrangian.frontal_impact_reference`, the
   matrix form of (3.60)-(3.71) (and, for the welded body, the same impact restricted to a
   rigid mechanism, :func:`welded_impact`); ``"printed"`` is the closed form (3.72)-(3.73)
-  (:func:`rotto_dyn.analytic.frontal_impact_thesis`, with ``alpha'+ = 0`` when welded);
+  (:func:`rotto_dyn.analytic.lagrangian.frontal_impact_thesis`, with ``alpha'+ = 0`` when welded);
 * ``psi_offset``: added to the body roll to give the ``psi`` passed to the map (0: ``psi``
   is the body's absolute angle, as (3.54) defines it; ``gamma1``: ``psi = alpha_t``);
 * ``transfer``: at the support swap, ``"mirror"`` applies the physical mirror
@@ -56,19 +56,16 @@ and a run that stops advancing in time ends with status ``"stalled"``.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rotto_dyn.analytic import (
+from rotto_dyn.analytic.lagrangian import (
     FrontalImpactParameters,
     TwoLinkPendulum,
     frontal_impact_reference,
@@ -204,8 +201,8 @@ def welded_impact(prm: FrontalImpactParameters, psi: float, dphi: float) -> floa
     """``phi'+`` of the welded mechanism (body at absolute angle ``psi``) landing on F.
 
     The free coordinates ``z = [x, y, phi, psi]`` and kinetic-energy matrix of (3.60) as in
-    :func:`rotto_dyn.analytic.frontal_impact_reference`, restricted to the rigid mechanism
-    ``psi' = phi'``; F's velocity vanishes after the impact (3.65), O carries no impulse.
+    :func:`rotto_dyn.analytic.lagrangian.frontal_impact_reference`, restricted to the rigid
+    mechanism ``psi' = phi'``; F's velocity vanishes after the impact (3.65), O carries no impulse.
     """
     ob, g1 = prm.OB, prm.gamma1
     M = frontal_kinetic_matrix(prm, psi)
@@ -579,22 +576,40 @@ def _task(name: str, law: str, setpoint: float) -> dict[str, Any]:
     return out
 
 
-def readings_table(names: Sequence[str] | None = None, jobs: int = 1) -> list[dict[str, Any]]:
+Progress = Callable[[int, int, str], None]
+
+
+def readings_table(
+    names: Sequence[str] | None = None, jobs: int = 1, progress: Progress | None = None
+) -> list[dict[str, Any]]:
     """For each reading: blocked decay (first impact's energy ratio, time to 10 % of
     ``H0``, 120 s), PD decay (time to 10 %, 60 s) and its ratio to the blocked one, the
-    intuitive law's mean energy over 4-8 s of an 8 s run at each of :data:`SETPOINTS`."""
+    intuitive law's mean energy over 4-8 s of an 8 s run at each of :data:`SETPOINTS`.
+    ``progress(done, total, what)`` is called after each run."""
     names = list(names) if names is not None else list(READINGS)
     for n in names:
         reading(n)
     _check(jobs >= 1, f"jobs = {jobs} must be >= 1")
     tasks = [(n, "blocked", 0.0) for n in names] + [(n, "pd", 0.0) for n in names]
     tasks += [(n, "intuitive", h) for n in names for h in SETPOINTS]
+    res: dict[tuple[str, str, float], dict[str, Any]] = {}
+
+    def done(task: tuple[str, str, float], out: dict[str, Any]) -> None:
+        res[task] = out
+        if progress is not None:
+            name, law, h = task
+            progress(
+                len(res), len(tasks), f"{name} {law}" + (f" {h} J" if law == "intuitive" else "")
+            )
+
     if jobs == 1:
-        results = [_task(*a) for a in tasks]
+        for task in tasks:
+            done(task, _task(*task))
     else:
         with ProcessPoolExecutor(jobs) as pool:
-            results = list(pool.map(_task, *zip(*tasks, strict=True)))
-    res = dict(zip(tasks, results, strict=True))
+            futures = {pool.submit(_task, *task): task for task in tasks}
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
     rows = []
     for n in names:
         b, p = res[(n, "blocked", 0.0)], res[(n, "pd", 0.0)]
@@ -662,41 +677,3 @@ def conclusion(rows: Sequence[dict[str, Any]]) -> str:
     if not good:
         return f"{claim}; none of the {len(rows)} readings reproduces both."
     return f"{claim}; reproduced by {', '.join(good)}."
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m walking.frontal_reference",
-        description=(
-            "Run the independent analytic simulator of the frontal mechanism (thesis "
-            "chapter 4) for each reading of the thesis's model: welded-body decay, PD decay "
-            f"(alpha_s = 0) and the intuitive law (3.83) at {SETPOINTS} J; print the table "
-            "and whether any reading reproduces the thesis's claims. Readings: "
-            + ", ".join(READINGS)
-        ),
-    )
-    ap.add_argument("--json", action="store_true", help="print the rows as JSON instead")
-    ap.add_argument(
-        "--reading",
-        action="append",
-        metavar="NAME",
-        help="run only this reading (repeatable; default: all)",
-    )
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    args = ap.parse_args(argv)
-    try:
-        rows = readings_table(args.reading, jobs=args.jobs)
-    except RottoError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    if args.json:
-        print(json.dumps(rows, indent=1, default=str))
-    else:
-        print(markdown(rows))
-        print()
-        print(conclusion(rows))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -35,8 +35,8 @@ import umsgpack
 from rotto_dyn.errors import ViewerError
 from rotto_dyn.files import atomic
 from rotto_dyn.model import RobotModel
-from rotto_dyn.motion import Motion
 from rotto_dyn.multibody import Array
+from walking.viz.motion import Motion, full_model
 
 #: camera presets: direction from the target to the camera (world frame), before scaling
 VIEWS: dict[str, tuple[float, float, float]] = {
@@ -176,9 +176,7 @@ class RobotGeometry:
 
 @cache
 def _geometry(name: str) -> RobotGeometry:
-    from rotto_dyn.motion import _full_model
-
-    return RobotGeometry(_full_model(name))
+    return RobotGeometry(full_model(name))
 
 
 # ------------------------------------------------------------------ scene

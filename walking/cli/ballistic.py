@@ -12,7 +12,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ballistic.dofsets import LADDER, stage_stance
+from ballistic.gait import FORMAT as GAIT_FORMAT
 from rotto_dyn.errors import RottoError
+from rotto_dyn.files import check_output
+from walking.cli.options import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_force,
+    add_json,
+    add_model,
+    add_output,
+    add_side,
+    number,
+)
 
 if TYPE_CHECKING:
     from ballistic.ladder import Stage
@@ -24,22 +37,33 @@ def _angles(text: str | None, n: int, what: str) -> np.ndarray | None:
         return None
     parts = [p for p in text.replace(",", " ").split() if p]
     try:
-        vals = np.radians([float(p) for p in parts])
+        deg = np.array([float(p) for p in parts])
     except ValueError:
         raise RottoError(f"{what}: expected {n} numbers in degrees, got {text!r}") from None
-    if vals.size != n:
-        raise RottoError(f"{what}: expected {n} angles in degrees, got {vals.size}")
-    return vals
+    if deg.size != n:
+        raise RottoError(f"{what}: expected {n} angles in degrees, got {deg.size}")
+    if not np.all(np.isfinite(deg)) or np.any(np.abs(deg) > 360.0):
+        raise RottoError(f"{what}: angles must be finite and within +-360 deg, got {text!r}")
+    return np.radians(deg)
+
+
+def _vector(values: np.ndarray, names: list[str], unit: str) -> str:
+    """``name = value`` pairs, one vector labelled by its coordinates."""
+    return ", ".join(f"{n} {v:+.4f}" for n, v in zip(names, values, strict=True)) + f" [{unit}]"
+
+
+_ABSOLUTE = ["psi", "alpha1", "alpha2", "beta1", "beta2"]
 
 
 def _problem(args: argparse.Namespace) -> StepProblem:
-    from ballistic.problem import StepProblem, leg_swapped
+    from ballistic.problem import StepProblem
+    from rotto_dyn.mirror import leg_swapped
     from rotto_dyn.model import load_model
 
     robot = load_model(args.model)
     if not robot.is_biped:
         raise RottoError(f"{args.model} has no feet; ballistic steps need a biped model")
-    stance = robot.stance(args.side, dofs=args.dofs) if args.dofs else robot.stance(args.side)
+    stance = stage_stance(robot, args.side, args.dofs) if args.dofs else robot.stance(args.side)
     n = stance.nv
     to_model = None
     if args.absolute:
@@ -67,7 +91,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
+    if args.output:
+        check_output(args.output, GAIT_FORMAT)
     problem = _problem(args)
+    if args.output:
+        _check_group(Path(args.output), "step", args.force)
     if not args.json:
         print(
             f"solving {problem.body.name}: T = {problem.T} s, strategy {args.solver}, "
@@ -80,7 +108,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     summary = {
         "converged": res.converged,
         "residual_norm": res.residual_norm,
-        "v0_rad_s": res.v0.tolist(),
+        "v0_rad_s": dict(zip(problem.body.joint_names, res.v0.tolist(), strict=True)),
         "T_s": res.T,
         "wall_s": res.wall_s,
         "nfev": res.nfev,
@@ -90,8 +118,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
         "attempts": res.extras.get("attempts", []),
         "problem": problem.describe(),
     }
+    if args.absolute:
+        from ballistic.fivelink import FiveLinkStep
+
+        absolute = FiveLinkStep(args.model).to_absolute(res.v0)
+        summary["v0_absolute_rad_s"] = dict(zip(_ABSOLUTE, absolute.tolist(), strict=True))
     if res.converged and args.output:
-        gait = Gait.from_solution(problem, res)
+        gait = Gait.from_solution(problem, res, name="step")
         group = gait.save(args.output, overwrite=True)
         summary.update(
             output=str(args.output),
@@ -107,12 +140,29 @@ def cmd_solve(args: argparse.Namespace) -> int:
             f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
             f"{res.njev} Jacobian evaluations, {res.wall_s:.2f} s ({res.solver})"
         )
-        print("v(0) [rad/s] =", np.array2string(res.v0, precision=4))
+        print(
+            "v(0), joint rates of the stance model:",
+            _vector(res.v0, problem.body.joint_names, "rad/s"),
+        )
+        if "v0_absolute_rad_s" in summary:
+            absolute = np.array(list(summary["v0_absolute_rad_s"].values()))
+            print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
         if not res.converged:
             print(f"reason: {res.message}")
         elif args.output:
             print(f"gait written to {args.output} (group {summary['group']})")
-    return 0 if res.converged else 1
+    return EXIT_OK if res.converged else EXIT_FAILED
+
+
+def _check_group(path: Path, group: str, force: bool) -> None:
+    """Refuse, before the work, to replace a gait already in ``path`` without ``force``."""
+    from ballistic.gait import list_gaits
+
+    if path.exists() and group in list_gaits(path) and not force:
+        raise RottoError(
+            f"{path} already holds a gait {group!r}; pass --force to replace it or choose "
+            "another file"
+        )
 
 
 def _stage_line(stage: Stage) -> str:
@@ -190,13 +240,25 @@ def cmd_ladder(args: argparse.Namespace) -> int:
             f"ladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s"
             + (f"; gaits in {args.output}/" if args.output else "")
         )
-    return 0 if ok else 1
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def cmd_gait_show(args: argparse.Namespace) -> int:
     from ballistic.gait import Gait, list_gaits
 
-    groups = [args.group] if args.group else list_gaits(args.file)
+    if not Path(args.file).is_file():
+        raise RottoError(f"{args.file}: no such file")
+    found = list_gaits(args.file)
+    if not found:
+        raise RottoError(
+            f"no gaits in {args.file}"
+            + (" (it is a simulation log: rotto log show)" if _is_log(args.file) else "")
+        )
+    if args.group and args.group not in found:
+        raise RottoError(f"{args.file} has no gait {args.group!r}; its gaits are {found}")
+    groups = [args.group] if args.group else found
+    if args.plot:
+        check_output(args.plot)
     rows: list[dict[str, Any]] = []
     for group in groups:
         g = Gait.load(args.file, group)
@@ -220,7 +282,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
             }
         )
         if args.plot:
-            from rotto_dyn.plots import gait_report
+            from walking.viz.plots import gait_report
 
             path = Path(args.plot)
             if len(groups) > 1:
@@ -240,6 +302,12 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
                 + (f"; plot {r['plot']}" if "plot" in r else "")
             )
     return 0
+
+
+def _is_log(path: str) -> bool:
+    from rotto_dyn.logfile import is_log_file
+
+    return is_log_file(path)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -270,9 +338,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not res.converged and alt.converged:
         res = alt
     print(
-        "   v(0), absolute link rates [psi, alpha1, alpha2, beta1, beta2] rad/s =",
-        np.array2string(step.to_absolute(res.v0), precision=4),
+        "   v(0), absolute link rates (Fig. 5.5):",
+        _vector(step.to_absolute(res.v0), _ABSOLUTE, "rad/s"),
     )
+    print("   v(0), joint rates of the stance model:", _vector(res.v0, p.body.joint_names, "rad/s"))
     print(
         f"   velocity jump over the step {step.velocity_jump(p, res.v0):.1e} rad/s (the "
         "symmetric step); the thesis's symmetric step reads",
@@ -303,8 +372,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
             f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
             f"{100 * f.com_min_distance_outside:.1f} cm)"
         )
-        from rotto_dyn.motion import Motion
-        from rotto_dyn.viewer import export_html
+        from walking.viz.motion import Motion
+        from walking.viz.viewer import export_html
 
         html = out / "rotto_gait.html"
         size = export_html(Motion.from_gait(g, duration=2.0), html)
@@ -316,7 +385,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         f"\nladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s; gaits in "
         f"{out}/ (see them: rotto gait show {out}/ladder/07_3d-arms.h5 --plot step.png)"
     )
-    return 0 if (ok and res.converged) else 1
+    return EXIT_OK if (ok and res.converged) else EXIT_FAILED
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -338,16 +407,28 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "it), or with --absolute the thesis's absolute link angles. Exit 1 "
         "if no ballistic motion was found (nothing is written then).",
     )
-    s.add_argument("--model", default="five_link", help="bundled biped (default five_link)")
-    s.add_argument("--side", default="left", choices=["left", "right"], help="stance foot")
-    s.add_argument("--dofs", type=int, default=None, help="ROTTO DOF set (5, 7, 9, 10, 14)")
-    s.add_argument("--T", type=float, default=0.5, help="step time [s] (default 0.5)")
+    add_model(s)
+    add_side(s)
+    s.add_argument(
+        "--dofs",
+        type=number(integer=True),
+        choices=list(LADDER),
+        default=None,
+        help=f"ROTTO's DOF-ladder stage ({', '.join(map(str, LADDER))}; default: every joint)",
+    )
+    s.add_argument(
+        "--T",
+        type=number(0.0, 10.0, lo_open=True),
+        default=0.5,
+        help="step time [s], in (0, 10] (default 0.5)",
+    )
     s.add_argument("--q0", help="start configuration [deg], e.g. '0 -12 12 -12 12'")
     s.add_argument("--qT", help="end configuration [deg] (default: q0 with the legs swapped)")
     s.add_argument(
         "--absolute",
         action="store_true",
-        help="q0/qT are the thesis's [psi, alpha1, alpha2, beta1, beta2] of Fig. 5.5",
+        help="q0/qT are the thesis's [psi, alpha1, alpha2, beta1, beta2] of Fig. 5.5; "
+        "v(0) is printed in both coordinates",
     )
     s.add_argument(
         "--solver",
@@ -357,7 +438,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "LM polish; continuation: in T from a quick step; auto (default): ipopt, "
         "then ms, then continuation",
     )
-    s.add_argument("--segments", type=int, default=4, help="multiple-shooting segments")
+    s.add_argument(
+        "--segments",
+        type=number(1, 200, integer=True),
+        default=4,
+        help="multiple-shooting segments, 1 to 200 (default 4)",
+    )
     s.add_argument(
         "--jacobian",
         default="exact",
@@ -365,10 +451,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="LM Jacobian: variational equations (default) or finite differences",
     )
     s.add_argument(
-        "--max-nfev", type=int, default=200, help="residual evaluations allowed to LM (default 200)"
+        "--max-nfev",
+        type=number(1, 100_000, integer=True),
+        default=200,
+        help="residual evaluations allowed to LM, 1 to 100000 (default 200)",
     )
-    s.add_argument("-o", "--output", help="gait file (HDF5) to write on success")
-    s.add_argument("--json", action="store_true", help="print JSON")
+    add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
+    add_force(s)
+    add_json(s)
     s.set_defaults(func=cmd_solve)
     la = bsub.add_parser(
         "ladder",
@@ -376,17 +466,26 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Grow a ballistic step of ROTTO from the 5-DOF planar "
         "model to 14 DOF, stage by stage; each stage's gait is saved.",
     )
-    la.add_argument("-o", "--output", default="ladder", help="folder for the stage gaits")
-    la.add_argument("--side", default="left", choices=["left", "right"])
-    la.add_argument("--json", action="store_true")
+    add_output(la, "folder for the stage gaits", default="ladder")
+    add_side(la)
+    add_json(la)
     la.set_defaults(func=cmd_ladder)
     g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")
     gsub = g.add_subparsers(dest="gait_command", required=True, metavar="COMMAND")
-    gs = gsub.add_parser("show", help="summary and plots of a gait file")
-    gs.add_argument("file")
+    gs = gsub.add_parser(
+        "show",
+        help="summary and plots of a gait file",
+        description="Print each gait of a gait file: model, stance, step time, residual, "
+        "energy and its drift, the swing foot's height. Exit 3 if the file holds no gait.",
+    )
+    gs.add_argument("file", metavar="FILE", help="gait file (.h5)")
     gs.add_argument("--group", help="gait group (default: all in the file)")
-    gs.add_argument("--plot", help="PNG to write: joint angles, stick figures, CoM, phase plots")
-    gs.add_argument("--json", action="store_true")
+    gs.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="figure (.png, .svg or .pdf): joint angles, stick figures, CoM, phase plots",
+    )
+    add_json(gs)
     gs.set_defaults(func=cmd_gait_show)
     d = sub.add_parser(
         "demo",
@@ -394,5 +493,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Solve the thesis's five-link step (12 deg, 0.5 s) and "
         "run ROTTO's DOF ladder to 14 DOF; print a summary table.",
     )
-    d.add_argument("-o", "--output", default="rotto-demo", help="folder for the gait files")
+    add_output(d, "folder for the gait files and the HTML animation", default="rotto-demo")
     d.set_defaults(func=cmd_demo)

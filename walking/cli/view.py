@@ -16,8 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from rotto_dyn.errors import ViewerError
-from rotto_dyn.motion import Motion
-from rotto_dyn.viewer import DEFAULT_FPS, VIEWS
+from rotto_dyn.files import check_output
+from walking.cli.options import EXIT_OK, add_output, number
+from walking.viz.motion import MAX_FRAMES, Motion
+from walking.viz.viewer import DEFAULT_FPS, VIEWS
+
+#: longest motion the commands sample [s] (a gait is walked for at most this long)
+MAX_DURATION_S = 600.0
 
 
 def load_motion(source: str, gait: str | None = None, duration: float | None = None) -> Motion:
@@ -66,13 +71,13 @@ def load_motion(source: str, gait: str | None = None, duration: float | None = N
 
 def still_motion(model: str) -> Motion:
     """One frame: a walker standing on its left foot, joints at zero; a pendulum at rest."""
+    from rotto_dyn.bodies import full_configuration
     from rotto_dyn.model import load_model
-    from rotto_dyn.motion import _to_full
 
     robot = load_model(model)
     if robot.is_biped:
         st = robot.stance("left")
-        q = _to_full(robot, st, np.zeros(st.nq))
+        q = full_configuration(robot, st, np.zeros(st.nq))
     else:
         q = robot.neutral()
     return Motion(model, np.zeros(1), q[None, :], label=f"{model} at rest")
@@ -83,10 +88,10 @@ def _frames(n: int) -> str:
 
 
 def cmd_export_html(args: argparse.Namespace) -> int:
-    from rotto_dyn.viewer import export_html
+    from walking.viz.viewer import export_html
 
+    out = check_output(args.output)
     motion = load_motion(args.file, args.gait, args.duration)
-    out = Path(args.output)
     t0 = time.perf_counter()
     size = export_html(motion, out, fps=args.fps, view=args.view)
     frames = motion.frame_indices(args.fps).size
@@ -96,11 +101,11 @@ def cmd_export_html(args: argparse.Namespace) -> int:
         f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
         "it plays offline in any browser"
     )
-    return 0
+    return EXIT_OK
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from rotto_dyn.viewer import LiveViewer
+    from walking.viz.viewer import LiveViewer
 
     motion = load_motion(args.file, args.gait, args.duration)
     with LiveViewer(open_browser=not args.no_open) as viewer:
@@ -126,7 +131,7 @@ def cmd_view(args: argparse.Namespace) -> int:
                     time.sleep(3600)
         except KeyboardInterrupt:
             print("stopped", file=sys.stderr)
-    return 0
+    return EXIT_OK
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -139,16 +144,17 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gait", help="which gait of a file holding several")
     p.add_argument(
         "--duration",
-        type=float,
-        help="seconds to show: a gait is walked step after step for this long (default 2); "
+        type=number(0.0, MAX_DURATION_S, lo_open=True),
+        help="seconds to show, at most "
+        f"{MAX_DURATION_S:g}: a gait is walked step after step for this long (default 2); "
         "a log is cut (default: all)",
     )
     p.add_argument(
         "--fps",
-        type=float,
+        type=number(0.0, 240.0, lo_open=True),
         default=DEFAULT_FPS,
-        help=f"frames per second of the animation (default {DEFAULT_FPS:g}); the motion "
-        "is sampled at this rate",
+        help=f"frames per second of the animation, at most 240 (default {DEFAULT_FPS:g}); "
+        f"the motion is sampled at this rate, {MAX_FRAMES} frames at most",
     )
     p.add_argument(
         "--view",
@@ -169,7 +175,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     _common(v)
     v.add_argument("--no-open", action="store_true", help="do not open a browser")
     v.add_argument(
-        "--serve", type=float, metavar="S", help="stop after S seconds (default: Ctrl-C)"
+        "--serve",
+        type=number(0.0, 7 * 86400.0),
+        metavar="S",
+        help="stop after S seconds (default: Ctrl-C)",
     )
     v.set_defaults(func=cmd_view)
     e = sub.add_parser(
@@ -180,5 +189,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "looping, with play/pause and a time slider under Open Controls -> Animations.",
     )
     _common(e)
-    e.add_argument("-o", "--output", required=True, metavar="HTML", help="file to write")
+    add_output(e, "HTML file to write", required=True)
     e.set_defaults(func=cmd_export_html)

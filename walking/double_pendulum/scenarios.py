@@ -1,7 +1,7 @@
 """Double-pendulum scenarios of chapter 3 for ``rotto simulate``.
 
 Energies (logged ``H`` and the set points) are measured from the hanging rest ``q = 0``
-(see :mod:`walking.dp_controllers`): the log's ``energy`` is ``T + V - V(0)``, not the
+(see :mod:`walking.double_pendulum.controllers`): the log's ``energy`` is ``T + V - V(0)``, not the
 model's energy with its zero at O.
 
 * ``dp-speed-gradient``: (3.15) on the model (3.17), ``H_s`` stepped 3.8 -> 6 -> 8 J
@@ -24,16 +24,14 @@ from typing import Any
 
 import numpy as np
 
-from rotto_dyn.analytic import TwoLinkPendulum
-from rotto_dyn.hybrid import Controller, Mode, SimLog, simulate
+from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
+from rotto_dyn.hybrid import Controller, Mode, SimLog, SimulationSettings, simulate
 from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
-from walking.dp_controllers import (
+from walking.double_pendulum.controllers import (
     AdjustedAngleControl,
-    Setpoint,
     SpeedGradientControl,
     b_coefficients,
-    step_setpoint,
 )
 from walking.scenarios import (
     ScenarioResult,
@@ -42,6 +40,7 @@ from walking.scenarios import (
     scenario,
     transient_time,
 )
+from walking.setpoints import Setpoint, StepSchedule
 
 SIMULATION = "double_pendulum"
 """model (3.17), section 3.2.2"""
@@ -86,7 +85,14 @@ def _run(
             return np.array([torque_at_o, 0.0])
 
     mode = Mode("swing", body, controller, friction=np.array([friction, 0.0]), external=external)
-    log = simulate({"swing": mode}, "swing", q0, np.zeros(2), t_end, rtol=RTOL, atol=RTOL)
+    log = simulate(
+        {"swing": mode},
+        "swing",
+        q0,
+        np.zeros(2),
+        t_end,
+        settings=SimulationSettings(rtol=RTOL, atol=RTOL),
+    )
     rest = body.total_energy(np.zeros(2), np.zeros(2))
     return dataclasses.replace(log, energy=log.energy - rest)
 
@@ -137,7 +143,7 @@ SG_DOC = "double pendulum (3.17), speed gradient (3.15), Hs 3.8 -> 6 -> 8 J"
 @scenario("dp-speed-gradient", SG_DOC)
 def speed_gradient(short: bool) -> ScenarioResult:
     steps = (0.0, 2.5, 5.0) if short else (0.0, 5.0, 10.0)
-    hs = step_setpoint(steps, (3.8, 6.0, 8.0))
+    hs = StepSchedule((3.8, 6.0, 8.0), steps)
     model = TwoLinkPendulum.double_pendulum(SIMULATION)
     law = SpeedGradientControl(model, SG_GAMMA, hs)
     log = _run(SIMULATION, law, np.array([0.2, 0.0]), 3 * steps[1])
@@ -168,7 +174,7 @@ def _energy_law(
     if short:
         levels, step = levels[-1:], SHORT_RUN
     steps = tuple(step * k for k in range(len(levels)))
-    hs = step_setpoint(steps, levels)
+    hs = StepSchedule(levels, steps)
     law = AdjustedAngleControl(model, "energy", gamma=ENERGY_GAMMA, setpoint=hs)
     q0 = turning_point(model, e0)
     log = _run(EXPERIMENTAL, law, q0, step * len(levels), friction, torque_at_o)

@@ -515,3 +515,19 @@ def frontal_impact_thesis(
 
 
 AnalyticFactory = Callable[[], AnalyticModel]
+
+__all__ = [
+    "FIVE_LINK_THESIS_ORDER",
+    "AnalyticFactory",
+    "AnalyticModel",
+    "FrontalImpactParameters",
+    "PlanarLink",
+    "PlanarTree",
+    "TwoLinkPendulum",
+    "VariableLengthPendulum",
+    "compass",
+    "five_link",
+    "frontal_impact_reference",
+    "frontal_impact_thesis",
+    "frontal_kinetic_matrix",
+]

@@ -7,12 +7,10 @@ previous one; every joint outside a stage is locked (at 0 unless a reference is 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
 
 from rotto_dyn.errors import RottoError, UnknownJointError
-
-if TYPE_CHECKING:
-    from rotto_dyn.model import RobotModel
+from rotto_dyn.model import RobotModel, Side
+from rotto_dyn.stance import StanceModel
 
 _STAGES: list[tuple[int, list[str], str]] = [
     (
@@ -82,3 +80,23 @@ def locks_for(
         for j in robot.all_joint_names
         if j not in free and j not in robot.locked
     }
+
+
+def stage_stance(
+    robot: RobotModel,
+    side: Side,
+    dofs: int,
+    reference: Mapping[str, float] | None = None,
+    lock: Mapping[str, float] | None = None,
+) -> StanceModel:
+    """``robot`` on its ``side`` foot with only the joints of ladder stage ``dofs`` free.
+
+    Args:
+        robot: ROTTO (the ladder names its joints).
+        side: the stance foot.
+        dofs: a stage of :data:`LADDER`.
+        reference: values [rad] of the joints the stage locks (default 0).
+        lock: further joints to hold fixed, on top of the stage's locks.
+    """
+    locks = {**locks_for(robot, side, dofs, reference or {}), **dict(lock or {})}
+    return robot.stance(side, lock=locks)

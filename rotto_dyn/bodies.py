@@ -1,0 +1,65 @@
+"""The robot behind a model, and configurations of any model on the full robot.
+
+Stance models, planar-floating (compliant-ground) models and locked-joint variants are all
+built from one :class:`~rotto_dyn.model.RobotModel`; log files and the viewer need that
+robot and the full configuration (every URDF joint, locked ones at their values).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.compliant import PlanarFloating
+from rotto_dyn.errors import RottoError
+from rotto_dyn.model import MODELS, RobotModel
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.stance import StanceModel
+
+
+def robot_of(body: MultiBody) -> MultiBody:
+    """The robot (a :class:`RobotModel`, if built from a URDF) behind a model."""
+    if isinstance(body, StanceModel):
+        return body.floating
+    if isinstance(body, PlanarFloating):
+        return body.robot
+    return body
+
+
+def model_name(body: MultiBody) -> str:
+    """The name :func:`~rotto_dyn.model.load_model` rebuilds ``body``'s robot from: the
+    bundled model's name, or the URDF's path."""
+    robot = robot_of(body)
+    if not isinstance(robot, RobotModel):
+        raise RottoError(
+            f"{body.name} is not built from a URDF (a RobotModel, one of its stance models or "
+            "its planar-floating models is needed)"
+        )
+    return robot.spec.name if robot.spec.name in MODELS else str(robot.path)
+
+
+def full_configuration(full: RobotModel, body: MultiBody, q: Array) -> Array:
+    """A configuration of ``body`` (stance model, planar-floating model or locked variant)
+    -> the configuration of ``full``, the same robot with no joint locked."""
+    if isinstance(body, StanceModel):
+        variant = body.floating
+        qv, _ = body.to_floating(q)
+    elif isinstance(body, PlanarFloating):
+        variant = body.robot
+        qv = variant.neutral()
+        qv[:7] = pin.SE3ToXYZQUAT(body.root_placement(q))
+        for name in variant.actuated_joint_names:
+            qv[variant.idx_q(name)] = q[body.idx_q(name)]
+    elif isinstance(body, RobotModel):
+        variant, qv = body, np.asarray(q, float)
+    else:
+        raise RottoError(f"cannot place {body.name}: it is not built from a URDF")
+    out = full.neutral()
+    if full.spec.base == "free_flyer":
+        out[:7] = qv[:7]
+    for name in full.actuated_joint_names:
+        if name in variant.locked:
+            out[full.idx_q(name)] = variant.locked[name]
+        else:
+            out[full.idx_q(name)] = qv[variant.idx_q(name)]
+    return out

@@ -1,0 +1,97 @@
+"""URDF -> ``pinocchio.graph.ModelGraph``, and the link inertias that graph models need.
+
+The graph has one vertex per link and one edge per joint; :mod:`rotto_dyn.model` builds the
+pelvis-rooted model from it and :mod:`rotto_dyn.stance` the foot-rooted ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+import yourdfpy
+
+from rotto_dyn.errors import URDFError
+
+G = pin.graph
+
+
+def _se3(matrix: np.ndarray | None) -> pin.SE3:
+    if matrix is None:
+        return pin.SE3.Identity()
+    m = np.asarray(matrix, dtype=float)
+    return pin.SE3(m[:3, :3].copy(), m[:3, 3].copy())
+
+
+def link_inertia(link: yourdfpy.Link) -> pin.Inertia:
+    """The link's inertia in the link frame (zero for a link without mass)."""
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None or inertial.mass == 0.0:
+        return pin.Inertia.Zero()
+    pose = _se3(inertial.origin)
+    i_local = np.asarray(inertial.inertia, dtype=float)
+    i_link = pose.rotation @ i_local @ pose.rotation.T
+    return pin.Inertia(float(inertial.mass), pose.translation, i_link)
+
+
+def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.ModelGraph:
+    """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint."""
+    graph = G.ModelGraph()
+    for link in urdf.robot.links:
+        graph.addBody(link.name, link_inertia(link))
+    for joint in urdf.robot.joints:
+        axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
+        if joint.type == "revolute":
+            jt = G.JointRevolute(axis)
+        elif joint.type == "continuous":
+            jt = G.JointRevoluteUnbounded(axis)
+        elif joint.type == "prismatic":
+            jt = G.JointPrismatic(axis)
+        elif joint.type == "fixed":
+            jt = G.JointFixed()
+        else:
+            raise URDFError(
+                f"{source}: joint {joint.name!r} has type {joint.type!r}; rotto handles "
+                "revolute, continuous, prismatic and fixed joints"
+            )
+        builder = (
+            graph.edgeBuilder()
+            .withName(joint.name)
+            .withJointType(jt)
+            .withSourceVertex(joint.parent)
+            .withSourcePose(_se3(joint.origin))
+            .withTargetVertex(joint.child)
+            .withTargetPose(pin.SE3.Identity())
+        )
+        lim = joint.limit
+        if joint.type in ("revolute", "prismatic") and lim is not None:
+            if lim.lower is not None and lim.upper is not None:
+                builder = builder.withMinConfig(np.array([lim.lower])).withMaxConfig(
+                    np.array([lim.upper])
+                )
+            if lim.velocity is not None:
+                builder = builder.withMaxVel(np.array([lim.velocity]))
+            if lim.effort is not None:
+                builder = builder.withMaxEffort(np.array([lim.effort]))
+        builder.build()
+    return graph
+
+
+def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia]) -> None:
+    """Set each joint's inertia to the sum of its links' inertias, moved to the joint frame.
+
+    ``pinocchio.graph`` 4.1 keeps a link's inertia in the link's own frame when it reverses
+    the joint above it (so a shank rooted at the foot got its centre of mass mirrored); the
+    body frames' placements are right, so the inertias are rebuilt from them. A test checks
+    that this leaves the pelvis-rooted model equal to Pinocchio's URDF parser's.
+    """
+    sums = [pin.Inertia.Zero() for _ in range(model.njoints)]
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.name in link_inertias:
+            sums[frame.parentJoint] += frame.placement.act(link_inertias[frame.name])
+            frame.inertia = link_inertias[frame.name]
+        else:
+            frame.inertia = pin.Inertia.Zero()
+    for j in range(1, model.njoints):
+        model.inertias[j] = sums[j]

@@ -1,0 +1,52 @@
+"""The ``rotto`` command line: one module per command group.
+
+* :mod:`walking.cli.models`: ``models``, ``check``, ``urdf``, ``reference frontal``;
+* :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``, ``gait show``, ``demo``;
+* :mod:`walking.cli.simulate`: ``simulate``, ``log show``;
+* :mod:`walking.cli.view`: ``view``, ``export-html``.
+
+Exit codes (:mod:`walking.cli.options`): 0 ok, 1 no solution or a check failed, 2 usage
+error, 3 bad input with a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from rotto_dyn.errors import RottoError
+from walking.cli import ballistic, models, simulate, view
+from walking.cli.options import EXIT_CODES, EXIT_INPUT
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="rotto",
+        description="rotto: biped walking as non-linear oscillation, on Pinocchio. "
+        "Exact dynamics of ROTTO and the thesis's models, checked against analytic "
+        "mechanics; ballistic steps; energy control; a browser viewer.",
+        epilog=EXIT_CODES,
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for group in (models, ballistic, simulate, view):
+        group.add_commands(sub)
+    for p in sub.choices.values():
+        p.epilog = p.epilog or EXIT_CODES
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except RottoError as exc:
+        print(f"rotto: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("rotto: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

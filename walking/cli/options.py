@@ -1,0 +1,94 @@
+"""Option builders shared by the ``rotto`` commands (one help text each), the exit codes,
+and argument types that reject non-finite or out-of-range numbers before any work."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+from rotto_dyn.model import MODELS
+
+#: the command succeeded
+EXIT_OK = 0
+#: it ran but found no solution, or a check failed
+EXIT_FAILED = 1
+#: the command line is wrong (argparse's own code)
+EXIT_USAGE = 2
+#: an input (file, model, value) is unusable: a one-line message says which and why
+EXIT_INPUT = 3
+
+EXIT_CODES = (
+    "exit codes: 0 ok; 1 no solution found or a check failed; 2 usage error; "
+    "3 bad input (file, model or value), with a one-line message"
+)
+
+Parser = argparse.ArgumentParser
+
+
+def add_json(p: Parser) -> None:
+    p.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON instead of tables"
+    )
+
+
+def add_model(p: Parser, default: str = "five_link", bipeds_only: bool = True) -> None:
+    kind = "biped " if bipeds_only else ""
+    p.add_argument(
+        "--model",
+        default=default,
+        help=f"bundled {kind}model ({', '.join(MODELS)}) or a URDF path (default {default})",
+    )
+
+
+def add_side(p: Parser) -> None:
+    p.add_argument(
+        "--side",
+        default="left",
+        choices=["left", "right"],
+        help="stance foot (default left)",
+    )
+
+
+def add_output(p: Parser, what: str, default: str | None = None, required: bool = False) -> None:
+    tail = f" (default {default})" if default else ""
+    p.add_argument(
+        "-o", "--output", default=default, required=required, metavar="PATH", help=what + tail
+    )
+
+
+def add_force(p: Parser) -> None:
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace a gait of the same name already in the output file",
+    )
+
+
+def number(
+    lo: float | None = None,
+    hi: float | None = None,
+    integer: bool = False,
+    lo_open: bool = False,
+) -> Callable[[str], float]:
+    """An argparse type: a finite number (an integer with ``integer``) in ``[lo, hi]``
+    (``(lo, hi]`` with ``lo_open``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value: float = int(text) if integer else float(text)
+        except ValueError:
+            kind = "a whole number" if integer else "a number"
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r}: need a finite number")
+        low_bad = lo is not None and (value <= lo if lo_open else value < lo)
+        if low_bad or (hi is not None and value > hi):
+            bracket = "(" if lo_open else "["
+            raise argparse.ArgumentTypeError(
+                f"{text} is outside {bracket}{'-inf' if lo is None else f'{lo:g}'}, "
+                f"{'inf' if hi is None else f'{hi:g}'}]"
+            )
+        return value
+
+    return parse

@@ -1,0 +1,31 @@
+"""walking.viz: what a person looks at. Motions in the world frame (:class:`Motion`), the
+browser viewer (Meshcat live and offline HTML) and the thesis-style figures
+(:mod:`walking.viz.plots`). It draws objects of every layer below it and is imported by
+none of them."""
+
+from walking.viz import plots
+from walking.viz.motion import Motion, full_model
+from walking.viz.viewer import (
+    DEFAULT_FPS,
+    VIEWS,
+    LiveViewer,
+    Scene,
+    build_scene,
+    export_html,
+    pose_scene,
+    scene_html,
+)
+
+__all__ = [
+    "DEFAULT_FPS",
+    "VIEWS",
+    "LiveViewer",
+    "Motion",
+    "Scene",
+    "build_scene",
+    "export_html",
+    "full_model",
+    "plots",
+    "pose_scene",
+    "scene_html",
+]
