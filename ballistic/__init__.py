@@ -8,13 +8,20 @@ from the linearised guess), :func:`continue_branch` follows a family of solution
 stored as HDF5 files (:class:`Gait`). Imports :mod:`rotto_dyn`, never :mod:`walking`.
 """
 
-from ballistic.continuation import BranchPoint, ContinuationResult, Homotopy, continue_branch
+from ballistic import compass
+from ballistic.continuation import (
+    BranchPoint,
+    ContinuationResult,
+    ContinuationSettings,
+    Homotopy,
+    continue_branch,
+)
 from ballistic.dofsets import LADDER, dof_set, locks_for, stage_stance
 from ballistic.errors import GaitError, IntegrationError, ProblemError
-from ballistic.fivelink import FiveLinkStep
+from ballistic.fivelink import THESIS_V0, FiveLinkStep, compare_with_thesis
 from ballistic.flow import FlowResult, ZeroTorqueFlow
 from ballistic.gait import Gait, list_gaits
-from ballistic.ladder import LadderGoals, Stage, run_ladder, sagittal_posture
+from ballistic.ladder import LadderGoals, Stage, run_ladder, sagittal_posture, step_features
 from ballistic.linear import LinearisedModel
 from ballistic.problem import RESIDUAL_TOL, BVPResult, LinearCondition, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
@@ -24,9 +31,11 @@ __all__ = [
     "LADDER",
     "RESIDUAL_TOL",
     "STRATEGIES",
+    "THESIS_V0",
     "BVPResult",
     "BranchPoint",
     "ContinuationResult",
+    "ContinuationSettings",
     "FiveLinkStep",
     "FlowResult",
     "Gait",
@@ -42,6 +51,8 @@ __all__ = [
     "Stage",
     "StepProblem",
     "ZeroTorqueFlow",
+    "compare_with_thesis",
+    "compass",
     "continue_branch",
     "dof_set",
     "list_gaits",
@@ -51,4 +62,5 @@ __all__ = [
     "solve_lm",
     "solve_step",
     "stage_stance",
+    "step_features",
 ]

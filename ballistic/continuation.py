@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from ballistic.errors import IntegrationError, ProblemError
+from ballistic.errors import IntegrationError, ProblemError, SolveTimeoutError
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
 from rotto_dyn.multibody import Array
@@ -77,8 +77,48 @@ class BranchPoint:
     """l-component of the unit tangent (its sign flips at a fold)"""
 
 
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """How :func:`continue_branch` steps along the branch (arclength in the scaled
+    variables ``(w, lam_scale * l)``)."""
+
+    ds: float = 0.3
+    """first arclength step"""
+    ds_min: float = 1e-4
+    """the run stops when a step must shrink below this"""
+    ds_max: float = 3.0
+    """largest arclength step"""
+    max_steps: int = 200
+    """predictor-corrector steps allowed"""
+    lam_scale: float = 10.0
+    """weight of l in the arclength (w holds velocities of order 1 rad/s)"""
+    max_newton: int = 7
+    """corrector iterations per step"""
+    path_rtol: float | None = 1e-10
+    """integrator tolerance while following the branch (the points on the way are only
+    guesses; None keeps the shooting settings' tolerance). The end problem is solved with
+    the shooting settings as given. Measured on the 12 deg five-link step: 2.7x faster than
+    following the branch at 1e-12, same final residual."""
+
+    def __post_init__(self) -> None:
+        if not (0 < self.ds_min <= self.ds <= self.ds_max) or not np.isfinite(self.ds_max):
+            raise ProblemError(
+                f"continuation steps need 0 < ds_min <= ds <= ds_max < inf, got "
+                f"{self.ds_min}, {self.ds}, {self.ds_max}"
+            )
+        if self.max_steps < 1 or self.max_newton < 1 or not self.lam_scale > 0:
+            raise ProblemError(
+                "continuation needs max_steps >= 1, max_newton >= 1 and lam_scale > 0"
+            )
+
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
 @dataclass
 class ContinuationResult:
+    """The result convention of rotto: ``converged``, ``message``, ``wall_s``, ``extras``."""
+
     converged: bool
     """the end problem (l = 1) was solved"""
     final: BVPResult | None
@@ -92,6 +132,7 @@ class ContinuationResult:
     wall_s: float
     message: str
     settings: dict[str, object] = field(default_factory=dict)
+    extras: dict[str, object] = field(default_factory=dict)
 
 
 class _ArclengthSystem:
@@ -170,17 +211,74 @@ def _tangent(Jw: Array, Jl: Array, prev: Array | None) -> Array:
     return t / np.linalg.norm(t)
 
 
+class _Tracker:
+    """The state of a branch being followed: the current point ``y = (w, lam_scale l)``,
+    its tangent, the last point, and what was accepted so far."""
+
+    def __init__(self, sys_: _ArclengthSystem, c: ContinuationSettings, first: BVPResult) -> None:
+        self.sys = sys_
+        self.c = c
+        w = first.extras["nodes"]
+        _, Jw, Jl = sys_.evaluate(w, 0.0)
+        self.t = _tangent(Jw, Jl / c.lam_scale, None)  # tangent in scaled variables
+        self.y = np.append(w, 0.0)
+        self.prev_y: Array | None = None
+        self.ds = c.ds
+        self.branch = [
+            BranchPoint(0.0, first.v0, w, first.residual_norm, first.njev, float(self.t[-1]))
+        ]
+        self.turning: list[float] = []
+        self.failed = 0
+
+    @property
+    def lam(self) -> float:
+        return float(self.y[-1] / self.c.lam_scale)
+
+    def direction(self) -> Array:
+        if self.prev_y is None:
+            return self.t
+        d = self.y - self.prev_y
+        return d / np.linalg.norm(d)
+
+    def correct(self, y_pred: Array, direction: Array) -> tuple[Array, Array, Array, Array] | None:
+        """Newton on ``F(w, l) = 0`` and ``direction . (y - y_pred) = 0``; None if it fails."""
+        c, tol = self.c, self.sys.s.tol
+        y = y_pred.copy()
+        try:
+            for _ in range(c.max_newton):
+                res, Jw, Jl = self.sys.evaluate(y[:-1], float(y[-1] / c.lam_scale))
+                if float(np.max(np.abs(res))) <= tol:
+                    return y, res, Jw, Jl
+                G = np.append(res, direction @ (y - y_pred))
+                JG = np.vstack([np.column_stack([Jw, Jl / c.lam_scale]), direction])
+                y = y - np.linalg.solve(JG, G)
+        except SolveTimeoutError:
+            raise
+        except (IntegrationError, np.linalg.LinAlgError):
+            return None
+        return None
+
+    def accept(self, y_new: Array, res: Array, Jw: Array, Jl: Array, used: int) -> BranchPoint:
+        c = self.c
+        lam_new = float(y_new[-1] / c.lam_scale)
+        t_new = _tangent(Jw, Jl / c.lam_scale, y_new - self.y)
+        if np.sign(t_new[-1]) != np.sign(self.t[-1]) and self.t[-1] != 0.0:
+            self.turning.append(0.5 * (lam_new + self.lam))
+        self.prev_y, self.y, self.t = self.y, y_new, t_new
+        v0, _ = self.sys.ms.unpack(y_new[:-1])
+        point = BranchPoint(
+            lam_new, v0, y_new[:-1].copy(), float(np.max(np.abs(res))), used, float(t_new[-1])
+        )
+        self.branch.append(point)
+        self.ds = min(c.ds_max, self.ds * (1.6 if used <= 3 else 1.0 if used <= 5 else 0.7))
+        return point
+
+
 def continue_branch(
     hom: Homotopy,
     v0_start: Array,
     settings: ShootingSettings | None = None,
-    ds: float = 0.3,
-    ds_min: float = 1e-4,
-    ds_max: float = 3.0,
-    max_steps: int = 200,
-    lam_scale: float = 10.0,
-    max_newton: int = 7,
-    path_rtol: float | None = 1e-10,
+    continuation: ContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
 ) -> ContinuationResult:
     """Follow the branch of solutions from ``l = 0`` (seeded with ``v0_start``) to ``l = 1``.
@@ -189,123 +287,78 @@ def continue_branch(
         hom: the homotopy.
         v0_start: initial velocities at l = 0 (a guess; it is corrected first).
         settings: shooting settings; ``segments`` >= 2 recommended (default 4).
-        ds: first arclength step, in the scaled variables ``(w, lam_scale * l)``.
-        lam_scale: weight of l in the arclength (w holds velocities of order 1 rad/s).
-        path_rtol: integrator tolerance while following the branch (the points on the way
-            are only guesses; ``None`` keeps the settings' tolerance). The end problem is
-            solved with ``settings`` as given. Measured on the 12 deg five-link step: 2.7x
-            faster than following the branch at 1e-12, same final residual.
+        continuation: step sizes and limits (:class:`ContinuationSettings`).
         progress: called with every accepted branch point.
     """
+    c = continuation or ContinuationSettings()
     final_settings = settings or ShootingSettings(segments=4)
     if final_settings.segments < 2:
         final_settings = replace(final_settings, segments=2)
     s = final_settings
-    if path_rtol is not None:
-        s = replace(s, rtol=max(path_rtol, s.rtol), atol=max(path_rtol, s.atol))
+    if c.path_rtol is not None:
+        s = replace(s, rtol=max(c.path_rtol, s.rtol), atol=max(c.path_rtol, s.atol))
     t_start = time.perf_counter()
     sys_ = _ArclengthSystem(hom, s)
     ms = sys_.ms
+    record = {**s.as_dict(), **c.as_dict()}
     first = solve_lm(hom.at(0.0), hom.a.pack(v0_start), s)
     if not first.converged:
         return ContinuationResult(
-            False,
-            first,
-            [],
-            [],
-            0,
-            0,
-            ms.count.nfev,
-            ms.count.njev,
-            time.perf_counter() - t_start,
-            f"no solution at l = 0: {first.message}",
-            s.as_dict(),
-        )
-    w = first.extras["nodes"]
-    lam = 0.0
-    D = np.ones(w.size + 1)
-    D[-1] = lam_scale
-    _, Jw, Jl = sys_.evaluate(w, lam)
-    t = _tangent(Jw, Jl / lam_scale, None)  # tangent in scaled variables
-    branch = [BranchPoint(lam, first.v0, w, first.residual_norm, first.njev, float(t[-1]))]
-    turning: list[float] = []
-    failed = 0
-    steps = 0
-    y = np.append(w, lam * lam_scale)
-    prev_y: Array | None = None
-    message = "reached l = 1"
-    done = False
-    while steps < max_steps:
+            False, first, [], [], 0, 0, ms.count.nfev, ms.count.njev,
+            time.perf_counter() - t_start, f"no solution at l = 0: {first.message}", record,
+        )  # fmt: skip
+    tr = _Tracker(sys_, c, first)
+    message, done, steps = f"no l = 1 after {c.max_steps} steps", False, 0
+    while steps < c.max_steps:
         steps += 1
-        direction = t if prev_y is None else (y - prev_y) / np.linalg.norm(y - prev_y)
-        y_pred = y + ds * direction
+        direction = tr.direction()
+        y_pred = tr.y + tr.ds * direction
         njev0 = ms.count.njev
-
-        y_new = y_pred.copy()
-        ok = False
-        res = np.full(1, np.inf)
         try:
-            for _ in range(max_newton):
-                lam_new = float(y_new[-1] / lam_scale)
-                res, Jw_, Jl_ = sys_.evaluate(y_new[:-1], lam_new)
-                if float(np.max(np.abs(res))) <= s.tol:
-                    ok = True
-                    break
-                G = np.append(res, direction @ (y_new - y_pred))
-                JG = np.vstack([np.column_stack([Jw_, Jl_ / lam_scale]), direction])
-                y_new = y_new - np.linalg.solve(JG, G)
-        except (IntegrationError, np.linalg.LinAlgError):
-            ok = False
-        if not ok:
-            failed += 1
-            ds /= 2
-            if ds < ds_min:
-                message = f"step size below {ds_min} at l = {y[-1] / lam_scale:.4g}"
+            corrected = tr.correct(y_pred, direction)
+        except SolveTimeoutError as exc:
+            message = f"stopped at l = {tr.lam:.4g}: {exc}"
+            break
+        if corrected is None:
+            tr.failed += 1
+            tr.ds /= 2
+            if tr.ds < c.ds_min:
+                message = f"step size below {c.ds_min} at l = {tr.lam:.4g}"
                 break
             continue
-        lam_new = float(y_new[-1] / lam_scale)
-        t_new = _tangent(Jw_, Jl_ / lam_scale, y_new - y)
-        if np.sign(t_new[-1]) != np.sign(t[-1]) and t[-1] != 0.0:
-            turning.append(0.5 * (lam_new + y[-1] / lam_scale))
-        prev_y, y, t = y, y_new, t_new
-        v0, _ = ms.unpack(y[:-1])
-        point = BranchPoint(
-            lam_new,
-            v0,
-            y[:-1].copy(),
-            float(np.max(np.abs(res))),
-            ms.count.njev - njev0,
-            float(t[-1]),
-        )
-        branch.append(point)
+        point = tr.accept(*corrected, used=ms.count.njev - njev0)
         if progress is not None:
             progress(point)
-        used = ms.count.njev - njev0
-        ds = min(ds_max, ds * (1.6 if used <= 3 else 1.0 if used <= 5 else 0.7))
-        if lam_new >= 1.0:
+        if point.lam >= 1.0:
             done = True
             break
     final = None
     if done:
-        # land exactly on l = 1 from the two points around it (linear in l)
-        a, b = branch[-2], branch[-1]
-        frac = (1.0 - a.lam) / (b.lam - a.lam) if b.lam != a.lam else 1.0
-        guess = a.v0 + frac * (b.v0 - a.v0)
-        final = solve_lm(hom.at(1.0), hom.b.pack(guess), final_settings)
-        if not final.converged:
-            message = f"branch passed l = 1 but the final solve failed: {final.message}"
-    elif steps >= max_steps:
-        message = f"no l = 1 after {max_steps} steps (l = {y[-1] / lam_scale:.4g})"
+        final = _land(hom, tr.branch[-2], tr.branch[-1], final_settings)
+        message = (
+            "reached l = 1"
+            if final.converged
+            else f"branch passed l = 1 but the final solve failed: {final.message}"
+        )
+    elif steps >= c.max_steps:
+        message = f"no l = 1 after {c.max_steps} steps (l = {tr.lam:.4g})"
     return ContinuationResult(
         converged=bool(final is not None and final.converged),
         final=final,
-        branch=branch,
-        turning_points=turning,
+        branch=tr.branch,
+        turning_points=tr.turning,
         steps=steps,
-        failed_steps=failed,
+        failed_steps=tr.failed,
         nfev=ms.count.nfev,
         njev=ms.count.njev,
         wall_s=time.perf_counter() - t_start,
         message=message,
-        settings={**s.as_dict(), "ds_max": ds_max, "lam_scale": lam_scale},
+        settings=record,
     )
+
+
+def _land(hom: Homotopy, a: BranchPoint, b: BranchPoint, settings: ShootingSettings) -> BVPResult:
+    """Solve the end problem exactly at l = 1 from the two points around it (linear in l)."""
+    frac = (1.0 - a.lam) / (b.lam - a.lam) if b.lam != a.lam else 1.0
+    guess = a.v0 + frac * (b.v0 - a.v0)
+    return solve_lm(hom.at(1.0), hom.b.pack(guess), settings)

@@ -16,3 +16,7 @@ class ProblemError(RottoError):
 class GaitError(RottoError):
     """A gait that cannot be built, saved or loaded (unconverged result, missing group,
     bad file, mismatched model parameters)."""
+
+
+class SolveTimeoutError(IntegrationError):
+    """A solve that spent its wall-clock budget (``ShootingSettings.timeout_s``)."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +53,12 @@ class Convention:
     name: str
     perm: tuple[int, ...]
     sign: float
+
+    def read(self, thesis: Array) -> Array:
+        """A vector in the thesis's order, in our absolute-angle order."""
+        ours = np.zeros(len(self.perm))
+        ours[list(self.perm)] = self.sign * np.asarray(thesis, float)
+        return ours
 
 
 def _conventions() -> list[Convention]:
@@ -138,18 +145,20 @@ class ThesisComparison:
 
 
 def compare_with_thesis(
-    step: FiveLinkStep | None = None, settings: ShootingSettings | None = None
+    step: FiveLinkStep | None = None,
+    settings: ShootingSettings | None = None,
+    progress: Callable[[ThesisComparison], None] | None = None,
 ) -> list[ThesisComparison]:
     """Seed our solver with each published initial velocity under each reading; report
-    where it converges and how far from the seed."""
+    where it converges and how far from the seed (``progress`` is called after each
+    solve: there are 24 of them, minutes in all)."""
     step = step or FiveLinkStep()
     s = settings or ShootingSettings(segments=4)
     p = step.problem()
     out = []
     for branch, v_thesis in THESIS_V0.items():
         for conv in CONVENTIONS:
-            seed = np.zeros(5)
-            seed[list(conv.perm)] = conv.sign * v_thesis
+            seed = conv.read(v_thesis)
             res = solve_lm(p, p.pack(step.from_absolute(seed)), s)
             sol = step.to_absolute(res.v0)
             jump = step.velocity_jump(p, res.v0) if res.converged else float("nan")
@@ -158,13 +167,22 @@ def compare_with_thesis(
                     branch, conv.name, seed, res, sol, float(np.max(np.abs(sol - seed))), jump
                 )
             )
+            if progress is not None:
+                progress(out[-1])
     return out
 
 
 #: absolute initial link rates of the three branches we find at 12 deg, T = 0.5 s [rad/s]
-#: (thesis order); the symmetric one by continuation in T from the linearised guess, the
-#: other two by seeding LM with the thesis's "knee forward"/"knee backward" vectors read
-#: with some of :data:`CONVENTIONS` (see :func:`compare_with_thesis`)
+#: (thesis order). :func:`compare_with_thesis` (4-segment LM) finds them from the thesis's
+#: vectors: the symmetric one from its "symmetric" vector under the three sign +1 readings
+#: of :data:`CONVENTIONS` other than alpha = thighs, beta = shanks (as continuation in T
+#: from the linearised guess does); "knee forward" from its "knee forward" vector read with
+#: sign +1, a1 = stance shank, a2 = swing thigh, b1 = stance thigh, b2 = swing shank;
+#: "knee backward" from its "symmetric" vector read with sign -1, a1 = swing shank,
+#: a2 = stance thigh, b1 = swing thigh, b2 = stance shank. Its "knee backward" vector
+#: converges under no reading. The knee branches are each other's image under the model's
+#: reflection with time reversal (:meth:`FiveLinkStep.symmetry_defect`): one starts with
+#: the link rates the other ends with
 OUR_BRANCHES = {
     "symmetric": np.array([-2.6382, 2.6056, 5.9914, 1.5754, -7.6378]),
     "knee backward": np.array([-4.882, 4.744, 16.091, 1.589, -18.079]),

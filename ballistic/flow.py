@@ -10,6 +10,7 @@ joints only, so ``q`` and ``v`` live in the same space.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -17,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import OdeSolution, solve_ivp
 
-from ballistic.errors import IntegrationError
+from ballistic.errors import IntegrationError, SolveTimeoutError
 from rotto_dyn.multibody import Array, MultiBody
 
 #: a state whose norm exceeds this has blown up (rad, rad/s)
@@ -60,13 +61,24 @@ class ZeroTorqueFlow:
         self.n = body.nv
         self.rtol, self.atol, self.method = rtol, atol, method
         self._zero = np.zeros(self.n)
+        self.deadline: float | None = None
+        """``time.perf_counter()`` value after which integrations stop (None: never)"""
+
+    def _check_time(self) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise SolveTimeoutError(
+                f"{self.body.name}: the solve's time budget is spent (ShootingSettings."
+                "timeout_s, --timeout); stopped mid-integration"
+            )
 
     def f(self, _t: float, x: Array) -> Array:
+        self._check_time()
         n = self.n
         a = pin.aba(self.body.model, self.body.data, x[:n], x[n:], self._zero)
         return np.concatenate([x[n:], a])
 
     def _f_var(self, _t: float, y: Array) -> Array:
+        self._check_time()
         n = self.n
         k = (y.size - 2 * n) // (2 * n)
         q, v = y[:n], y[n : 2 * n]

@@ -2,10 +2,22 @@
 
 :meth:`Gait.from_solution` integrates the zero-torque flow from a converged
 :class:`~ballistic.problem.BVPResult` (section 5.2.1) with the solver's integrator
-settings and samples ``q, v``, the total energy ``H``, the centre of mass, the swing foot and
-the replay torques ``tau = RNEA(q, v, ABA(q, v, 0))``. The physics checks are
-:meth:`Gait.energy_drift` (``H`` is conserved along a ballistic motion) and
-:attr:`Gait.replay_residual` (the replay from ``v(0)`` alone meets the boundary conditions).
+settings and samples ``q, v``, the total energy ``H``, the centre of mass and the swing
+foot. Four checks prove the samples are a ballistic step, each able to fail:
+
+* :attr:`Gait.replay_residual`: the replay from ``v(0)`` alone meets the boundary
+  conditions (same integrator as the solver: it proves the solution was not lost between
+  solver and file, not that the integrator is right);
+* :meth:`Gait.replay_deviation`: an independent replay from the sampled ``q(0), v(0)``
+  (:func:`replay_deviation`: another integrator on another dynamics algorithm) stays on the
+  samples;
+* :meth:`Gait.max_torque`: the torque the sampled ``q(t)`` needs (:func:`required_torque`:
+  finite differences of ``q`` and inverse dynamics) is zero up to the differencing error;
+* :meth:`Gait.energy_drift`: ``H`` is conserved.
+
+Format version 1 stored ``RNEA(q, v, ABA(q, v, 0))``, zero by construction whatever
+``q, v`` are; version 2 stores :attr:`Gait.required_torque` and the replay deviations
+instead. Version-1 files still load: both are computed from their samples then.
 
 Files are HDF5, one self-describing group per gait: scalars and strings as attributes,
 dicts and name lists as JSON attributes, arrays as datasets carrying ``unit`` and
@@ -16,29 +28,38 @@ target only once complete, so an error never leaves a half-written file.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, cast
 
 import h5py
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from ballistic.errors import GaitError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
-from rotto_dyn.files import package_version, temporary_beside
+from rotto_dyn.files import check_output, package_version, temporary_beside
 from rotto_dyn.model import SIDES, Side, load_model
-from rotto_dyn.multibody import Array
+from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
 #: the ``format`` attribute of a gait group, and the layout version this module writes
+#: (2: ``required_torque`` and the replay deviations replace version 1's ``torque``)
 FORMAT = "rotto.gait"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: integrator of :func:`replay_deviation`, and its ``rtol = atol``: a multistep method
+#: (Adams / BDF), where the solvers use an explicit Runge-Kutta one (DOP853). Measured on
+#: the five-link steps against DOP853 at rtol 2.3e-14: LSODA at 1e-13 agrees to 4e-9 rad
+#: in 0.05 s (Radau to 2e-10 rad, but in 2-3 s)
+REPLAY_METHOD = "LSODA"
+REPLAY_TOL = 1e-13
 
 #: array fields -> unit (the ``unit`` attribute of their datasets)
 _ARRAYS: dict[str, str] = {
@@ -48,10 +69,15 @@ _ARRAYS: dict[str, str] = {
     "energy": "J",
     "com": "m",
     "swing_foot": "m",
-    "torque": "N m",
+    "required_torque": "N m",
 }
-_JOINT_COLUMNS = ("q", "v", "torque")
+_JOINT_COLUMNS = ("q", "v", "required_torque")
 _XYZ_COLUMNS = ("com", "swing_foot")
+#: ``description`` attributes of datasets whose rows are not the times ``t``
+_DESCRIPTIONS = {
+    "required_torque": "RNEA(q, dq/dt, d2q/dt2) at t[1:-1], derivatives by three-point "
+    "finite differences of q on t (central differences on an equally spaced t)",
+}
 _JSON = ("locked", "joint_names", "settings", "extras")
 _SCALARS: dict[str, type] = {
     "name": str,
@@ -61,6 +87,8 @@ _SCALARS: dict[str, type] = {
     "T": float,
     "residual_norm": float,
     "replay_residual": float,
+    "replay_deviation_q": float,
+    "replay_deviation_v": float,
     "converged": bool,
     "solver": str,
     "package_version": str,
@@ -85,7 +113,7 @@ class Gait:
     locked: dict[str, float]
     """joints locked in the stance model's floating variant [rad or m]"""
     joint_names: list[str]
-    """stance-model joint order of the columns of ``q``, ``v``, ``torque``"""
+    """stance-model joint order of the columns of ``q``, ``v``, ``required_torque``"""
     T: float
     """step time [s]"""
     t: Array
@@ -100,12 +128,19 @@ class Gait:
     """centre of mass [m] in the stance model's world frame, ``(N, 3)``"""
     swing_foot: Array
     """swing-foot frame origin [m] in the stance model's world frame, ``(N, 3)``"""
-    torque: Array
-    """replay torques ``RNEA(q, v, ABA(q, v, 0))`` [N m], ``(N, n)``: zero up to rounding"""
+    required_torque: Array
+    """torques the sampled ``q(t)`` needs [N m], ``(N - 2, n)`` at the interior samples
+    ``t[1:-1]`` (:func:`required_torque`): O(h^2) in the sample spacing ``h`` for a
+    ballistic gait, the applied torque for any other motion"""
     residual_norm: float
     """the solver's max |residual| [rad] (multiple shooting: node defects included)"""
     replay_residual: float
     """max |boundary residual| [rad] of this replay, integrated from ``v(0)`` alone"""
+    replay_deviation_q: float
+    """max |q - q_replay| [rad] over the samples, ``q_replay`` the independent zero-torque
+    replay from the sampled ``q(0), v(0)`` (:func:`replay_deviation`); inf if it failed"""
+    replay_deviation_v: float
+    """max |v - v_replay| [rad/s], likewise"""
     converged: bool
     solver: str
     settings: dict[str, Any]
@@ -126,14 +161,14 @@ class Gait:
             "energy": (N,),
             "com": (N, 3),
             "swing_foot": (N, 3),
-            "torque": (N, n),
+            "required_torque": (N - 2, n),
         }
         for key, shape in shapes.items():
             value = np.array(getattr(self, key), dtype=float)
-            if value.shape != shape or N < 2:
+            if value.shape != shape or N < 3:
                 raise GaitError(
                     f"gait {self.name!r}: {key} has shape {value.shape}, expected {shape} "
-                    f"({n} joints, N = len(t) >= 2 samples)"
+                    f"({n} joints, N = len(t) >= 3 samples)"
                 )
             value.setflags(write=False)
             object.__setattr__(self, key, value)
@@ -157,7 +192,8 @@ class Gait:
             problem: the step problem; its body must be a :class:`StanceModel`.
             result: its solution; ``result.settings`` gives the integrator's ``rtol``,
                 ``atol``, ``method`` and the tolerance ``tol`` [rad] the replay must meet.
-            samples: number of time samples, ends included.
+            samples: number of time samples, ends included (>= 3); the error of
+                :attr:`required_torque` falls as ``1 / samples^2``.
             name: group name for :meth:`save` (default ``<model>_<side>_T<T>``).
             allow_unconverged: keep an unconverged result (or a replay that misses the
                 boundary conditions) instead of raising.
@@ -171,8 +207,11 @@ class Gait:
         body = problem.body
         if not isinstance(body, StanceModel):
             raise GaitError(f"a gait is a step of a stance model; {body.name} is not one")
-        if samples < 2:
-            raise GaitError(f"samples = {samples}: a gait needs at least 2 samples")
+        if samples < 3:
+            raise GaitError(
+                f"samples = {samples}: a gait needs at least 3 samples (its required torque "
+                "is a central difference at the interior ones)"
+            )
         if not result.converged and not allow_unconverged:
             raise GaitError(
                 f"{result.solver} did not converge on {body.name} (residual "
@@ -203,10 +242,8 @@ class Gait:
         t = np.linspace(0.0, T, samples)
         x = replay.sol(t).T
         q, v = x[:, :n], x[:, n:]
-        zero = np.zeros(n)
-        torque, energy, com, swing = (np.empty((samples, k)) for k in (n, 1, 3, 3))
+        energy, com, swing = (np.empty((samples, k)) for k in (1, 3, 3))
         for i, (qi, vi) in enumerate(zip(q, v, strict=True)):
-            torque[i] = body.rnea(qi, vi, body.aba(qi, vi, zero))
             energy[i] = body.total_energy(qi, vi)
             com[i] = body.com(qi)
             swing[i] = body.swing_foot_placement(qi).translation
@@ -225,9 +262,9 @@ class Gait:
             energy=energy[:, 0],
             com=com,
             swing_foot=swing,
-            torque=torque,
             residual_norm=float(result.residual_norm),
             replay_residual=replay_residual,
+            **_measure(body, t, q, v),
             converged=bool(result.converged),
             solver=result.solver,
             settings=dict(s),
@@ -243,8 +280,30 @@ class Gait:
         return float(np.max(np.abs(self.energy - H0)) / max(abs(H0), 1.0))
 
     def max_torque(self) -> float:
-        """Largest replay torque magnitude [N m]."""
-        return float(np.max(np.abs(self.torque)))
+        """``max |required_torque|`` [N m]: the largest torque the sampled ``q(t)`` needs,
+        zero up to the differencing error O(:attr:`fd_step` ^ 2) for a ballistic gait."""
+        return float(np.max(np.abs(self.required_torque)))
+
+    @property
+    def fd_step(self) -> float:
+        """Largest sample spacing [s]: the step of the finite differences behind
+        :attr:`required_torque`."""
+        return float(np.max(np.diff(self.t)))
+
+    def replay_deviation(self) -> tuple[float, float]:
+        """``(max |q - q_replay| [rad], max |v - v_replay| [rad/s])`` of the independent
+        replay (:func:`replay_deviation`), as measured when the gait was made."""
+        return self.replay_deviation_q, self.replay_deviation_v
+
+    def remeasure(self) -> Gait:
+        """This gait with :attr:`required_torque` and the replay deviations computed anew
+        from its samples ``t, q, v``, on the stance model rebuilt by :meth:`stance_model`:
+        for a gait read from a file or made some other way.
+
+        Raises:
+            GaitError: as :meth:`stance_model`.
+        """
+        return replace(self, **_measure(self.stance_model(), self.t, self.q, self.v))
 
     def stance_model(self) -> StanceModel:
         """The stance model the gait was solved on, rebuilt from the bundled robot.
@@ -288,11 +347,13 @@ class Gait:
 
         Raises:
             GaitError: the group exists and not ``overwrite``, or a bad group name.
+            OutputError: ``path`` cannot be written, or holds a file of another kind (a
+                simulation log is never turned into a gait file).
         """
         group = group or self.name
         if not group or "/" in group or group == ".":
             raise GaitError(f"bad gait group name {group!r}: use a non-empty name without '/'")
-        path = Path(path)
+        path = check_output(path, FORMAT)
         with _rewrite(path, drop=group) as (f, old):
             if group in old and not overwrite:
                 raise GaitError(
@@ -321,15 +382,22 @@ class Gait:
                 d.attrs["columns"] = json.dumps(self.joint_names)
             elif key in _XYZ_COLUMNS:
                 d.attrs["columns"] = json.dumps(["x", "y", "z"])
+            if key in _DESCRIPTIONS:
+                d.attrs["description"] = _DESCRIPTIONS[key]
 
     @classmethod
     def load(cls, path: str | Path, group: str | None = None) -> Gait:
         """Read a gait saved by :meth:`save`; ``group`` may be left out when the file holds
         one gait.
 
+        A version-1 group (which stored the tautological ``torque``) loads with
+        :attr:`required_torque` and the replay deviations computed from its samples, on
+        the stance model rebuilt by :meth:`stance_model`.
+
         Raises:
             GaitError: unreadable file, no such group (the message lists the gaits there),
-                or a group written by a newer format version.
+                a group written by a newer format version, or a version-1 group whose
+                robot changed since (its checks cannot be computed: re-create it).
         """
         path = Path(path)
         names = list_gaits(path)
@@ -347,10 +415,106 @@ class Gait:
                     f"{path}:{group} has gait format version {found}; this rotto reads up to "
                     f"{FORMAT_VERSION}: upgrade rotto"
                 )
-            values: dict[str, Any] = {k: kind(g.attrs[k]) for k, kind in _SCALARS.items()}
+            # version 1 lacks the measured fields (and its "torque" is not read)
+            values: dict[str, Any] = {
+                k: kind(g.attrs[k]) for k, kind in _SCALARS.items() if k in g.attrs
+            }
             values |= {k: json.loads(g.attrs[k]) for k in _JSON}
-            values |= {k: g[k][()] for k in _ARRAYS}
-        return cls(**values)
+            values |= {k: g[k][()] for k in _ARRAYS if k in g}
+        return _from_version_1(values, f"{path}:{group}") if found == 1 else cls(**values)
+
+
+def _from_version_1(values: dict[str, Any], where: str) -> Gait:
+    """The gait of a version-1 group's ``values``: its measured fields computed from its
+    samples (version 1 stored ``torque = RNEA(q, v, ABA(q, v, 0))``, which proves nothing)."""
+    N, n = values["q"].shape
+    if N < 3:
+        raise GaitError(
+            f"{where} is a version-1 gait of {N} samples: too few for its required torque "
+            "(central differences need 3); re-create it with this rotto"
+        )
+    gait = Gait(
+        **values,
+        required_torque=np.zeros((N - 2, n)),
+        replay_deviation_q=math.nan,
+        replay_deviation_v=math.nan,
+    )
+    try:
+        return gait.remeasure()
+    except GaitError as exc:
+        raise GaitError(
+            f"{where} is a version-1 gait, whose checks are computed when it is read, on its "
+            f"robot; that failed: {exc}. Re-create the gait with this rotto"
+        ) from None
+
+
+def required_torque(body: MultiBody, t: Array, q: Array) -> Array:
+    """Joint torques [N m] that the sampled motion ``q(t)`` needs, at ``t[1:-1]``.
+
+    ``tau_i = RNEA(q_i, v_i, a_i)``: inverse dynamics ``M(q) a + C(q, v) v + g(q)`` with
+    ``v_i, a_i`` the derivatives at ``t_i`` of the parabola through the samples
+    ``i - 1, i, i + 1`` (central differences ``(q_{i+1} - q_{i-1}) / 2h`` and
+    ``(q_{i+1} - 2 q_i + q_{i-1}) / h^2`` on an equally spaced grid). There their errors
+    are ``h^2 q^(3) / 6`` and ``h^2 q^(4) / 12``: the torque of a ballistic motion is
+    O(h^2), falling 4 times when the samples double, and that of any other motion tends to
+    the torque applied. It uses ``q`` alone, neither the sampled ``v`` nor the forward
+    dynamics (ABA) that produced the samples.
+
+    Args:
+        body: the model of the samples (``nq == nv``).
+        t: sample times [s], ``(N,)``, increasing, ``N >= 3``.
+        q: configurations [rad], ``(N, n)``.
+
+    Returns:
+        ``(N - 2, n)`` torques [N m].
+    """
+    t, q = np.asarray(t, float), np.asarray(q, float)
+    h = np.diff(t)[:, None]
+    hm, hp = h[:-1], h[1:]
+    qm, qi, qp = q[:-2], q[1:-1], q[2:]
+    den = hm * hp * (hm + hp)
+    v = (hm**2 * qp - hp**2 * qm + (hp**2 - hm**2) * qi) / den
+    a = 2.0 * (hm * qp - (hm + hp) * qi + hp * qm) / den
+    return np.array([body.rnea(*x) for x in zip(qi, v, a, strict=True)]).reshape(qi.shape)
+
+
+def replay_deviation(body: MultiBody, t: Array, q: Array, v: Array) -> tuple[float, float]:
+    """How far an independent zero-torque replay from ``(q[0], v[0])`` leaves the samples.
+
+    The replay shares only the model with the solvers' flow (:mod:`ballistic.flow`,
+    DOP853 on ABA): it integrates ``q'' = -M(q)^-1 (C(q, q') q' + g(q))``, ``M`` from CRBA
+    and ``C q' + g`` from RNEA, by the multistep method :data:`REPLAY_METHOD` at
+    ``rtol = atol =`` :data:`REPLAY_TOL`, read at the times ``t``. For a ballistic gait the
+    deviation is the two integrators' error, amplified by the step's instability; it
+    flags samples of another motion (a torque applied, another model, another ``v(0)``).
+
+    Returns:
+        ``(max |q - q_replay| [rad], max |v - v_replay| [rad/s])``; ``(inf, inf)`` when the
+        replay fails (blows up).
+    """
+    t, q, v = (np.asarray(x, float) for x in (t, q, v))
+    n = q.shape[1]
+
+    def f(_t: float, x: Array) -> Array:
+        a = np.linalg.solve(body.mass_matrix(x[:n]), -body.nonlinear_effects(x[:n], x[n:]))
+        return np.concatenate([x[n:], a])
+
+    x0 = np.concatenate([q[0], v[0]])
+    sol = solve_ivp(f, (t[0], t[-1]), x0, REPLAY_METHOD, t_eval=t, rtol=REPLAY_TOL, atol=REPLAY_TOL)
+    if sol.status != 0 or sol.y.shape[1] != t.size or not np.all(np.isfinite(sol.y)):
+        return math.inf, math.inf
+    x = sol.y.T
+    return float(np.max(np.abs(x[:, :n] - q))), float(np.max(np.abs(x[:, n:] - v)))
+
+
+def _measure(body: MultiBody, t: Array, q: Array, v: Array) -> dict[str, Any]:
+    """The measured fields of a gait with samples ``t, q, v`` of ``body``."""
+    dq, dv = replay_deviation(body, t, q, v)
+    return {
+        "required_torque": required_torque(body, t, q),
+        "replay_deviation_q": dq,
+        "replay_deviation_v": dv,
+    }
 
 
 def list_gaits(path: str | Path) -> list[str]:

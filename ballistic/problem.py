@@ -16,9 +16,14 @@ import numpy as np
 
 from ballistic.errors import ProblemError
 from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.stance import StanceModel
 
 #: a gait is ballistic when its boundary residual is below this [rad]
 RESIDUAL_TOL = 1e-9
+#: longest step time [s] a step problem accepts (the thesis's steps take 0.3-0.8 s)
+MAX_STEP_TIME = 10.0
+#: largest |angle| [rad] in a boundary configuration (two turns either way)
+MAX_ANGLE = 4 * np.pi
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,10 @@ class StepProblem:
         v0_fixed: values of the known components [rad/s] (default 0).
         free_T: whether ``T`` is an unknown too.
         conditions: extra linear conditions.
+        check_posture: refuse boundary configurations the robot cannot take (joints
+            outside their URDF limits, the swing foot below the ground, the pelvis under
+            it; :meth:`~rotto_dyn.stance.StanceModel.posture_problems`). ``False`` is the
+            explicit opt-out for models without meaningful limits.
     """
 
     body: MultiBody
@@ -68,6 +77,7 @@ class StepProblem:
     v0_fixed: Array = field(default=None)  # type: ignore[arg-type]
     free_T: bool = False
     conditions: tuple[LinearCondition, ...] = ()
+    check_posture: bool = True
 
     def __post_init__(self) -> None:
         n = self.body.nv
@@ -75,6 +85,11 @@ class StepProblem:
             val = np.asarray(getattr(self, name), dtype=float)
             if val.shape != (n,):
                 raise ProblemError(f"{name} has shape {val.shape}; {self.body.name} has nv = {n}")
+            if not np.all(np.isfinite(val)) or np.any(np.abs(val) > MAX_ANGLE):
+                raise ProblemError(
+                    f"{name} = {val.tolist()}: boundary angles must be finite and within "
+                    f"+-{MAX_ANGLE:.4g} rad"
+                )
             object.__setattr__(self, name, val)
         free = np.ones(n, bool) if self.free is None else np.asarray(self.free, bool)
         fixed = np.zeros(n) if self.v0_fixed is None else np.asarray(self.v0_fixed, float)
@@ -82,8 +97,19 @@ class StepProblem:
             raise ProblemError(f"free and v0_fixed must have shape ({n},)")
         object.__setattr__(self, "free", free)
         object.__setattr__(self, "v0_fixed", fixed)
-        if not self.T > 0.0:
-            raise ProblemError(f"step time T = {self.T} s must be positive")
+        if not np.all(np.isfinite(fixed)):
+            raise ProblemError(f"v0_fixed = {fixed.tolist()} must be finite")
+        if not 0.0 < self.T <= MAX_STEP_TIME:
+            raise ProblemError(f"step time T = {self.T} s: must be in (0, {MAX_STEP_TIME:g}] s")
+        if self.check_posture and isinstance(self.body, StanceModel):
+            for name in ("q0", "qT"):
+                problems = self.body.posture_problems(getattr(self, name))
+                if problems:
+                    raise ProblemError(
+                        f"{name} is not a posture {self.body.floating.name} can take: "
+                        + "; ".join(problems)
+                        + " (StepProblem(check_posture=False) skips this check)"
+                    )
         if self.n_unknowns > self.n_residuals:
             raise ProblemError(f"{self.n_unknowns} unknowns but only {self.n_residuals} conditions")
 

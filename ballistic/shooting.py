@@ -34,6 +34,10 @@ Jacobian = Literal["exact", "fd"]
 FD_STEP = 1e-8
 
 
+#: most multiple-shooting segments (the Jacobian has (2n)^2 entries per segment pair)
+MAX_SEGMENTS = 200
+
+
 @dataclass(frozen=True)
 class ShootingSettings:
     """Settings of a shooting solve (recorded in results and gait files)."""
@@ -48,6 +52,20 @@ class ShootingSettings:
     max_nfev: int = 200
     segments: int = 1
     """1 = single shooting; N > 1 = multiple shooting"""
+    timeout_s: float = 600.0
+    """wall-clock budget [s]: a solve still running then stops, not converged, and says so"""
+
+    def __post_init__(self) -> None:
+        if not (self.rtol > 0 and self.atol > 0 and self.tol > 0 and self.timeout_s > 0):
+            raise ProblemError(
+                f"shooting settings need positive rtol, atol, tol and timeout_s, got "
+                f"{self.rtol}, {self.atol}, {self.tol}, {self.timeout_s}"
+            )
+        if self.max_nfev < 1 or not 1 <= self.segments <= MAX_SEGMENTS:
+            raise ProblemError(
+                f"max_nfev = {self.max_nfev} must be >= 1 and segments = {self.segments} "
+                f"in [1, {MAX_SEGMENTS}]"
+            )
 
     def as_dict(self) -> dict[str, object]:
         return dict(self.__dict__)
@@ -67,6 +85,7 @@ class SingleShooting:
         self.p = problem
         self.s = settings
         self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
+        self.flow.deadline = time.perf_counter() + settings.timeout_s
         self.count = _Counter()
         n = problem.n
         seeds = np.zeros((2 * n, int(problem.free.sum())))
@@ -219,6 +238,7 @@ class MultipleShooting:
         self.p, self.s = problem, settings
         self.N = settings.segments
         self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
+        self.flow.deadline = time.perf_counter() + settings.timeout_s
         self.count = _Counter()
         self.k = int(problem.free.sum())
         n = problem.n

@@ -32,11 +32,18 @@ def solve_step(
     T_start: float = 0.15,
     ipopt_intervals: int = 80,
     max_nfev: int = 200,
+    timeout_s: float = 600.0,
 ) -> BVPResult:
-    """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried."""
+    """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried.
+
+    ``timeout_s`` [s] bounds the whole solve: an attempt still running then stops (not
+    converged, its message says so) and no further attempt starts.
+    """
     t0 = time.perf_counter()
     attempts: list[dict[str, object]] = []
-    ms = ShootingSettings(jacobian=jacobian, segments=segments, max_nfev=max_nfev)
+    ms = ShootingSettings(
+        jacobian=jacobian, segments=segments, max_nfev=max_nfev, timeout_s=timeout_s
+    )
 
     def note(name: str, res: BVPResult) -> BVPResult:
         attempts.append(
@@ -94,6 +101,11 @@ def solve_step(
     }[strategy]
     res: BVPResult | None = None
     for attempt in order:
+        left = timeout_s - (time.perf_counter() - t0)
+        if res is not None and left <= 0:
+            res.message = f"time budget of {timeout_s:g} s spent; {res.message}"
+            break
+        ms = replace(ms, timeout_s=max(left, 1e-3))
         res = attempt()
         if res.converged:
             break

@@ -177,7 +177,8 @@ def fallback_14dof() -> tuple[StepProblem, Array]:
     robot = load_model("rotto")
     st5, st14 = stage_stance(robot, "left", 5), stage_stance(robot, "left", 14)
     q0 = lift(st5, st14, sagittal_posture(st5, np.radians(8.0), np.radians(3.0)))
-    p = StepProblem(st14, q0, leg_swapped(st14, q0), 0.5)
+    # the ladder's boundary posture (its swing sole is under the ground: ballistic.ladder)
+    p = StepProblem(st14, q0, leg_swapped(st14, q0), 0.5, check_posture=False)
     return p, np.zeros(p.n_unknowns)
 
 

@@ -319,7 +319,7 @@ def op_loops(mb: MultiBody, op: str, states: Sequence[State]) -> tuple[Loop, Loo
 
 
 def impact_loops(stance: StanceModel, states: Sequence[tuple[Array, Array]]) -> tuple[Loop, Loop]:
-    rotto_map = ImpactMap(stance)
+    rotto_map = ImpactMap(stance, ground_tol=None)  # random states: the map as a formula
     raw_map = RawImpact(stance, rotto_map.new_stance)
     check_impact(rotto_map, raw_map, states)
     timer = time.perf_counter

@@ -7,6 +7,7 @@ mirror images, and the analytic reference models (:mod:`rotto_dyn.analytic`) the
 :mod:`walking`.
 """
 
+from rotto_dyn import analytic, check
 from rotto_dyn.bodies import full_configuration, model_name, robot_of
 from rotto_dyn.check import CheckResult
 from rotto_dyn.check import run_all as run_checks
@@ -16,6 +17,7 @@ from rotto_dyn.errors import (
     ImpactError,
     LogFileError,
     MirrorError,
+    OutputError,
     ParameterError,
     RottoError,
     UnknownJointError,
@@ -23,6 +25,7 @@ from rotto_dyn.errors import (
     URDFError,
     ViewerError,
 )
+from rotto_dyn.files import check_output
 from rotto_dyn.hybrid import (
     Controller,
     Event,
@@ -58,6 +61,7 @@ __all__ = [
     "ImpactResult",
     "LogFileError",
     "MirrorError",
+    "OutputError",
     "Mode",
     "ModelSpec",
     "MultiBody",
@@ -76,6 +80,9 @@ __all__ = [
     "UnknownJointError",
     "UnknownModelError",
     "ViewerError",
+    "analytic",
+    "check",
+    "check_output",
     "full_configuration",
     "gravity",
     "impact",

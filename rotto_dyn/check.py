@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -42,10 +42,27 @@ class CheckResult:
     """None for an informational row (a thesis formula we report, not assert)"""
     n: int
     note: str = ""
+    wall_s: float = 0.0
+    extras: dict[str, object] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
         return self.tolerance is None or self.error <= self.tolerance
+
+    @property
+    def converged(self) -> bool:
+        """The result convention's flag: the comparison holds (an informational row
+        always does: it asserts nothing)."""
+        return self.passed
+
+    @property
+    def status(self) -> str:
+        return "info" if self.tolerance is None else ("ok" if self.passed else "FAIL")
+
+    @property
+    def message(self) -> str:
+        tol = "not asserted" if self.tolerance is None else f"tolerance {self.tolerance:.0e}"
+        return f"{self.model} {self.quantity}: relative error {self.error:.2e}, {tol}"
 
     def as_dict(self) -> dict[str, object]:
         return {**asdict(self), "passed": self.passed}
@@ -319,10 +336,21 @@ def check_stance_vs_contact(n: int = 20, seed: int = SEED) -> list[CheckResult]:
     return out
 
 
-def run_all(n: int = N_STATES) -> list[CheckResult]:
+def run_all(
+    n: int = N_STATES, progress: Callable[[int, int, str], None] | None = None
+) -> list[CheckResult]:
+    """Every comparison; ``progress(done, total, what)`` after each group."""
     results: list[CheckResult] = []
-    for pair in pairings():
+    pairs = list(pairings())
+    total = len(pairs) + 2
+    for k, pair in enumerate(pairs, 1):
         results += compare(pair, n)
+        if progress is not None:
+            progress(k, total, pair.name)
     results += check_frontal_impact(n)
+    if progress is not None:
+        progress(total - 1, total, "frontal impact")
     results += check_stance_vs_contact()
+    if progress is not None:
+        progress(total, total, "stance models vs contact-constrained free flyers")
     return results

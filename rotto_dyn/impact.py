@@ -73,16 +73,31 @@ class ImpactResult:
         return self.energy_minus - self.energy_plus
 
 
+#: default distance [m] of the striking foot from the ground within which an impact is
+#: evaluated: a guard locates touch-down to ~1e-10 m; 1 mm is far above that and far below
+#: any posture with the foot in the air
+GROUND_TOL = 1e-3
+
+
 class ImpactMap:
     """Impact of the swing foot of ``stance``, with the support swap to ``new_stance``.
 
     Args:
         stance: stance model before the impact.
         new_stance: stance model after it (default: the same robot's other side).
+        ground_tol: how far [m] the striking foot may be from the ground (z = 0) for the
+            impact to be evaluated (default :data:`GROUND_TOL`); ``None`` evaluates the map
+            anywhere (the formula, not a physical impact).
     """
 
-    def __init__(self, stance: StanceModel, new_stance: StanceModel | None = None) -> None:
+    def __init__(
+        self,
+        stance: StanceModel,
+        new_stance: StanceModel | None = None,
+        ground_tol: float | None = GROUND_TOL,
+    ) -> None:
         self.stance = stance
+        self.ground_tol = ground_tol
         robot = stance.floating
         self.new_stance = new_stance or robot.stance(stance.swing_side)  # type: ignore[arg-type]
         if self.new_stance.floating is not robot:
@@ -118,6 +133,13 @@ class ImpactMap:
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q_ff)
         pin.updateFramePlacements(model, data)
+        height = float(data.oMf[self.fid_new].translation[2])
+        if self.ground_tol is not None and not abs(height) <= self.ground_tol:
+            raise ImpactError(
+                f"{self.stance.name}: the striking foot {self.stance.swing_foot} is "
+                f"{height:.4g} m from the ground (tolerance {self.ground_tol:g} m); an impact "
+                "happens where the foot touches it"
+            )
         J_new, J_old = self._jacobian(self.fid_new), self._jacobian(self.fid_old)
         energy_minus = float(pin.computeMechanicalEnergy(model, data, q_ff, v_ff))
         try:

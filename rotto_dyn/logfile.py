@@ -22,7 +22,7 @@ import numpy as np
 from rotto_dyn.bodies import model_name, robot_of
 from rotto_dyn.compliant import PlanarFloating, planar_floating
 from rotto_dyn.errors import LogFileError
-from rotto_dyn.files import atomic, package_version
+from rotto_dyn.files import atomic, check_output, package_version
 from rotto_dyn.hybrid import Event, SimLog
 from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import MultiBody
@@ -99,11 +99,15 @@ def save_log(
     metrics: Mapping[str, Any] | None = None,
 ) -> Path:
     """Write ``log`` with the models of its modes (``bodies``: mode name -> model; by
-    default those :func:`~rotto_dyn.hybrid.simulate` recorded in the log)."""
-    path = Path(path)
+    default those :func:`~rotto_dyn.hybrid.simulate` recorded in the log). An existing
+    file at ``path`` is replaced only if it is a simulation log itself.
+
+    Raises:
+        OutputError: ``path`` cannot be written, or holds a file of another kind.
+        LogFileError: the log's models cannot be recorded.
+    """
+    path = check_output(path, FORMAT)
     bodies = dict(bodies if bodies is not None else log.bodies)
-    if not path.parent.is_dir():
-        raise LogFileError(f"cannot write {path}: folder {path.parent} does not exist")
     missing = sorted(set(log.mode) - set(bodies))
     if missing:
         raise LogFileError(f"no model given for the log's modes {missing}")

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Literal
-from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -28,7 +27,14 @@ from rotto_dyn.errors import RottoError, UnknownJointError, UnknownModelError, U
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
 from rotto_dyn.stance import StanceModel
-from rotto_dyn.urdf_graph import graph_from_urdf, link_inertia, rebuild_inertias
+from rotto_dyn.urdf_check import validate_urdf
+from rotto_dyn.urdf_graph import (
+    graph_from_urdf,
+    link_inertia,
+    rebuild_inertias,
+    set_limits,
+    urdf_limits,
+)
 
 G = pin.graph
 Side = Literal["left", "right"]
@@ -112,38 +118,27 @@ def model_names() -> list[str]:
 
 
 def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
+    """The URDF at ``path``, validated (:func:`~rotto_dyn.urdf_check.validate_urdf`) before
+    yourdfpy parses it, its joint axes normalised; and its text."""
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise URDFError(f"cannot read URDF {path}: {exc}") from None
-    try:
-        ElementTree.fromstring(text)
-    except ElementTree.ParseError as exc:
-        raise URDFError(f"malformed URDF {path}: {exc}") from None
+    checked = validate_urdf(raw, str(path))
     try:
         with redirect_stderr(io.StringIO()):
             urdf = yourdfpy.URDF.load(
-                io.BytesIO(text.encode()),
+                io.BytesIO(checked.text.encode()),
                 load_meshes=False,
                 build_scene_graph=False,
                 build_collision_scene_graph=False,
             )
-    except Exception as exc:  # yourdfpy raises lxml and ValueError alike
+    except Exception as exc:  # a gap in validate_urdf: still a URDFError, never a traceback
         raise URDFError(f"malformed URDF {path}: {exc}") from None
-    if urdf.robot is None or not urdf.robot.links:
-        raise URDFError(f"malformed URDF {path}: no <robot> with links")
-    names = [lk.name for lk in urdf.robot.links]
-    children = {j.child for j in urdf.robot.joints}
-    roots = [n for n in names if n not in children]
-    if len(roots) != 1:
-        raise URDFError(f"malformed URDF {path}: expected one root link, found {roots}")
-    for j in urdf.robot.joints:
-        for end in (j.parent, j.child):
-            if end not in names:
-                raise URDFError(
-                    f"malformed URDF {path}: joint {j.name!r} names unknown link {end!r}"
-                )
-    return urdf, text
+    for joint in urdf.robot.joints:
+        if joint.name in checked.axes:  # pinocchio.graph takes an axis as given
+            joint.axis = np.array(checked.axes[joint.name])
+    return urdf, checked.text
 
 
 # ---------------------------------------------------------------------------- model
@@ -197,6 +192,9 @@ class RobotModel(MultiBody):
             )
         self.link_inertias = {lk.name: link_inertia(lk) for lk in self.urdf.robot.links}
         rebuild_inertias(model, self.link_inertias)
+        self.limits = urdf_limits(self.urdf)
+        """URDF joint -> (lower, upper) position limits [rad or m]"""
+        set_limits(model, {n: (lo, hi, 1.0) for n, (lo, hi) in self.limits.items()})
         model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity(), 0.0, 0.0, 0.0]))
         model.name = spec.name
         super().__init__(model, spec.name)

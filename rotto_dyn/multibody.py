@@ -27,6 +27,11 @@ Array = np.ndarray
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def _f(x: Any) -> Array:
+    """A float vector from any sequence (Pinocchio's bindings take arrays only)."""
+    return np.asarray(x, dtype=np.float64)
+
+
 class MultiBody:
     """Owns a ``pin.Model`` and a ``pin.Data``; exposes names, sizes and dynamics."""
 
@@ -116,14 +121,14 @@ class MultiBody:
     def rnea(self, q: Array, v: Array, a: Array) -> Array:
         """Inverse dynamics ``tau = M(q) a + C(q, v) v + g(q)`` [N m or N]."""
         try:
-            return pin.rnea(self.model, self.data, q, v, a)
+            return pin.rnea(self.model, self.data, _f(q), _f(v), _f(a))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q, v=v, a=a) from None
 
     def aba(self, q: Array, v: Array, tau: Array) -> Array:
         """Forward dynamics: joint accelerations [rad/s^2 or m/s^2] for torques ``tau``."""
         try:
-            return pin.aba(self.model, self.data, q, v, tau)
+            return pin.aba(self.model, self.data, _f(q), _f(v), _f(tau))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q, v=v, tau=tau) from None
 
@@ -133,7 +138,7 @@ class MultiBody:
         Use :meth:`mass_matrix` for the full symmetric matrix.
         """
         try:
-            return pin.crba(self.model, self.data, q)
+            return pin.crba(self.model, self.data, _f(q))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q) from None
 
@@ -145,35 +150,35 @@ class MultiBody:
     def gravity(self, q: Array) -> Array:
         """Generalized gravity ``g(q) = dV/dq`` [N m or N]."""
         try:
-            return pin.computeGeneralizedGravity(self.model, self.data, q)
+            return pin.computeGeneralizedGravity(self.model, self.data, _f(q))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q) from None
 
     def nonlinear_effects(self, q: Array, v: Array) -> Array:
         """``C(q, v) v + g(q)``."""
         try:
-            return pin.nonLinearEffects(self.model, self.data, q, v)
+            return pin.nonLinearEffects(self.model, self.data, _f(q), _f(v))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q, v=v) from None
 
     def kinetic_energy(self, q: Array, v: Array) -> float:
         """``T = 1/2 v^T M v`` [J]."""
         try:
-            return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+            return float(pin.computeKineticEnergy(self.model, self.data, _f(q), _f(v)))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q, v=v) from None
 
     def potential_energy(self, q: Array) -> float:
         """``V = sum m_i g z_i`` [J], zero at the world origin's height (module docstring)."""
         try:
-            return float(pin.computePotentialEnergy(self.model, self.data, q))
+            return float(pin.computePotentialEnergy(self.model, self.data, _f(q)))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q) from None
 
     def total_energy(self, q: Array, v: Array) -> float:
         """``H = T + V`` [J]."""
         try:
-            return float(pin.computeMechanicalEnergy(self.model, self.data, q, v))
+            return float(pin.computeMechanicalEnergy(self.model, self.data, _f(q), _f(v)))
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q, v=v) from None
 
@@ -181,8 +186,8 @@ class MultiBody:
         """Centre of mass position [m] in the world frame; with ``v`` also its velocity."""
         try:
             if v is None:
-                return pin.centerOfMass(self.model, self.data, q, False).copy()
-            pin.centerOfMass(self.model, self.data, q, v, False)
+                return pin.centerOfMass(self.model, self.data, _f(q), False).copy()
+            pin.centerOfMass(self.model, self.data, _f(q), _f(v), False)
             return self.data.com[0].copy(), self.data.vcom[0].copy()
         except (ValueError, TypeError, RuntimeError) as exc:
             raise self._explain(exc, q=q) from None

@@ -23,12 +23,17 @@ import pinocchio as pin
 
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
-from rotto_dyn.urdf_graph import rebuild_inertias
+from rotto_dyn.urdf_graph import rebuild_inertias, set_limits
 
 if TYPE_CHECKING:
     from rotto_dyn.model import RobotModel
 
 G = pin.graph
+
+#: how far [m] a foot may be below the ground (z = 0) and still count as on or above it
+CONTACT_TOL = 1e-6
+#: slack [rad or m] on the URDF's joint limits (a configuration on a limit is inside)
+LIMIT_TOL = 1e-9
 
 
 class StanceModel(MultiBody):
@@ -87,6 +92,15 @@ class StanceModel(MultiBody):
         self._swing_fid = self.frame_id(self.swing_foot)
         if self.pivot is not None:
             self._pivot_iq, self._pivot_iv = self.idx_q(self.pivot), self.idx_v(self.pivot)
+        limits = floating.limits
+        set_limits(
+            self.model,
+            {
+                name: (*limits[target], sign)
+                for name, (target, sign) in self.joint_map().items()
+                if target in limits
+            },
+        )
 
     @property
     def moving_mass(self) -> float:
@@ -214,6 +228,32 @@ class StanceModel(MultiBody):
             joint = parent_of.get(link)
             link = joint.parent if joint is not None and joint.type == "fixed" else None
         return np.zeros((1, 3))
+
+    def posture_problems(self, q: Array, tol: float = CONTACT_TOL) -> list[str]:
+        """What makes ``q`` a posture the robot cannot take (empty when it can): joints
+        outside their URDF limits, the swing foot below the ground (by more than ``tol``
+        [m]), the root link (pelvis) not above the ground."""
+        q = self.check_q(q)
+        out = []
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for name in self.joint_names:
+            i = self.idx_q(name)
+            if not lo[i] - LIMIT_TOL <= q[i] <= hi[i] + LIMIT_TOL:
+                out.append(
+                    f"{name} = {math.degrees(q[i]):.4g} deg is outside its limits "
+                    f"[{math.degrees(lo[i]):.4g}, {math.degrees(hi[i]):.4g}] deg"
+                )
+        pin.framesForwardKinematics(self.model, self.data, q)
+        swing = float(self.data.oMf[self._swing_fid].translation[2])
+        if swing < -tol:
+            out.append(f"the swing foot {self.swing_foot} is {-swing:.4g} m below the ground")
+        root = float(self.data.oMf[self._root_fid].translation[2])
+        if root <= 0.0:
+            out.append(
+                f"the root link {self.floating.root_link} is at z = {root:.4g} m, not above "
+                "the ground"
+            )
+        return out
 
     def joint_map(self) -> dict[str, tuple[str, float]]:
         """Stance joint -> (pelvis-rooted joint, sign) for the joints both models share.

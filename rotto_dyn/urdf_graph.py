@@ -32,6 +32,9 @@ def link_inertia(link: yourdfpy.Link) -> pin.Inertia:
     pose = _se3(inertial.origin)
     i_local = np.asarray(inertial.inertia, dtype=float)
     i_link = pose.rotation @ i_local @ pose.rotation.T
+    # a zero principal moment (a thin rod) turned by rpy comes back as -1e-19, which
+    # pin.Inertia refuses: clip the round-off
+    np.fill_diagonal(i_link, np.maximum(i_link.diagonal(), 0.0))
     return pin.Inertia(float(inertial.mass), pose.translation, i_link)
 
 
@@ -95,3 +98,28 @@ def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia])
             frame.inertia = pin.Inertia.Zero()
     for j in range(1, model.njoints):
         model.inertias[j] = sums[j]
+
+
+def urdf_limits(urdf: yourdfpy.URDF) -> dict[str, tuple[float, float]]:
+    """Joint -> (lower, upper) position limits [rad or m] of the URDF's limited joints."""
+    out = {}
+    for joint in urdf.robot.joints:
+        lim = joint.limit
+        if joint.type in ("revolute", "prismatic") and lim is not None:
+            if lim.lower is not None and lim.upper is not None:
+                out[joint.name] = (float(lim.lower), float(lim.upper))
+    return out
+
+
+def set_limits(model: pin.Model, limits: Mapping[str, tuple[float, float, float]]) -> None:
+    """Set the position limits of ``model``'s joints: name -> (lower, upper, sign), where
+    sign -1 means the model's coordinate is minus the URDF's (a joint traversed from child
+    to parent). ``pinocchio.graph.lockJoints`` 4.1 drops the limits of the joints it keeps,
+    so models built from a locked graph get them back here."""
+    lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    for name, (lower, upper, sign) in limits.items():
+        if not model.existJointName(name):
+            continue
+        i = model.joints[model.getJointId(name)].idx_q
+        lo[i], hi[i] = (lower, upper) if sign > 0 else (-upper, -lower)
+    model.lowerPositionLimit, model.upperPositionLimit = lo, hi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Quick-start command 2: set up .venv, then run the whole test suite.
-# Extra arguments are passed to pytest (e.g. `bash scripts/test.sh -m "not slow"`).
+# Without arguments it first runs ruff check, ruff format --check and mypy; extra arguments
+# go to pytest alone (e.g. `bash scripts/test.sh -m "not slow"`).
 # pytest's exit code 5 (no tests collected) is treated as a failure.
 set -euo pipefail
 
@@ -13,6 +14,14 @@ bash scripts/install_browser.sh || true
 
 # Notebooks and plots must never try to open a window.
 export MPLBACKEND="${MPLBACKEND:-Agg}"
+
+# Lint, format and types first: quick, and a failure says exactly what to fix.
+if [[ $# -eq 0 ]]; then
+    echo "[test.sh] ruff check, ruff format --check, mypy"
+    .venv/bin/ruff check .
+    .venv/bin/ruff format --check .
+    .venv/bin/mypy -p rotto_dyn -p ballistic -p walking
+fi
 
 rc=0
 .venv/bin/python -m pytest -q --timeout=600 "$@" || rc=$?

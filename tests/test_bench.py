@@ -2,10 +2,26 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
+from types import ModuleType
 
+import numpy as np
 from conftest import run_bench
+
+#: switch times of the VLP feedback, rotto against the hand-written baseline [s]: the same
+#: point-mass model and law, both integrated at 1e-10
+SWITCH_TIME_ATOL = 1e-6
+
+
+def _bench() -> ModuleType:
+    path = Path(__file__).resolve().parent.parent / "bench" / "simulation.py"
+    spec = importlib.util.spec_from_file_location("bench_simulation", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench
 
 
 def test_dynamics_benchmark_quick(tmp_path: Path) -> None:
@@ -17,8 +33,40 @@ def test_dynamics_benchmark_quick(tmp_path: Path) -> None:
 
 
 def test_simulation_benchmark_quick(tmp_path: Path) -> None:
-    _, data = run_bench("simulation.py", tmp_path / "sim.json")
-    rows = data["rows"]  # type: ignore[index]
-    assert {r["family"] for r in rows} == {"vlp-relay", "frontal-impacts", "dp-speed-gradient"}
-    for r in rows:
-        assert r["rotto_events"] == r["baseline_events"]
+    stdout, data = run_bench("simulation.py", tmp_path / "sim.json")
+    rows = {r["family"]: r for r in data["rows"]}  # type: ignore[index]
+    assert set(rows) == {
+        "frontal-pd",
+        "vlp-feedback",
+        "vlp-relay",
+        "frontal-blocked",
+        "dp-speed-gradient",
+    }
+    for r in rows.values():
+        assert r["rotto_events"] == r["baseline_events"], r["family"]
+        assert r["simulated_s"] == r["baseline_simulated_s"], r["family"]
+        assert r["rotto_realtime"] == r["simulated_s"] / r["rotto_s"]
+    # the goal is judged on the two-DOF systems with impacts, and says so
+    goal = {f for f, r in rows.items() if r["goal_applies"]}
+    assert goal == {"frontal-pd", "vlp-feedback"}
+    assert all(rows[f]["dof"] == 2 and rows[f]["impacts"] for f in goal)
+    assert rows["frontal-pd"]["rotto_events"] > 0 and rows["vlp-feedback"]["rotto_events"] > 0
+    for f in goal:
+        assert f"real time, {f} (2 DOF, impacts)" in stdout
+    assert data["short_scenarios"]  # type: ignore[index]
+
+
+def test_vlp_feedback_baseline_switches_when_rotto_does() -> None:
+    """The bench's two-DOF VLP baseline is the same system: the slide switches of
+    :func:`walking.vlp.controllers.run_energy_feedback` happen at the same instants."""
+    from rotto_dyn.model import load_model
+    from walking.vlp.controllers import run_energy_feedback
+
+    bench = _bench()
+    times: list[float] = []
+    events, simulated = bench.vlp_feedback_baseline(-0.1, 6.0, times)
+    law, Hs = bench._vlp_law()
+    log = run_energy_feedback(load_model("vlp"), law, lambda t: Hs, -0.1, 6.0)
+    ours = [e.t for e in log.events]
+    assert simulated == 6.0 and events == len(times) == len(ours) >= 12
+    np.testing.assert_allclose(ours, times, atol=SWITCH_TIME_ATOL, rtol=0)

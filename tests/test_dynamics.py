@@ -98,7 +98,9 @@ def test_impact_conserves_momentum_about_striking_foot(
 ) -> None:
     r = model(name)
     st = stage_stance(r, "left", dofs) if dofs else r.stance("left")
-    im = ImpactMap(st)
+    # random postures put the striking foot in the air: this tests the map as a formula
+    # (ground_tol=None); physical impacts are refused there (test_bad_input)
+    im = ImpactMap(st, ground_tol=None)
     fl = st.floating
     lifted = 0
     for _ in range(30):

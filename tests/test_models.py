@@ -10,6 +10,7 @@ from conftest import model
 
 from ballistic.dofsets import LADDER, dof_set, stage_stance
 from rotto_dyn import urdfgen
+from rotto_dyn.mirror import mirror_matrix
 from rotto_dyn.model import MODELS, load_model
 from rotto_dyn.params import load_parameters, urdf_dir
 
@@ -223,6 +224,8 @@ def test_rotto_left_and_right_stance_are_mirror_images(rng: np.random.Generator)
     for n in left.joint_names:
         sign = -1.0 if n.endswith(MIRRORED_SIGN) else 1.0
         P[right.idx_v(mirror_name(n)), left.idx_v(n)] = sign
+    # the one mirror module agrees with this hand-built rule (names and joint axes there)
+    np.testing.assert_array_equal(mirror_matrix(left, right), P)
     for _ in range(N_STATES // 4):
         q = left.random_configuration(rng)
         v, a = rng.normal(size=left.nv), rng.normal(size=left.nv)

@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
-from rotto_dyn.errors import LogFileError, RottoError, ViewerError
+from rotto_dyn.errors import LogFileError, OutputError, RottoError, ViewerError
 from rotto_dyn.logfile import load_log, save_log
 from rotto_dyn.mirror import MIRROR, mirror_configuration
 from walking.cli.view import load_motion
@@ -258,7 +258,7 @@ def test_log_files_refuse_what_they_cannot_rebuild(frontal_log: object, tmp_path
         f.attrs["format"] = "something else"
     with pytest.raises(LogFileError, match="not a rotto simulation log"):
         load_log(other)
-    with pytest.raises(LogFileError, match="does not exist"):
+    with pytest.raises(OutputError, match="does not exist"):
         save_log(tmp_path / "no" / "run.h5", frontal_log)
 
 

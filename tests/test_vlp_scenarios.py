@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from functools import cache
 
 import numpy as np
@@ -22,7 +21,6 @@ from walking.vlp.scenarios import _swing_energy
 
 GAIN_RTOL = 1e-6
 """(2.19) against the simulated energy jumps (integrator tolerance 1e-10)"""
-SHORT_WALL_S = 5.0
 VLP_SCENARIOS = sorted(name for name in all_scenarios() if name.startswith("vlp-"))
 ENERGY_SCENARIOS = [
     "vlp-energy-steps",
@@ -44,16 +42,15 @@ def test_all_scenarios_registered() -> None:
 
 
 @cache
-def _short(name: str) -> tuple[ScenarioResult, float]:
-    t0 = time.perf_counter()
-    res = run_scenario(name, True)
-    return res, time.perf_counter() - t0
+def _short(name: str) -> ScenarioResult:
+    """A short run, once per session (its wall-clock budget is checked by
+    bench/simulation.py, not here: a loaded machine must not fail a test)."""
+    return run_scenario(name, True)
 
 
 @pytest.mark.parametrize("name", VLP_SCENARIOS)
 def test_scenario_runs_short(name: str) -> None:
-    res, wall = _short(name)
-    assert wall < SHORT_WALL_S
+    res = _short(name)
     assert res.log.status == "completed"
     assert res.metrics["coordinates"] == ["phi", "l"]
     assert res.log.q.shape[1] == 2
@@ -72,8 +69,8 @@ def test_frictionless_tracking_has_no_steady_error() -> None:
     """Without friction the fixed point is H = Hs with the slide at l0: the error vanishes
     (with friction, a P-regulator, it does not)."""
     for name in ("vlp-energy-steps", "vlp-energy-steps-down", "vlp-experimental"):
-        assert abs(_short(name)[0].metrics["steady_energy_error_J"]) < 1e-3, name
-    fr = _short("vlp-friction")[0].metrics
+        assert abs(_short(name).metrics["steady_energy_error_J"]) < 1e-3, name
+    fr = _short("vlp-friction").metrics
     assert fr["steady_energy_error_J"] < -1e-2  # losses leave the energy below Hs
 
 
@@ -189,7 +186,7 @@ def test_saturation_2_46() -> None:
 
 def test_smaller_gain_slows_the_transient() -> None:
     """Fig. 2.21: (2.44) behaves as a P-regulator."""
-    m = _short("vlp-gamma")[0].metrics
+    m = _short("vlp-gamma").metrics
     slow, fast = m["transient_time_by_gamma_s"]
     assert m["gammas_per_J"][0] < m["gammas_per_J"][1]
     assert slow > 1.3 * fast
@@ -199,7 +196,7 @@ def test_experimental_setup_goes_down_from_3_to_1_joule() -> None:
     """Fig. 2.20. Without the setup's dissipation the last part of the approach is slow
     (the energy error decays about tenfold per 12 s), so the short run ends with a small
     error that is still shrinking, not with none."""
-    res = _short("vlp-experimental-down")[0]
+    res = _short("vlp-experimental-down")
     m = res.metrics
     assert m["setpoints_above_reference_J"] == [3.0, 1.0]
     assert m["transient_3J_to_1J_s"] is not None and m["periodic_orbit"]

@@ -7,13 +7,24 @@ plots (:mod:`walking.viz`) and the command line (:mod:`walking.cli`).
 """
 
 from walking.actuators import ActuatedController, PositionLoop, TorqueLoop, constant_setpoint
-from walking.double_pendulum.controllers import AdjustedAngleControl, SpeedGradientControl
+from walking.double_pendulum.controllers import (
+    AdjustedAngleControl,
+    SpeedGradientControl,
+    adjustment,
+    energy_above_rest,
+)
+from walking.double_pendulum.scenarios import turning_point
 from walking.errors import ControllerError
 from walking.frontal.controllers import IntuitiveLaw, OptimalLaw, oscillation_energy
 from walking.registry import UnknownScenarioError, all_scenarios, get_scenario, run_scenario
 from walking.scenarios import Scenario, ScenarioResult
 from walking.setpoints import Setpoint, StepSchedule
-from walking.vlp.controllers import EnergyFeedback, SlideHold, run_energy_feedback
+from walking.vlp.controllers import (
+    EnergyFeedback,
+    SlideHold,
+    energy_gain_per_period,
+    run_energy_feedback,
+)
 
 __all__ = [
     "ActuatedController",
@@ -31,10 +42,14 @@ __all__ = [
     "StepSchedule",
     "TorqueLoop",
     "UnknownScenarioError",
+    "adjustment",
     "all_scenarios",
     "constant_setpoint",
+    "energy_above_rest",
+    "energy_gain_per_period",
     "get_scenario",
     "oscillation_energy",
     "run_energy_feedback",
     "run_scenario",
+    "turning_point",
 ]

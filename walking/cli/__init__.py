@@ -31,9 +31,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for group in (models, ballistic, simulate, view):
         group.add_commands(sub)
-    for p in sub.choices.values():
-        p.epilog = p.epilog or EXIT_CODES
+    _finish(ap)
     return ap
+
+
+def _finish(p: argparse.ArgumentParser) -> None:
+    """Every help page ends with the exit codes; every command group names its commands."""
+    p.epilog = p.epilog or EXIT_CODES
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            action.help = action.help or f"one of: {', '.join(action.choices)}"
+            for child in action.choices.values():
+                _finish(child)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -24,6 +24,7 @@ from walking.cli.options import (
     add_model,
     add_output,
     add_side,
+    figure_file,
     number,
 )
 
@@ -103,7 +104,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     res = solve_step(
-        problem, args.solver, segments=args.segments, jacobian=args.jacobian, max_nfev=args.max_nfev
+        problem,
+        args.solver,
+        segments=args.segments,
+        jacobian=args.jacobian,
+        max_nfev=args.max_nfev,
+        timeout_s=args.timeout,
     )
     summary = {
         "converged": res.converged,
@@ -180,38 +186,48 @@ HEADER = (
 )
 
 
-def _run_ladder(out: Path | None, side: str, quiet: bool = False) -> tuple[list[Stage], float]:
+def _run_ladder(
+    out: Path | None, side: str, quiet: bool = False, restart: bool = False
+) -> tuple[list[Stage], float]:
+    """Run the ladder, one gait file per stage in ``out``. Stages whose files hold a gait
+    that still replays within the residual tolerance are taken as they are, unless
+    ``restart``."""
     from ballistic.gait import Gait
-    from ballistic.ladder import run_ladder
+    from ballistic.ladder import STAGES, resume_from_gaits, run_ladder
     from rotto_dyn.model import load_model
 
     t0 = time.perf_counter()
+    files = {}
     if out is not None:
+        if out.exists() and not out.is_dir():
+            raise RottoError(f"{out} is a file; the ladder writes its gaits into a folder")
         out.mkdir(parents=True, exist_ok=True)
+        files = {name: out / f"{k:02d}_{name}.h5" for k, (name, _) in enumerate(STAGES, 1)}
+        for path in files.values():
+            check_output(path, GAIT_FORMAT)
     if not quiet:
         print(HEADER, flush=True)
-    counter = [0]
 
     def progress(stage: Stage) -> None:
-        counter[0] += 1
-        if out is not None and stage.converged:
+        if out is not None and stage.converged and not stage.resumed:
             gait = Gait.from_solution(
                 stage.problem,
                 stage.result,
                 name=stage.name,
                 extras={"stage": stage.name, "dofs": stage.dofs},
             )
-            gait.save(out / f"{counter[0]:02d}_{stage.name}.h5", overwrite=True)
+            gait.save(files[stage.name], overwrite=True)
         if not quiet:
-            print(_stage_line(stage), flush=True)
+            print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
-    stages = run_ladder(load_model("rotto"), side, progress=progress)
+    resume = resume_from_gaits(files) if files and not restart else None
+    stages = run_ladder(load_model("rotto"), side, progress=progress, resume=resume)
     return stages, time.perf_counter() - t0
 
 
 def cmd_ladder(args: argparse.Namespace) -> int:
     stages, wall = _run_ladder(
-        Path(args.output) if args.output else None, args.side, quiet=args.json
+        Path(args.output) if args.output else None, args.side, args.json, args.restart
     )
     ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
     if args.json:
@@ -227,6 +243,7 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                             "converged": s.converged,
                             "residual_norm": s.result.residual_norm,
                             "wall_s": s.wall_s,
+                            "resumed": s.resumed,
                             "message": s.result.message,
                         }
                         for s in stages
@@ -274,7 +291,10 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
                 "residual_norm": g.residual_norm,
                 "energy_J": float(g.energy[0]),
                 "energy_drift": g.energy_drift(),
-                "max_torque_Nm": g.max_torque(),
+                "required_torque_Nm": g.max_torque(),
+                "fd_step_s": g.fd_step,
+                "replay_deviation_rad": g.replay_deviation_q,
+                "replay_deviation_rad_s": g.replay_deviation_v,
                 "max_swing_foot_height_m": swing_height,
                 "solver": g.solver,
                 "parameters_hash": g.parameters_hash,
@@ -297,17 +317,28 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
                 f"[{r['group']}] {r['model']} {r['stance_side']} stance, T = {r['T_s']} s, "
                 f"{len(r['joints'])} DOF, residual {r['residual_norm']:.1e} rad, "
                 f"H = {r['energy_J']:.4f} J (drift {r['energy_drift']:.1e}), "
-                f"max |tau| {r['max_torque_Nm']:.1e} N m, swing foot up to "
+                f"torque the samples need {r['required_torque_Nm']:.1e} N m (RNEA on "
+                f"finite differences, h = {1e3 * r['fd_step_s']:.2g} ms), independent replay "
+                f"within {r['replay_deviation_rad']:.1e} rad, swing foot up to "
                 f"{r['max_swing_foot_height_m']:.3f} m"
                 + (f"; plot {r['plot']}" if "plot" in r else "")
             )
-    return 0
+    return EXIT_OK
 
 
 def _is_log(path: str) -> bool:
     from rotto_dyn.logfile import is_log_file
 
     return is_log_file(path)
+
+
+def add_restart(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="solve every ladder stage again; by default a rerun keeps the stages whose gait "
+        "files exist and still replay (the ladder resumes where it was interrupted)",
+    )
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -355,7 +386,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             out / "five_link.h5", overwrite=True
         )
     print("\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF")
-    stages, wall = _run_ladder(out / "ladder", "left")
+    stages, wall = _run_ladder(out / "ladder", "left", restart=args.restart)
     ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
     if ok:
         from ballistic.gait import Gait
@@ -456,6 +487,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=200,
         help="residual evaluations allowed to LM, 1 to 100000 (default 200)",
     )
+    s.add_argument(
+        "--timeout",
+        type=number(0.0, 86400.0, lo_open=True),
+        default=600.0,
+        metavar="S",
+        help="wall-clock budget of the solve [s] (default 600): a solve still running then "
+        "stops, exit 1, nothing written",
+    )
     add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
     add_force(s)
     add_json(s)
@@ -468,6 +507,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_output(la, "folder for the stage gaits", default="ladder")
     add_side(la)
+    add_restart(la)
     add_json(la)
     la.set_defaults(func=cmd_ladder)
     g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")
@@ -482,6 +522,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     gs.add_argument("--group", help="gait group (default: all in the file)")
     gs.add_argument(
         "--plot",
+        type=figure_file,
         metavar="FILE",
         help="figure (.png, .svg or .pdf): joint angles, stick figures, CoM, phase plots",
     )
@@ -494,4 +535,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "run ROTTO's DOF ladder to 14 DOF; print a summary table.",
     )
     add_output(d, "folder for the gait files and the HTML animation", default="rotto-demo")
+    add_restart(d)
     d.set_defaults(func=cmd_demo)

@@ -47,7 +47,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     from rotto_dyn.check import N_STATES, run_all
 
     t0 = time.perf_counter()
-    results = run_all(int(args.states) if args.states else N_STATES)
+
+    def progress(done: int, total: int, what: str) -> None:
+        if not args.json:
+            print(f"[{done}/{total}] {what}", file=sys.stderr, flush=True)
+
+    results = run_all(int(args.states) if args.states else N_STATES, progress)
     wall = time.perf_counter() - t0
     asserted = [r for r in results if r.tolerance is not None]
     failed = [r for r in asserted if not r.passed]

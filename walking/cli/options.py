@@ -92,3 +92,16 @@ def number(
         return value
 
     return parse
+
+
+#: figure formats the commands write, by file extension
+FIGURE_EXTENSIONS = (".png", ".svg", ".pdf")
+
+
+def figure_file(text: str) -> str:
+    """An argparse type: a figure path ending in .png, .svg or .pdf."""
+    if not text.lower().endswith(FIGURE_EXTENSIONS):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: a figure file ends in {', '.join(FIGURE_EXTENSIONS)}"
+        )
+    return text

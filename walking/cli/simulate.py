@@ -13,7 +13,7 @@ from typing import Any
 from rotto_dyn.files import check_output
 from rotto_dyn.hybrid import SimLog
 from rotto_dyn.logfile import FORMAT as LOG_FORMAT
-from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json
+from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file
 from walking.registry import all_scenarios, get_scenario
 from walking.scenarios import ScenarioResult
 
@@ -263,6 +263,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument(
         "--plot",
+        type=figure_file,
         metavar="FILE",
         help="figure file (.png, .svg or .pdf); with --all one file per scenario "
         "(the name gets _SCENARIO)",
@@ -286,6 +287,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "status, duration, events, metrics; --plot draws its transients.",
     )
     ls.add_argument("file", metavar="FILE", help="simulation log (.h5)")
-    ls.add_argument("--plot", metavar="FILE", help="figure file (.png, .svg or .pdf)")
+    ls.add_argument(
+        "--plot", type=figure_file, metavar="FILE", help="figure file (.png, .svg or .pdf)"
+    )
     add_json(ls)
     ls.set_defaults(func=cmd_log_show)

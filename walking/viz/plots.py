@@ -13,6 +13,16 @@ and the scenario figures of the energy-control chapters (:func:`transients`, the
 :func:`coordinate_phase`), which plot angle coordinates in deg and deg/s and length
 coordinates in m and m/s (:func:`coordinate_units`). :func:`curves` draws any other
 curves with unit-checked axis labels, and :func:`layout` composes figures into one.
+
+Rules every figure keeps, so that a person can read it:
+
+* no two curves of one axes look the same: curve k has colour k mod 10 and line style
+  k // 10 (:func:`series_style`, 40 distinct curves);
+* angles in one unit per figure, degrees (deg, deg/s), as the command line prints them;
+  :func:`curves` refuses axis labels that mix deg and rad in one figure;
+* no constant or pure-noise panels: data whose range is below :data:`FLAT_RANGE` (SI
+  units) are not drawn; a note says what they are and their value;
+* short titles that do not overlap (constrained layout), and a legend for every marker.
 """
 
 from __future__ import annotations
@@ -29,6 +39,7 @@ import numpy as np
 import pinocchio as pin
 from cycler import cycler
 from matplotlib.figure import Figure, FigureBase
+from matplotlib.lines import Line2D
 
 from rotto_dyn.errors import DimensionError, ParameterError
 from rotto_dyn.model import RobotModel
@@ -62,6 +73,13 @@ STYLE: dict[Any, Any] = {
 #: colour of the robot in stick figures and of the stance foot
 ROBOT_COLOUR = "#1f3a5f"
 FOOT_COLOUR = "#8c564b"
+#: colours of :data:`STYLE`'s cycle, and the line styles combined with them
+N_COLOURS = 10
+LINESTYLES = ("-", "--", ":", "-.")
+#: data whose range (max - min) is below this, in SI units (rad, m, N m, N, J, or [-] for
+#: a relative energy drift), are a constant or numerical noise: their panel (or curve) is
+#: not drawn, and a note names them with their value instead
+FLAT_RANGE = 1e-9
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -89,32 +107,84 @@ def _target(fig: FigureBase | None, size: tuple[float, float]) -> tuple[FigureBa
 
 
 def _grid(count: int, max_cols: int) -> tuple[int, int]:
-    cols = min(count, max_cols)
-    return -(-count // cols), cols
+    cols = max(min(count, max_cols), 1)
+    return max(-(-count // cols), 1), cols
+
+
+def series_style(k: int) -> dict[str, Any]:
+    """Colour and line style of curve ``k`` of an axes: colour ``k mod 10``, line style
+    ``k // 10`` of :data:`LINESTYLES`, so that 40 curves of one axes all look different."""
+    return {
+        "color": f"C{k % N_COLOURS}",
+        "linestyle": LINESTYLES[(k // N_COLOURS) % len(LINESTYLES)],
+    }
+
+
+def is_flat(y: Array | float) -> bool:
+    """Whether data [SI units] span less than :data:`FLAT_RANGE` (a constant or noise)."""
+    a = np.asarray(y, float)
+    return a.size == 0 or float(np.nanmax(a) - np.nanmin(a)) < FLAT_RANGE
+
+
+def _value(x: float, scale: float = 1.0) -> str:
+    """``scale * x`` for a note; 0 when ``|x|`` [SI] is below :data:`FLAT_RANGE` (noise)."""
+    return "0" if abs(x) < FLAT_RANGE else f"{scale * x:.4g}"
+
+
+def _note(ax: Any, text: str, size: float = 8.0) -> None:
+    """Turn ``ax`` into a note: no axis, ``text`` in its middle."""
+    ax.set_axis_off()
+    ax.text(
+        0.5, 0.5, text, ha="center", va="center", fontsize=size, wrap=True, transform=ax.transAxes
+    )
+
+
+def _deg(unit: str) -> tuple[str, str, float]:
+    """(value unit, rate unit, factor from SI) of a coordinate of SI ``unit``."""
+    plot_unit, rate_unit, _, _, factor = UNITS[unit]
+    return plot_unit, rate_unit, factor
 
 
 # ---------------------------------------------------------------------- time series
 @_styled
 def joint_angles(t: Array, q: Array, names: Sequence[str], fig: FigureBase | None = None) -> Figure:
-    """Joint angles [deg] against time [s], one line per joint."""
+    """Joint angles [deg] against time [s], one line per joint (:func:`series_style`); a
+    joint that does not move is named in the legend with its value, without a line."""
     q = np.atleast_2d(np.asarray(q, float))
     target, root = _target(fig, (6.0, 3.5))
     ax = target.subplots()
     for j, name in enumerate(names):
-        ax.plot(t, np.degrees(q[:, j]), label=name)
+        if is_flat(q[:, j]):
+            label = f"{name} = {_value(q[0, j], np.degrees(1.0))} deg (constant)"
+            ax.plot([], [], ls="none", label=label)
+        else:
+            ax.plot(t, np.degrees(q[:, j]), label=name, **series_style(j))
     ax.set(xlabel="time t [s]", ylabel="joint angle q [deg]", title="joint angles")
-    ax.legend(ncols=2 if len(names) > 6 else 1, loc="best")
+    _legend(ax, len(names))
     return root
+
+
+def _legend(ax: Any, count: int) -> None:
+    """A legend inside the axes for a few curves, beside it (outside the data) for many."""
+    if count > 6:
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), ncols=1 if count <= 16 else 2)
+    else:
+        ax.legend(loc="best")
 
 
 @_styled
 def energy(t: Array, H: Array, fig: FigureBase | None = None) -> Figure:
-    """Relative energy drift ``(H - H0) / max(|H0|, 1 J)`` [-] against time [s]."""
+    """Relative energy drift ``(H - H0) / max(|H0|, 1 J)`` [-] against time [s]; a note
+    instead when it stays below :data:`FLAT_RANGE` (numerical noise)."""
     H = np.asarray(H, float)
     H0 = float(H[0])
     target, root = _target(fig, (6.0, 3.0))
     ax = target.subplots()
-    ax.plot(t, (H - H0) / max(abs(H0), 1.0), color="C3")
+    drift = (H - H0) / max(abs(H0), 1.0)
+    if is_flat(drift):
+        _note(ax, f"not plotted: {_drift_note(drift, H0)}", size=9.0)
+        return root
+    ax.plot(t, drift, color="C3")
     ax.set(
         xlabel="time t [s]",
         ylabel="(H - H0) / max(|H0|, 1 J) [-]",
@@ -124,22 +194,50 @@ def energy(t: Array, H: Array, fig: FigureBase | None = None) -> Figure:
     return root
 
 
+def _drift_note(drift: Array, H0: float) -> str:
+    return (
+        f"energy drift max |H - H0| / max(|H0|, 1 J) = {float(np.max(np.abs(drift))):.2g} "
+        f"< {FLAT_RANGE:g}, numerical noise (H0 = {H0:.6g} J)"
+    )
+
+
 @_styled
 def phase_portrait(
-    q: Array, v: Array, names: Sequence[str], fig: FigureBase | None = None, max_cols: int = 5
+    q: Array,
+    v: Array,
+    names: Sequence[str],
+    fig: FigureBase | None = None,
+    max_cols: int = 5,
+    units: Sequence[str] | None = None,
 ) -> Figure:
-    """One panel per joint: velocity [rad/s] against angle [rad]; start o, end x."""
+    """One panel per joint: rate against value, angles in deg and deg/s (data in rad and
+    rad/s), lengths in m and m/s (``units`` as in :func:`transients`); start o, end x (the
+    legend of the first panel says so). A joint that does not move (:func:`is_flat`) gets a
+    note with its value instead of a panel."""
     q, v = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(v, float))
+    units = _check_units(names, units)
     rows, cols = _grid(len(names), max_cols)
     target, root = _target(fig, (2.6 * cols, 2.3 * rows))
     axes = np.atleast_1d(target.subplots(rows, cols, squeeze=False)).ravel()
-    for j, (ax, name) in enumerate(zip(axes, names, strict=False)):
-        ax.plot(q[:, j], v[:, j], color=f"C{j % 10}")
-        ax.plot(q[0, j], v[0, j], "o", color=f"C{j % 10}", ms=4)
-        ax.plot(q[-1, j], v[-1, j], "x", color=f"C{j % 10}", ms=5)
-        ax.set(xlabel=f"{name} [rad]", ylabel=f"d/dt {name} [rad/s]")
+    first = True
+    for j, (ax, name, unit) in enumerate(zip(axes, names, units, strict=False)):
+        plot_unit, rate_unit, factor = _deg(unit)
+        x, xdot = factor * q[:, j], factor * v[:, j]
+        if is_flat(q[:, j]) and is_flat(v[:, j]):
+            value, rate = _value(q[0, j], factor), _value(v[0, j], factor)
+            _note(ax, f"{name} does not move:\n{value} {plot_unit}, {rate} {rate_unit}")
+            continue
+        colour = series_style(j)["color"]
+        ax.plot(x, xdot, color=colour)
+        ax.plot(x[0], xdot[0], "o", color=colour, ms=4, label="start")
+        ax.plot(x[-1], xdot[-1], "x", color=colour, ms=5, label="end")
+        ax.set(xlabel=f"{name} [{plot_unit}]", ylabel=f"d/dt {name} [{rate_unit}]")
         ax.xaxis.label.set_fontsize(7)
         ax.yaxis.label.set_fontsize(7)
+        ax.xaxis.set_major_locator(mpl.ticker.MaxNLocator(5))
+        if first:
+            ax.legend(loc="best", fontsize=6)
+            first = False
     for ax in axes[len(names) :]:
         ax.set_axis_off()
     return root
@@ -197,32 +295,69 @@ def _columns(a: Array, names: Sequence[str], what: str) -> Array:
     return a
 
 
-def _unit_panels(
-    ax_of: Callable[[str], Any],
-    t: Array,
-    y: Array,
-    names: Sequence[str],
-    units: Sequence[str],
-    order: int,
-) -> None:
-    """Plot the columns of ``y`` (coordinates: order 0, rates: 1, generalised forces: 2)
-    grouped by unit, each group on the axes ``ax_of(unit)``, converted to plot units."""
+@dataclass(frozen=True)
+class _Group:
+    """The columns of one unit in a panel of coordinates (order 0), rates (1) or
+    generalised forces (2): those that move and those that are flat (:func:`is_flat`)."""
+
+    unit: str
+    order: int
+    moving: list[int]
+    flat: list[int]
+
+    @property
+    def quantity(self) -> str:
+        _, _, _, quantity, _ = UNITS[self.unit]
+        if self.order == 2:
+            return "torque" if self.unit == "rad" else "force"
+        return quantity if self.order == 0 else f"{quantity} rate"
+
+    @property
+    def plot_unit(self) -> str:
+        plot_unit, rate_unit, force_unit, _, _ = UNITS[self.unit]
+        return (plot_unit, rate_unit, force_unit)[self.order]
+
+    @property
+    def scale(self) -> float:
+        return 1.0 if self.order == 2 else UNITS[self.unit][4]
+
+    def constant(self, y: Array, names: Sequence[str], k: int) -> str:
+        """``name = value unit`` of the flat column ``k``."""
+        return f"{names[k]} = {_value(float(np.mean(y[:, k])), self.scale)} {self.plot_unit}"
+
+
+def _groups(y: Array, units: Sequence[str], order: int) -> list[_Group]:
+    """The columns of ``y`` by unit, in the order of :data:`UNITS`."""
+    out = []
     for unit in UNITS:
         cols = [k for k, u in enumerate(units) if u == unit]
-        if not cols:
-            continue
-        ax = ax_of(unit)
-        plot_unit, rate_unit, force_unit, quantity, factor = UNITS[unit]
-        scale = 1.0 if order == 2 else factor
-        for k in cols:
-            ax.plot(t, scale * y[:, k], color=f"C{k % 10}", label=names[k])
-        label = {
-            0: f"{quantity} [{plot_unit}]",
-            1: f"{quantity} rate [{rate_unit}]",
-            2: f"{'torque' if unit == 'rad' else 'force'} [{force_unit}]",
-        }[order]
-        ax.set(xlabel="time t [s]", ylabel=label)
-        ax.legend(loc="best")
+        if cols:
+            moving = [k for k in cols if not is_flat(y[:, k])]
+            out.append(_Group(unit, order, moving, [k for k in cols if k not in moving]))
+    return out
+
+
+def _draw_group(ax: Any, t: Array, y: Array, names: Sequence[str], group: _Group) -> None:
+    """The moving columns of ``group`` against time, in plot units; its flat ones are named
+    in the legend with their value, without a line."""
+    for k in group.moving:
+        ax.plot(t, group.scale * y[:, k], label=names[k], **series_style(k))
+    for k in group.flat:
+        ax.plot([], [], ls="none", label=f"{group.constant(y, names, k)} (constant)")
+    ax.set(xlabel="time t [s]", ylabel=f"{group.quantity} [{group.plot_unit}]")
+    _legend(ax, len(group.moving) + len(group.flat))
+
+
+def _flat_note(groups: Sequence[tuple[_Group, Array]], names: Sequence[str]) -> str:
+    """The note naming the panels that are not drawn (every column flat), or ''."""
+    parts = [
+        f"{g.quantity} " + ", ".join(g.constant(y, names, k) for k in g.flat)
+        for g, y in groups
+        if not g.moving
+    ]
+    if not parts:
+        return ""
+    return f"not drawn, constant (range below {FLAT_RANGE:g} in SI units): " + "; ".join(parts)
 
 
 @_styled
@@ -259,14 +394,19 @@ def transients(
     units = _check_units(names, units)
     if not 0 <= angle_index < len(names):
         raise DimensionError(f"angle_index {angle_index} is not one of {len(names)} coordinates")
-    present = [u for u in UNITS if u in units]
-    rows = [f"q_{u}" for u in present] + [f"v_{u}" for u in present] + ["H"]
-    rows += [f"tau_{u}" for u in present]
-    target, root = _target(fig, (12.0, 1.1 + 1.75 * len(rows)))
-    axes = target.subplot_mosaic([[row, "phase"] for row in rows], width_ratios=[1.6, 1.0])
-    for key, order, y in (("q", 0, q), ("v", 1, v), ("tau", 2, tau)):
-        panels = {u: axes[f"{key}_{u}"] for u in present}
-        _unit_panels(panels.__getitem__, t, y, names, units, order)
+    groups = [(g, y) for order, y in enumerate((q, v, tau)) for g in _groups(y, units, order)]
+    drawn = {f"{g.order}_{g.unit}": (g, y) for g, y in groups if g.moving}
+    rows = [row for row in drawn if not row.startswith("2")] + ["H"]
+    rows += [row for row in drawn if row.startswith("2")]
+    note = _flat_note(groups, names)
+    mosaic: Any = [[row, "phase"] for row in rows] + ([["note", "note"]] if note else [])
+    heights = [1.0] * len(rows) + ([0.2] if note else [])
+    target, root = _target(fig, (12.0, 1.1 + 1.75 * len(rows) + (0.4 if note else 0.0)))
+    axes = target.subplot_mosaic(mosaic, width_ratios=[1.6, 1.0], height_ratios=heights)
+    for row, (group, y) in drawn.items():
+        _draw_group(axes[row], t, y, names, group)
+    if note:
+        _note(axes["note"], note)
     _energy_axes(axes["H"], t, data["energy"], data.get("setpoint"))
     _phase_axes(
         axes["phase"], q[:, angle_index], v[:, angle_index], names[angle_index], units[angle_index]
@@ -300,14 +440,14 @@ def _phase_axes(
     groups: Array | None = None,
     group_format: str = "{}",
 ) -> None:
-    plot_unit, rate_unit, _, _, factor = UNITS[unit]
+    plot_unit, rate_unit, factor = _deg(unit)
     x, xdot = factor * x, factor * xdot
     if groups is None:
         ax.plot(x, xdot, lw=0.8, color="C0")
     else:
         for k, level in enumerate(np.unique(groups)):
             sel = groups == level
-            ax.plot(x[sel], xdot[sel], lw=0.6, color=f"C{k % 10}", label=group_format.format(level))
+            ax.plot(x[sel], xdot[sel], lw=0.6, label=group_format.format(level), **series_style(k))
         ax.legend(loc="best")
     ax.plot(x[0], xdot[0], "o", color="k", ms=4)
     ax.plot(x[-1], xdot[-1], "x", color="k", ms=5)
@@ -329,15 +469,23 @@ def coordinates(
     fig: FigureBase | None = None,
 ) -> Figure:
     """Coordinates (or their rates) against time [s], one panel per unit: angles in deg
-    (deg/s), lengths in m (m/s); ``q`` is in rad and m (rad/s and m/s), k x n."""
+    (deg/s), lengths in m (m/s); ``q`` is in rad and m (rad/s and m/s), k x n. A unit whose
+    coordinates are all flat (:func:`is_flat`) gets a note instead of a panel."""
     data = _samples(t, q=q)
     y = _columns(data["q"], names, "q")
     units = _check_units(names, units)
-    present = [u for u in UNITS if u in units]
-    target, root = _target(fig, (6.0, 0.5 + 2.6 * len(present)))
-    axes = np.atleast_1d(target.subplots(len(present), 1, sharex=True, squeeze=False)).ravel()
-    by_unit = dict(zip(present, axes, strict=True))
-    _unit_panels(by_unit.__getitem__, data["t"], y, names, units, int(rates))
+    groups = _groups(y, units, int(rates))
+    drawn = [g for g in groups if g.moving]
+    note = _flat_note([(g, y) for g in groups], names)
+    heights = [1.0] * len(drawn) + ([0.25] if note else [])
+    target, root = _target(fig, (6.0, 0.5 + 2.6 * len(drawn) + (0.6 if note else 0.0)))
+    axes = np.atleast_1d(
+        target.subplots(len(heights), 1, sharex=True, squeeze=False, height_ratios=heights)
+    ).ravel()
+    for ax, group in zip(axes, drawn, strict=False):
+        _draw_group(ax, data["t"], y, names, group)
+    if note:
+        _note(axes[-1], note)
     if title:
         axes[0].set_title(title)
     return root
@@ -411,18 +559,40 @@ def curves(
     fig: FigureBase | None = None,
 ) -> Figure:
     """Generic curves on one axes. ``xlabel`` and ``ylabel`` must end with their unit in
-    brackets, e.g. ``"step time T [s]"`` ([-] for a ratio); ``vlines``: (x, label, style)
-    vertical lines, e.g. turning points."""
+    brackets, e.g. ``"step time T [s]"`` ([-] for a ratio), and angles must be in one unit
+    across the figure (deg, deg/s; or rad, rad/s); ``vlines``: (x, label, style) vertical
+    lines, e.g. turning points. A curve without a colour gets :func:`series_style` ``(k)``
+    (its solid line, if its style has one, in line style ``k // 10``); a curve with a colour
+    keeps its style.
+
+    Raises:
+        ParameterError: a label without a unit, or angle units that mix deg and rad.
+    """
     for axis_label in (xlabel, ylabel):
         if not _UNIT.search(axis_label):
             raise ParameterError(f"axis label {axis_label!r} has no unit in brackets, e.g. [s]")
     target, root = _target(fig, (6.0, 3.6))
+    mixed = angle_units([xlabel, ylabel, *_axis_labels(root)])
+    if len(mixed) > 1:
+        raise ParameterError(
+            f"axis labels {xlabel!r}, {ylabel!r} put angles in {' and '.join(sorted(mixed))} "
+            "in one figure: use one unit (deg and deg/s, as the rest of rotto)"
+        )
     ax = target.subplots()
     for k, line in enumerate(lines):
         x, y = np.asarray(line.x, float), np.asarray(line.y, float)
         if len(x) != len(y):
             raise DimensionError(f"curve {line.label!r}: {len(x)} x values, {len(y)} y values")
-        ax.plot(x, y, line.style, color=line.color or f"C{k % 10}", label=line.label, ms=4)
+        style = line.style
+        kwargs: dict[str, Any] = {"color": line.color}
+        if line.color is None:
+            kwargs = series_style(k)
+            ls, rest = _split_format(style)
+            if ls == "-":
+                style = rest
+            elif ls is not None or rest:
+                del kwargs["linestyle"]  # the caller's line style, or markers only
+        ax.plot(x, y, *([style] if style else []), label=line.label, ms=4, **kwargs)
     for x0, label, style in vlines:
         ax.axvline(x0, ls=style, color="k" if style == ":" else "C3", lw=1, label=label)
     if logy:
@@ -436,6 +606,26 @@ def curves(
 
 
 _UNIT = re.compile(r"\[[^\]]+\]\s*$")
+_BRACKETS = re.compile(r"\[([^\]]+)\]")
+_ANGLE_UNITS = {"deg": re.compile(r"\bdeg\b"), "rad": re.compile(r"\brad\b")}
+
+
+def angle_units(texts: Sequence[str]) -> set[str]:
+    """The angle units (``"deg"``, ``"rad"``) named in the brackets of ``texts``."""
+    units = [u for text in texts for u in _BRACKETS.findall(text)]
+    return {name for name, pattern in _ANGLE_UNITS.items() if any(pattern.search(u) for u in units)}
+
+
+def _axis_labels(fig: Figure) -> list[str]:
+    return [label for ax in fig.get_axes() for label in (ax.get_xlabel(), ax.get_ylabel())]
+
+
+def _split_format(fmt: str) -> tuple[str | None, str]:
+    """A matplotlib format string as (its line style or None, the rest: markers, colour)."""
+    for ls in ("--", "-.", "-", ":"):
+        if ls in fmt:
+            return ls, fmt.replace(ls, "", 1)
+    return None, fmt
 
 
 def layout(
@@ -521,13 +711,16 @@ def stick_figure(
     frames: Sequence[str] | None = None,
     fig: FigureBase | None = None,
     title: str | None = None,
+    times: Sequence[float] | None = None,
 ) -> Figure:
     """Configurations ``q_samples`` of ``body`` overlaid, later ones more opaque.
 
     Links are drawn as segments between joint origins and to the foot frames (see
     :func:`skeleton`), each link's centre of mass as a dot sized by its mass, the whole
     robot's centre of mass as a cross, projected on the ``plane``: sagittal ``x-z`` or
-    frontal ``y-z`` (world frame; for stance models the ground ``z = 0`` is drawn).
+    frontal ``y-z`` (world frame; for stance models the ground ``z = 0`` is drawn). A
+    legend below the axes says what the lines, dots and shades mean; ``times`` [s] of the
+    samples, when given, label the faintest and the darkest.
     """
     if plane not in PLANES:
         raise ValueError(f"unknown plane {plane!r}; choose one of {list(PLANES)}")
@@ -551,8 +744,15 @@ def stick_figure(
         assert isinstance(com, np.ndarray)
         ax.plot(com[h], com[z], "P", color="C3", alpha=alpha, ms=8)
         points += [p for segment in segments for p in segment] + list(centres)
-    if isinstance(body, StanceModel):
+    ground = isinstance(body, StanceModel)
+    if ground:
         ax.axhline(0.0, color=FOOT_COLOUR, lw=1.5)
+    target.legend(
+        handles=_stick_legend(ground, len(configs), times),
+        loc="outside lower center",
+        ncols=2,
+        fontsize=6,
+    )
     if points:
         # an upright robot seen from the side is nearly a line: keep the view at least
         # 0.6 times as wide as it is tall so that the figure stays readable
@@ -571,6 +771,40 @@ def stick_figure(
     return root
 
 
+def _stick_legend(ground: bool, samples: int, times: Sequence[float] | None) -> list[Line2D]:
+    """The legend of :func:`stick_figure`: what its lines, dots and shades mean."""
+    handles = [
+        Line2D(
+            [], [], color=ROBOT_COLOUR, lw=2, marker="o", ms=3, label="links (dots: joints, feet)"
+        ),
+        Line2D(
+            [],
+            [],
+            color=ROBOT_COLOUR,
+            lw=1,
+            marker="o",
+            ms=6,
+            mfc="C1",
+            mec="C1",
+            label="link centre of mass (area ~ mass)",
+        ),
+        Line2D([], [], color="C3", ls="none", marker="P", ms=8, label="robot centre of mass"),
+    ]
+    if ground:
+        handles.append(Line2D([], [], color=FOOT_COLOUR, lw=1.5, label="ground z = 0"))
+    if samples > 1:
+        first, last = (
+            ("first", "last")
+            if times is None
+            else (f"t = {times[0]:.2f} s", f"t = {times[-1]:.2f} s")
+        )
+        handles += [
+            Line2D([], [], color=ROBOT_COLOUR, lw=2, alpha=0.25, label=f"faintest: {first}"),
+            Line2D([], [], color=ROBOT_COLOUR, lw=2, label=f"darkest: {last}"),
+        ]
+    return handles
+
+
 def _polyline(segments: Sequence[tuple[Array, Array]], h: int, z: int) -> Array:
     """Segments as one (3k x 2) polyline, NaN rows between them (one artist, not k)."""
     out = np.full((3 * len(segments), 2), np.nan)
@@ -585,10 +819,15 @@ def com_projection(
     com: Array, foot_polygon: Array | None = None, fig: FigureBase | None = None
 ) -> Figure:
     """Ground (x-y) projection [m] of a centre-of-mass path, with the stance foot's outline
-    (k x 2 or k x 3 [m]; one point for a point foot) when given."""
+    (k x 2 or k x 3 [m]; one point for a point foot) when given. A path along one axis only
+    (a planar model's constant lateral position, :func:`is_flat`) gets a note instead."""
     com = np.atleast_2d(np.asarray(com, float))
     target, root = _target(fig, (4.5, 4.5))
     ax = target.subplots()
+    note = _com_note(com, foot_polygon)
+    if note:
+        _note(ax, note, size=9.0)
+        return root
     if foot_polygon is not None:
         poly = np.atleast_2d(np.asarray(foot_polygon, float))[:, :2]
         if len(poly) >= 3:
@@ -604,14 +843,38 @@ def com_projection(
     return root
 
 
+def _com_note(com: Array, foot_polygon: Array | None) -> str:
+    """What a centre-of-mass path along at most one ground axis does, or '' if it moves
+    along both."""
+    flat = [is_flat(com[:, i]) for i in (0, 1)]
+    if not any(flat):
+        return ""
+
+    def span(a: Array, axis: str) -> str:
+        lo, hi = float(np.min(a)), float(np.max(a))
+        return f"{axis} = {lo:.4g} m" if is_flat(a) else f"{axis} from {lo:.4g} to {hi:.4g} m"
+
+    text = "centre of mass on the ground: " + ", ".join(
+        span(com[:, i], axis) + (" (constant)" if flat[i] else "") for i, axis in enumerate("xy")
+    )
+    if foot_polygon is not None:
+        poly = np.atleast_2d(np.asarray(foot_polygon, float))
+        text += "; stance foot " + ", ".join(span(poly[:, i], axis) for i, axis in enumerate("xy"))
+    return text
+
+
 # ---------------------------------------------------------------------- report
 @_styled
 def gait_report(
     gait: Gait, path: str | Path, stick_samples: int = 7, dpi: float | None = None
 ) -> Figure:
-    """Write a summary figure of a gait (PNG, SVG or PDF by ``path``'s extension): joint
-    angles, energy drift, centre-of-mass projection, stick figures (the sagittal plane, the
-    frontal one, or both for a 3-D model) and phase portraits; returns the figure.
+    """Write a summary figure of a gait (PNG, SVG or PDF by ``path``'s extension): stick
+    figures (the sagittal plane, the frontal one, or both for a 3-D model), joint angles,
+    energy drift, centre-of-mass projection and phase portraits; returns the figure.
+
+    Angles are in degrees throughout. A panel whose data are flat (:func:`is_flat`: the
+    energy drift of an exact replay, a stick figure in a plane the motion does not leave, a
+    joint that does not move) is left out, and a footnote says what it would have shown.
 
     Args:
         gait: the gait; its stance model is rebuilt (:meth:`Gait.stance_model`).
@@ -620,34 +883,82 @@ def gait_report(
         dpi: resolution [dots/inch] (default :data:`STYLE`'s ``savefig.dpi``).
     """
     stance = gait.stance_model()
-    n = len(gait.joint_names)
-    phase_rows, _ = _grid(n, 5)
-    fig = Figure(figsize=(15.0, 8.0 + 2.3 * phase_rows), layout="constrained")
-    fig.suptitle(
-        f"{gait.name}: {gait.model}, {gait.stance_side} stance, T = {gait.T:.4g} s, "
-        f"residual {gait.residual_norm:.2g} rad, energy drift {gait.energy_drift():.2g}, "
-        f"max torque {gait.max_torque():.2g} N m",
-        fontsize=11,
-    )
+    picks = np.linspace(0, len(gait.t) - 1, stick_samples).round().astype(int)
+    notes = []
     if stance.contact == "flat":
         planes: list[Plane] = ["sagittal", "frontal"]
     else:
         planes = ["frontal" if abs(stance.axis[0]) > abs(stance.axis[1]) else "sagittal"]
-    ratios = [4.6, 3.2, 2.3 * phase_rows]
-    top, middle, bottom = fig.subfigures(3, 1, squeeze=False, height_ratios=ratios).ravel()
-    panels = top.subfigures(1, len(planes) + 1, squeeze=False, width_ratios=[1] * len(planes) + [2])
-    picks = np.linspace(0, len(gait.t) - 1, stick_samples).round().astype(int)
-    times = ", ".join(f"{gait.t[i]:.2f}" for i in picks)
-    for sub, plane in zip(panels.ravel(), planes, strict=False):
-        title = f"{plane} plane at t = {times} s\n(later = darker)"
-        stick_figure(stance, gait.q[picks], plane, fig=sub, title=title)
-    joint_angles(gait.t, gait.q, gait.joint_names, fig=panels.ravel()[-1])
-    left, right = middle.subfigures(1, 2, squeeze=False).ravel()
-    energy(gait.t, gait.energy, fig=left)
-    com_projection(gait.com, stance.sole_polygon(), fig=right)
-    phase_portrait(gait.q, gait.v, gait.joint_names, fig=bottom)
+    shown = [plane for plane in planes if _moves_in(stance, gait.q[picks], plane)] or planes[:1]
+    notes += [
+        f"{plane} plane: no point moves along {_AXIS[PLANES[plane][0]]} (planar motion)"
+        for plane in planes
+        if plane not in shown
+    ]
+    H0 = float(gait.energy[0])
+    drift = (gait.energy - H0) / max(abs(H0), 1.0)
+    if is_flat(drift):
+        notes.append(_drift_note(drift, H0))
+    moving = [
+        j
+        for j in range(len(gait.joint_names))
+        if not (is_flat(gait.q[:, j]) and is_flat(gait.v[:, j]))
+    ]
+    notes += [
+        f"{name} does not move ({_value(gait.q[0, j], np.degrees(1.0))} deg)"
+        for j, name in enumerate(gait.joint_names)
+        if j not in moving
+    ]
+    sole = stance.sole_polygon()
+    com_note = _com_note(gait.com, sole)
+    if com_note:
+        notes.append(com_note)
+    # the robot (stick figures, centre of mass) on top; the joint angles beside it when it
+    # is one panel, else below it with the energy drift; phase portraits at the bottom
+    robot = len(shown) + (0 if com_note else 1)
+    middle = robot > 1 or not is_flat(drift)
+    phase_rows, _ = _grid(len(moving), 5)
+    ratios = [4.8] + ([3.4] if middle else []) + ([2.3 * phase_rows] if moving else [])
+    fig = Figure(figsize=(15.0, sum(ratios) + 0.3 * len(notes)), layout="constrained")
+    fig.suptitle(
+        f"{gait.name}: {gait.model}, {gait.stance_side} stance, T = {gait.T:.4g} s, "
+        f"residual {np.degrees(gait.residual_norm):.2g} deg, energy drift "
+        f"{gait.energy_drift():.2g}, max torque {gait.max_torque():.2g} N m",
+        fontsize=11,
+    )
+    rows = list(fig.subfigures(len(ratios), 1, squeeze=False, height_ratios=ratios).ravel())
+    widths = [1.0] * robot + ([] if middle else [2.0])
+    top = list(rows.pop(0).subfigures(1, len(widths), squeeze=False, width_ratios=widths).ravel())
+    times = list(gait.t[picks])
+    for plane in shown:
+        title = f"{plane} plane, {stick_samples} samples"
+        stick_figure(stance, gait.q[picks], plane, fig=top.pop(0), title=title, times=times)
+    if not com_note:
+        com_projection(gait.com, sole, fig=top.pop(0))
+    series = top if not middle else [rows.pop(0)]
+    if middle and not is_flat(drift):
+        series = list(series[0].subfigures(1, 2, squeeze=False, width_ratios=[3, 2]).ravel())
+        energy(gait.t, gait.energy, fig=series[1])
+    joint_angles(gait.t, gait.q, gait.joint_names, fig=series[0])
+    if moving:
+        names = [gait.joint_names[j] for j in moving]
+        phase_portrait(gait.q[:, moving], gait.v[:, moving], names, fig=rows.pop(0))
+    if notes:
+        fig.supxlabel("\n".join(f"not drawn: {note}" for note in notes), fontsize=8)
     save(fig, path, dpi)
     return fig
+
+
+def _moves_in(body: MultiBody, q_samples: Array, plane: Plane) -> bool:
+    """Whether some point of :func:`skeleton` moves along ``plane``'s horizontal axis."""
+    h = PLANES[plane][0]
+    tracks = []
+    for q in q_samples:
+        segments, masses = skeleton(body, q)
+        tracks.append(
+            [p[h] for segment in segments for p in segment] + [c[h] for _, c, _ in masses]
+        )
+    return not all(is_flat(column) for column in np.array(tracks).T)
 
 
 #: file extensions :func:`save` writes, and the format each means
