@@ -332,6 +332,18 @@ def _fuzz_text(valid: object = None) -> object:
     return st.one_of(wild, valid.map(str))  # type: ignore[attr-defined]
 
 
+def _fuzz_settings(examples: int) -> Callable[[Callable[..., None]], Callable[..., None]]:
+    """Reproducible hypothesis settings: derandomized, ``examples`` runs, no deadline."""
+    from hypothesis import HealthCheck, settings
+
+    return settings(
+        max_examples=examples,
+        deadline=None,
+        derandomize=True,
+        suppress_health_check=[HealthCheck.function_scoped_fixture],
+    )
+
+
 def _run_fuzzed(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
     t0 = time.perf_counter()
     try:
@@ -350,17 +362,12 @@ def _run_fuzzed(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[in
 def test_fuzzed_viewer_numbers_give_a_page_or_a_clear_error(
     files: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from hypothesis import HealthCheck, example, given, settings
+    from hypothesis import example, given
     from hypothesis import strategies as st
 
     out = tmp_path / "x.html"
 
-    @settings(
-        max_examples=40,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.function_scoped_fixture],
-    )
+    @_fuzz_settings(40)
     @given(
         fps=_fuzz_text(st.floats(0.5, 60.0)),
         duration=_fuzz_text(st.floats(0.1, 3.0)),
@@ -383,17 +390,12 @@ def test_fuzzed_viewer_numbers_give_a_page_or_a_clear_error(
 def test_fuzzed_solver_numbers_give_a_result_or_a_clear_error(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from hypothesis import HealthCheck, example, given, settings
+    from hypothesis import example, given
     from hypothesis import strategies as st
 
     out = tmp_path / "step.h5"
 
-    @settings(
-        max_examples=25,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.function_scoped_fixture],
-    )
+    @_fuzz_settings(25)
     @given(
         T=_fuzz_text(st.floats(0.05, 1.0)),
         segments=_fuzz_text(st.integers(1, 8)),

@@ -134,10 +134,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         return cmd_list(args)
     if args.all:
         names = list(all_scenarios())
-    elif args.name:
+    else:  # the parser requires a name, --all or --list
         names = [get_scenario(args.name).name]
-    else:
-        raise argparse.ArgumentTypeError("unreachable")  # the parser requires one
     several = len(names) > 1
     plots = {n: _per_scenario(Path(args.plot or "."), n, several, ".png") for n in names}
     logs = {n: _per_scenario(Path(args.save_log or "."), n, several, ".h5") for n in names}
