@@ -923,7 +923,8 @@ def gait_report(
     fig.suptitle(
         f"{gait.name}: {gait.model}, {gait.stance_side} stance, T = {gait.T:.4g} s, "
         f"residual {np.degrees(gait.residual_norm):.2g} deg, energy drift "
-        f"{gait.energy_drift():.2g}, max torque {gait.max_torque():.2g} N m",
+        f"{gait.energy_drift():.2g}, FD torque {gait.max_torque():.2g} N m, replay within "
+        f"{np.degrees(gait.replay_deviation_q):.1g} deg",
         fontsize=11,
     )
     rows = list(fig.subfigures(len(ratios), 1, squeeze=False, height_ratios=ratios).ravel())
