@@ -261,6 +261,7 @@ def cmd_ladder(args: argparse.Namespace) -> int:
 
 
 def cmd_gait_show(args: argparse.Namespace) -> int:
+    from ballistic.feasibility import feasibility
     from ballistic.gait import Gait, list_gaits
 
     if not Path(args.file).is_file():
@@ -277,9 +278,11 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
     if args.plot:
         check_output(args.plot)
     rows: list[dict[str, Any]] = []
+    summaries: list[str] = []
     for group in groups:
         g = Gait.load(args.file, group)
         swing_height = float(np.max(g.swing_foot[:, 2]))
+        report = feasibility(g)
         rows.append(
             {
                 "group": group,
@@ -299,8 +302,10 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
                 "solver": g.solver,
                 "parameters_hash": g.parameters_hash,
                 "package_version": g.package_version,
+                "feasibility": report.as_dict(),
             }
         )
+        summaries.append(report.summary())
         if args.plot:
             from walking.viz.plots import gait_report
 
@@ -312,7 +317,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
-        for r in rows:
+        for r, summary in zip(rows, summaries, strict=True):
             print(
                 f"[{r['group']}] {r['model']} {r['stance_side']} stance, T = {r['T_s']} s, "
                 f"{len(r['joints'])} DOF, residual {r['residual_norm']:.1e} rad, "
@@ -323,6 +328,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
                 f"{r['max_swing_foot_height_m']:.3f} m"
                 + (f"; plot {r['plot']}" if "plot" in r else "")
             )
+            print(summary)
     return EXIT_OK
 
 

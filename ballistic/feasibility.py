@@ -1,0 +1,422 @@
+"""Can the robot walk a ballistic gait? Joint limits, swing clearance, ground wrench, impact.
+
+A gait solved as a boundary-value problem (section 5.2.1) satisfies the equations of
+motion of the stance model, which holds the stance foot to the ground by a bilateral
+joint. A real foot only rests on the ground, and a real joint stops at its limits; the
+step is *feasible* when, over the samples of :class:`~ballistic.gait.Gait`,
+
+1. every joint stays within its URDF position limits (and velocity limits, where the URDF
+   gives them), up to :attr:`FeasibilitySettings.limit_slack`;
+2. the swing foot stays above the ground between lift-off and touch-down, and leaves and
+   meets it moving the right way;
+3. the ground can supply the wrench that holds the stance foot: a pushing normal force
+   ``f_z > 0``, a friction ratio ``|f_xy| / f_z`` within the friction coefficient and, for
+   a flat sole, the centre of pressure inside the sole (else the foot rolls about an edge);
+4. the impact at the end lifts the old stance foot, consistently with both unilateral
+   conditions (:class:`rotto_dyn.impact.ImpactMap`).
+
+The ground wrench comes from inverse dynamics of the pelvis-rooted free-flyer model
+(:func:`ground_wrench`): the stance state and its zero-torque acceleration (the gait is
+ballistic) are converted to the free-flyer model, whose RNEA gives at the free-flyer joint
+the wrench the stance foot must receive. The CoP on the ground ``z = 0`` is the point about
+which that wrench has no horizontal moment (the thesis's ZMP, section 1 (line 223)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ballistic.gait import Gait
+from rotto_dyn.errors import ImpactError
+from rotto_dyn.impact import ImpactMap
+from rotto_dyn.multibody import Array
+from rotto_dyn.stance import LIMIT_TOL, StanceModel
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class FeasibilitySettings:
+    """What counts as feasible."""
+
+    limit_slack: float = LIMIT_TOL
+    """how far [rad or m, rad/s] a joint may pass its URDF limit and still be inside"""
+    clearance_tol: float = 1e-6
+    """how far [m] the swing sole may be below the ground near lift-off and touch-down, and
+    how far above it it must be in between"""
+    end_window: float = 0.05
+    """fraction of the step time at each end (lift-off, touch-down) left out of the minimum
+    swing clearance: there the foot is on the ground by construction; it must still not be
+    below it by more than :attr:`clearance_tol`"""
+    friction_coefficient: float = 0.8
+    """Coulomb friction coefficient [-] of sole on floor: assumed (rubber on a hard floor);
+    the thesis gives none"""
+    min_normal_force: float = 0.0
+    """normal force [N] the ground must at least push with (a unilateral contact)"""
+
+
+@dataclass(frozen=True)
+class ContactWrench:
+    """The wrench of the ground on the stance foot, in the stance model's world frame."""
+
+    force: Array
+    """force [N], world axes, (3,)"""
+    moment: Array
+    """moment [N m] about the world origin (the stance foot's ground point), (3,)"""
+    joint_torque_residual: float
+    """max |tau_joints - J_foot^T F| [N m]: the joint torques the motion needs besides the
+    contact wrench; zero for a ballistic state and a right contact wrench"""
+
+    @property
+    def normal_force(self) -> float:
+        """``f_z`` [N] (the ground is ``z = 0``, its normal ``+z``)."""
+        return float(self.force[2])
+
+    @property
+    def friction_ratio(self) -> float:
+        """``|f_xy| / f_z`` [-]; inf when the ground does not push (``f_z <= 0``)."""
+        fz = self.normal_force
+        return float(np.hypot(*self.force[:2]) / fz) if fz > 0.0 else math.inf
+
+    @property
+    def cop(self) -> Array:
+        """Centre of pressure [m] on the ground: ``e_z x n_O / f_z``, the point about which
+        the horizontal moment vanishes (``n_c = n_O - c x f``, ``c_z = 0``); nan when
+        ``f_z = 0``."""
+        fz = self.normal_force
+        if fz == 0.0:
+            return np.full(3, math.nan)
+        n = self.moment
+        return np.array([-n[1] / fz, n[0] / fz, 0.0])
+
+
+def ground_wrench(stance: StanceModel, q: Array, v: Array, a: Array) -> ContactWrench:
+    """The ground's wrench on the stance foot for the stance state ``(q, v)`` moving with
+    acceleration ``a`` (all in stance coordinates) and no joint torques.
+
+    The state is converted to the free-flyer model; the root's acceleration is the root
+    frame's spatial acceleration in its own frame (the time derivative of the free-flyer
+    velocity). ``RNEA(q, v, a) = J_foot^T F`` with zero joint torques: its free-flyer rows
+    are ``F`` seen from the root (the foot-to-root block of ``J_foot`` is the rigid
+    transformation), moved here to the world; its joint rows give the residual.
+    """
+    fl = stance.floating
+    q_ff, v_ff = stance.to_floating(q, v)
+    _, a_ff = stance.to_floating(q, a)
+    assert v_ff is not None and a_ff is not None
+    pin.forwardKinematics(stance.model, stance.data, q, v, a)
+    root = stance.frame_id(fl.root_link)
+    a_ff[:6] = pin.getFrameAcceleration(
+        stance.model, stance.data, root, pin.ReferenceFrame.LOCAL
+    ).vector
+    tau = pin.rnea(fl.model, fl.data, q_ff, v_ff, a_ff)
+    world = pin.XYZQUATToSE3(q_ff[:7]).act(pin.Force(tau[:6]))
+    foot = fl.frame_id(stance.foot)
+    pin.computeJointJacobians(fl.model, fl.data, q_ff)
+    pin.updateFramePlacements(fl.model, fl.data)
+    J = pin.getFrameJacobian(fl.model, fl.data, foot, pin.ReferenceFrame.LOCAL)
+    f_foot = fl.data.oMf[foot].actInv(world).vector
+    residual = float(np.max(np.abs(tau[6:] - J[:, 6:].T @ f_foot), initial=0.0))
+    return ContactWrench(np.array(world.linear), np.array(world.angular), residual)
+
+
+def polygon_margin(polygon: Array, point: Array) -> float:
+    """Signed distance [m] from ``point`` to the edges of a convex ``polygon`` (k x 2 or
+    k x 3, only x, y used): the smallest distance to an edge's line, positive inside,
+    negative outside (then a lower bound of the distance); ``-|point - p|`` for one point."""
+    P = np.asarray(polygon, float)[:, :2]
+    c = np.asarray(point, float)[:2]
+    if len(P) < 3:
+        return -float(np.linalg.norm(c - P[0]))
+    E = np.roll(P, -1, axis=0) - P
+    area2 = float(np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]))
+    cross = E[:, 0] * (c[1] - P[:, 1]) - E[:, 1] * (c[0] - P[:, 0])
+    return float(np.min(np.sign(area2) * cross / np.linalg.norm(E, axis=1)))
+
+
+@dataclass
+class FeasibilityReport:
+    """What :func:`feasibility` found: the verdict, what fails, and the numbers.
+
+    Times are the gait's sample times [s] where each worst value occurs.
+    """
+
+    feasible: bool
+    failures: list[str]
+    """one line per failed check, naming the joint or quantity, its value and time"""
+    limit_margin: float
+    """worst position-limit margin [rad or m] over joints and samples (< 0: outside)"""
+    limit_joint: str
+    limit_time: float
+    rate_margin: float | None
+    """worst velocity-limit margin [rad/s]; None when the URDF gives no velocity limits"""
+    rate_joint: str | None
+    rate_time: float | None
+    clearance: float
+    """lowest height [m] of the swing sole (corners of a flat sole, the point of a point
+    foot) above the ground between the end windows"""
+    clearance_time: float
+    end_window_s: float
+    """length [s] of each end window left out of :attr:`clearance`"""
+    lowest_at_ends: float
+    """lowest height [m] of the swing sole within the end windows"""
+    liftoff_velocity: float
+    """vertical velocity [m/s] of the swing-foot frame at t = 0 (>= 0 leaves the ground)"""
+    touchdown_velocity: float
+    """vertical velocity [m/s] of the swing-foot frame at t = T (< 0 approaches it)"""
+    min_normal_force: float
+    """smallest ground normal force [N] on the stance foot"""
+    normal_force_time: float
+    max_friction_ratio: float
+    """largest ``|f_xy| / f_z`` [-]"""
+    friction_time: float
+    friction_coefficient: float
+    cop_margin: float | None
+    """smallest distance [m] of the CoP to the sole's edge (< 0: outside, the foot rolls);
+    None for a point foot"""
+    cop_time: float | None
+    cop: Array | None
+    """CoP [m] at :attr:`cop_time` (world frame, ground z = 0)"""
+    joint_torque_residual: float
+    """max over samples of :attr:`ContactWrench.joint_torque_residual` [N m]"""
+    old_foot_lifts: bool
+    impact_consistent: bool
+    impact_message: str
+    """why the impact could not be evaluated, else empty"""
+    samples: dict[str, Array] = field(default_factory=dict, repr=False)
+    """per-sample arrays: ``clearance`` [m], ``normal_force`` [N], ``friction_ratio``,
+    ``cop`` [m] (N x 3)"""
+
+    def summary(self) -> str:
+        """``feasible: yes`` or ``feasible: NO — <failures>``."""
+        return "feasible: yes" if self.feasible else "feasible: NO — " + "; ".join(self.failures)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-serialisable fields (the per-sample arrays left out)."""
+        out = asdict(self)
+        out.pop("samples")
+        out["cop"] = None if self.cop is None else [float(x) for x in self.cop]
+        return {
+            k: (None if isinstance(x, float) and not math.isfinite(x) else x)
+            for k, x in out.items()
+        }
+
+
+def feasibility(gait: Gait, settings: FeasibilitySettings | None = None) -> FeasibilityReport:
+    """The feasibility report of ``gait`` (see the module docstring for the checks)."""
+    s = settings or FeasibilitySettings()
+    stance = gait.stance_model()
+    failures: list[str] = []
+    limits = _position_limits(stance, gait, s, failures)
+    rates = _rate_limits(stance, gait, s, failures)
+    impact_map = ImpactMap(stance)
+    clearance = _clearance(stance, impact_map.new_stance, gait, s, failures)
+    wrench = _wrench(stance, gait, s, failures)
+    impact = _impact(impact_map, gait, failures)
+    samples = clearance.pop("samples") | wrench.pop("samples")
+    return FeasibilityReport(
+        feasible=not failures,
+        failures=failures,
+        **limits,
+        **rates,
+        **clearance,
+        **wrench,
+        **impact,
+        samples=samples,
+    )
+
+
+def _at(gait: Gait, i: int) -> str:
+    return f"t = {gait.t[i]:.4g} s"
+
+
+def _position_limits(
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+) -> dict[str, Any]:
+    idx = [stance.idx_q(n) for n in gait.joint_names]
+    lo = stance.model.lowerPositionLimit[idx]
+    hi = stance.model.upperPositionLimit[idx]
+    margin = np.minimum(gait.q - lo, hi - gait.q)  # (N, n); inf for unlimited joints
+    for j, name in enumerate(gait.joint_names):
+        i = int(np.argmin(margin[:, j]))
+        if margin[i, j] < -s.limit_slack:
+            q = gait.q[i, j]
+            side, bound = ("lower", lo[j]) if q - lo[j] < hi[j] - q else ("upper", hi[j])
+            failures.append(
+                f"{name}: position {q:.4g} rad ({math.degrees(q):.4g} deg) beyond its {side} "
+                f"limit {bound:.4g} rad by {-margin[i, j]:.3g} rad at {_at(gait, i)}"
+            )
+    i, j = (int(k) for k in np.unravel_index(int(np.argmin(margin)), margin.shape))
+    return {
+        "limit_margin": float(margin[i, j]),
+        "limit_joint": gait.joint_names[j],
+        "limit_time": float(gait.t[i]),
+    }
+
+
+def _velocity_limits(stance: StanceModel, names: list[str]) -> Array:
+    """URDF velocity limit [rad/s] of each stance joint (inf where it gives none): read
+    from the URDF because locking joints (``pinocchio.graph.lockJoints``) drops them."""
+    urdf = {j.name: j.limit for j in stance.floating.urdf.robot.joints}
+    jm = stance.joint_map()
+    out = np.full(len(names), math.inf)
+    for k, name in enumerate(names):
+        lim = urdf.get(jm[name][0]) if name in jm else None
+        if lim is not None and lim.velocity is not None and lim.velocity > 0:
+            out[k] = float(lim.velocity)
+    return out
+
+
+def _rate_limits(
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+) -> dict[str, Any]:
+    vmax = _velocity_limits(stance, gait.joint_names)
+    if not np.any(np.isfinite(vmax)):
+        return {"rate_margin": None, "rate_joint": None, "rate_time": None}
+    margin = vmax - np.abs(gait.v)
+    for j, name in enumerate(gait.joint_names):
+        i = int(np.argmin(margin[:, j]))
+        if margin[i, j] < -s.limit_slack:
+            failures.append(
+                f"{name}: rate {gait.v[i, j]:.4g} rad/s beyond its limit {vmax[j]:.4g} rad/s "
+                f"at {_at(gait, i)}"
+            )
+    i, j = (int(k) for k in np.unravel_index(int(np.argmin(margin)), margin.shape))
+    return {
+        "rate_margin": float(margin[i, j]),
+        "rate_joint": gait.joint_names[j],
+        "rate_time": float(gait.t[i]),
+    }
+
+
+def _clearance(
+    stance: StanceModel,
+    new_stance: StanceModel,
+    gait: Gait,
+    s: FeasibilitySettings,
+    failures: list[str],
+) -> dict[str, Any]:
+    # the swing sole in the swing-foot frame: the new stance model's world is that frame
+    sole = new_stance.sole_polygon().T
+    fid = stance.frame_id(stance.swing_foot)
+    height = np.empty(len(gait.t))
+    for i, q in enumerate(gait.q):
+        foot = stance.swing_foot_placement(q)
+        height[i] = float(np.min(foot.rotation[2] @ sole + foot.translation[2]))
+    vz = []
+    for k in (0, -1):
+        pin.forwardKinematics(stance.model, stance.data, gait.q[k], gait.v[k])
+        vz.append(float(pin.getFrameVelocity(stance.model, stance.data, fid, _LWA).linear[2]))
+    w = s.end_window * gait.T
+    inner = (gait.t >= w) & (gait.t <= gait.T - w)
+    ends = ~inner
+    i = int(np.flatnonzero(inner)[np.argmin(height[inner])]) if inner.any() else 0
+    clearance = float(height[i]) if inner.any() else math.inf
+    lowest_ends = float(np.min(height[ends])) if ends.any() else math.inf
+    foot = stance.swing_foot
+    if clearance <= s.clearance_tol:
+        failures.append(
+            f"swing foot {foot}: clearance {clearance:.4g} m (not above the ground) at "
+            f"{_at(gait, i)}"
+        )
+    if lowest_ends < -s.clearance_tol:
+        k = int(np.flatnonzero(ends)[np.argmin(height[ends])])
+        failures.append(
+            f"swing foot {foot}: {-lowest_ends:.4g} m below the ground near "
+            f"{'lift-off' if gait.t[k] < gait.T / 2 else 'touch-down'} at {_at(gait, k)}"
+        )
+    if vz[0] < 0.0:
+        failures.append(f"swing foot {foot}: lift-off velocity {vz[0]:.4g} m/s into the ground")
+    if vz[1] >= 0.0:
+        failures.append(
+            f"swing foot {foot}: touch-down velocity {vz[1]:.4g} m/s does not approach the ground"
+        )
+    return {
+        "clearance": clearance,
+        "clearance_time": float(gait.t[i]),
+        "end_window_s": w,
+        "lowest_at_ends": lowest_ends,
+        "liftoff_velocity": vz[0],
+        "touchdown_velocity": vz[1],
+        "samples": {"clearance": height},
+    }
+
+
+def _wrench(
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+) -> dict[str, Any]:
+    N = len(gait.t)
+    fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
+    cop = np.empty((N, 3))
+    residual = 0.0
+    flat = stance.contact == "flat"
+    sole = stance.sole_polygon()
+    zero = np.zeros(stance.nv)
+    for i, (q, v) in enumerate(zip(gait.q, gait.v, strict=True)):
+        # ballistic: the acceleration of zero torque (the solver's own dynamics)
+        w = ground_wrench(stance, q, v, stance.aba(q, v, zero))
+        fz[i], ratio[i], cop[i] = w.normal_force, w.friction_ratio, w.cop
+        residual = max(residual, w.joint_torque_residual)
+        if flat:
+            margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
+    i_f, i_r = int(np.argmin(fz)), int(np.argmax(ratio))
+    if fz[i_f] <= s.min_normal_force:
+        failures.append(
+            f"stance foot {stance.foot}: normal force {fz[i_f]:.4g} N (the ground would pull) "
+            f"at {_at(gait, i_f)}"
+        )
+    if ratio[i_r] > s.friction_coefficient:
+        failures.append(
+            f"stance foot {stance.foot}: friction ratio {ratio[i_r]:.4g} > "
+            f"{s.friction_coefficient:g} (assumed coefficient; it slips) at {_at(gait, i_r)}"
+        )
+    out: dict[str, Any] = {
+        "min_normal_force": float(fz[i_f]),
+        "normal_force_time": float(gait.t[i_f]),
+        "max_friction_ratio": float(ratio[i_r]),
+        "friction_time": float(gait.t[i_r]),
+        "friction_coefficient": s.friction_coefficient,
+        "cop_margin": None,
+        "cop_time": None,
+        "cop": None,
+        "joint_torque_residual": residual,
+    }
+    if flat:
+        i_c = int(np.argmin(margin))
+        out |= {"cop_margin": float(margin[i_c]), "cop_time": float(gait.t[i_c]), "cop": cop[i_c]}
+        if margin[i_c] < 0.0:
+            failures.append(
+                f"stance foot {stance.foot}: centre of pressure ({cop[i_c, 0]:.4g}, "
+                f"{cop[i_c, 1]:.4g}) m is {-margin[i_c]:.3g} m outside the sole (the foot "
+                f"rolls) at {_at(gait, i_c)}"
+            )
+    out["samples"] = {"normal_force": fz, "friction_ratio": ratio, "cop": cop}
+    return out
+
+
+def _impact(impact_map: ImpactMap, gait: Gait, failures: list[str]) -> dict[str, Any]:
+    try:
+        r = impact_map(gait.q[-1], gait.v[-1])
+    except ImpactError as exc:
+        failures.append(f"impact at t = {gait.T:.4g} s: not evaluated ({exc})")
+        return {"old_foot_lifts": False, "impact_consistent": False, "impact_message": str(exc)}
+    if not r.old_foot_lifts:
+        failures.append(
+            f"impact at t = {gait.T:.4g} s: the old stance foot does not lift (its vertical "
+            f"velocity with it free would be {r.old_foot_vertical_velocity:.4g} m/s)"
+        )
+    if not r.consistent:
+        failures.append(
+            f"impact at t = {gait.T:.4g} s: unilateral conditions disagree (double-support "
+            f"vertical impulse {r.old_vertical_impulse_double_support:.4g} N s on the old foot)"
+        )
+    return {
+        "old_foot_lifts": r.old_foot_lifts,
+        "impact_consistent": r.consistent,
+        "impact_message": "",
+    }

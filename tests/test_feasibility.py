@@ -1,0 +1,155 @@
+"""Feasibility of a gait (issue 11): limits, swing clearance, ground wrench, impact.
+
+References: a static posture solved by hand (the ground carries the weight at the CoM's
+ground projection, no friction), the ground wrench from the centroidal momentum rate of
+the stance model (independent of the free-flyer RNEA and the state conversion behind
+:func:`ground_wrench`), a swing foot pushed into the ground, and ROTTO's ladder gait whose
+swing knee bends backwards.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ballistic.feasibility import ContactWrench, feasibility, ground_wrench, polygon_margin
+from ballistic.fivelink import FiveLinkStep
+from ballistic.gait import Gait
+from ballistic.solve import solve_step
+from rotto_dyn.stance import StanceModel
+from tests.conftest import model
+
+#: ground wrench of two methods on a gait: both exact, they differ by rounding
+WRENCH_TOL = 1e-8  # [N, N m]
+#: static references: rounding of sums over ~20 bodies
+STATIC_TOL = 1e-9  # [N, m]
+
+
+@pytest.fixture(scope="module")
+def five_link_gait() -> Gait:
+    p = FiveLinkStep().problem()
+    return Gait.from_solution(p, solve_step(p))
+
+
+@pytest.fixture(scope="module")
+def ladder_gait() -> Gait:
+    from ballistic.ladder import run_ladder
+
+    stage = run_ladder(model("rotto"))[-1]
+    assert stage.converged
+    return Gait.from_solution(stage.problem, stage.result)
+
+
+def centroidal_wrench(
+    stance: StanceModel, q: np.ndarray, v: np.ndarray, a: np.ndarray
+) -> ContactWrench:
+    """Ground wrench from the momentum rate of the stance model: ``f = dP/dt - m g`` and
+    ``n_O = dL_O/dt - sum r_i x m_i g`` with ``dL_O/dt = dh_G/dt + c x m a_c`` (the welded
+    foot of a flat-foot robot adds only its weight)."""
+    m, d = stance.model, stance.data
+    pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
+    assert d.mass[0] == pytest.approx(stance.moving_mass)
+    g = m.gravity.linear
+    c = d.com[0]
+    f = d.dhg.linear - stance.total_mass * g
+    n = (
+        d.dhg.angular
+        + np.cross(c, d.dhg.linear)
+        - np.cross(stance.moving_mass * c + stance.fixed_mass * stance.fixed_com, g)
+    )
+    return ContactWrench(f, n, 0.0)
+
+
+@pytest.mark.parametrize(("name", "q_scale"), [("rotto", 0.3), ("five_link", 0.3)])
+def test_static_posture_carries_the_weight_at_the_com(
+    name: str, q_scale: float, rng: np.random.Generator
+) -> None:
+    stance = model(name).stance("left")
+    fl = stance.floating
+    q = stance.random_configuration(rng, q_scale)
+    zero = np.zeros(stance.nv)
+    w = ground_wrench(stance, q, zero, zero)
+    q_ff, _ = stance.to_floating(q)
+    com = pin.centerOfMass(fl.model, fl.data, q_ff)
+    weight = pin.computeTotalMass(fl.model) * 9.81
+    np.testing.assert_allclose(w.force, [0.0, 0.0, weight], atol=STATIC_TOL * weight)
+    assert w.friction_ratio == pytest.approx(0.0, abs=STATIC_TOL)
+    np.testing.assert_allclose(w.cop[:2], com[:2], atol=STATIC_TOL)
+
+
+def test_polygon_margin_of_a_unit_square() -> None:
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    assert polygon_margin(square, [0.5, 0.25]) == pytest.approx(0.25)
+    assert polygon_margin(square[::-1], [0.5, 0.25]) == pytest.approx(0.25)
+    assert polygon_margin(square, [0.5, -0.1]) == pytest.approx(-0.1)
+
+
+def test_wrench_agrees_with_the_momentum_rate_on_the_five_link_step(five_link_gait: Gait) -> None:
+    stance = five_link_gait.stance_model()
+    zero = np.zeros(stance.nv)
+    for q, v in zip(five_link_gait.q[::20], five_link_gait.v[::20], strict=True):
+        a = stance.aba(q, v, zero)
+        w, ref = ground_wrench(stance, q, v, a), centroidal_wrench(stance, q, v, a)
+        np.testing.assert_allclose(w.force, ref.force, atol=WRENCH_TOL)
+        np.testing.assert_allclose(w.moment, ref.moment, atol=WRENCH_TOL)
+        assert w.joint_torque_residual < WRENCH_TOL
+
+
+def test_five_link_step_report(five_link_gait: Gait) -> None:
+    r = feasibility(five_link_gait)
+    # its swing leg passes through the stance leg at T/2 (the step is symmetric under
+    # time reversal with the legs swapped): the foot touches the ground there
+    assert r.clearance == pytest.approx(0.0, abs=1e-12)
+    assert r.clearance_time == pytest.approx(five_link_gait.T / 2)
+    assert len(r.failures) == 1 and "clearance" in r.failures[0], r.failures
+    assert r.limit_margin > 0 and r.rate_margin is not None and r.rate_margin > 0
+    assert r.min_normal_force > 0 and r.max_friction_ratio < r.friction_coefficient
+    assert r.touchdown_velocity < 0 < r.liftoff_velocity
+    assert r.old_foot_lifts and r.impact_consistent
+    assert r.cop_margin is None
+    assert r.joint_torque_residual < WRENCH_TOL
+    assert r.summary().startswith("feasible: NO — swing foot right_foot: clearance")
+
+
+def test_clearance_detects_a_scuffing_foot(five_link_gait: Gait) -> None:
+    g = five_link_gait
+    stance = g.stance_model()
+    # bend the stance knee by up to 30 deg around T/2, the foot pivot and the hip by half
+    # as much the other way: the torso and the swing leg keep their orientation, the hip
+    # drops with the shorter stance leg and the swing foot with it, ~1.7 cm at T/2
+    bump = np.radians(30.0) * np.sin(np.pi * g.t / g.T) ** 2
+    q = g.q.copy()
+    for joint, share in [
+        ("left_foot_pivot", -0.5),
+        ("left_knee_pitch", 1.0),
+        ("left_hip_pitch", -0.5),
+    ]:
+        q[:, stance.idx_q(joint)] += share * bump
+    r = feasibility(replace(g, q=q))
+    assert r.clearance < -0.01
+    assert abs(r.clearance_time - g.T / 2) < 0.1 * g.T
+    assert any(f.startswith("swing foot right_foot: clearance -") for f in r.failures), r.failures
+
+
+@pytest.mark.slow
+def test_ladder_gait_is_infeasible_at_the_knee(ladder_gait: Gait) -> None:
+    r = feasibility(ladder_gait)
+    assert not r.feasible
+    assert r.limit_joint == "right_knee_pitch" and r.limit_margin < -1.0  # bent > 57 deg back
+    assert any(f.startswith("right_knee_pitch: position") for f in r.failures), r.failures
+    assert r.cop_margin is not None and r.joint_torque_residual < WRENCH_TOL
+
+
+@pytest.mark.slow
+def test_wrench_agrees_with_the_momentum_rate_on_the_ladder_gait(ladder_gait: Gait) -> None:
+    stance = ladder_gait.stance_model()
+    zero = np.zeros(stance.nv)
+    for q, v in zip(ladder_gait.q[::25], ladder_gait.v[::25], strict=True):
+        a = stance.aba(q, v, zero)
+        w, ref = ground_wrench(stance, q, v, a), centroidal_wrench(stance, q, v, a)
+        np.testing.assert_allclose(w.force, ref.force, atol=WRENCH_TOL)
+        np.testing.assert_allclose(w.moment, ref.moment, atol=WRENCH_TOL)
+        np.testing.assert_allclose(w.cop, ref.cop, atol=WRENCH_TOL)
