@@ -251,11 +251,17 @@ def _position_limits(
                 f"{name}: position {q:.4g} rad ({math.degrees(q):.4g} deg) beyond its {side} "
                 f"limit {bound:.4g} rad by {-margin[i, j]:.3g} rad at {_at(gait, i)}"
             )
+    return _worst(gait, margin, "limit")
+
+
+def _worst(gait: Gait, margin: Array, kind: str) -> dict[str, Any]:
+    """The smallest margin (samples x joints) and where it is: ``{kind}_margin``,
+    ``{kind}_joint``, ``{kind}_time``."""
     i, j = (int(k) for k in np.unravel_index(int(np.argmin(margin)), margin.shape))
     return {
-        "limit_margin": float(margin[i, j]),
-        "limit_joint": gait.joint_names[j],
-        "limit_time": float(gait.t[i]),
+        f"{kind}_margin": float(margin[i, j]),
+        f"{kind}_joint": gait.joint_names[j],
+        f"{kind}_time": float(gait.t[i]),
     }
 
 
@@ -286,12 +292,7 @@ def _rate_limits(
                 f"{name}: rate {gait.v[i, j]:.4g} rad/s beyond its limit {vmax[j]:.4g} rad/s "
                 f"at {_at(gait, i)}"
             )
-    i, j = (int(k) for k in np.unravel_index(int(np.argmin(margin)), margin.shape))
-    return {
-        "rate_margin": float(margin[i, j]),
-        "rate_joint": gait.joint_names[j],
-        "rate_time": float(gait.t[i]),
-    }
+    return _worst(gait, margin, "rate")
 
 
 def _clearance(
