@@ -18,10 +18,24 @@ from ballistic.continuation import (
 )
 from ballistic.dofsets import LADDER, dof_set, locks_for, stage_stance
 from ballistic.errors import GaitError, IntegrationError, ProblemError
-from ballistic.fivelink import THESIS_V0, FiveLinkStep, compare_with_thesis
+from ballistic.feasibility import (
+    FeasibilityReport,
+    FeasibilitySettings,
+    feasibility,
+    ground_wrench,
+)
+from ballistic.fivelink import THESIS_V0, FiveLinkStep, branch_feasibility, compare_with_thesis
 from ballistic.flow import FlowResult, ZeroTorqueFlow
 from ballistic.gait import Gait, list_gaits
-from ballistic.ladder import LadderGoals, Stage, run_ladder, sagittal_posture, step_features
+from ballistic.ladder import (
+    LadderGoals,
+    Stage,
+    bent_knee_posture,
+    run_ladder,
+    sagittal_posture,
+    step_features,
+    swing_ankle_lock,
+)
 from ballistic.linear import LinearisedModel
 from ballistic.problem import RESIDUAL_TOL, BVPResult, LinearCondition, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
@@ -36,6 +50,8 @@ __all__ = [
     "BranchPoint",
     "ContinuationResult",
     "ContinuationSettings",
+    "FeasibilityReport",
+    "FeasibilitySettings",
     "FiveLinkStep",
     "FlowResult",
     "Gait",
@@ -51,10 +67,14 @@ __all__ = [
     "Stage",
     "StepProblem",
     "ZeroTorqueFlow",
+    "bent_knee_posture",
+    "branch_feasibility",
     "compare_with_thesis",
     "compass",
     "continue_branch",
     "dof_set",
+    "feasibility",
+    "ground_wrench",
     "list_gaits",
     "locks_for",
     "run_ladder",
@@ -63,4 +83,5 @@ __all__ = [
     "solve_step",
     "stage_stance",
     "step_features",
+    "swing_ankle_lock",
 ]

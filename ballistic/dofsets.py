@@ -1,5 +1,9 @@
 """Named DOF sets of the ballistic ladder of section 5.2.2 (ROTTO, stance-relative).
 
+The thesis's ladder ends at 14 DOF with the stance ankle a pitch pivot; a last set frees
+the stance ankle's roll as well (15 DOF), so that the ground can hold the foot with its
+centre of pressure inside the sole (:mod:`ballistic.ladder`).
+
 ``{st}`` is the stance side, ``{sw}`` the swing side. Each stage adds joints to the
 previous one; every joint outside a stage is locked (at 0 unless a reference is given).
 """
@@ -36,6 +40,12 @@ _STAGES: list[tuple[int, list[str], str]] = [
             "right_shoulder_roll",
         ],
         "+ shoulder pitch and roll on both arms",
+    ),
+    (
+        15,
+        ["{st}_ankle_roll"],
+        "+ the stance ankle roll, passive like its pitch (beyond the thesis's 14 DOF: with it "
+        "locked the centre of pressure leaves the sole)",
     ),
 ]
 

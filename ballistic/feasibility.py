@@ -39,6 +39,34 @@ from rotto_dyn.stance import LIMIT_TOL, StanceModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+#: the checks of a report, by name (:attr:`FeasibilityReport.failed_checks`)
+CHECKS: tuple[str, ...] = (
+    "position limits",
+    "rate limits",
+    "clearance",
+    "normal force",
+    "friction",
+    "centre of pressure",
+    "impact",
+)
+#: the checks of the motion itself (what the joints and the swing foot do), as opposed to
+#: what the ground must supply; the ladder follows a branch on which these hold
+KINEMATIC_CHECKS: tuple[str, ...] = ("position limits", "rate limits", "clearance")
+
+
+class _Failures:
+    """Failure lines and the names of the checks they belong to."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+        self.checks: list[str] = []
+
+    def add(self, check: str, line: str) -> None:
+        assert check in CHECKS, check
+        self.lines.append(line)
+        if check not in self.checks:
+            self.checks.append(check)
+
 
 @dataclass(frozen=True)
 class FeasibilitySettings:
@@ -125,6 +153,25 @@ def ground_wrench(stance: StanceModel, q: Array, v: Array, a: Array) -> ContactW
     return ContactWrench(np.array(world.linear), np.array(world.angular), residual)
 
 
+def centroidal_wrench(stance: StanceModel, q: Array, v: Array, a: Array) -> tuple[Array, Array]:
+    """The ground's wrench on the stance foot from the momentum rate of the moving bodies:
+    force ``f = dP/dt - m g`` and moment about the world origin ``n_O = dh_G/dt + c x dP/dt
+    - (m_moving c + m_foot c_foot) x g`` (the welded foot adds only its weight); the same
+    wrench as :func:`ground_wrench` by another route (the tests compare them), cheaper:
+    the collocation constraints of :mod:`ballistic.ipopt` use it."""
+    m, d = stance.model, stance.data
+    pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
+    g = m.gravity.linear
+    c = d.com[0]
+    f = d.dhg.linear - stance.total_mass * g
+    n = (
+        d.dhg.angular
+        + np.cross(c, d.dhg.linear)
+        - np.cross(stance.moving_mass * c + stance.fixed_mass * stance.fixed_com, g)
+    )
+    return np.array(f), np.array(n)
+
+
 def polygon_margin(polygon: Array, point: Array) -> float:
     """Signed distance [m] from ``point`` to the edges of a convex ``polygon`` (k x 2 or
     k x 3, only x, y used): the smallest distance to an edge's line, positive inside,
@@ -149,6 +196,8 @@ class FeasibilityReport:
     feasible: bool
     failures: list[str]
     """one line per failed check, naming the joint or quantity, its value and time"""
+    failed_checks: list[str]
+    """the names (:data:`CHECKS`) of the checks that fail, in :data:`CHECKS` order"""
     limit_margin: float
     """worst position-limit margin [rad or m] over joints and samples (< 0: outside)"""
     limit_joint: str
@@ -192,6 +241,12 @@ class FeasibilityReport:
     """per-sample arrays: ``clearance`` [m], ``normal_force`` [N], ``friction_ratio``,
     ``cop`` [m] (N x 3)"""
 
+    @property
+    def kinematically_feasible(self) -> bool:
+        """The joints stay within their limits and the swing foot above the ground (the
+        :data:`KINEMATIC_CHECKS`), whatever the ground wrench."""
+        return not set(self.failed_checks) & set(KINEMATIC_CHECKS)
+
     def summary(self) -> str:
         """``feasible: yes`` or ``feasible: NO — <failures>``."""
         return "feasible: yes" if self.feasible else "feasible: NO — " + "; ".join(self.failures)
@@ -211,7 +266,7 @@ def feasibility(gait: Gait, settings: FeasibilitySettings | None = None) -> Feas
     """The feasibility report of ``gait`` (see the module docstring for the checks)."""
     s = settings or FeasibilitySettings()
     stance = gait.stance_model()
-    failures: list[str] = []
+    failures = _Failures()
     limits = _position_limits(stance, gait, s, failures)
     rates = _rate_limits(stance, gait, s, failures)
     impact_map = ImpactMap(stance)
@@ -220,8 +275,9 @@ def feasibility(gait: Gait, settings: FeasibilitySettings | None = None) -> Feas
     impact = _impact(impact_map, gait, failures)
     samples = clearance.pop("samples") | wrench.pop("samples")
     return FeasibilityReport(
-        feasible=not failures,
-        failures=failures,
+        feasible=not failures.lines,
+        failures=failures.lines,
+        failed_checks=[c for c in CHECKS if c in failures.checks],
         **limits,
         **rates,
         **clearance,
@@ -236,7 +292,7 @@ def _at(gait: Gait, i: int) -> str:
 
 
 def _position_limits(
-    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: _Failures
 ) -> dict[str, Any]:
     idx = [stance.idx_q(n) for n in gait.joint_names]
     lo = stance.model.lowerPositionLimit[idx]
@@ -247,9 +303,10 @@ def _position_limits(
         if margin[i, j] < -s.limit_slack:
             q = gait.q[i, j]
             side, bound = ("lower", lo[j]) if q - lo[j] < hi[j] - q else ("upper", hi[j])
-            failures.append(
+            failures.add(
+                "position limits",
                 f"{name}: position {q:.4g} rad ({math.degrees(q):.4g} deg) beyond its {side} "
-                f"limit {bound:.4g} rad by {-margin[i, j]:.3g} rad at {_at(gait, i)}"
+                f"limit {bound:.4g} rad by {-margin[i, j]:.3g} rad at {_at(gait, i)}",
             )
     return _worst(gait, margin, "limit")
 
@@ -279,7 +336,7 @@ def _velocity_limits(stance: StanceModel, names: list[str]) -> Array:
 
 
 def _rate_limits(
-    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: _Failures
 ) -> dict[str, Any]:
     vmax = _velocity_limits(stance, gait.joint_names)
     if not np.any(np.isfinite(vmax)):
@@ -288,9 +345,10 @@ def _rate_limits(
     for j, name in enumerate(gait.joint_names):
         i = int(np.argmin(margin[:, j]))
         if margin[i, j] < -s.limit_slack:
-            failures.append(
+            failures.add(
+                "rate limits",
                 f"{name}: rate {gait.v[i, j]:.4g} rad/s beyond its limit {vmax[j]:.4g} rad/s "
-                f"at {_at(gait, i)}"
+                f"at {_at(gait, i)}",
             )
     return _worst(gait, margin, "rate")
 
@@ -300,7 +358,7 @@ def _clearance(
     new_stance: StanceModel,
     gait: Gait,
     s: FeasibilitySettings,
-    failures: list[str],
+    failures: _Failures,
 ) -> dict[str, Any]:
     # the swing sole in the swing-foot frame: the new stance model's world is that frame
     sole = new_stance.sole_polygon().T
@@ -321,21 +379,26 @@ def _clearance(
     lowest_ends = float(np.min(height[ends])) if ends.any() else math.inf
     foot = stance.swing_foot
     if clearance <= s.clearance_tol:
-        failures.append(
+        failures.add(
+            "clearance",
             f"swing foot {foot}: clearance {clearance:.4g} m (not above the ground) at "
-            f"{_at(gait, i)}"
+            f"{_at(gait, i)}",
         )
     if lowest_ends < -s.clearance_tol:
         k = int(np.flatnonzero(ends)[np.argmin(height[ends])])
-        failures.append(
+        failures.add(
+            "clearance",
             f"swing foot {foot}: {-lowest_ends:.4g} m below the ground near "
-            f"{'lift-off' if gait.t[k] < gait.T / 2 else 'touch-down'} at {_at(gait, k)}"
+            f"{'lift-off' if gait.t[k] < gait.T / 2 else 'touch-down'} at {_at(gait, k)}",
         )
     if vz[0] < 0.0:
-        failures.append(f"swing foot {foot}: lift-off velocity {vz[0]:.4g} m/s into the ground")
+        failures.add(
+            "clearance", f"swing foot {foot}: lift-off velocity {vz[0]:.4g} m/s into the ground"
+        )
     if vz[1] >= 0.0:
-        failures.append(
-            f"swing foot {foot}: touch-down velocity {vz[1]:.4g} m/s does not approach the ground"
+        failures.add(
+            "clearance",
+            f"swing foot {foot}: touch-down velocity {vz[1]:.4g} m/s does not approach the ground",
         )
     return {
         "clearance": clearance,
@@ -349,7 +412,7 @@ def _clearance(
 
 
 def _wrench(
-    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: list[str]
+    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: _Failures
 ) -> dict[str, Any]:
     N = len(gait.t)
     fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
@@ -367,14 +430,16 @@ def _wrench(
             margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
     i_f, i_r = int(np.argmin(fz)), int(np.argmax(ratio))
     if fz[i_f] <= s.min_normal_force:
-        failures.append(
+        failures.add(
+            "normal force",
             f"stance foot {stance.foot}: normal force {fz[i_f]:.4g} N (the ground would pull) "
-            f"at {_at(gait, i_f)}"
+            f"at {_at(gait, i_f)}",
         )
     if ratio[i_r] > s.friction_coefficient:
-        failures.append(
+        failures.add(
+            "friction",
             f"stance foot {stance.foot}: friction ratio {ratio[i_r]:.4g} > "
-            f"{s.friction_coefficient:g} (assumed coefficient; it slips) at {_at(gait, i_r)}"
+            f"{s.friction_coefficient:g} (assumed coefficient; it slips) at {_at(gait, i_r)}",
         )
     out: dict[str, Any] = {
         "min_normal_force": float(fz[i_f]),
@@ -391,30 +456,33 @@ def _wrench(
         i_c = int(np.argmin(margin))
         out |= {"cop_margin": float(margin[i_c]), "cop_time": float(gait.t[i_c]), "cop": cop[i_c]}
         if margin[i_c] < 0.0:
-            failures.append(
+            failures.add(
+                "centre of pressure",
                 f"stance foot {stance.foot}: centre of pressure ({cop[i_c, 0]:.4g}, "
                 f"{cop[i_c, 1]:.4g}) m is {-margin[i_c]:.3g} m outside the sole (the foot "
-                f"rolls) at {_at(gait, i_c)}"
+                f"rolls) at {_at(gait, i_c)}",
             )
     out["samples"] = {"normal_force": fz, "friction_ratio": ratio, "cop": cop}
     return out
 
 
-def _impact(impact_map: ImpactMap, gait: Gait, failures: list[str]) -> dict[str, Any]:
+def _impact(impact_map: ImpactMap, gait: Gait, failures: _Failures) -> dict[str, Any]:
     try:
         r = impact_map(gait.q[-1], gait.v[-1])
     except ImpactError as exc:
-        failures.append(f"impact at t = {gait.T:.4g} s: not evaluated ({exc})")
+        failures.add("impact", f"impact at t = {gait.T:.4g} s: not evaluated ({exc})")
         return {"old_foot_lifts": False, "impact_consistent": False, "impact_message": str(exc)}
     if not r.old_foot_lifts:
-        failures.append(
+        failures.add(
+            "impact",
             f"impact at t = {gait.T:.4g} s: the old stance foot does not lift (its vertical "
-            f"velocity with it free would be {r.old_foot_vertical_velocity:.4g} m/s)"
+            f"velocity with it free would be {r.old_foot_vertical_velocity:.4g} m/s)",
         )
     if not r.consistent:
-        failures.append(
+        failures.add(
+            "impact",
             f"impact at t = {gait.T:.4g} s: unilateral conditions disagree (double-support "
-            f"vertical impulse {r.old_vertical_impulse_double_support:.4g} N s on the old foot)"
+            f"vertical impulse {r.old_vertical_impulse_double_support:.4g} N s on the old foot)",
         )
     return {
         "old_foot_lifts": r.old_foot_lifts,

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ballistic.feasibility import FeasibilityReport, feasibility
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
@@ -223,3 +224,54 @@ def summarise(
     return BranchSummary(
         label, step.to_absolute(v0), (lo, hi), jump, sym, float(heights[cut:-cut].min())
     )
+
+
+@dataclass(frozen=True)
+class BranchFeasibility:
+    """One of the five-link branches of :data:`OUR_BRANCHES`, solved again, with what its
+    knees do and its feasibility report."""
+
+    name: str
+    """key of :data:`OUR_BRANCHES`"""
+    summary: BranchSummary
+    knees: str
+    """what the swing knee does, in time order: ``flexes forward`` (the shank swings back
+    under the thigh, as a human knee bends) or ``hyperextends`` (it bends the other way)"""
+    report: FeasibilityReport
+
+
+def knee_motion(knee: Array, tol: float = 1e-3) -> str:
+    """The swing-knee path ``knee`` [rad] (samples in time) in words: the extremes beyond
+    ``tol`` of each sign, in the order they occur."""
+    lo, hi = int(np.argmin(knee)), int(np.argmax(knee))
+    parts = []
+    if knee[lo] < -tol:
+        parts.append((lo, f"hyperextends to {math.degrees(knee[lo]):.0f} deg"))
+    if knee[hi] > tol:
+        parts.append((hi, f"flexes forward to {math.degrees(knee[hi]):.0f} deg"))
+    if not parts:
+        return "stays straight"
+    return ", then ".join(text for _, text in sorted(parts))
+
+
+def branch_feasibility(
+    step: FiveLinkStep | None = None, settings: ShootingSettings | None = None
+) -> list[BranchFeasibility]:
+    """Each branch of :data:`OUR_BRANCHES` solved from its vector, labelled by its knee
+    motion and checked by :func:`ballistic.feasibility.feasibility` (section 5.2.1)."""
+    from ballistic.gait import Gait
+
+    step = step or FiveLinkStep()
+    s = settings or ShootingSettings(segments=4)
+    p = step.problem()
+    out = []
+    for name, v_abs in OUR_BRANCHES.items():
+        res = solve_lm(p, p.pack(step.from_absolute(v_abs)), s)
+        gait = Gait.from_solution(p, res, name=name.replace(" ", "_"))
+        knee = gait.q[:, gait.joint_names.index(f"{step.stance.swing_side}_knee_pitch")]
+        out.append(
+            BranchFeasibility(
+                name, summarise(step, p, res.v0), knee_motion(knee), feasibility(gait)
+            )
+        )
+    return out

@@ -104,8 +104,24 @@ class IpoptSettings:
     clearance_window: tuple[float, float] = (0.1, 0.9)
     """fractions of ``T``: near both ends the boundary conditions put the swing foot on
     the ground, so clearance is asked only in between"""
+    sole_clearance: bool = False
+    """with ``foot_clearance`` on a flat-footed stance model: the corners of the swing sole,
+    not the foot frame, are held ``>= h_min`` above the ground inside the window, and not
+    below it (``>= 0``) at the other inner knots"""
     joint_limits: bool = True
     """bound ``q`` at every knot by the model's ``lowerPositionLimit``/``upperPositionLimit``"""
+    ground_contact: bool = False
+    """constrain the stance foot's ground wrench at every knot
+    (:func:`ballistic.feasibility.centroidal_wrench`): normal force ``>= min_normal_force``,
+    the friction pyramid ``|f_x|, |f_y| <= mu / sqrt(2) f_z`` (inside the cone of
+    ``friction_coefficient``) and, for a flat sole, the centre of pressure inside the sole
+    shrunk by ``cop_margin``"""
+    friction_coefficient: float = 0.8
+    """``mu`` of ``ground_contact`` [-]"""
+    min_normal_force: float = 1.0
+    """least normal force [N] of ``ground_contact``"""
+    cop_margin: float = 0.005
+    """distance [m] the CoP keeps from the sole's edges under ``ground_contact``"""
     tol: float = 1e-10
     """IPOPT ``tol`` (scaled NLP error)"""
     constr_viol_tol: float = 1e-10
@@ -163,6 +179,32 @@ class _PinocchioCallback(ca.Callback):
     (made by :meth:`make_jacobian`) kept alive as long as this object."""
 
     _jacobians: list[ca.Callback]
+    n: int
+    """size of each input"""
+    n_inputs = 1
+    out_size = 1
+    """size of the one output (subclasses with other shapes override the getters)"""
+
+    def _start(self, stance: StanceModel, name: str) -> None:
+        """Common construction of the stance-model callbacks."""
+        ca.Callback.__init__(self)
+        self.stance = stance
+        self.n = stance.nv
+        self.count = CallCount()
+        self._jacobians = []
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return self.n_inputs
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.out_size, 1)
 
     def has_eval_buffer(self) -> bool:
         return True
@@ -262,55 +304,39 @@ class AbaJacobianCallback(ca.Callback):
         return 0
 
 
-class FootHeightCallback(_PinocchioCallback):
-    """Height ``z`` [m] of a stance model's swing foot as a casadi function of ``q``.
+class SoleHeightCallback(_PinocchioCallback):
+    """Heights ``z`` [m] of the swing sole's corners (``k`` of them) as a casadi function
+    of ``q``. Corner ``p`` (in the swing-foot frame) is at ``R p + t``; its height's
+    Jacobian is ``J_v[2] + r_y J_w[0] - r_x J_w[1]`` with ``r = R p`` and the frame
+    Jacobian ``J = [J_v; J_w]`` in ``LOCAL_WORLD_ALIGNED`` axes."""
 
-    Its Jacobian is the ``z`` row of the swing foot's frame Jacobian in
-    ``LOCAL_WORLD_ALIGNED`` axes (``pin.computeFrameJacobian``).
-    """
-
-    def __init__(self, stance: StanceModel, name: str = "foot_height") -> None:
-        ca.Callback.__init__(self)
-        self.stance = stance
-        self.n = stance.nv
+    def __init__(self, stance: StanceModel, corners: Array, name: str = "sole_height") -> None:
+        self.corners = np.asarray(corners, float).reshape(-1, 3)
+        self.k = self.out_size = len(self.corners)
         self.data = stance.model.createData()
         self.fid = stance.frame_id(stance.swing_foot)
-        self.count = CallCount()
-        self._jacobians = []
-        self.construct(name, {})
+        self._start(stance, name)
 
-    def get_n_in(self) -> int:
-        return 1
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self.n, 1)
-
-    def get_sparsity_out(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(1, 1)
-
-    def height(self, q: Array) -> float:
+    def heights(self, q: Array) -> Array:
         pin.framesForwardKinematics(self.stance.model, self.data, q)
-        return float(self.data.oMf[self.fid].translation[2])
+        M = self.data.oMf[self.fid]
+        return np.asarray(M.rotation[2] @ self.corners.T + M.translation[2])
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
         self.count.eval += 1
-        _vec(res[0])[0] = self.height(_vec(arg[0]))
+        _vec(res[0])[:] = self.heights(_vec(arg[0]))
         return 0
 
     def make_jacobian(self, name: str, opts: Mapping[str, Any]) -> ca.Callback:
-        return FootHeightJacobianCallback(self, name, opts)
+        return SoleHeightJacobianCallback(self, name, opts)
 
 
-class FootHeightJacobianCallback(ca.Callback):
-    """``(q, z) -> dz/dq`` (``1 x n``); ``z`` is the empty nominal-output placeholder."""
+class SoleHeightJacobianCallback(ca.Callback):
+    """``(q, z) -> dz/dq`` (``k x n``); ``z`` is the empty nominal-output placeholder."""
 
-    def __init__(self, parent: FootHeightCallback, name: str, opts: Mapping[str, Any]) -> None:
+    def __init__(self, parent: SoleHeightCallback, name: str, opts: Mapping[str, Any]) -> None:
         ca.Callback.__init__(self)
         self.parent = parent
-        self.n = parent.n
         self.construct(name, opts)
 
     def get_n_in(self) -> int:
@@ -320,10 +346,11 @@ class FootHeightJacobianCallback(ca.Callback):
         return 1
 
     def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self.n, 1) if i == 0 else ca.Sparsity(1, 1)
+        p = self.parent
+        return ca.Sparsity.dense(p.n, 1) if i == 0 else ca.Sparsity(p.k, 1)
 
     def get_sparsity_out(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(1, self.n)
+        return ca.Sparsity.dense(self.parent.k, self.parent.n)
 
     def has_eval_buffer(self) -> bool:
         return True
@@ -331,10 +358,101 @@ class FootHeightJacobianCallback(ca.Callback):
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
         p = self.parent
         p.count.jac += 1
+        q = _vec(arg[0])
         J = pin.computeFrameJacobian(
-            p.stance.model, p.data, _vec(arg[0]), p.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            p.stance.model, p.data, q, p.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        _vec(res[0])[:] = J[2]
+        pin.updateFramePlacements(p.stance.model, p.data)
+        r = (p.data.oMf[p.fid].rotation @ p.corners.T).T  # k x 3
+        D = J[2][None, :] + r[:, 1:2] * J[3][None, :] - r[:, 0:1] * J[4][None, :]
+        _vec(res[0])[:] = D.ravel(order="F")
+        return 0
+
+
+class FootHeightCallback(SoleHeightCallback):
+    """Height ``z`` [m] of a stance model's swing-foot frame as a casadi function of
+    ``q``: the one "corner" at the frame's origin; its Jacobian is the ``z`` row of the
+    frame Jacobian."""
+
+    def __init__(self, stance: StanceModel, name: str = "foot_height") -> None:
+        super().__init__(stance, np.zeros((1, 3)), name)
+
+    def height(self, q: Array) -> float:
+        return float(self.heights(q)[0])
+
+
+class WrenchCallback(_PinocchioCallback):
+    """The ground's wrench on the stance foot ``[f; n_O]`` (6) as a casadi function of
+    ``(q, v, a)`` (:func:`ballistic.feasibility.centroidal_wrench`). Its Jacobian is by
+    central differences in ``q`` and ``v`` (step :data:`WRENCH_FD_STEP`) and exact in
+    ``a`` (the wrench is affine in ``a``: its differences are exact up to rounding)."""
+
+    n_inputs = 3
+    out_size = 6
+
+    def __init__(self, stance: StanceModel, name: str = "wrench") -> None:
+        self._start(stance, name)
+
+    def wrench(self, q: Array, v: Array, a: Array) -> Array:
+        from ballistic.feasibility import centroidal_wrench
+
+        f, n = centroidal_wrench(self.stance, q, v, a)
+        return np.concatenate([f, n])
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        self.count.eval += 1
+        q, v, a = (_vec(x) for x in arg)
+        _vec(res[0])[:] = self.wrench(q, v, a)
+        return 0
+
+    def make_jacobian(self, name: str, opts: Mapping[str, Any]) -> ca.Callback:
+        return WrenchJacobianCallback(self, name, opts)
+
+
+#: central-difference step of :class:`WrenchCallback`'s Jacobian [rad, rad/s, rad/s^2]
+WRENCH_FD_STEP = 1e-6
+
+
+class WrenchJacobianCallback(ca.Callback):
+    """``(q, v, a, w) -> (dw/dq, dw/dv, dw/da)``, ``6 x n`` blocks."""
+
+    def __init__(self, parent: WrenchCallback, name: str, opts: Mapping[str, Any]) -> None:
+        ca.Callback.__init__(self)
+        self.parent = parent
+        self.n = parent.n
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        return 4
+
+    def get_n_out(self) -> int:
+        return 3
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1) if i < 3 else ca.Sparsity(6, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(6, self.n)
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        p = self.parent
+        p.count.jac += 1
+        x = [np.array(_vec(a)) for a in arg[:3]]
+        h = WRENCH_FD_STEP
+        for block, out in enumerate(res):
+            if out is None:
+                continue
+            D = np.empty((6, self.n))
+            for j in range(self.n):
+                hi = [y.copy() for y in x]
+                lo = [y.copy() for y in x]
+                hi[block][j] += h
+                lo[block][j] -= h
+                D[:, j] = (p.wrench(*hi) - p.wrench(*lo)) / (2.0 * h)
+            _vec(out)[:] = D.ravel(order="F")
         return 0
 
 
@@ -407,8 +525,10 @@ class _Collocation:
                 "ballistic.shooting.solve_lm"
             )
         body = problem.body
-        if s.foot_clearance and not isinstance(body, StanceModel):
-            raise ProblemError(f"{body.name} is not a stance model: it has no swing foot")
+        if (s.foot_clearance or s.ground_contact) and not isinstance(body, StanceModel):
+            raise ProblemError(
+                f"{body.name} is not a stance model: it has no swing foot and no ground contact"
+            )
         self.p, self.s = problem, s
         self.n, self.N, self.h = problem.n, s.N, problem.T / s.N
         self.hs = s.scheme == "hermite-simpson"
@@ -421,6 +541,16 @@ class _Collocation:
         self.aba = AbaCallback(body)
         self.stance = body if isinstance(body, StanceModel) else None
         self.foot = FootHeightCallback(self.stance) if self.stance is not None else None
+        self.sole: SoleHeightCallback | None = None
+        if s.sole_clearance and self.stance is not None and self.stance.contact == "flat":
+            from rotto_dyn.impact import ImpactMap
+
+            # the swing sole in the swing-foot frame: the new stance model's world
+            corners = ImpactMap(self.stance).new_stance.sole_polygon()
+            self.sole = SoleHeightCallback(self.stance, corners)
+        self.wrench = (
+            WrenchCallback(self.stance) if s.ground_contact and self.stance is not None else None
+        )
         self.t = np.linspace(0.0, problem.T, s.N + 1)
         lo, hi = s.clearance_window
         eps = 1e-9 * problem.T
@@ -462,13 +592,29 @@ class _Collocation:
                 + ca.mtimes(ca.DM(c.C0), X[n:, 0])
                 - ca.DM(c.d)
             )
-        nclear = 0
-        if s.foot_clearance and self.foot is not None and self.window.size:
+        neq = 2 * n * N + sum(c.d.size for c in p.conditions)
+        lbg, ubg = [np.zeros(neq)], [np.zeros(neq)]
+        if s.foot_clearance and self.sole is not None:
+            # every inner knot: the corners not under the ground, h_min above it in the window
+            inner = list(range(1, N))
+            k = self.sole.k
+            g.append(ca.vec(self.sole.map(len(inner))(X[:n, inner])))
+            floor = np.where(np.isin(inner, self.window), s.h_min, 0.0)
+            lbg.append(np.repeat(floor, k))
+            ubg.append(np.full(k * len(inner), np.inf))
+        elif s.foot_clearance and self.foot is not None and self.window.size:
             nclear = self.window.size
             g.append(ca.vec(self.foot.map(nclear)(X[:n, self.window.tolist()])))
-        neq = 2 * n * N + sum(c.d.size for c in p.conditions)
-        self.lbg = np.concatenate([np.zeros(neq), np.full(nclear, s.h_min)])
-        self.ubg = np.concatenate([np.zeros(neq), np.full(nclear, np.inf)])
+            lbg.append(np.full(nclear, s.h_min))
+            ubg.append(np.full(nclear, np.inf))
+        if self.wrench is not None:
+            C, lower = self._contact_rows()
+            W = self.wrench.map(N + 1)(X[:n, :], X[n:, :], Fk[n:, :])  # 6 x (N + 1)
+            g.append(ca.vec(ca.mtimes(ca.DM(C), W)))
+            lbg.append(np.tile(lower, N + 1))
+            ubg.append(np.full(len(lower) * (N + 1), np.inf))
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        nclear = self.lbg.size - neq
         f = s.torque_weight * J
         self.nlp = {"x": w, "f": f, "g": ca.vertcat(*g)}
         lam_f = ca.MX.sym("lam_f")
@@ -478,6 +624,38 @@ class _Collocation:
             [ca.triu(lam_f * ca.hessian(f, w)[0])],
         )
         self._bounds(w.size1() - nx)
+
+    def _contact_rows(self) -> tuple[Array, Array]:
+        """Rows ``C`` (on the wrench ``[f; n_O]``) and lower bounds of the contact
+        conditions ``C w >= lower``: ``f_z >= f_min``; ``mu' f_z -+ f_x >= 0``, ``mu' f_z -+
+        f_y >= 0`` with ``mu' = mu / sqrt(2)``; for a flat sole, the CoP ``(-n_y / f_z, n_x
+        / f_z)`` inside the sole's bounding box shrunk by ``cop_margin`` (the ladder's soles
+        are axis-aligned rectangles), as ``f_z``-weighted linear rows."""
+        s = self.s
+        assert self.stance is not None
+        mu = s.friction_coefficient / np.sqrt(2.0)
+        rows = [
+            [0, 0, 1, 0, 0, 0],
+            [-1, 0, mu, 0, 0, 0],
+            [1, 0, mu, 0, 0, 0],
+            [0, -1, mu, 0, 0, 0],
+            [0, 1, mu, 0, 0, 0],
+        ]
+        lower = [s.min_normal_force, 0, 0, 0, 0]
+        if self.stance.contact == "flat":
+            P = self.stance.sole_polygon()
+            (x0, y0), (x1, y1) = (
+                P[:, :2].min(axis=0) + s.cop_margin,
+                P[:, :2].max(axis=0) - s.cop_margin,
+            )
+            rows += [
+                [0, 0, -x0, 0, -1, 0],  # -n_y - x0 f_z >= 0
+                [0, 0, x1, 0, 1, 0],  # x1 f_z + n_y >= 0
+                [0, 0, -y0, 1, 0, 0],  # n_x - y0 f_z >= 0
+                [0, 0, y1, -1, 0, 0],  # y1 f_z - n_x >= 0
+            ]
+            lower += [0, 0, 0, 0]
+        return np.array(rows, float), np.array(lower, float)
 
     def _bounds(self, nu: int) -> None:
         n, N, p = self.n, self.N, self.p
@@ -619,8 +797,12 @@ class _Collocation:
             )
         message += message_replay + message_segments
         counts = {"aba": vars(self.aba.count).copy()}
-        if s.foot_clearance and self.foot is not None:
+        if s.foot_clearance and self.sole is not None:
+            counts["sole_height"] = vars(self.sole.count).copy()
+        elif s.foot_clearance and self.foot is not None:
             counts["foot_height"] = vars(self.foot.count).copy()
+        if self.wrench is not None:
+            counts["wrench"] = vars(self.wrench.count).copy()
         min_height = float("nan")
         if self.foot is not None and self.window.size:
             min_height = min(self.foot.height(traj["q"][k]) for k in self.window)

@@ -2,18 +2,41 @@
 
 Stages (each seeded by the previous one; DOFs a stage adds start at zero angle and rate):
 
-1. ``2d-step`` (5 DOF, sagittal): a short step, reached by continuation in the step time
-   from a quick step (0.15 s), where the linearised solution is a good guess.
+1. ``2d-step`` (5 DOF, sagittal): a short step on the knee-forward branch, found by IPOPT
+   collocation with the joint limits as bounds and the swing foot held above the ground
+   (:mod:`ballistic.ipopt`), whose zero-torque optimum is polished by multiple shooting.
+   The thesis picks this branch by a large initial swing-knee rate (section 5.2.2, "the
+   right motion of the knee"); the bounds pick it here without guessing.
 2. ``2d-length``: the step length grown to the goal by pseudo-arclength continuation.
 3. ``2d-bending``: the body bending (pelvis pitch at both ends) grown to the goal.
 4. ``3d-pelvis-roll`` (7 DOF): + both hip rolls.
 5. ``3d-hip-yaw`` (9 DOF): + both hip yaws.
 6. ``3d-torso-yaw`` (10 DOF): + torso yaw.
-7. ``3d-arms`` (14 DOF): + shoulder pitch and roll of both arms.
+7. ``3d-arms`` (14 DOF): + shoulder pitch and roll of both arms (the thesis's last stage);
+8. ``3d-ankle-roll`` (15 DOF): + the stance ankle roll, passive (zero torque) like its
+   pitch. Beyond the thesis: with the stance ankle roll locked, as in stages 4-7, the
+   locked joint must carry the frontal moment of the swinging body, which puts the centre
+   of pressure 6-8 cm beside the sole (the foot would roll over its outer edge); IPOPT
+   with the centre of pressure constrained to the sole finds no zero-torque step near the
+   7-DOF one (its least-torque step needs about 2 N m at the hip rolls). A passive ankle
+   roll takes no moment, so the centre of pressure stays under the ankle, inside the sole.
 
-The boundary configurations are postures with straight legs: the stance leg leaning back
-by the half inter-leg angle ``a``, the swing leg forward by ``a`` at the end (the legs
-swapped, :func:`rotto_dyn.mirror.leg_swapped`), the pelvis pitched by the bending angle.
+Every stage's gait gets a feasibility report (:mod:`ballistic.feasibility`); the ladder
+stops, with "no feasible ballistic step at this stage" and the report's evidence, at the
+first stage whose motion leaves the joint limits or puts the swing foot under the ground
+(:data:`~ballistic.feasibility.KINEMATIC_CHECKS`). What the ground must supply (normal
+force, friction, centre of pressure) is reported, not followed.
+
+The boundary configurations are postures in which both feet are flat on the ground
+(:func:`bent_knee_posture`): both shanks lean forward by the same ``shank_tilt`` (the
+ankles dorsiflexed by it), the thighs spread by the half inter-leg angle ``a`` either side
+of the vertical, so both knees flex forward (by ``shank_tilt + a`` and ``shank_tilt - a``);
+the pelvis pitched by the bending angle. The swing ankle, locked up to 14 DOF, is locked
+at the stance ankle's angle, so that the swing sole is flat on the ground at lift-off and
+at touch-down and the end configuration is the exact mirror image of the start with the
+legs swapped (:func:`rotto_dyn.mirror.leg_swapped`), feet included. (Straight-legged
+boundaries cannot have both: with the swing ankle locked the swing sole tilts with its
+leg, and its corners are under the ground at both ends.)
 """
 
 from __future__ import annotations
@@ -29,9 +52,10 @@ import pinocchio as pin
 from ballistic.continuation import Homotopy, continue_branch
 from ballistic.dofsets import stage_stance
 from ballistic.errors import IntegrationError
+from ballistic.feasibility import FeasibilityReport, feasibility
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.gait import Gait
-from ballistic.linear import LinearisedModel
+from ballistic.ipopt import IpoptSettings, solve_ipopt
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
 from rotto_dyn.check import planar_absolute_map
@@ -46,18 +70,23 @@ from rotto_dyn.stance import StanceModel
 class LadderGoals:
     """Targets of the ladder (section 5.2.2)."""
 
-    T: float = 0.5
+    T: float = 0.35
     """step time [s]"""
-    half_angle: float = np.radians(8.0)
-    """half inter-leg angle at the boundaries [rad]"""
-    start_half_angle: float = np.radians(4.0)
+    half_angle: float = np.radians(10.0)
+    """half inter-leg angle of the thighs at the boundaries [rad]"""
+    start_half_angle: float = np.radians(7.0)
     """half inter-leg angle of the first, short step [rad]"""
+    shank_tilt: float = np.radians(26.0)
+    """forward lean of both shanks at the boundaries [rad]: the ankles' dorsiflexion; the
+    knees flex by ``shank_tilt`` plus and minus the half inter-leg angle"""
     bending: float = np.radians(3.0)
     """pelvis pitch (forward lean) at both boundaries [rad]"""
-    quick_T: float = 0.15
-    """step time where stage 1's continuation starts [s]"""
     segments: int = 4
     """multiple-shooting segments"""
+    seed_intervals: int = 40
+    """collocation intervals of stage 1's IPOPT seed"""
+    seed_clearance: float = 0.01
+    """height [m] of the swing-foot frame IPOPT keeps between 10 % and 90 % of the step"""
 
 
 @dataclass
@@ -72,19 +101,53 @@ class Stage:
     continuation_steps: int = 0
     resumed: bool = False
     """taken from an earlier run's gait file (verified by a replay), not solved again"""
+    gait: Gait | None = None
+    """the sampled step (None when the stage did not converge)"""
+    report: FeasibilityReport | None = None
+    """the step's feasibility (None when the stage did not converge)"""
 
     @property
     def converged(self) -> bool:
         return self.result.converged
 
     @property
+    def on_branch(self) -> bool:
+        """Converged, and the motion keeps the joints within their limits and the swing
+        foot above the ground: the ladder goes on from here."""
+        return self.converged and self.report is not None and self.report.kinematically_feasible
+
+    @property
+    def feasible(self) -> bool:
+        return self.report is not None and self.report.feasible
+
+    @property
     def energy(self) -> float:
         return self.problem.body.total_energy(self.problem.q0, self.result.v0)
 
 
+def bent_knee_posture(
+    stance: StanceModel, half_angle: float, shank_tilt: float, bending: float
+) -> Array:
+    """Both feet flat, both knees flexed forward, of a 5-DOF stance model (module
+    docstring): absolute pitches (rotation about +y) of the stance shank, stance thigh,
+    pelvis, swing thigh and swing shank ``[t, -a, bending, a, t]``; the swing foot is flat
+    on the ground when the swing ankle is locked at :func:`swing_ankle_lock`."""
+    a, t = half_angle, shank_tilt
+    return _from_pitches(stance, [t, -a, bending, a, t])
+
+
 def sagittal_posture(stance: StanceModel, half_angle: float, bending: float) -> Array:
     """Straight-legged posture of a 5-DOF stance model: stance leg at ``-a``, swing leg at
-    ``+a``, pelvis at ``bending`` (absolute pitch angles, rotation about +y)."""
+    ``+a``, pelvis at ``bending`` (absolute pitch angles). With the swing ankle locked the
+    swing sole tilts with its leg (a corner under the ground): kept for the backward-knee
+    step of the first ladder, which the feasibility tests reproduce."""
+    a = half_angle
+    return _from_pitches(stance, [-a, -a, bending, a, a])
+
+
+def _from_pitches(stance: StanceModel, pitches: list[float]) -> Array:
+    """The 5-DOF configuration whose stance shank, stance thigh, pelvis, swing thigh and
+    swing shank have the absolute ``pitches`` [rad]."""
     side, other = stance.side, stance.swing_side
     links = [
         f"{side}_shank",
@@ -93,9 +156,18 @@ def sagittal_posture(stance: StanceModel, half_angle: float, bending: float) -> 
         f"{other}_thigh",
         f"{other}_shank",
     ]
-    S = planar_absolute_map(stance, links)
-    a = half_angle
-    return np.linalg.solve(S, np.array([-a, -a, bending, a, a]))
+    return np.linalg.solve(planar_absolute_map(stance, links), np.array(pitches))
+
+
+def swing_ankle_lock(robot: RobotModel, side: str, shank_tilt: float) -> dict[str, float]:
+    """URDF value [rad] of the swing ankle pitch that keeps the swing sole parallel to the
+    stance sole when both shanks lean by ``shank_tilt`` (the stance ankle's angle then)."""
+    st = stage_stance(robot, side, 5)  # type: ignore[arg-type]
+    q = bent_knee_posture(st, 0.0, shank_tilt, 0.0)
+    ankle = f"{side}_ankle_pitch"
+    _, sign = st.joint_map()[ankle]
+    other = "right" if side == "left" else "left"
+    return {f"{other}_ankle_pitch": float(sign * q[st.idx_q(ankle)])}
 
 
 def lift(src: StanceModel, dst: StanceModel, x: Array) -> Array:
@@ -107,11 +179,7 @@ def lift(src: StanceModel, dst: StanceModel, x: Array) -> Array:
 
 
 def _problem(stance: StanceModel, q0: Array, T: float) -> StepProblem:
-    # The ladder's straight-legged boundaries tilt the swing sole with its leg (the swing
-    # ankle is locked at 0 up to 14 DOF), which puts the sole frame 6.4 mm under the
-    # ground at 8 deg: the posture check would refuse them. Skipped here, explicitly, until
-    # the ladder's boundaries are made feasible (project issue 11).
-    return StepProblem(stance, q0, leg_swapped(stance, q0), T, check_posture=False)
+    return StepProblem(stance, q0, leg_swapped(stance, q0), T)
 
 
 #: a stage's earlier solution, if one can be trusted: ``resume(stage name, its problem)``
@@ -127,7 +195,30 @@ STAGES: tuple[tuple[str, int], ...] = (
     ("3d-hip-yaw", 9),
     ("3d-torso-yaw", 10),
     ("3d-arms", 14),
+    ("3d-ankle-roll", 15),
 )
+
+
+def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResult:
+    """Stage 1: IPOPT with joint limits and clearance from the straight line, then the
+    multiple-shooting polish of its ``v(0)``; a seed that needs torque is no ballistic
+    step (its message says so)."""
+    seed = solve_ipopt(
+        problem,
+        IpoptSettings(
+            N=g.seed_intervals, joint_limits=True, foot_clearance=True, h_min=g.seed_clearance
+        ),
+    )
+    tau = float(seed.extras["max_abs_tau"])
+    if not seed.extras.get("ipopt_status", "").startswith("Solve") or tau > 1e-6:
+        return _failed(
+            problem,
+            f"IPOPT found no zero-torque step within the joint limits and clearance "
+            f"({seed.extras.get('ipopt_status')}, max |tau| = {tau:.3g} N m)",
+        )
+    res = solve_lm(problem, problem.pack(seed.v0), s)
+    res.extras["seed"] = {"solver": seed.solver, "v0": seed.v0.tolist(), "max_abs_tau": tau}
+    return res
 
 
 def run_ladder(
@@ -137,44 +228,58 @@ def run_ladder(
     progress: Callable[[Stage], None] | None = None,
     resume: Resume | None = None,
 ) -> list[Stage]:
-    """Run the ladder; stops at the first stage that does not converge (it is returned,
-    with ``converged = False`` and the reason in its result's message). ``resume`` gives
-    stages solved before (a rerun after an interruption); their results are used as they
-    are and marked ``resumed``."""
+    """Run the ladder; stops at the first stage that does not converge or whose step
+    leaves the joint limits or the ground clearance (it is returned, with the reason in
+    its result's message and its feasibility report). ``resume`` gives stages solved
+    before (a rerun after an interruption); their results are used as they are and
+    marked ``resumed``."""
     g = goals or LadderGoals()
     s = ShootingSettings(segments=g.segments)
+    lock = swing_ankle_lock(robot, side, g.shank_tilt)
     stages: list[Stage] = []
 
     def done(stage: Stage) -> bool:
+        if stage.converged:
+            stage.gait = Gait.from_solution(
+                stage.problem,
+                stage.result,
+                name=stage.name,
+                extras={"stage": stage.name, "dofs": stage.dofs},
+            )
+            stage.report = feasibility(stage.gait)
+            stage.gait.extras["feasibility"] = stage.report.as_dict()
+            if not stage.report.kinematically_feasible:
+                stage.result.message = (
+                    "no feasible ballistic step at this stage on the knee-forward branch: "
+                    + "; ".join(stage.report.failures)
+                )
         stages.append(stage)
         if progress is not None:
             progress(stage)
-        return stage.converged
+        return stage.on_branch
 
-    st5 = stage_stance(robot, side, 5)  # type: ignore[arg-type]
-    q0 = sagittal_posture(st5, g.start_half_angle, 0.0)
-    # 1-3: planar stages, each a continuation from the previous problem to the next one;
-    # the first starts from a quick step, where the linearised solution is a good guess
-    quick = _problem(st5, q0, g.quick_T)
+    st5 = stage_stance(robot, side, 5, reference=lock)  # type: ignore[arg-type]
+
+    def posture(a: float, bending: float) -> Array:
+        return bent_knee_posture(st5, a, g.shank_tilt, bending)
+
     planar = [
-        ("2d-step", "sagittal step by continuation in the step time", _problem(st5, q0, g.T)),
-        (
-            "2d-length",
-            "step length increased stepwise",
-            _problem(st5, sagittal_posture(st5, g.half_angle, 0.0), g.T),
-        ),
-        (
-            "2d-bending",
-            "body bending increased stepwise",
-            _problem(st5, sagittal_posture(st5, g.half_angle, g.bending), g.T),
-        ),
-    ]
-    prev, v0 = quick, LinearisedModel(st5).initial_velocity(quick.q0, quick.qT, quick.T)
+        ("2d-step", "short sagittal step, knee-forward branch (IPOPT with bounds + LM)",
+         _problem(st5, posture(g.start_half_angle, 0.0), g.T)),
+        ("2d-length", "step length increased stepwise",
+         _problem(st5, posture(g.half_angle, 0.0), g.T)),
+        ("2d-bending", "body bending increased stepwise",
+         _problem(st5, posture(g.half_angle, g.bending), g.T)),
+    ]  # fmt: skip
+    prev: StepProblem | None = None
+    v0 = np.zeros(st5.nv)
     for name, text, target in planar:
         t0 = time.perf_counter()
         earlier = resume(name, target) if resume is not None else None
         if earlier is not None:
             stage = Stage(name, 5, text, target, earlier, time.perf_counter() - t0, resumed=True)
+        elif prev is None:
+            stage = Stage(name, 5, text, target, _seed(target, g, s), time.perf_counter() - t0)
         else:
             cont = continue_branch(Homotopy(prev, target), v0, s)
             res = cont.final or _failed(target, cont.message)
@@ -186,15 +291,17 @@ def run_ladder(
             return stages
         prev, v0 = target, stage.result.v0
     # 4-7: the 3-D stages, each seeded by the previous solution
+    assert prev is not None
     prev_st, prev_p = st5, prev
     for name, dofs, text in (
         ("3d-pelvis-roll", 7, "+ both hip rolls"),
         ("3d-hip-yaw", 9, "+ both hip yaws"),
         ("3d-torso-yaw", 10, "+ torso yaw"),
         ("3d-arms", 14, "+ shoulder pitch and roll of both arms"),
+        ("3d-ankle-roll", 15, "+ the stance ankle roll, passive like its pitch"),
     ):
         t0 = time.perf_counter()
-        st = stage_stance(robot, side, dofs)  # type: ignore[arg-type]
+        st = stage_stance(robot, side, dofs, reference=lock)  # type: ignore[arg-type]
         p = _problem(st, lift(prev_st, st, prev_p.q0), g.T)
         earlier = resume(name, p) if resume is not None else None
         if earlier is None:
@@ -208,6 +315,27 @@ def run_ladder(
             return stages
         prev_st, prev_p = st, p
     return stages
+
+
+def contact_evidence(stage: Stage, intervals: int = 30, max_iter: int = 300) -> BVPResult:
+    """Is there a ballistic step of ``stage``'s DOF set that the ground can hold, near the
+    ladder's? IPOPT from the stage's step (its ``v(0)``) with the joint limits, the swing
+    sole's corners above the ground and the stance foot's ground wrench (normal force,
+    friction pyramid, centre of pressure inside the sole) as constraints, minimising the
+    joint torques: an optimum with ``extras["max_abs_tau"]`` above zero says that none is
+    (locally), and by how much torque the nearest step misses."""
+    return solve_ipopt(
+        stage.problem,
+        IpoptSettings(
+            N=intervals,
+            foot_clearance=True,
+            sole_clearance=True,
+            h_min=0.005,
+            ground_contact=True,
+            max_iter=max_iter,
+        ),
+        guess=stage.result.v0,
+    )
 
 
 def resume_from_gaits(files: Mapping[str, Path], tol: float = RESIDUAL_TOL) -> Resume:

@@ -16,6 +16,7 @@ from dataclasses import replace
 from typing import Literal
 
 from ballistic.continuation import Homotopy, continue_branch
+from ballistic.errors import ProblemError
 from ballistic.linear import LinearisedModel
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
@@ -33,11 +34,19 @@ def solve_step(
     ipopt_intervals: int = 80,
     max_nfev: int = 200,
     timeout_s: float = 600.0,
+    feasible: bool = False,
+    clearance: float = 0.01,
 ) -> BVPResult:
     """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried.
 
     ``timeout_s`` [s] bounds the whole solve: an attempt still running then stops (not
     converged, its message says so) and no further attempt starts.
+
+    ``feasible``: only IPOPT, with the joint limits as bounds and the swing-foot frame at
+    least ``clearance`` [m] above the ground between 10 % and 90 % of the step; when its
+    least-torque optimum needs torque, no ballistic step meets those constraints near
+    IPOPT's guess and the result is not converged (the shooting polish, which knows no
+    constraints, is not run then).
     """
     t0 = time.perf_counter()
     attempts: list[dict[str, object]] = []
@@ -66,14 +75,27 @@ def solve_step(
     def ipopt() -> BVPResult:
         from ballistic.ipopt import IpoptSettings, solve_ipopt
 
-        coarse = note("ipopt", solve_ipopt(problem, IpoptSettings(N=ipopt_intervals)))
+        settings = IpoptSettings(N=ipopt_intervals)
+        if feasible:
+            settings = replace(settings, joint_limits=True, foot_clearance=True, h_min=clearance)
+        coarse = note("ipopt", solve_ipopt(problem, settings))
         if not coarse.converged:
+            return coarse
+        tau = float(coarse.extras["max_abs_tau"])
+        if feasible and tau > settings.ballistic_tau_tol:
+            coarse.converged = False
+            coarse.message = (
+                f"no ballistic step within the joint limits and {clearance:g} m of clearance "
+                f"near IPOPT's guess: the least-torque step needs max |tau| = {tau:.3g} N m"
+            )
+            attempts[-1].update(converged=False, message=coarse.message)
             return coarse
         polished = note("ms-polish", solve_lm(problem, problem.pack(coarse.v0), ms))
         polished.extras["ipopt"] = {
             "v0": coarse.v0.tolist(),
             "wall_s": coarse.wall_s,
             "iterations": coarse.iterations,
+            "max_abs_tau": tau,
         }
         return polished
 
@@ -92,6 +114,12 @@ def solve_step(
         }
         return note("continuation", cont.final)
 
+    if feasible and strategy not in ("auto", "ipopt"):
+        raise ProblemError(
+            f"feasible=True needs the IPOPT route (strategy 'ipopt' or 'auto'), not {strategy!r}"
+        )
+    if feasible:
+        strategy = "ipopt"
     order = {
         "lm": [linear],
         "ms": [linear],

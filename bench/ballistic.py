@@ -398,11 +398,11 @@ def format_solve(row: SolveRow) -> str:
 
 LADDER_HEADER = (
     "| stage          | DOF | wall s | cont. steps |  nfev |  njev |  max abs resid |"
-    " energy J | converged |"
+    " energy J | converged | limits+clear |"
 )
 LADDER_RULE = (
     "|----------------|----:|-------:|------------:|------:|------:|---------------:|"
-    "---------:|-----------|"
+    "---------:|-----------|--------------|"
 )
 
 
@@ -412,7 +412,7 @@ def format_stage(s: Stage) -> str:
     return (
         f"| {s.name:<14} | {s.dofs:>3} | {s.wall_s:6.2f} | {s.continuation_steps:>11} | "
         f"{r.nfev:>5} | {r.njev:>5} | {r.residual_norm:14.2e} | {energy:8.3f} | "
-        f"{str(s.converged):<9} |"
+        f"{str(s.converged):<9} | {str(s.on_branch):<12} |"
     )
 
 
@@ -532,7 +532,7 @@ def run(mode: Mode) -> dict[str, Any]:
             + [
                 f"| total          |     | {total:6.2f} |             |       |       |"
                 "                |          | "
-                f"{str(all_ok):<9} |"
+                f"{str(all_ok):<9} | {str(all(s.on_branch for s in stages)):<12} |"
             ],
         )
         out["ladder"] = {
@@ -549,6 +549,8 @@ def run(mode: Mode) -> dict[str, Any]:
                     "energy": s.energy if s.converged else None,
                     "converged": s.converged,
                     "message": s.result.message,
+                    "kinematically_feasible": s.on_branch,
+                    "failed_checks": [] if s.report is None else s.report.failed_checks,
                 }
                 for s in stages
             ],
@@ -560,7 +562,9 @@ def run(mode: Mode) -> dict[str, Any]:
             total,
             GOAL_LADDER_S,
             met,
-            f"ladder 5 -> 14 DOF: {total:.1f} s (all stages converged: {all_ok}) vs goal "
+            f"ladder 5 -> 14 DOF with every stage's feasibility report: {total:.1f} s (all "
+            f"stages converged: {all_ok}; inside the joint limits with the swing foot above "
+            f"the ground: {all(s.on_branch for s in stages)}) vs goal "
             f"< {GOAL_LADDER_S:g} s: {'met' if met else 'NOT met'}",
         )
         last = stages[-1] if stages else None

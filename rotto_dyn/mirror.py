@@ -137,21 +137,47 @@ def leg_swapped(stance: StanceModel, q0: Array) -> Array:
             adjust.append(sj)
             continue
         qT[stance.idx_q(sj)] = sign * coordinate_sign(stance, sj) * direction * urdf[src]
-    if len(adjust) > 1:
+    if len(adjust) > 2:
         raise MirrorError(f"leg swap: cannot place {adjust} from the mirror image")
-    if adjust:
+    root = fl.root_link
+    if len(adjust) == 1:
         # the root link's world pitch at T equals its mirrored pitch at 0 (pitch is kept by
         # the mirror); planar chains add pitches, so one correction is exact there, a few
         # Newton steps handle the 3-D stages.
         j = stance.idx_q(adjust[0])
-        root = fl.root_link
         target_pitch = _pitch(stance, q0, mirror_name(root))
         for _ in range(20):
             err = target_pitch - _pitch(stance, qT, root)
             qT[j] += err
             if abs(err) < 1e-14:
                 break
+    elif adjust:
+        # two (a passive stance ankle in pitch and roll): the root link's pitch is kept by
+        # the mirror and its roll changes sign; Newton's method on both
+        idx = [stance.idx_q(a) for a in adjust]
+        goal = np.array(
+            [_pitch(stance, q0, mirror_name(root)), -_roll(stance, q0, mirror_name(root))]
+        )
+
+        def attitude(q: Array) -> Array:
+            return np.array([_pitch(stance, q, root), _roll(stance, q, root)])
+
+        for _ in range(30):
+            err = goal - attitude(qT)
+            if np.max(np.abs(err)) < 1e-14:
+                break
+            J = np.empty((2, 2))
+            for c, k in enumerate(idx):
+                dq = qT.copy()
+                dq[k] += 1e-7
+                J[:, c] = (attitude(dq) - attitude(qT)) / 1e-7
+            qT[idx] += np.linalg.solve(J, err)
     return qT
+
+
+def _roll(stance: StanceModel, q: Array, link: str) -> float:
+    R = stance.frame_placement(q, link).rotation
+    return float(np.arctan2(R[2, 1], R[2, 2]))
 
 
 def _pitch(stance: StanceModel, q: Array, link: str) -> float:

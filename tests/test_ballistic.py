@@ -329,9 +329,9 @@ def test_knee_branches_are_mirror_images(five: FiveLinkStep) -> None:
 @pytest.mark.slow
 def test_ladder_reaches_fourteen_dof(ladder_stages: list) -> None:
     stages = ladder_stages
-    assert [s.dofs for s in stages] == [5, 5, 5, 7, 9, 10, 14]
-    assert all(s.converged for s in stages)
-    last = stages[-1]
+    assert [s.dofs for s in stages] == [5, 5, 5, 7, 9, 10, 14, 15]
+    assert all(s.converged and s.on_branch for s in stages)
+    last = stages[-2]  # the thesis's 14-DOF step
     assert last.result.residual_norm <= RESIDUAL_TOL
     from ballistic.ladder import step_features
 

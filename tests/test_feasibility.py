@@ -16,6 +16,7 @@ import pinocchio as pin
 import pytest
 
 from ballistic.feasibility import ContactWrench, feasibility, ground_wrench, polygon_margin
+from ballistic.feasibility import centroidal_wrench as momentum_wrench
 from ballistic.fivelink import FiveLinkStep
 from ballistic.gait import Gait
 from ballistic.solve import solve_step
@@ -35,31 +36,29 @@ def five_link_gait() -> Gait:
 
 
 @pytest.fixture(scope="module")
-def ladder_gait() -> Gait:
-    from ballistic.ladder import run_ladder
+def ladder_gait(ladder_stages: list) -> Gait:
+    """The thesis's 14-DOF step (stance ankle roll locked)."""
+    stage = next(s for s in ladder_stages if s.dofs == 14)
+    assert stage.converged and stage.gait is not None
+    return stage.gait
 
-    stage = run_ladder(model("rotto"))[-1]
-    assert stage.converged
-    return Gait.from_solution(stage.problem, stage.result)
+
+@pytest.fixture(scope="module")
+def passive_ankle_gait(ladder_stages: list) -> Gait:
+    """The ladder's last step: 14 DOF + the stance ankle roll, passive."""
+    stage = ladder_stages[-1]
+    assert stage.dofs == 15 and stage.converged and stage.gait is not None
+    return stage.gait
 
 
 def centroidal_wrench(
     stance: StanceModel, q: np.ndarray, v: np.ndarray, a: np.ndarray
 ) -> ContactWrench:
-    """Ground wrench from the momentum rate of the stance model: ``f = dP/dt - m g`` and
-    ``n_O = dL_O/dt - sum r_i x m_i g`` with ``dL_O/dt = dh_G/dt + c x m a_c`` (the welded
-    foot of a flat-foot robot adds only its weight)."""
-    m, d = stance.model, stance.data
-    pin.computeCentroidalMomentumTimeVariation(m, d, q, v, a)
-    assert d.mass[0] == pytest.approx(stance.moving_mass)
-    g = m.gravity.linear
-    c = d.com[0]
-    f = d.dhg.linear - stance.total_mass * g
-    n = (
-        d.dhg.angular
-        + np.cross(c, d.dhg.linear)
-        - np.cross(stance.moving_mass * c + stance.fixed_mass * stance.fixed_com, g)
-    )
+    """Ground wrench from the momentum rate of the stance model
+    (:func:`ballistic.feasibility.centroidal_wrench`, the route IPOPT's contact constraints
+    take), to be compared with the free-flyer RNEA of :func:`ground_wrench`."""
+    f, n = momentum_wrench(stance, q, v, a)
+    assert stance.data.mass[0] == pytest.approx(stance.moving_mass)
     return ContactWrench(f, n, 0.0)
 
 
@@ -134,13 +133,35 @@ def test_clearance_detects_a_scuffing_foot(five_link_gait: Gait) -> None:
     assert any(f.startswith("swing foot right_foot: clearance -") for f in r.failures), r.failures
 
 
-@pytest.mark.slow
-def test_ladder_gait_is_infeasible_at_the_knee(ladder_gait: Gait) -> None:
-    r = feasibility(ladder_gait)
-    assert not r.feasible
+def test_backward_knee_step_is_infeasible_at_the_knee(backward_knee_gait: Gait) -> None:
+    r = feasibility(backward_knee_gait)
+    assert not r.feasible and not r.kinematically_feasible
     assert r.limit_joint == "right_knee_pitch" and r.limit_margin < -1.0  # bent > 57 deg back
     assert any(f.startswith("right_knee_pitch: position") for f in r.failures), r.failures
+    assert "position limits" in r.failed_checks and "clearance" in r.failed_checks
     assert r.cop_margin is not None and r.joint_torque_residual < WRENCH_TOL
+
+
+@pytest.mark.slow
+def test_ladder_step_keeps_the_knees_forward_and_the_foot_up(ladder_gait: Gait) -> None:
+    """The thesis's 14-DOF step: every joint inside its URDF limits (the swing knee flexes
+    forward, the stance knee never hyperextends), the swing sole above the ground, the
+    ground pushing; whatever fails concerns the centre of pressure only (the locked stance
+    ankle roll carries the frontal moment)."""
+    r = feasibility(ladder_gait)
+    assert r.kinematically_feasible, r.failures
+    assert r.limit_margin >= 0.0 and r.clearance > 0.005
+    assert r.liftoff_velocity > 0.0 > r.touchdown_velocity
+    assert r.min_normal_force > 0.0 and r.max_friction_ratio < r.friction_coefficient
+    assert r.old_foot_lifts and r.impact_consistent
+    assert set(r.failed_checks) <= {"centre of pressure"}, r.failures
+    st = ladder_gait.stance_model()
+    lo, hi = st.model.lowerPositionLimit, st.model.upperPositionLimit
+    for name in ("left_knee_pitch", "right_knee_pitch"):
+        k, j = st.idx_q(name), ladder_gait.joint_names.index(name)
+        assert lo[k] <= ladder_gait.q[:, j].min() and ladder_gait.q[:, j].max() <= hi[k]
+    swing = ladder_gait.q[:, ladder_gait.joint_names.index("right_knee_pitch")]
+    assert swing.max() > np.radians(30.0)  # it folds forward, a human knee
 
 
 @pytest.mark.slow
@@ -153,3 +174,19 @@ def test_wrench_agrees_with_the_momentum_rate_on_the_ladder_gait(ladder_gait: Ga
         np.testing.assert_allclose(w.force, ref.force, atol=WRENCH_TOL)
         np.testing.assert_allclose(w.moment, ref.moment, atol=WRENCH_TOL)
         np.testing.assert_allclose(w.cop, ref.cop, atol=WRENCH_TOL)
+
+
+@pytest.mark.slow
+def test_the_demo_step_is_feasible(passive_ankle_gait: Gait) -> None:
+    """The step ``rotto demo`` plays passes every check; with the stance ankle passive in
+    pitch and roll the ground's moment about the ankle is the foot's own weight alone, so
+    the CoP lies within a few mm of the point under the ankle."""
+    r = feasibility(passive_ankle_gait)
+    assert r.feasible, r.failures
+    assert r.cop_margin is not None and r.cop_margin > 0.04
+    cop = r.samples["cop"]
+    assert np.max(np.abs(cop[:, 1])) < 0.005
+    st = passive_ankle_gait.stance_model()
+    swing = passive_ankle_gait.q[:, passive_ankle_gait.joint_names.index("right_knee_pitch")]
+    assert swing.min() >= st.model.lowerPositionLimit[st.idx_q("right_knee_pitch")]
+    assert swing.max() > np.radians(30.0)

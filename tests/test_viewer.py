@@ -39,11 +39,17 @@ def frontal_log() -> object:
     return fs._run(fs._pd_modes(), 2, 2.0)
 
 
+def frames_in(motion: Motion, fps: float) -> int:
+    """Frames at ``k / fps`` within ``[0, duration]`` (``k = 0, 1, ...``)."""
+    return int(np.floor(motion.duration * fps + 1e-6)) + 1
+
+
 def test_gait_motion_walks_step_after_step(gait_motion: Motion) -> None:
     m = gait_motion
     robot = m.robot
     period = m.info["period_s"]
-    assert m.duration == pytest.approx(2.0)
+    # 2 s asked: the motion ends at its last sample within them
+    assert 2.0 - np.diff(m.t).max() < m.duration <= 2.0 + 1e-12
     assert m.supports == pytest.approx([period * k for k in range(1, len(m.supports) + 1)])
     assert np.all(np.diff(m.t) > 0)
     feet = m.foot_paths()
@@ -121,12 +127,13 @@ def test_log_motion_keeps_each_stance_foot_where_it_landed(frontal_log: object) 
 
 def test_frame_indices_sample_the_motion_at_the_frame_rate(gait_motion: Motion) -> None:
     idx = gait_motion.frame_indices(30.0)
-    assert idx.size == 61
+    n = frames_in(gait_motion, 30.0)
+    assert idx.size == n and n >= 60
     assert (
-        np.abs(gait_motion.t[idx] - np.arange(61) / 30.0).max()
+        np.abs(gait_motion.t[idx] - np.arange(n) / 30.0).max()
         <= 0.5 * np.diff(gait_motion.t).max() + 1e-12
     )
-    assert gait_motion.frame_indices(7.0).size == 15
+    assert gait_motion.frame_indices(7.0).size == frames_in(gait_motion, 7.0)
     for bad in (0.0, -5.0, float("nan"), float("inf")):
         with pytest.raises(ViewerError, match="frame rate"):
             gait_motion.frame_indices(bad)
@@ -146,7 +153,7 @@ def test_scene_has_every_visual_and_one_animation_track_pair_per_part(
     for clip in robot_clips:
         names = [t["name"] for t in clip["clip"]["tracks"]]
         assert names == [".position", ".quaternion"]
-        assert all(len(t["keys"]) == 61 for t in clip["clip"]["tracks"])
+        assert all(len(t["keys"]) == frames_in(gait_motion, 30) for t in clip["clip"]["tracks"])
         quats = np.array([k["value"] for k in clip["clip"]["tracks"][1]["keys"]])
         np.testing.assert_allclose(np.linalg.norm(quats, axis=1), 1.0, atol=1e-12)
     assert scene.info["view"] == "3d"
@@ -277,7 +284,9 @@ def test_cli_exports_a_gait_and_a_simulation_log(rotto_gait_file: Path, tmp_path
     out = tmp_path / "gait.html"
     r = _rotto("export-html", str(rotto_gait_file), "-o", str(out), "--fps", "24")
     assert r.returncode == 0, r.stderr
-    assert "49 frames at 24 fps" in r.stdout and out.stat().st_size < HTML_LIMIT
+    frames = frames_in(load_motion(str(rotto_gait_file)), 24)
+    assert f"{frames} frames at 24 fps" in r.stdout and out.stat().st_size < HTML_LIMIT
+    assert "no joint beyond its limits, no sole under the ground" in r.stdout
     log = tmp_path / "run.h5"
     r = _rotto("simulate", "vlp-swing", "--short", "--save-log", str(log))
     assert r.returncode == 0, r.stderr
@@ -341,3 +350,23 @@ def test_written_files_honour_the_umask(
     assert html.stat().st_mode & 0o777 == 0o644
     assert log.stat().st_mode & 0o777 == 0o644
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gait.html", "run.h5"]
+
+
+def test_scene_marks_what_the_robot_cannot_do(
+    backward_knee_gait: object, gait_motion: Motion
+) -> None:
+    """Red marks (issue 11): the backward-knee step folds the swing knee past its URDF
+    limit and starts with a sole corner under the ground; the ladder's step does neither."""
+    bad = Motion.from_gait(backward_knee_gait, steps=1)  # type: ignore[arg-type]
+    v = bad.violations()
+    knee = bad.robot.model.getJointId("right_knee_pitch")
+    k = bad.robot.model.idx_qs[knee]
+    beyond = bad.q[:, k] < bad.robot.model.lowerPositionLimit[k] - 1e-6
+    assert beyond.any() and len(v["limits"]) >= int(beyond.sum())
+    assert len(v["ground"]) > 0
+    scene = build_scene(bad, fps=10)
+    assert scene.info["violations"]["limits"] > 0 and scene.info["violations"]["ground"] > 0
+    paths = {c.get("path") for c in scene.commands}
+    assert any(str(p).endswith("violations/limits") for p in paths)
+    good = gait_motion.violations()
+    assert len(good["limits"]) == 0 and len(good["ground"]) == 0

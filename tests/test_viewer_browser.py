@@ -216,6 +216,7 @@ def test_rotto_view_prints_its_url_and_stops_cleanly(rotto_gait_file: Path) -> N
     assert r.returncode == 0, r.stderr
     m = re.search(r"Meshcat viewer at (http://127\.0\.0\.1:(\d+)/\S*)", r.stdout)
     assert m, r.stdout
-    assert "61 frames at 30 fps" in r.stdout
+    frames = load_motion(str(rotto_gait_file)).frame_indices(30.0).size
+    assert f"{frames} frames at 30 fps" in r.stdout
     assert _port_free(int(m.group(2)))
     assert _meshcat_servers() <= before  # its server went with it

@@ -89,11 +89,16 @@ def _problem(args: argparse.Namespace) -> StepProblem:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    from ballistic.feasibility import feasibility
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
     if args.output:
         check_output(args.output, GAIT_FORMAT)
+    if args.feasible and args.solver not in ("auto", "ipopt"):
+        raise RottoError(
+            f"--feasible uses the IPOPT route; it cannot go with --solver {args.solver}"
+        )
     problem = _problem(args)
     if args.output:
         _check_group(Path(args.output), "step", args.force)
@@ -110,9 +115,17 @@ def cmd_solve(args: argparse.Namespace) -> int:
         jacobian=args.jacobian,
         max_nfev=args.max_nfev,
         timeout_s=args.timeout,
+        feasible=args.feasible,
+        clearance=args.clearance,
     )
+    report = None
+    if res.converged:
+        gait = Gait.from_solution(problem, res, name="step")
+        report = feasibility(gait)
+        gait.extras["feasibility"] = report.as_dict()
     summary = {
         "converged": res.converged,
+        "feasible": None if report is None else report.feasible,
         "residual_norm": res.residual_norm,
         "v0_rad_s": dict(zip(problem.body.joint_names, res.v0.tolist(), strict=True)),
         "T_s": res.T,
@@ -129,8 +142,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
         absolute = FiveLinkStep(args.model).to_absolute(res.v0)
         summary["v0_absolute_rad_s"] = dict(zip(_ABSOLUTE, absolute.tolist(), strict=True))
+    if report is not None:
+        summary["feasibility"] = report.as_dict()
     if res.converged and args.output:
-        gait = Gait.from_solution(problem, res, name="step")
         group = gait.save(args.output, overwrite=True)
         summary.update(
             output=str(args.output),
@@ -153,6 +167,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         if "v0_absolute_rad_s" in summary:
             absolute = np.array(list(summary["v0_absolute_rad_s"].values()))
             print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
+        if report is not None:
+            print(report.summary())
         if not res.converged:
             print(f"reason: {res.message}")
         elif args.output:
@@ -171,18 +187,38 @@ def _check_group(path: Path, group: str, force: bool) -> None:
         )
 
 
-def _stage_line(stage: Stage) -> str:
-    r = stage.result
-    return (
-        f"{stage.name:16s} {stage.dofs:4d} {'yes' if r.converged else 'NO':>9s} "
-        f"{r.residual_norm:10.1e} {stage.energy if r.converged else float('nan'):10.3f} "
-        f"{stage.wall_s:8.1f}"
-    )
+def _yes(flag: bool | None) -> str:
+    return "-" if flag is None else ("yes" if flag else "NO")
 
+
+def _stage_line(stage: Stage) -> str:
+    r, rep = stage.result, stage.report
+    line = (
+        f"{stage.name:16s} {stage.dofs:4d} {_yes(r.converged):>9s} "
+        f"{r.residual_norm:10.1e} {stage.energy if r.converged else float('nan'):10.3f} "
+        f"{stage.wall_s:8.1f} "
+        f"{_yes(None if rep is None else 'position limits' not in rep.failed_checks):>7s} "
+        f"{_yes(None if rep is None else 'clearance' not in rep.failed_checks):>6s} "
+        f"{_yes(None if rep is None else not set(rep.failed_checks) & _WRENCH):>6s} "
+        f"{_yes(None if rep is None else rep.feasible):>8s}"
+    )
+    if rep is not None:
+        line += "".join(f"\n{'':21s}- {f}" for f in rep.failures)
+    elif not r.converged:
+        line += f"\n{'':21s}- {r.message}"
+    return line
+
+
+_WRENCH = {"normal force", "friction", "centre of pressure"}
 
 HEADER = (
     f"{'stage':16s} {'DOF':>4s} {'converged':>9s} {'residual':>10s} {'energy/J':>10s} "
-    f"{'time/s':>8s}"
+    f"{'time/s':>8s} {'limits':>7s} {'clear':>6s} {'ground':>6s} {'feasible':>8s}"
+)
+LEGEND = (
+    "limits: joints within their URDF limits; clear: swing foot above the ground; ground: "
+    "normal force > 0, friction ratio <= 0.8 and CoP inside the sole; feasible: all of "
+    "them and a consistent impact"
 )
 
 
@@ -192,7 +228,6 @@ def _run_ladder(
     """Run the ladder, one gait file per stage in ``out``. Stages whose files hold a gait
     that still replays within the residual tolerance are taken as they are, unless
     ``restart``."""
-    from ballistic.gait import Gait
     from ballistic.ladder import STAGES, resume_from_gaits, run_ladder
     from rotto_dyn.model import load_model
 
@@ -206,17 +241,12 @@ def _run_ladder(
         for path in files.values():
             check_output(path, GAIT_FORMAT)
     if not quiet:
+        print(LEGEND)
         print(HEADER, flush=True)
 
     def progress(stage: Stage) -> None:
-        if out is not None and stage.converged and not stage.resumed:
-            gait = Gait.from_solution(
-                stage.problem,
-                stage.result,
-                name=stage.name,
-                extras={"stage": stage.name, "dofs": stage.dofs},
-            )
-            gait.save(files[stage.name], overwrite=True)
+        if out is not None and stage.gait is not None and not stage.resumed:
+            stage.gait.save(files[stage.name], overwrite=True)
         if not quiet:
             print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
@@ -229,7 +259,9 @@ def cmd_ladder(args: argparse.Namespace) -> int:
     stages, wall = _run_ladder(
         Path(args.output) if args.output else None, args.side, args.json, args.restart
     )
-    ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
+    from ballistic.ladder import STAGES
+
+    ok = bool(stages) and stages[-1].name == STAGES[-1][0] and stages[-1].on_branch
     if args.json:
         print(
             json.dumps(
@@ -245,6 +277,8 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                             "wall_s": s.wall_s,
                             "resumed": s.resumed,
                             "message": s.result.message,
+                            "feasible": s.feasible,
+                            "feasibility": None if s.report is None else s.report.as_dict(),
                         }
                         for s in stages
                     ],
@@ -254,8 +288,8 @@ def cmd_ladder(args: argparse.Namespace) -> int:
         )
     else:
         print(
-            f"ladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s"
-            + (f"; gaits in {args.output}/" if args.output else "")
+            f"ladder {'reached ' + str(STAGES[-1][1]) + ' DOF' if ok else 'stopped'} in "
+            f"{wall:.1f} s" + (f"; gaits in {args.output}/" if args.output else "")
         )
     return EXIT_OK if ok else EXIT_FAILED
 
@@ -391,38 +425,102 @@ def cmd_demo(args: argparse.Namespace) -> int:
         Gait.from_solution(p, res, name="five_link_12deg").save(
             out / "five_link.h5", overwrite=True
         )
-    print("\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF")
-    stages, wall = _run_ladder(out / "ladder", "left", restart=args.restart)
-    ok = bool(stages) and stages[-1].dofs == 14 and stages[-1].converged
-    if ok:
-        from ballistic.gait import Gait
-        from ballistic.ladder import step_features
+    from ballistic.fivelink import branch_feasibility
 
-        g = Gait.load(out / "ladder" / "07_3d-arms.h5")
-        f = step_features(g.stance_model(), g.q, g.com)
-        print(
-            f"\n14-DOF step (Fig. 5.10-5.11): pelvis yaw up to "
-            f"{math.degrees(f.pelvis_yaw_amplitude):.1f} deg, shoulders "
-            f"{math.degrees(f.shoulder_yaw_amplitude):.1f} deg (torso-yaw joint vs pelvis yaw: "
-            f"correlation {f.torso_pelvis_yaw_correlation:+.3f}); pelvis roll up to "
-            f"{math.degrees(f.pelvis_roll_amplitude):.1f} deg; CoM projection outside the "
-            f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
-            f"{100 * f.com_min_distance_outside:.1f} cm)"
+    print("   the three five-link branches (section 5.2.1) and whether the robot could walk them:")
+    for b in branch_feasibility(step):
+        print(f"   - {b.name}: the swing knee {b.knees}; {b.report.summary()}")
+    from ballistic.ladder import STAGES, contact_evidence
+
+    print(
+        "\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF (the thesis's stages), "
+        "then 15 DOF"
+    )
+    print(
+        "   (+ the stance ankle roll, passive), on bent-knee, flat-foot boundaries; every "
+        "stage's step is checked against what the robot can do"
+    )
+    stages, wall = _run_ladder(out / "ladder", "left", restart=args.restart)
+    last_name, last_dofs = STAGES[-1]
+    ok = bool(stages) and stages[-1].name == last_name and stages[-1].on_branch
+    if stages and not stages[-1].on_branch:
+        print(f"\nthe ladder stopped at {stages[-1].name}: {stages[-1].result.message}")
+    done = {s.name: s for s in stages if s.gait is not None}
+    for name in ("3d-arms", last_name):
+        if name in done:
+            print("\n" + _step_summary(done[name]))
+    first3d = done.get("3d-pelvis-roll")
+    if first3d is not None and first3d.report is not None and not first3d.report.feasible:
+        ev = contact_evidence(first3d)
+        tau = float(ev.extras["max_abs_tau"])
+        joints = first3d.problem.body.joint_names
+        worst = joints[int(np.argmax(np.abs(ev.extras["tau"]).max(axis=0)))]
+        verdict = (
+            "a zero-torque step meets them: the locked stance ankle roll is not what fails"
+            if tau <= 1e-6
+            else "no ballistic step of this DOF set near the ladder's keeps the foot flat on "
+            "the ground: the stance ankle roll must be passive too (stage 3d-ankle-roll)"
         )
+        print(
+            f"\nevidence, {first3d.name} ({first3d.dofs} DOF, stance ankle roll locked): IPOPT "
+            f"with the joint limits, sole clearance, friction and the CoP inside the sole as "
+            f"constraints ({ev.extras['ipopt_status']}, {ev.wall_s:.0f} s): the least-torque "
+            f"step needs max |tau| = {tau:.2f} N m (at {worst}); {verdict}"
+        )
+    k = len(STAGES)
+    final = out / "ladder" / f"{k:02d}_{last_name}.h5"
+    if ok:
         from walking.viz.motion import Motion
         from walking.viz.viewer import export_html
 
+        gait = done[last_name].gait
+        assert gait is not None
         html = out / "rotto_gait.html"
-        size = export_html(Motion.from_gait(g, duration=2.0), html)
+        size = export_html(Motion.from_gait(gait, duration=2.0), html)
         print(
-            f"\n3. the 14-DOF step walked for 2 s, as one HTML animation that plays offline: "
-            f"{html} ({size / 1e6:.1f} MB; live: rotto view {out}/ladder/07_3d-arms.h5)"
+            f"\n3. the {last_dofs}-DOF step walked for 2 s, as one HTML animation that plays "
+            f"offline: {html} ({size / 1e6:.1f} MB; live: rotto view {final})"
         )
     print(
-        f"\nladder {'reached 14 DOF' if ok else 'stopped'} in {wall:.1f} s; gaits in "
-        f"{out}/ (see them: rotto gait show {out}/ladder/07_3d-arms.h5 --plot step.png)"
+        f"\nladder {'reached ' + str(last_dofs) + ' DOF' if ok else 'stopped'} in {wall:.1f} s; "
+        f"gaits in {out}/ (see them: rotto gait show {final} --plot step.png)"
     )
     return EXIT_OK if (ok and res.converged) else EXIT_FAILED
+
+
+def _step_summary(stage: Stage) -> str:
+    """Fig. 5.10-5.11 measured on a ladder stage's step, its knees and its feasibility."""
+    from ballistic.ladder import step_features
+
+    g, rep = stage.gait, stage.report
+    assert g is not None and rep is not None
+    st = g.stance_model()
+    f = step_features(st, g.q, g.com)
+    knees = {
+        n: (math.degrees(float(g.q[:, k].min())), math.degrees(float(g.q[:, k].max())))
+        for k, n in enumerate(g.joint_names)
+        if "knee" in n
+    }
+    cop, sole = rep.samples["cop"], st.sole_polygon()
+    return (
+        f"{stage.dofs}-DOF step ({stage.name}; Fig. 5.10-5.11): pelvis yaw up to "
+        f"{math.degrees(f.pelvis_yaw_amplitude):.1f} deg, shoulders "
+        f"{math.degrees(f.shoulder_yaw_amplitude):.1f} deg (torso-yaw joint vs pelvis yaw: "
+        f"correlation {f.torso_pelvis_yaw_correlation:+.3f}); pelvis roll up to "
+        f"{math.degrees(f.pelvis_roll_amplitude):.1f} deg; CoM projection outside the "
+        f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
+        f"{100 * f.com_min_distance_outside:.1f} cm)\n"
+        "   knees (stance-model angles, limits from the URDF): "
+        + ", ".join(f"{n} {lo:.1f} to {hi:.1f} deg" for n, (lo, hi) in knees.items())
+        + f"; worst joint-limit margin {math.degrees(rep.limit_margin):.2f} deg "
+        f"({rep.limit_joint}); swing sole at least {100 * rep.clearance:.1f} cm above the "
+        f"ground between the end windows; CoP x {cop[:, 0].min():.3f} to "
+        f"{cop[:, 0].max():.3f} m, y {cop[:, 1].min():.3f} to {cop[:, 1].max():.3f} m (sole "
+        f"x {sole[:, 0].min():.3f} to {sole[:, 0].max():.3f}, y {sole[:, 1].min():.3f} to "
+        f"{sole[:, 1].max():.3f} m); normal force at least {rep.min_normal_force:.1f} N, "
+        f"friction ratio up to {rep.max_friction_ratio:.2f}\n"
+        f"   {rep.summary()}"
+    )
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -476,6 +574,21 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "then ms, then continuation",
     )
     s.add_argument(
+        "--feasible",
+        action="store_true",
+        help="ask for a step the robot can make: IPOPT with the joint limits as bounds and "
+        "the swing foot held --clearance above the ground; exit 1 if the least-torque step "
+        "under those constraints needs torque (no ballistic step meets them)",
+    )
+    s.add_argument(
+        "--clearance",
+        type=number(0.0, 1.0),
+        default=0.01,
+        metavar="M",
+        help="with --feasible: height [m] of the swing-foot frame between 10 %% and 90 %% of "
+        "the step (default 0.01)",
+    )
+    s.add_argument(
         "--segments",
         type=number(1, 200, integer=True),
         default=4,
@@ -507,9 +620,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     s.set_defaults(func=cmd_solve)
     la = bsub.add_parser(
         "ladder",
-        help="ROTTO's DOF ladder 5 -> 14 (section 5.2.2)",
+        help="ROTTO's DOF ladder 5 -> 14 (section 5.2.2) -> 15",
         description="Grow a ballistic step of ROTTO from the 5-DOF planar "
-        "model to 14 DOF, stage by stage; each stage's gait is saved.",
+        "model to the thesis's 14 DOF, then 15 (the stance ankle roll passive), stage by "
+        "stage; each stage's gait is saved with its feasibility report. Exit 1 if a stage "
+        "does not converge or leaves the joint limits or the ground clearance.",
     )
     add_output(la, "folder for the stage gaits", default="ladder")
     add_side(la)
@@ -536,9 +651,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     gs.set_defaults(func=cmd_gait_show)
     d = sub.add_parser(
         "demo",
-        help="the main job: five-link step and the ladder to 14 DOF",
-        description="Solve the thesis's five-link step (12 deg, 0.5 s) and "
-        "run ROTTO's DOF ladder to 14 DOF; print a summary table.",
+        help="the main job: five-link step and the ladder to 14 and 15 DOF, with feasibility",
+        description="Solve the thesis's five-link step (12 deg, 0.5 s) and check its "
+        "three branches; run ROTTO's DOF ladder to the thesis's 14 DOF and on to 15 (the "
+        "stance ankle roll passive); print a summary table with each step's feasibility "
+        "(joint limits, swing clearance, ground wrench, impact) and write an HTML "
+        "animation of the last step. Exit 1 if the ladder stops.",
     )
     add_output(d, "folder for the gait files and the HTML animation", default="rotto-demo")
     add_restart(d)

@@ -93,13 +93,22 @@ def cmd_export_html(args: argparse.Namespace) -> int:
     out = check_output(args.output)
     motion = load_motion(args.file, args.gait, args.duration)
     t0 = time.perf_counter()
-    size = export_html(motion, out, fps=args.fps, view=args.view)
+    info: dict[str, object] = {}
+    size = export_html(motion, out, fps=args.fps, view=args.view, info=info)
     frames = motion.frame_indices(args.fps).size
+    bad = info.get("violations", {})
+    assert isinstance(bad, dict)
+    marks = (
+        f"; red marks: {bad.get('limits', 0)} joint-limit and {bad.get('ground', 0)} "
+        "sole-under-ground samples"
+        if any(bad.values())
+        else "; no joint beyond its limits, no sole under the ground"
+    )
     print(
         f"wrote {out}: {size / 1e6:.2f} MB, {_frames(frames)} at "
         f"{args.fps:g} fps of "
         f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
-        "it plays offline in any browser"
+        "it plays offline in any browser" + (marks if bad else "")
     )
     return EXIT_OK
 

@@ -141,6 +141,43 @@ class Motion:
             for side, frame in robot.spec.feet.items()
         }
 
+    def violations(self, indices: Array | None = None, tol: float = 1e-6) -> dict[str, Array]:
+        """Where the motion does what the robot cannot, for the eye (issue 11):
+        ``"limits"``: the origins [m] of the joints beyond their URDF position limits by
+        more than ``tol`` [rad, m], one point per joint and sample; ``"ground"``: the
+        ground-contact frame [m] of a foot whose sole has a corner more than ``tol`` [m]
+        under the ground ``z = 0`` (free-flyer walkers only), one point per foot and
+        sample. Both ``(k, 3)``, possibly empty."""
+        import pinocchio as pin
+
+        robot = self.robot
+        qs = self.q if indices is None else self.q[indices]
+        m, d = robot.model, robot.model.createData()
+        lo, hi = m.lowerPositionLimit, m.upperPositionLimit
+        hinges = [
+            j for j in range(1, m.njoints) if m.joints[j].nq == 1 and np.isfinite(lo[m.idx_qs[j]])
+        ]
+        soles = {}
+        if robot.spec.base == "free_flyer" and robot.spec.feet:
+            for side, frame in robot.spec.feet.items():
+                stance = robot.stance(side)  # type: ignore[arg-type]
+                soles[frame] = stance.sole_polygon().T  # in the foot frame
+        limits, ground = [], []
+        for q in qs:
+            pin.framesForwardKinematics(m, d, q)
+            for j in hinges:
+                k = m.idx_qs[j]
+                if q[k] < lo[k] - tol or q[k] > hi[k] + tol:
+                    limits.append(d.oMi[j].translation.copy())
+            for frame, sole in soles.items():
+                place = d.oMf[m.getFrameId(frame)]
+                if float(np.min(place.rotation[2] @ sole + place.translation[2])) < -tol:
+                    ground.append(place.translation.copy())
+        return {
+            "limits": np.array(limits).reshape(-1, 3),
+            "ground": np.array(ground).reshape(-1, 3),
+        }
+
     # ------------------------------------------------------------ builders
     @classmethod
     def from_gait(

@@ -52,6 +52,10 @@ SEND_TIMEOUT_S = 20.0
 ROBOT = "/meshcat/robot"
 TRACES = "/meshcat/traces"
 _COLOURS = {"com": 0xE07B00, "com_ground": 0x9A5400, "left": 0x2F6FD6, "right": 0xC0392B}
+#: marks of what the robot cannot do (issue 11): joints beyond their limits, soles in the
+#: ground; bright red points, larger than the traces
+_VIOLATION = 0xFF0000
+_VIOLATION_SIZE = 0.03  # [m]
 
 
 # ------------------------------------------------------------------ commands
@@ -77,6 +81,13 @@ def _mesh(geometry: Any, colour: int, opacity: float = 1.0) -> dict[str, Any]:
 
     mat = mg.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1.0)
     return mg.Mesh(geometry, mat).lower()
+
+
+def _points(points: Array, colour: int, size: float) -> dict[str, Any]:
+    import meshcat.geometry as mg
+
+    pts = np.ascontiguousarray(np.asarray(points, np.float32).T)
+    return mg.Points(mg.PointsGeometry(pts), mg.PointsMaterial(size=size, color=colour)).lower()
 
 
 def _line(points: Array, colour: int) -> dict[str, Any]:
@@ -267,6 +278,15 @@ def build_scene(
         for side, path in feet.items():
             if len(path) > 1 and np.ptp(path, axis=0).max() > 1e-6:
                 scene.add(set_object(f"{TRACES}/{side}_foot", _line(path, _COLOURS[side])))
+        bad = motion.violations(fine)
+        for kind, where in bad.items():
+            if len(where):
+                scene.add(
+                    set_object(
+                        f"{TRACES}/violations/{kind}", _points(where, _VIOLATION, _VIOLATION_SIZE)
+                    )
+                )
+        scene.info["violations"] = {kind: int(len(where)) for kind, where in bad.items()}
         marker = np.eye(4)
         marker[:3, 3] = com_frames[0]
         scene.add(set_object(f"{TRACES}/com_marker", _mesh(mg.Sphere(0.025), _COLOURS["com"])))
@@ -393,9 +413,14 @@ def export_html(
     fps: float = DEFAULT_FPS,
     view: str | None = None,
     title: str | None = None,
+    info: dict[str, Any] | None = None,
 ) -> int:
-    """Write ``motion`` as one self-contained HTML animation; returns its size [bytes]."""
+    """Write ``motion`` as one self-contained HTML animation; returns its size [bytes].
+    ``info``, when given, receives the scene's :attr:`Scene.info` (frames, view, the
+    counts of red violation marks)."""
     scene = build_scene(motion, fps=fps, view=view)
+    if info is not None:
+        info.update(scene.info)
     return write_atomically(Path(path), scene_html(scene, title or motion.label or motion.model))
 
 
