@@ -222,12 +222,12 @@ class FeasibilityReport:
     """smallest ground normal force [N] on the stance foot"""
     normal_force_time: float
     max_friction_ratio: float
-    """largest ``|f_xy| / f_z`` [-]"""
+    """largest ``|f_xy| / f_z`` [-] over the samples where the ground pushes (``f_z > 0``)"""
     friction_time: float
     friction_coefficient: float
     cop_margin: float | None
-    """smallest distance [m] of the CoP to the sole's edge (< 0: outside, the foot rolls);
-    None for a point foot"""
+    """smallest distance [m] of the CoP to the sole's edge (< 0: outside, the foot rolls)
+    over the samples where the ground pushes; None for a point foot"""
     cop_time: float | None
     cop: Array | None
     """CoP [m] at :attr:`cop_time` (world frame, ground z = 0)"""
@@ -428,14 +428,21 @@ def _wrench(
         residual = max(residual, w.joint_torque_residual)
         if flat:
             margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
-    i_f, i_r = int(np.argmin(fz)), int(np.argmax(ratio))
+    # friction and the CoP mean something only where the ground pushes; a sample where it
+    # would pull fails the normal-force check (and counts as inf / -inf in the arrays)
+    pushing = fz > 0.0
+    i_f = int(np.argmin(fz))
+    i_r = int(np.argmax(np.where(pushing, ratio, -math.inf))) if pushing.any() else i_f
     if fz[i_f] <= s.min_normal_force:
         failures.add(
             "normal force",
             f"stance foot {stance.foot}: normal force {fz[i_f]:.4g} N (the ground would pull) "
-            f"at {_at(gait, i_f)}",
+            f"at {_at(gait, i_f)}"
+            + (
+                f"; it pulls at {int(np.sum(~pushing))} of {N} samples" if not pushing.all() else ""
+            ),
         )
-    if ratio[i_r] > s.friction_coefficient:
+    if pushing.any() and ratio[i_r] > s.friction_coefficient:
         failures.add(
             "friction",
             f"stance foot {stance.foot}: friction ratio {ratio[i_r]:.4g} > "
@@ -453,9 +460,9 @@ def _wrench(
         "joint_torque_residual": residual,
     }
     if flat:
-        i_c = int(np.argmin(margin))
+        i_c = int(np.argmin(np.where(pushing, margin, math.inf))) if pushing.any() else i_f
         out |= {"cop_margin": float(margin[i_c]), "cop_time": float(gait.t[i_c]), "cop": cop[i_c]}
-        if margin[i_c] < 0.0:
+        if pushing.any() and margin[i_c] < 0.0:
             failures.add(
                 "centre of pressure",
                 f"stance foot {stance.foot}: centre of pressure ({cop[i_c, 0]:.4g}, "

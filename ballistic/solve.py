@@ -36,6 +36,7 @@ def solve_step(
     timeout_s: float = 600.0,
     feasible: bool = False,
     clearance: float = 0.01,
+    contact: bool = False,
 ) -> BVPResult:
     """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried.
 
@@ -46,7 +47,10 @@ def solve_step(
     least ``clearance`` [m] above the ground between 10 % and 90 % of the step; when its
     least-torque optimum needs torque, no ballistic step meets those constraints near
     IPOPT's guess and the result is not converged (the shooting polish, which knows no
-    constraints, is not run then).
+    constraints, is not run then). The clearance holds the corners of a flat swing sole
+    (the foot frame of a point foot). ``contact`` (with ``feasible``): the stance foot's
+    ground wrench as well (normal force, friction, centre of pressure inside the sole;
+    :class:`~ballistic.ipopt.IpoptSettings` ``ground_contact``).
     """
     t0 = time.perf_counter()
     attempts: list[dict[str, object]] = []
@@ -77,7 +81,14 @@ def solve_step(
 
         settings = IpoptSettings(N=ipopt_intervals)
         if feasible:
-            settings = replace(settings, joint_limits=True, foot_clearance=True, h_min=clearance)
+            settings = replace(
+                settings,
+                joint_limits=True,
+                foot_clearance=True,
+                sole_clearance=True,
+                h_min=clearance,
+                ground_contact=contact,
+            )
         coarse = note("ipopt", solve_ipopt(problem, settings))
         if not coarse.converged:
             return coarse
@@ -85,8 +96,9 @@ def solve_step(
         if feasible and tau > settings.ballistic_tau_tol:
             coarse.converged = False
             coarse.message = (
-                f"no ballistic step within the joint limits and {clearance:g} m of clearance "
-                f"near IPOPT's guess: the least-torque step needs max |tau| = {tau:.3g} N m"
+                f"no ballistic step within the joint limits and {clearance:g} m of clearance"
+                + (", with the ground wrench inside the sole and friction," if contact else "")
+                + f" near IPOPT's guess: the least-torque step needs max |tau| = {tau:.3g} N m"
             )
             attempts[-1].update(converged=False, message=coarse.message)
             return coarse
@@ -114,6 +126,8 @@ def solve_step(
         }
         return note("continuation", cont.final)
 
+    if contact and not feasible:
+        raise ProblemError("contact=True constrains the IPOPT route of feasible=True; set both")
     if feasible and strategy not in ("auto", "ipopt"):
         raise ProblemError(
             f"feasible=True needs the IPOPT route (strategy 'ipopt' or 'auto'), not {strategy!r}"

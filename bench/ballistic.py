@@ -77,7 +77,7 @@ sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _HERE]
 
 from ballistic.continuation import ContinuationResult, Homotopy, continue_branch  # noqa: E402
 from ballistic.dofsets import stage_stance  # noqa: E402
-from ballistic.ladder import Stage, lift, run_ladder, sagittal_posture  # noqa: E402
+from ballistic.ladder import STAGES, Stage, lift, run_ladder, sagittal_posture  # noqa: E402
 from ballistic.linear import LinearisedModel  # noqa: E402
 from ballistic.problem import BVPResult, StepProblem  # noqa: E402
 from ballistic.shooting import (  # noqa: E402
@@ -523,7 +523,7 @@ def run(mode: Mode) -> dict[str, Any]:
                 robot, progress=lambda s: print(f"  {s.name}: {s.wall_s:.2f} s", flush=True)
             )
         )
-        all_ok = len(stages) == 7 and all(s.converged for s in stages)
+        all_ok = len(stages) == len(STAGES) and all(s.converged for s in stages)
         print_table(
             "DOF ladder (counts: the stage's final LM solve)",
             LADDER_HEADER,
@@ -562,13 +562,13 @@ def run(mode: Mode) -> dict[str, Any]:
             total,
             GOAL_LADDER_S,
             met,
-            f"ladder 5 -> 14 DOF with every stage's feasibility report: {total:.1f} s (all "
+            f"ladder 5 -> 14 -> 15 DOF with every stage's feasibility report: {total:.1f} s (all "
             f"stages converged: {all_ok}; inside the joint limits with the swing foot above "
             f"the ground: {all(s.on_branch for s in stages)}) vs goal "
             f"< {GOAL_LADDER_S:g} s: {'met' if met else 'NOT met'}",
         )
-        last = stages[-1] if stages else None
-        if last is not None and last.dofs == 14 and last.converged:
+        last = next((s for s in stages if s.dofs == 14), None)  # the thesis's 14-DOF step
+        if last is not None and last.converged:
             z14 = (last.problem, last.problem.pack(last.result.v0), "ladder 3d-arms solution")
         else:
             p14, z = fallback_14dof()

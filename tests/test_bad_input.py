@@ -100,6 +100,12 @@ CLI_CASES: list[tuple[str, int, str]] = [
     ("ballistic solve --q0 '-30 0 0 30 0' --qT '-30 0 0 30 0'", 3, "below the ground"),
     ("ballistic solve --q0 '180 0 0 0 0'", 3, "not above the ground"),
     ("ballistic solve --model rotto --dofs 5 --q0 '0 30 0 0 0'", 3, "outside its limits"),
+    # feasibility options
+    (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' --contact", 3, "pass both"),
+    (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' --feasible --solver lm", 3, "IPOPT"),
+    ("ballistic solve --bent-knee 7 26", 3, "--model rotto --dofs"),
+    ("ballistic solve --model rotto --dofs 5 --bent-knee 7 26 --q0 '0 0 0 0 0'", 3, "leave out"),
+    ("ballistic solve --model rotto --dofs 5 --bent-knee 7 99", 2, "outside [-60, 60]"),
     # outputs, checked before any work
     (
         f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/no/such/x.h5",

@@ -190,3 +190,43 @@ def test_the_demo_step_is_feasible(passive_ankle_gait: Gait) -> None:
     swing = passive_ankle_gait.q[:, passive_ankle_gait.joint_names.index("right_knee_pitch")]
     assert swing.min() >= st.model.lowerPositionLimit[st.idx_q("right_knee_pitch")]
     assert swing.max() > np.radians(30.0)
+
+
+@pytest.mark.slow
+def test_reversed_step_leaves_no_foot_the_right_way(passive_ankle_gait: Gait) -> None:
+    """Time reversal: the states ``(q, -v)``. Positions are the same (limits, clearance
+    unchanged), the feet's vertical velocities change sign (the swing foot would sink at
+    lift-off and rise at touch-down, so no impact lifts the old foot), and the zero-torque
+    acceleration is even in ``v`` (Coriolis and centrifugal terms are quadratic), so the
+    ground wrench is unchanged."""
+    g = passive_ankle_gait
+    r0, r = feasibility(g), feasibility(replace(g, v=-g.v))
+    assert r.limit_margin == r0.limit_margin and r.clearance == r0.clearance
+    assert r.liftoff_velocity == pytest.approx(-r0.liftoff_velocity, abs=1e-12)
+    assert r.touchdown_velocity == pytest.approx(-r0.touchdown_velocity, abs=1e-12)
+    assert r.liftoff_velocity < 0.0 < r.touchdown_velocity
+    assert {"clearance", "impact"} <= set(r.failed_checks) and not r.old_foot_lifts
+    np.testing.assert_allclose(
+        r.samples["normal_force"], r0.samples["normal_force"], atol=WRENCH_TOL
+    )
+
+
+@pytest.mark.slow
+def test_fast_step_exceeds_the_rates_and_pulls_on_the_ground(passive_ankle_gait: Gait) -> None:
+    """The states ``(q, k v)``, k = 3: rates beyond the URDF's 20 rad/s where ``k |v|`` is;
+    the zero-torque acceleration is ``a(q, 0) + k^2 (a(q, v) - a(q, 0))`` and the wrench is
+    affine in it, so ``f_z(k) = f_z(0) + k^2 (f_z(1) - f_z(0))`` with ``f_z(0)`` the
+    wrench of the same posture at rest: where that is negative the ground would pull."""
+    g, k = passive_ankle_gait, 3.0
+    st = g.stance_model()
+    r = feasibility(replace(g, v=k * g.v))
+    fast = {n for j, n in enumerate(g.joint_names) if k * np.abs(g.v[:, j]).max() > 20.0}
+    named = {f.split(":")[0] for f in r.failures if ": rate " in f}
+    assert fast and named == fast
+    zero = np.zeros(st.nv)
+    rest = np.array([ground_wrench(st, q, zero, st.aba(q, zero, zero)).normal_force for q in g.q])
+    moving = feasibility(g).samples["normal_force"]
+    expected = rest + k**2 * (moving - rest)
+    np.testing.assert_allclose(r.samples["normal_force"], expected, atol=1e-6)
+    assert expected.min() < 0.0 and "normal force" in r.failed_checks
+    assert r.min_normal_force == pytest.approx(expected.min(), abs=1e-6)

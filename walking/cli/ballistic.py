@@ -64,6 +64,8 @@ def _problem(args: argparse.Namespace) -> StepProblem:
     robot = load_model(args.model)
     if not robot.is_biped:
         raise RottoError(f"{args.model} has no feet; ballistic steps need a biped model")
+    if args.bent_knee is not None:
+        return _bent_knee_problem(args, robot)
     stance = stage_stance(robot, args.side, args.dofs) if args.dofs else robot.stance(args.side)
     n = stance.nv
     to_model = None
@@ -88,6 +90,25 @@ def _problem(args: argparse.Namespace) -> StepProblem:
     return StepProblem(stance, q0, qT, args.T)
 
 
+def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
+    """``--bent-knee HALF TILT``: the ladder's boundary posture of ROTTO (both soles flat,
+    the knees flexed forward, the swing ankle locked to keep its sole flat)."""
+    from ballistic.ladder import bent_knee_posture, lift, swing_ankle_lock
+    from ballistic.problem import StepProblem
+    from rotto_dyn.mirror import leg_swapped
+
+    if args.model != "rotto" or args.dofs is None:
+        raise RottoError("--bent-knee builds ROTTO's ladder boundary: use --model rotto --dofs N")
+    if args.q0 is not None or args.qT is not None or args.absolute:
+        raise RottoError("--bent-knee sets q0 and qT; leave out --q0, --qT and --absolute")
+    half, tilt = (math.radians(x) for x in args.bent_knee)
+    lock = swing_ankle_lock(robot, args.side, tilt)
+    st5 = stage_stance(robot, args.side, 5, reference=lock)
+    stance = stage_stance(robot, args.side, args.dofs, reference=lock)
+    q0 = lift(st5, stance, bent_knee_posture(st5, half, tilt, 0.0))
+    return StepProblem(stance, q0, leg_swapped(stance, q0), args.T)
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from ballistic.feasibility import feasibility
     from ballistic.gait import Gait
@@ -95,6 +116,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
     if args.output:
         check_output(args.output, GAIT_FORMAT)
+    if args.contact and not args.feasible:
+        raise RottoError("--contact adds constraints to --feasible; pass both")
     if args.feasible and args.solver not in ("auto", "ipopt"):
         raise RottoError(
             f"--feasible uses the IPOPT route; it cannot go with --solver {args.solver}"
@@ -117,6 +140,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         timeout_s=args.timeout,
         feasible=args.feasible,
         clearance=args.clearance,
+        contact=args.contact,
     )
     report = None
     if res.converged:
@@ -558,6 +582,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="step time [s], in (0, 10] (default 0.5)",
     )
     s.add_argument("--q0", help="start configuration [deg], e.g. '0 -12 12 -12 12'")
+    s.add_argument(
+        "--bent-knee",
+        nargs=2,
+        type=number(-60.0, 60.0),
+        metavar=("HALF", "TILT"),
+        help="instead of --q0 (ROTTO with --dofs): the ladder's boundary posture, thighs "
+        "spread by HALF deg either side of the vertical, both shanks leaning forward by "
+        "TILT deg, both soles flat (e.g. 7 26)",
+    )
     s.add_argument("--qT", help="end configuration [deg] (default: q0 with the legs swapped)")
     s.add_argument(
         "--absolute",
@@ -579,6 +612,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="ask for a step the robot can make: IPOPT with the joint limits as bounds and "
         "the swing foot held --clearance above the ground; exit 1 if the least-torque step "
         "under those constraints needs torque (no ballistic step meets them)",
+    )
+    s.add_argument(
+        "--contact",
+        action="store_true",
+        help="with --feasible: also the stance foot's ground wrench as constraints (normal "
+        "force >= 1 N, friction ratio within 0.8, centre of pressure inside the sole)",
     )
     s.add_argument(
         "--clearance",

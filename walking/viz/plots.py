@@ -816,11 +816,16 @@ def _polyline(segments: Sequence[tuple[Array, Array]], h: int, z: int) -> Array:
 
 @_styled
 def com_projection(
-    com: Array, foot_polygon: Array | None = None, fig: FigureBase | None = None
+    com: Array,
+    foot_polygon: Array | None = None,
+    fig: FigureBase | None = None,
+    cop: Array | None = None,
 ) -> Figure:
     """Ground (x-y) projection [m] of a centre-of-mass path, with the stance foot's outline
-    (k x 2 or k x 3 [m]; one point for a point foot) when given. A path along one axis only
-    (a planar model's constant lateral position, :func:`is_flat`) gets a note instead."""
+    (k x 2 or k x 3 [m]; one point for a point foot) and the path of the centre of pressure
+    (N x 2 or N x 3 [m], :mod:`ballistic.feasibility`) when given (Fig. 5.11). A path along
+    one axis only (a planar model's constant lateral position, :func:`is_flat`) gets a note
+    instead."""
     com = np.atleast_2d(np.asarray(com, float))
     target, root = _target(fig, (4.5, 4.5))
     ax = target.subplots()
@@ -837,8 +842,13 @@ def com_projection(
     ax.plot(com[:, 0], com[:, 1], color="C3", label="centre of mass")
     ax.plot(com[0, 0], com[0, 1], "o", color="C3", ms=4, label="start")
     ax.plot(com[-1, 0], com[-1, 1], "x", color="C3", ms=6, label="end")
+    title = "centre of mass, ground projection"
+    if cop is not None:
+        p = np.atleast_2d(np.asarray(cop, float))
+        ax.plot(p[:, 0], p[:, 1], color="C0", ls="--", marker=".", ms=3, label="centre of pressure")
+        title = "centre of mass (ground projection) and of pressure"
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set(xlabel="x [m]", ylabel="y [m]", title="centre of mass, ground projection")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title=title)
     ax.legend(loc="best")
     return root
 
@@ -935,7 +945,12 @@ def gait_report(
         title = f"{plane} plane, {stick_samples} samples"
         stick_figure(stance, gait.q[picks], plane, fig=top.pop(0), title=title, times=times)
     if not com_note:
-        com_projection(gait.com, sole, fig=top.pop(0))
+        cop = None
+        if stance.contact == "flat":
+            from ballistic.feasibility import feasibility
+
+            cop = feasibility(gait).samples["cop"]
+        com_projection(gait.com, sole, fig=top.pop(0), cop=cop)
     series = top if not middle else [rows.pop(0)]
     if middle and not is_flat(drift):
         series = list(series[0].subfigures(1, 2, squeeze=False, width_ratios=[3, 2]).ravel())
