@@ -1,4 +1,4 @@
-"""The DOF ladder of section 5.2.2: a ballistic step of ROTTO grown from 5 to 14 DOF.
+"""The DOF ladder of section 5.2.2: a ballistic step of ROTTO grown from 5 to 14 DOF (and 15).
 
 Stages (each seeded by the previous one; DOFs a stage adds start at zero angle and rate):
 
@@ -31,12 +31,17 @@ The boundary configurations are postures in which both feet are flat on the grou
 (:func:`bent_knee_posture`): both shanks lean forward by the same ``shank_tilt`` (the
 ankles dorsiflexed by it), the thighs spread by the half inter-leg angle ``a`` either side
 of the vertical, so both knees flex forward (by ``shank_tilt + a`` and ``shank_tilt - a``);
-the pelvis pitched by the bending angle. The swing ankle, locked up to 14 DOF, is locked
+the pelvis pitched by the bending angle. The swing ankle, locked in every stage, is locked
 at the stance ankle's angle, so that the swing sole is flat on the ground at lift-off and
 at touch-down and the end configuration is the exact mirror image of the start with the
 legs swapped (:func:`rotto_dyn.mirror.leg_swapped`), feet included. (Straight-legged
 boundaries cannot have both: with the swing ankle locked the swing sole tilts with its
-leg, and its corners are under the ground at both ends.)
+leg, and its corners are under the ground at both ends.) The step time
+matters: at ``T = 0.6`` s IPOPT finds no zero-torque step within the limits from its
+straight-line guess and the ladder stops at stage 1, saying so (tests/test_feasible_ladder.py);
+at the default 0.35 s the swing knee folds to about 65 deg at most, and with the shanks at
+26 deg the swing sole's corners stay above the ground after its flat lift-off at every
+stage (the ladder table shows it).
 """
 
 from __future__ import annotations
