@@ -16,7 +16,7 @@ import sys
 from collections.abc import Sequence
 
 from rotto_dyn.errors import RottoError
-from walking.cli import ballistic, models, simulate, view
+from walking.cli import ballistic, library, models, simulate, view
 from walking.cli.options import EXIT_CODES, EXIT_INPUT
 
 
@@ -25,11 +25,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="rotto",
         description="rotto: biped walking as non-linear oscillation, on Pinocchio. "
         "Exact dynamics of ROTTO and the thesis's models, checked against analytic "
-        "mechanics; ballistic steps; energy control; a browser viewer.",
+        "mechanics; ballistic steps and gait libraries; energy control; a browser viewer.",
         epilog=EXIT_CODES,
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (models, ballistic, simulate, view):
+    for group in (models, ballistic, library, simulate, view):
         group.add_commands(sub)
     _finish(ap)
     return ap

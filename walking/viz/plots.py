@@ -28,7 +28,7 @@ Rules every figure keeps, so that a person can read it:
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import wraps
 from pathlib import Path
@@ -998,3 +998,50 @@ def save(fig: Figure, path: str | Path, dpi: float | None = None) -> Path:
         raise ParameterError(f"cannot write {p}: folder {p.parent} does not exist")
     fig.savefig(p, format=fmt, dpi=dpi or STYLE["savefig.dpi"])
     return p
+
+
+_LIBRARY_UNITS = {
+    "energy": "J",
+    "speed": "m/s",
+    "max_rate": "rad/s",
+    "worst_margin": "rad",
+    "iterations": "-",
+    "wall_s": "s",
+}
+
+
+@_styled
+def library_map(
+    rows: Sequence[Mapping[str, Any]],
+    x: str,
+    y: str,
+    quantity: str = "energy",
+    title: str = "",
+    fig: FigureBase | None = None,
+) -> Figure:
+    """A gait library's ``quantity`` over two grid axes (the index rows of
+    :func:`ballistic.library.read_library`): converged points coloured, the others marked
+    by their status (x not converged, F fold, B blow-up, u unstable), feasible points
+    ringed."""
+    xs = sorted({float(r[x]) for r in rows})
+    ys = sorted({float(r[y]) for r in rows})
+    Z = np.full((len(ys), len(xs)), np.nan)
+    target, root = _target(fig, (7.0, 5.0))
+    ax = target.subplots()
+    marks = {"not converged": "x", "fold": "F", "blow-up": "B", "unstable": "u", "error": "E"}
+    for r in rows:
+        i, j = xs.index(float(r[x])), ys.index(float(r[y]))
+        if r["status"] == "converged":
+            Z[j, i] = float(r[quantity])
+        else:
+            ax.text(xs[i], ys[j], marks.get(r["status"], "?"), ha="center", va="center")
+    if np.isfinite(Z).any():
+        mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
+        root.colorbar(mesh, ax=ax, label=f"{quantity} [{_LIBRARY_UNITS.get(quantity, '-')}]")
+    feas = [(float(r[x]), float(r[y])) for r in rows if r.get("feasible") == 1]
+    if feas:
+        fx, fy = zip(*feas, strict=True)
+        ax.plot(fx, fy, "o", mfc="none", mec="white", ms=9, label="feasible")
+        ax.legend(loc="best")
+    ax.set(xlabel=x, ylabel=y, title=f"{title}: {quantity} over the grid" if title else quantity)
+    return root

@@ -1,0 +1,844 @@
+"""Gait libraries: families of ballistic steps over a grid (project issue 12).
+
+A *family* (:class:`Family`) turns a grid point (step length, step time, body bending)
+into a :class:`~ballistic.problem.StepProblem`; a *library* is an HDF5 file of the family's
+gaits over a grid, with an index table (:data:`INDEX_FIELDS`) readable without loading any
+trajectory.
+
+**Build** (:func:`build`): the grid is cut into chains along the step-time axis (``T``, else
+the last axis), one chain per value of the other axes. Each point is one task on a Dask
+``distributed`` cluster (a ``LocalCluster`` by default, any scheduler by address): the first
+point of a chain is solved cold (:func:`ballistic.solve.solve_step`, strategy ``auto``),
+each next one warm, by Levenberg-Marquardt from its neighbour's ``v(0)``, then, if that
+fails, by pseudo-arclength continuation from the neighbour (which reports a fold when the
+branch turns back). The client submits a chain's next point only when the previous result
+has come back, with the seed as a plain value: no task depends on another's future, so a
+worker that dies loses only the task it was running (Dask runs it again) and never makes
+finished ones run again. A failure (not converged, a fold, a blow-up of the integration)
+is recorded with its reason; the chain goes on from a cold start.
+
+**Storage that loses nothing**: only the client writes. Each finished point is committed
+at once to a journal folder beside the library (``.<name>.journal/``), one small file per
+point written to a temporary name and renamed (:func:`rotto_dyn.files.atomic`): a crash
+leaves either the whole point or nothing. Every :attr:`BuildSettings.checkpoint_s` seconds
+and at the end the journal is merged into the library, which is rewritten as a new file and
+renamed over the old one, so the library file is always complete and readable. A rerun of
+the same build reads the library and the journal, skips every point already stored under
+its key (:func:`gait_key`: the model's parameter hash, the family, the grid point and the
+solver settings) and seeds each chain from its last stored point. A lock file
+(``<name>.lock``, ``fcntl.flock``) refuses a second build into the same library while one
+runs; the operating system releases it when its holder dies, even by ``kill -9``.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import logging
+import math
+import os
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from ballistic.continuation import Homotopy, continue_branch
+from ballistic.errors import GaitError, IntegrationError
+from ballistic.gait import Gait
+from ballistic.problem import BVPResult, StepProblem
+from ballistic.shooting import ShootingSettings, solve_lm
+from rotto_dyn.errors import RottoError
+from rotto_dyn.files import atomic, package_version, temporary_beside
+from rotto_dyn.multibody import Array
+
+#: integrator tolerance of the second replay of a step whose first replay missed [-]
+REPLAY_RTOL = 1e-13
+
+LIBRARY_FORMAT = "rotto.library"
+LIBRARY_VERSION = 1
+
+
+class LibraryError(RottoError):
+    """A library that cannot be built, read or queried as asked."""
+
+
+# ---------------------------------------------------------------------- grids
+@dataclass(frozen=True)
+class Axis:
+    """One grid axis: a parameter of the family and its values."""
+
+    name: str
+    values: tuple[float, ...]
+
+    @property
+    def size(self) -> int:
+        return len(self.values)
+
+
+def parse_grid(text: str, allowed: Mapping[str, str]) -> list[Axis]:
+    """Axes from ``"name=lo:hi:n, name=lo:hi:n"`` (``n`` values from ``lo`` to ``hi``,
+    ends included; ``name=value`` for one value). ``allowed`` maps each parameter a family
+    takes to its unit.
+
+    Raises:
+        LibraryError: an unknown or repeated name, a malformed or non-finite range, n < 1.
+    """
+    axes: list[Axis] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        name, sep, spec = (s.strip() for s in part.partition("="))
+        if not sep or not name:
+            raise LibraryError(f"grid entry {part!r}: write name=lo:hi:n or name=value")
+        if name not in allowed:
+            raise LibraryError(
+                f"grid axis {name!r} unknown; this family takes "
+                + ", ".join(f"{k} [{u}]" for k, u in allowed.items())
+            )
+        if any(a.name == name for a in axes):
+            raise LibraryError(f"grid axis {name!r} given twice")
+        fields = spec.split(":")
+        try:
+            values: tuple[float, ...]
+            if len(fields) == 1:
+                values = (float(fields[0]),)
+            elif len(fields) == 3:
+                lo, hi, n = float(fields[0]), float(fields[1]), int(fields[2])
+                if n < 1:
+                    raise LibraryError(f"grid axis {name}: n = {n}; give at least 1 value")
+                if lo > hi:
+                    raise LibraryError(f"grid axis {name}: lo {lo:g} > hi {hi:g}")
+                values = tuple(float(x) for x in np.linspace(lo, hi, n))
+            else:
+                raise ValueError(spec)
+        except ValueError:
+            raise LibraryError(
+                f"grid axis {name}: {spec!r} is not lo:hi:n (numbers, n an integer) or a value"
+            ) from None
+        if not all(math.isfinite(v) for v in values):
+            raise LibraryError(f"grid axis {name}: values must be finite, not {spec!r}")
+        axes.append(Axis(name, values))
+    if not axes:
+        raise LibraryError("empty grid: give at least one axis, e.g. 'step_length=0.1:0.4:16'")
+    return axes
+
+
+# ---------------------------------------------------------------------- families
+class Family:
+    """Grid point -> step problem, for one model. Subclasses set the attributes and
+    :meth:`problem`."""
+
+    name: str = ""
+    model: str = ""
+    parameters: dict[str, str] = {}
+    """parameter -> unit"""
+    defaults: dict[str, float] = {}
+    """value of a parameter the grid leaves out"""
+
+    stance: Any
+    """the stance model of the family's steps"""
+
+    def problem(self, point: Mapping[str, float]) -> StepProblem:
+        raise NotImplementedError
+
+    @property
+    def parameters_hash(self) -> str:
+        return str(self.stance.floating.parameters_hash)
+
+    def _half_angle(self, step_length: float, segment: float, what: str) -> float:
+        """``a`` with ``step_length = 2 segment sin a``."""
+        ratio = step_length / (2.0 * segment)
+        if not 0.0 < ratio < 1.0:
+            raise LibraryError(
+                f"{self.name}: step length {step_length:g} m is not between 0 and twice the "
+                f"{what} ({2 * segment:g} m)"
+            )
+        return math.asin(ratio)
+
+    def full_point(self, point: Mapping[str, float]) -> dict[str, float]:
+        unknown = set(point) - set(self.parameters)
+        if unknown:
+            raise LibraryError(
+                f"{self.name} takes {sorted(self.parameters)}, not {sorted(unknown)}"
+            )
+        return {k: float(point.get(k, self.defaults[k])) for k in self.parameters}
+
+
+class PlanarLegFamily(Family):
+    """The planar five-link (section 5.2.1) and five-mass (section 5.3) bipeds: straight
+    legs at the boundaries, the step length ``2 L sin a`` with ``L`` the leg length, the
+    torso pitched forward by ``bending`` [rad] (absolute link angles of
+    :class:`ballistic.fivelink.FiveLinkStep`)."""
+
+    parameters = {"step_length": "m", "T": "s", "bending": "rad"}
+    defaults = {"step_length": 0.2, "T": 0.5, "bending": 0.0}
+
+    def __init__(self, model: str) -> None:
+        from ballistic.fivelink import FiveLinkStep
+
+        self.name = self.model = model
+        self.step = FiveLinkStep(model)
+        st = self.stance = self.step.stance
+        zero = np.zeros(st.nq)
+        hip = st.frame_placement(zero, st.floating.root_link).translation
+        self.leg = float(hip[2])
+        """leg length [m]: the hip's height with straight legs"""
+
+    def problem(self, point: Mapping[str, float]) -> StepProblem:
+        from rotto_dyn.mirror import leg_swapped
+
+        p = self.full_point(point)
+        a = self._half_angle(p["step_length"], self.leg, "leg")
+        q0 = self.step.from_absolute(np.array([p["bending"], -a, a, -a, a]))
+        st = self.step.stance
+        return StepProblem(st, q0, leg_swapped(st, q0), p["T"])
+
+
+class RottoSagittalFamily(Family):
+    """ROTTO's 5-DOF sagittal stage of the ladder (:mod:`ballistic.ladder`): bent-knee,
+    flat-foot boundaries with the shanks at :attr:`ballistic.ladder.LadderGoals.shank_tilt`;
+    the ankles ``2 l sin a`` apart with ``l`` the thigh length (the shanks are parallel)."""
+
+    name = "rotto"
+    model = "rotto"
+    parameters = {"step_length": "m", "T": "s", "bending": "rad"}
+    defaults = {"step_length": 0.12, "T": 0.35, "bending": 0.0}
+
+    def __init__(self) -> None:
+        from ballistic.dofsets import stage_stance
+        from ballistic.ladder import LadderGoals, swing_ankle_lock
+        from rotto_dyn.model import load_model
+
+        robot = load_model("rotto")
+        self.tilt = LadderGoals().shank_tilt
+        self.stance = stage_stance(
+            robot, "left", 5, reference=swing_ankle_lock(robot, "left", self.tilt)
+        )
+        zero = np.zeros(self.stance.nq)
+        hip = self.stance.frame_placement(zero, "left_thigh").translation
+        knee = self.stance.frame_placement(zero, "left_shank").translation
+        self.thigh = float(np.linalg.norm(hip - knee))
+
+    def problem(self, point: Mapping[str, float]) -> StepProblem:
+        from ballistic.ladder import bent_knee_posture
+        from rotto_dyn.mirror import leg_swapped
+
+        p = self.full_point(point)
+        a = self._half_angle(p["step_length"], self.thigh, "thigh")
+        q0 = bent_knee_posture(self.stance, a, self.tilt, p["bending"])
+        return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), p["T"])
+
+
+#: the families a library can be built of, by name
+FAMILIES: tuple[str, ...] = ("five_link", "five_mass", "rotto")
+
+
+@cache
+def family(name: str) -> Family:
+    """The family of a bundled model (built once per process)."""
+    if name in ("five_link", "five_mass"):
+        return PlanarLegFamily(name)
+    if name == "rotto":
+        return RottoSagittalFamily()
+    raise LibraryError(f"no gait family for {name!r}; libraries are built for {list(FAMILIES)}")
+
+
+# ---------------------------------------------------------------------- solving
+@dataclass(frozen=True)
+class BuildSettings:
+    """How each point is solved (part of every gait's key) and how the build runs."""
+
+    segments: int = 4
+    """multiple-shooting segments of the LM solves"""
+    max_nfev: int = 200
+    timeout_s: float = 120.0
+    """wall-clock budget of one point's solve [s]"""
+    samples: int = 201
+    """gait samples"""
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+#: build knobs that do not change a result, hence not in a gait's key
+@dataclass(frozen=True)
+class RunSettings:
+    workers: int = 2
+    scheduler: str | None = None
+    """address of a running Dask scheduler; None starts a ``LocalCluster``"""
+    checkpoint_s: float = 30.0
+    """merge the journal into the library this often [s] (and at the end)"""
+    progress: bool = True
+
+
+def gait_key(fam: Family, point: Mapping[str, float], settings: BuildSettings) -> str:
+    """Content address of a grid point's gait: 20 hex digits of the SHA-256 of the model's
+    parameter hash, the family, the full grid point (``repr`` of each float) and the
+    solver settings."""
+    text = json.dumps(
+        {
+            "family": fam.name,
+            "parameters_hash": fam.parameters_hash,
+            "point": {k: repr(float(v)) for k, v in sorted(fam.full_point(point).items())},
+            "settings": settings.as_dict(),
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+@dataclass
+class Entry:
+    """One grid point's outcome, as a task returns it."""
+
+    key: str
+    point: dict[str, float]
+    status: str
+    """``converged``, ``not converged``, ``fold``, ``blow-up``, ``unstable`` (solved, but the
+    independent replay of the step misses it: too unstable to keep) or ``error``"""
+    message: str
+    warm: bool
+    """seeded by its neighbour (else a cold start)"""
+    iterations: int
+    wall_s: float
+    residual_norm: float
+    gait: Gait | None = None
+    row: dict[str, Any] = field(default_factory=dict)
+    """the index row (:data:`INDEX_FIELDS`)"""
+
+    @property
+    def v0(self) -> Array | None:
+        return None if self.gait is None else np.asarray(self.gait.v[0])
+
+
+def solve_point(
+    family_name: str,
+    point: dict[str, float],
+    settings: BuildSettings,
+    seed: Array | None = None,
+    seed_point: dict[str, float] | None = None,
+) -> Entry:
+    """Solve one grid point (a Dask task): warm from ``seed`` (the ``v(0)`` of the
+    neighbour ``seed_point``) by LM, then by continuation from the neighbour; cold
+    (``solve_step(..., "auto")``) without a seed or when both fail. Never raises for a
+    point that cannot be solved: its entry says why (``status``, ``message``)."""
+    t0 = time.perf_counter()
+    try:
+        return _solve_point(family_name, point, settings, seed, seed_point)
+    except (RottoError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        fam = family(family_name)
+        full = dict(fam.full_point(point))
+        status = "unstable" if "replay" in str(exc) else "error"
+        return Entry(
+            gait_key(fam, point, settings), full, status, f"{type(exc).__name__}: {exc}",
+            seed is not None, 0, time.perf_counter() - t0, math.inf,
+        )  # fmt: skip
+
+
+def _solve_point(
+    family_name: str,
+    point: dict[str, float],
+    settings: BuildSettings,
+    seed: Array | None,
+    seed_point: dict[str, float] | None,
+) -> Entry:
+    from ballistic.feasibility import feasibility
+    from ballistic.solve import solve_step
+
+    t0 = time.perf_counter()
+    fam = family(family_name)
+    key = gait_key(fam, point, settings)
+    s = ShootingSettings(
+        segments=settings.segments, max_nfev=settings.max_nfev, timeout_s=settings.timeout_s
+    )
+    status, message, iterations, warm = "not converged", "", 0, False
+    res: BVPResult | None = None
+    try:
+        problem = fam.problem(point)
+        if seed is not None and seed_point is not None:
+            warm = True
+            res = solve_lm(problem, problem.pack(np.asarray(seed)), s)
+            iterations += res.njev
+            if not res.converged:
+                cont = continue_branch(
+                    Homotopy(fam.problem(seed_point), problem), np.asarray(seed), s
+                )
+                iterations += cont.steps
+                if cont.final is not None and cont.final.converged:
+                    res = cont.final
+                else:
+                    status = "fold" if cont.turning_points else "not converged"
+                    message = f"warm start failed: {cont.message}"
+                    res = None
+        if res is None or not res.converged:
+            cold = solve_step(
+                problem,
+                "auto",
+                segments=settings.segments,
+                max_nfev=settings.max_nfev,
+                timeout_s=settings.timeout_s,
+            )
+            iterations += cold.njev or cold.iterations
+            if cold.converged:
+                res, warm = cold, False
+                message = (message + "; " if message else "") + "solved cold"
+            elif res is None:
+                message = (message + "; " if message else "") + f"cold start: {cold.message}"
+    except IntegrationError as exc:
+        status, message, res = "blow-up", str(exc), None
+    wall = time.perf_counter() - t0
+    if res is None or not res.converged:
+        return Entry(
+            key, dict(fam.full_point(point)), status, message, warm, iterations, wall, math.inf
+        )
+    extras = {"point": fam.full_point(point), "family": fam.name}
+    try:
+        gait = Gait.from_solution(problem, res, name=key, samples=settings.samples, extras=extras)
+    except GaitError:
+        # the single-shooting replay amplifies the error of v(0) by dq(T)/dv(0): once more
+        # at the integrator's tightest tolerances before calling the step unstable
+        res.settings = {**res.settings, "rtol": REPLAY_RTOL, "atol": REPLAY_RTOL}
+        gait = Gait.from_solution(problem, res, name=key, samples=settings.samples, extras=extras)
+    report = feasibility(gait)
+    gait.extras["feasibility"] = report.as_dict()
+    entry = Entry(
+        key,
+        dict(fam.full_point(point)),
+        "converged",
+        message or res.message,
+        warm,
+        iterations,
+        wall,
+        res.residual_norm,
+        gait,
+    )
+    entry.row = _row(entry, report)
+    return entry
+
+
+# ---------------------------------------------------------------------- the index
+#: columns of the index table besides one per grid parameter
+INDEX_FIELDS: dict[str, str] = {
+    "status": "converged / not converged / fold / blow-up / unstable (its replay misses) / error",
+    "residual": "max |residual| of the boundary conditions [rad]",
+    "feasible": "1: every check of ballistic.feasibility holds, 0: not, -1: no gait",
+    "worst_margin": "worst joint-limit margin [rad] (< 0: outside)",
+    "clearance": "lowest swing-foot height between the end windows [m]",
+    "energy": "total energy [J]",
+    "speed": "mean forward speed: step length / T [m/s]",
+    "max_rate": "largest joint rate [rad/s]",
+    "wall_s": "wall time of the point's solve [s]",
+    "iterations": "Jacobians (LM) or continuation steps spent on the point",
+    "warm": "1: warm-started from its neighbour, 0: a cold start",
+}
+
+
+def _row(entry: Entry, report: Any | None) -> dict[str, Any]:
+    g = entry.gait
+    row: dict[str, Any] = {
+        "status": entry.status,
+        "residual": entry.residual_norm,
+        "feasible": -1 if report is None else int(report.feasible),
+        "worst_margin": math.nan if report is None else float(report.limit_margin),
+        "clearance": math.nan if report is None else float(report.clearance),
+        "energy": math.nan if g is None else float(g.energy[0]),
+        "speed": entry.point.get("step_length", math.nan) / entry.point.get("T", math.nan),
+        "max_rate": math.nan if g is None else float(np.max(np.abs(g.v))),
+        "wall_s": entry.wall_s,
+        "iterations": entry.iterations,
+        "warm": int(entry.warm),
+    }
+    return row
+
+
+def _failure_row(entry: Entry) -> dict[str, Any]:
+    return _row(entry, None)
+
+
+# ---------------------------------------------------------------------- the file
+def journal_dir(path: Path) -> Path:
+    """The folder of points committed since the last merge."""
+    return path.with_name(f".{path.name}.journal")
+
+
+@contextmanager
+def build_lock(path: Path) -> Iterator[None]:
+    """Hold ``<library>.lock`` for a build; refuse when another build holds it."""
+    lock = path.with_name(path.name + ".lock")
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise LibraryError(
+                f"{path} is being built by another process (it holds {lock}); wait for it or "
+                "build into another file"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield
+    finally:
+        os.close(fd)
+
+
+@dataclass
+class LibraryInfo:
+    """What a library file says of itself, and its index."""
+
+    family: str
+    model: str
+    parameters_hash: str
+    parameters: dict[str, str]
+    settings: dict[str, Any]
+    package_version: str
+    rows: list[dict[str, Any]]
+    """one per stored point: ``key``, the grid parameters, then :data:`INDEX_FIELDS`"""
+
+    def grid_values(self, name: str) -> list[float]:
+        return sorted({float(r[name]) for r in self.rows})
+
+
+def _check_library(f: h5py.File, path: Path) -> None:
+    fmt = f.attrs.get("format")
+    if fmt != LIBRARY_FORMAT:
+        raise LibraryError(
+            f"{path} is not a rotto gait library (format {fmt!r}, expected {LIBRARY_FORMAT!r})"
+        )
+    found = int(f.attrs.get("format_version", 0))
+    if found > LIBRARY_VERSION:
+        raise LibraryError(
+            f"{path} is library format version {found}; this rotto reads up to "
+            f"{LIBRARY_VERSION}: upgrade rotto"
+        )
+
+
+def read_library(path: str | Path) -> LibraryInfo:
+    """The metadata and index of a library file, without its trajectories.
+
+    Raises:
+        LibraryError: no such file, not HDF5, or not a library.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise LibraryError(f"{path}: no such library file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise LibraryError(f"cannot read {path} as an HDF5 library: {exc}") from None
+    with f:
+        _check_library(f, path)
+        rows = json.loads(f["index"][()]) if "index" in f else []
+        return LibraryInfo(
+            family=str(f.attrs["family"]),
+            model=str(f.attrs["model"]),
+            parameters_hash=str(f.attrs["parameters_hash"]),
+            parameters=json.loads(f.attrs["parameters"]),
+            settings=json.loads(f.attrs["settings"]),
+            package_version=str(f.attrs["package_version"]),
+            rows=rows,
+        )
+
+
+def load_gait(path: str | Path, key: str) -> Gait:
+    """The gait stored under ``key``.
+
+    Raises:
+        LibraryError: not a library, or no converged gait under that key.
+    """
+    info = read_library(path)
+    if not any(r["key"] == key and r["status"] == "converged" for r in info.rows):
+        raise LibraryError(f"{path} holds no converged gait {key!r}")
+    return Gait.load(path, f"gait_{key}")
+
+
+def _journal(path: Path) -> tuple[dict[str, dict[str, Any]], list[Path]]:
+    """Rows of the points in the journal, and its files."""
+    rows: dict[str, dict[str, Any]] = {}
+    files: list[Path] = []
+    folder = journal_dir(path)
+    if not folder.is_dir():
+        return rows, files
+    for p in sorted(folder.iterdir()):
+        if p.name.startswith("."):  # a temporary file a crash left: the point is absent
+            p.unlink(missing_ok=True)
+            continue
+        try:
+            if p.suffix == ".json":
+                rows[p.stem] = json.loads(p.read_text())
+            elif p.suffix == ".h5":
+                rows[p.stem] = Gait.load(p).extras["library_row"]
+            else:
+                continue
+        except (RottoError, OSError, KeyError, ValueError):
+            p.unlink(missing_ok=True)  # unreadable: it will be solved again
+            continue
+        files.append(p)
+    return rows, files
+
+
+def stored_rows(path: Path) -> dict[str, dict[str, Any]]:
+    """Every point stored for ``path``: in the library file and in its journal."""
+    rows = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
+    rows.update(_journal(path)[0])
+    return rows
+
+
+def commit(path: Path, entry: Entry) -> None:
+    """Write one point to the journal, atomically (a temporary file renamed)."""
+    folder = journal_dir(path)
+    folder.mkdir(exist_ok=True)
+    row = {
+        "key": entry.key,
+        **entry.point,
+        **(entry.row or _failure_row(entry)),
+        "message": entry.message,
+    }
+    if entry.gait is None:
+        target = folder / f"{entry.key}.json"
+        with atomic(target) as tmp:
+            tmp.write_text(json.dumps(row))
+        return
+    entry.gait.extras["library_row"] = row
+    entry.gait.save(folder / f"{entry.key}.h5", group=f"gait_{entry.key}", overwrite=True)
+
+
+def merge(path: Path, fam: Family, settings: BuildSettings) -> int:
+    """Fold the journal into the library: a new file with the library's gaits, the
+    journal's and the index, renamed over the old one; then the merged journal files go.
+    Returns the number of points merged."""
+    rows, files = _journal(path)
+    if not files and path.exists():
+        return 0
+    old = read_library(path).rows if path.exists() else []
+    index = {r["key"]: r for r in old}
+    index.update(rows)
+    tmp = temporary_beside(path)
+    try:
+        with h5py.File(tmp, "w") as dst:
+            dst.attrs.update(
+                {
+                    "format": LIBRARY_FORMAT,
+                    "format_version": LIBRARY_VERSION,
+                    "family": fam.name,
+                    "model": fam.model,
+                    "parameters_hash": fam.parameters_hash,
+                    "parameters": json.dumps(fam.parameters),
+                    "settings": json.dumps(settings.as_dict()),
+                    "package_version": package_version(),
+                    "index_columns": json.dumps(INDEX_FIELDS),
+                }
+            )
+            if path.exists():
+                with h5py.File(path, "r") as src:
+                    for name in src:
+                        if name.startswith("gait_") and name[5:] not in rows:
+                            src.copy(src[name], dst, name=name)
+            for p in files:
+                if p.suffix == ".h5":
+                    with h5py.File(p, "r") as src:
+                        for name in src:
+                            src.copy(src[name], dst, name=name)
+            ordered = sorted(index.values(), key=lambda r: [r[k] for k in fam.parameters])
+            dst.create_dataset("index", data=json.dumps(ordered))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    for p in files:
+        p.unlink(missing_ok=True)
+    folder = journal_dir(path)
+    if folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+    return len(files)
+
+
+def _check_compatible(path: Path, fam: Family, settings: BuildSettings) -> None:
+    if not path.exists():
+        return
+    info = read_library(path)
+    if info.family != fam.name or info.parameters_hash != fam.parameters_hash:
+        raise LibraryError(
+            f"{path} is a library of {info.family} (parameters {info.parameters_hash[:12]}); "
+            f"it cannot take gaits of {fam.name} ({fam.parameters_hash[:12]}): build into "
+            "another file"
+        )
+    if info.settings != settings.as_dict():
+        raise LibraryError(
+            f"{path} was built with solver settings {info.settings}, not {settings.as_dict()}: "
+            "build into another file"
+        )
+
+
+# ---------------------------------------------------------------------- the build
+@dataclass
+class BuildReport:
+    """What a build did."""
+
+    path: Path
+    total: int
+    """grid points"""
+    already: int
+    """found stored (library or journal) and not recomputed"""
+    computed: int
+    converged: int
+    failed: int
+    wall_s: float
+    statuses: dict[str, int] = field(default_factory=dict)
+    """status -> points, over the whole grid"""
+
+
+def chains(axes: Sequence[Axis]) -> tuple[str, list[list[dict[str, float]]]]:
+    """The grid cut into chains along the step-time axis (``T`` if present, else the
+    last axis): the axis's name and, for each value of the others, its points in order."""
+    along = "T" if any(a.name == "T" for a in axes) else axes[-1].name
+    others = [a for a in axes if a.name != along]
+    line = next(a for a in axes if a.name == along)
+    out = []
+    for combo in np.ndindex(*[a.size for a in others]) if others else [()]:
+        base = {a.name: a.values[i] for a, i in zip(others, combo, strict=True)}
+        out.append([{**base, along: v} for v in line.values])
+    return along, out
+
+
+def build(
+    family_name: str,
+    axes: Sequence[Axis],
+    path: str | Path,
+    settings: BuildSettings | None = None,
+    run: RunSettings | None = None,
+    on_entry: Callable[[Entry], None] | None = None,
+) -> BuildReport:
+    """Build (or complete) the library ``path`` of ``family_name`` over ``axes`` (module
+    docstring). ``on_entry`` is called with each point as it is committed."""
+    from rotto_dyn.files import check_output
+
+    settings = settings or BuildSettings()
+    run = run or RunSettings()
+    fam = family(family_name)
+    path = check_output(path)  # an existing file must be a library: _check_compatible
+    t0 = time.perf_counter()
+    with build_lock(path):
+        _check_compatible(path, fam, settings)
+        for chain in chains(axes)[1]:  # every point must make a problem before any work
+            for point in chain:
+                fam.problem(point)
+        done = stored_rows(path)
+        along, grid = chains(axes)
+        total = sum(len(c) for c in grid)
+        keyed = [[(gait_key(fam, p, settings), p) for p in c] for c in grid]
+        already = sum(1 for c in keyed for k, _ in c if k in done)
+        todo = total - already
+        report = BuildReport(path, total, already, 0, 0, 0, 0.0)
+        if todo:
+            _run(fam, keyed, done, path, settings, run, report, on_entry)
+        merge(path, fam, settings)
+        final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
+        for c in keyed:
+            for k, _ in c:
+                st = final.get(k, {}).get("status", "missing")
+                report.statuses[st] = report.statuses.get(st, 0) + 1
+        report.wall_s = time.perf_counter() - t0
+        return report
+
+
+def _seed_from(path: Path, key: str) -> Array | None:
+    """``v(0)`` of a stored converged point (journal first, then the library)."""
+    j = journal_dir(path) / f"{key}.h5"
+    try:
+        if j.exists():
+            return np.asarray(Gait.load(j).v[0])
+        return np.asarray(Gait.load(path, f"gait_{key}").v[0])
+    except RottoError:
+        return None
+
+
+def _run(
+    fam: Family,
+    keyed: list[list[tuple[str, dict[str, float]]]],
+    done: dict[str, dict[str, Any]],
+    path: Path,
+    settings: BuildSettings,
+    run: RunSettings,
+    report: BuildReport,
+    on_entry: Callable[[Entry], None] | None,
+) -> None:
+    from distributed import Client, LocalCluster, as_completed
+    from tqdm import tqdm
+
+    if run.scheduler:
+        cluster = None
+        client = Client(run.scheduler)
+    else:
+        cluster = LocalCluster(
+            n_workers=run.workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+        client = Client(cluster)
+    todo = sum(1 for c in keyed for k, _ in c if k not in done)
+    bar = tqdm(total=todo, unit="gait", disable=not run.progress, dynamic_ncols=True)
+    last_merge = time.perf_counter()
+    try:
+        cursor = [0] * len(keyed)  # next point of each chain
+        chain_of: dict[Any, int] = {}
+        seeds: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
+
+        def advance(c: int) -> Any:
+            """Skip the stored points of chain ``c`` (their v(0) seeds the next) and submit
+            its next point, or return None when the chain is done."""
+            chain = keyed[c]
+            while cursor[c] < len(chain) and chain[cursor[c]][0] in done:
+                k, p = chain[cursor[c]]
+                v0 = _seed_from(path, k) if done[k].get("status") == "converged" else None
+                seeds[c] = (v0, p if v0 is not None else None)
+                cursor[c] += 1
+            if cursor[c] >= len(chain):
+                return None
+            _, p = chain[cursor[c]]
+            seed, seed_point = seeds[c]
+            fut = client.submit(
+                solve_point, fam.name, p, settings, seed, seed_point, pure=False, retries=2
+            )
+            chain_of[fut.key] = c
+            return fut
+
+        pending = as_completed(
+            [f for f in (advance(c) for c in range(len(keyed))) if f is not None]
+        )
+        for fut in pending:
+            c = chain_of.pop(fut.key)
+            entry: Entry = fut.result()
+            commit(path, entry)
+            done[entry.key] = {"status": entry.status}
+            report.computed += 1
+            if entry.status == "converged":
+                report.converged += 1
+                seeds[c] = (entry.v0, entry.point)
+            else:
+                report.failed += 1
+                seeds[c] = (None, None)
+            cursor[c] += 1
+            bar.update(1)
+            bar.set_postfix(converged=report.converged, failed=report.failed)
+            if on_entry is not None:
+                on_entry(entry)
+            nxt = advance(c)
+            if nxt is not None:
+                pending.add(nxt)
+            if time.perf_counter() - last_merge > run.checkpoint_s:
+                merge(path, fam, settings)
+                last_merge = time.perf_counter()
+    finally:
+        bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()

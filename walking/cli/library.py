@@ -1,0 +1,234 @@
+"""``rotto library build|info``: gait libraries (:mod:`ballistic.library`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walking.cli.options import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_json,
+    add_output,
+    figure_file,
+    number,
+)
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    from ballistic.library import BuildSettings, RunSettings, build, family, parse_grid
+
+    fam = family(args.model)
+    axes = parse_grid(args.grid, fam.parameters)
+    total = math.prod(a.size for a in axes)
+    if not args.json:
+        print(
+            f"library of {fam.name}: {total} grid points ("
+            + " x ".join(f"{a.name} {a.size}" for a in axes)
+            + f") into {args.output}, "
+            + (f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers")
+        )
+    report = build(
+        fam.name,
+        axes,
+        args.output,
+        BuildSettings(timeout_s=args.timeout),
+        RunSettings(
+            workers=args.workers,
+            scheduler=args.scheduler,
+            checkpoint_s=args.checkpoint,
+            progress=not args.json and not args.quiet,
+        ),
+    )
+    summary = {
+        "library": str(report.path),
+        "grid_points": report.total,
+        "already_stored": report.already,
+        "computed": report.computed,
+        "converged_now": report.converged,
+        "failed_now": report.failed,
+        "statuses": report.statuses,
+        "wall_s": report.wall_s,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{report.total} points: {report.already} already stored, {report.computed} "
+            f"computed ({report.converged} converged, {report.failed} failed) in "
+            f"{report.wall_s:.1f} s; the library now holds "
+            + ", ".join(f"{n} {s}" for s, n in sorted(report.statuses.items()))
+        )
+    return EXIT_OK if report.statuses.get("missing", 0) == 0 else EXIT_FAILED
+
+
+def _coverage(rows: list[dict[str, Any]], x: str, y: str) -> tuple[list[float], list[float], Any]:
+    xs = sorted({float(r[x]) for r in rows})
+    ys = sorted({float(r[y]) for r in rows})
+    grid = np.full((len(ys), len(xs)), None, dtype=object)
+    for r in rows:
+        grid[ys.index(float(r[y])), xs.index(float(r[x]))] = r
+    return xs, ys, grid
+
+
+_MARK = {
+    "converged": "o",
+    "not converged": "x",
+    "fold": "F",
+    "blow-up": "B",
+    "unstable": "u",
+    "error": "E",
+}
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from ballistic.library import read_library
+
+    info = read_library(args.file)
+    rows = info.rows
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    feasible = sum(1 for r in rows if r.get("feasible") == 1)
+    varying = [p for p in info.parameters if len({r[p] for r in rows}) > 1]
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "family": info.family,
+                    "model": info.model,
+                    "parameters_hash": info.parameters_hash,
+                    "settings": info.settings,
+                    "package_version": info.package_version,
+                    "points": len(rows),
+                    "statuses": counts,
+                    "feasible": feasible,
+                    "index": rows,
+                },
+                indent=2,
+                default=float,
+            )
+        )
+    else:
+        print(
+            f"{args.file}: library of {info.family} (model {info.model}, parameters "
+            f"{info.parameters_hash[:12]}, rotto {info.package_version}), {len(rows)} points: "
+            + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+            + f"; {feasible} feasible"
+        )
+        if len(varying) >= 1:
+            x = varying[0]
+            y = varying[1] if len(varying) > 1 else None
+            legend = ", ".join(f"{m} {s}" for s, m in _MARK.items())
+            print(f"coverage ({legend}; upper case: feasible):")
+            if y is None:
+                print("  " + " ".join(_mark(r) for r in sorted(rows, key=lambda r: r[x])))
+            else:
+                xs, ys, grid = _coverage(rows, x, y)
+                print(f"  {y:>8s} \\ {x}: " + " ".join(f"{v:.3g}" for v in xs))
+                for j, yv in enumerate(ys):
+                    print(f"  {yv:8.4g}   " + " ".join(_mark(grid[j, i]) for i in range(len(xs))))
+    if args.plot:
+        _heat_map(info, varying, args.plot, args.quantity)
+        if not args.json:
+            print(f"map of {args.quantity} written to {args.plot}")
+    return EXIT_OK
+
+
+def _mark(row: dict[str, Any] | None) -> str:
+    if row is None:
+        return "."
+    m = _MARK.get(row["status"], "?")
+    return m.upper() if row.get("feasible") == 1 else m
+
+
+def _heat_map(info: Any, varying: list[str], path: str, quantity: str) -> None:
+    from rotto_dyn.errors import RottoError
+    from walking.viz.plots import library_map
+
+    if len(varying) < 2:
+        raise RottoError(
+            f"a map needs two grid axes that vary; this library varies {varying or 'none'}"
+        )
+    fig = library_map(info.rows, varying[0], varying[1], quantity, title=info.family)
+    from walking.viz.plots import save
+
+    save(fig, Path(path))
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    from ballistic.library import FAMILIES
+
+    lib = sub.add_parser(
+        "library",
+        help="gait libraries: build, info",
+        description="Families of ballistic gaits over a grid of step length, step time and "
+        "body bending, built on a Dask cluster, stored so that a crash loses nothing.",
+    )
+    lsub = lib.add_subparsers(dest="library_command", required=True, metavar="COMMAND")
+    b = lsub.add_parser(
+        "build",
+        help="build or complete a library",
+        description="Solve every grid point of a gait family: chains along T, each point "
+        "warm-started from its neighbour (LM, then continuation, which reports folds), the "
+        "first cold; failures are recorded with their reason. Finished points are committed "
+        "at once; a rerun after a crash or kill computes only what is missing. Exit 1 if a "
+        "point ends without any record.",
+    )
+    b.add_argument("model", choices=FAMILIES, help="the family: " + ", ".join(FAMILIES))
+    b.add_argument(
+        "--grid",
+        required=True,
+        help="axes as name=lo:hi:n (n values, ends included) or name=value, comma-separated: "
+        "step_length [m], T [s], bending [rad]; e.g. 'step_length=0.1:0.4:16, T=0.35:0.7:15'",
+    )
+    add_output(b, "library file (HDF5)", required=True)
+    b.add_argument(
+        "--workers",
+        type=number(1, 256, integer=True),
+        default=2,
+        help="local Dask workers, one process each (default 2; ignored with --scheduler)",
+    )
+    b.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a running Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)",
+    )
+    for flag, default, what in (
+        ("--timeout", 120.0, "wall-clock budget of one point's solve"),
+        ("--checkpoint", 30.0, "merge the committed points into the library file this often"),
+    ):
+        b.add_argument(
+            flag,
+            type=number(0.0, 86400.0, lo_open=True),
+            default=default,
+            metavar="S",
+            help=f"{what} [s] (default {default:g})",
+        )
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json(b)
+    b.set_defaults(func=cmd_build)
+    i = lsub.add_parser(
+        "info",
+        help="what a library holds: coverage map, statuses, an optional heat map",
+        description="Print a library's family, settings and coverage (a mark per grid point: "
+        "o converged, x not converged, F fold, B blow-up, u unstable, E error; upper case "
+        "when feasible).",
+    )
+    i.add_argument("file", help="library file")
+    i.add_argument(
+        "--plot", type=figure_file, help="heat map of --quantity over the grid (.png/.svg/.pdf)"
+    )
+    i.add_argument(
+        "--quantity",
+        default="energy",
+        choices=["energy", "speed", "max_rate", "worst_margin", "iterations", "wall_s"],
+        help="what the heat map shows (default energy)",
+    )
+    add_json(i)
+    i.set_defaults(func=cmd_info)
