@@ -842,3 +842,68 @@ def _run(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+# ---------------------------------------------------------------------- queries
+@dataclass
+class Query:
+    """A gait fetched from a library at a point (:func:`query`)."""
+
+    point: dict[str, float]
+    nearest: dict[str, Any]
+    """the index row of the stored gait that seeded the polish"""
+    distance: float
+    """from the point to the nearest stored one, in grid spacings [-]"""
+    entry: Entry
+    """the polished point (its ``gait``, ``status``, ``residual_norm``)"""
+
+
+def query(path: str | Path, point: Mapping[str, float]) -> Query:
+    """The gait at ``point``: the nearest converged stored gait (distance measured in grid
+    spacings), polished by LM at the exact point (then continuation from it, as a build's
+    warm start).
+
+    Raises:
+        LibraryError: a parameter the family lacks, a value outside the library's grid, or
+            a library without converged gaits.
+    """
+    info = read_library(path)
+    fam = family(info.family)
+    unknown = set(point) - set(fam.parameters)
+    if unknown:
+        raise LibraryError(
+            f"{info.family} libraries take {sorted(fam.parameters)}, not {sorted(unknown)}"
+        )
+    good = [r for r in info.rows if r["status"] == "converged"]
+    if not good:
+        raise LibraryError(f"{path} holds no converged gait to start from")
+    full: dict[str, float] = {}
+    scale: dict[str, float] = {}
+    for name in fam.parameters:
+        values = info.grid_values(name)
+        lo, hi = values[0], values[-1]
+        if name in point:
+            v = float(point[name])
+            if not lo - 1e-12 <= v <= hi + 1e-12:
+                raise LibraryError(
+                    f"{name} = {v:g} is outside the library's grid: it spans "
+                    + (f"[{lo:g}, {hi:g}]" if hi > lo else f"only {lo:g}")
+                )
+            full[name] = v
+        elif len(values) == 1:
+            full[name] = values[0]
+        else:
+            raise LibraryError(f"give {name}: the library's grid spans [{lo:g}, {hi:g}]")
+        steps = np.diff(values)
+        scale[name] = float(steps.min()) if steps.size else 1.0
+
+    def distance(r: Mapping[str, Any]) -> float:
+        return math.sqrt(sum(((float(r[k]) - full[k]) / scale[k]) ** 2 for k in fam.parameters))
+
+    nearest = min(good, key=distance)
+    seed = np.asarray(Gait.load(path, f"gait_{nearest['key']}").v[0])
+    settings = BuildSettings(**info.settings)
+    entry = solve_point(
+        fam.name, full, settings, seed, {k: float(nearest[k]) for k in fam.parameters}
+    )
+    return Query(full, nearest, distance(nearest), entry)

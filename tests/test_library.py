@@ -176,3 +176,32 @@ def test_bad_files_and_foreign_libraries_are_refused(library: Path, tmp_path: Pa
     r = _rotto("library", "info", str(library), "--plot", str(tmp_path / "map.png"))
     assert r.returncode == 0 and (tmp_path / "map.png").stat().st_size > 0
     assert "20 converged" in r.stdout
+
+
+@pytest.mark.slow
+def test_a_query_polishes_the_nearest_gait_at_the_exact_point(
+    library: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "gait.h5"
+    r = _rotto(
+        "library", "get", str(library), "--step-length", "0.23", "--T", "0.41", "-o", str(out),
+        "--json",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["status"] == "converged" and summary["residual_norm"] <= RESIDUAL_TOL
+    assert 0.0 < summary["distance_grid_steps"] <= 1.0
+    from ballistic.gait import Gait
+
+    g = Gait.load(out)
+    fam = family("five_link")
+    problem = fam.problem({"step_length": 0.23, "T": 0.41})
+    np.testing.assert_allclose(g.q[0], problem.q0, atol=1e-12)
+    np.testing.assert_allclose(g.q[-1], problem.qT, atol=RESIDUAL_TOL)
+    assert g.replay_deviation_q <= REPLAY_TOL_Q
+    for args, needle in [
+        (("--step-length", "0.5", "--T", "0.4"), "outside the library's grid"),
+        (("--step-length", "0.2"), "give T"),
+    ]:
+        r = _rotto("library", "get", str(library), *args)
+        assert r.returncode == 3 and needle in r.stderr, r.stderr

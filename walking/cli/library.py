@@ -161,12 +161,51 @@ def _heat_map(info: Any, varying: list[str], path: str, quantity: str) -> None:
     save(fig, Path(path))
 
 
+def cmd_get(args: argparse.Namespace) -> int:
+    from ballistic.library import query
+    from rotto_dyn.files import check_output
+
+    out = check_output(args.output) if args.output else None
+    point = {
+        k: v
+        for k, v in (("step_length", args.step_length), ("T", args.T), ("bending", args.bending))
+        if v is not None
+    }
+    q = query(args.file, point)
+    e = q.entry
+    summary = {
+        "point": q.point,
+        "nearest": {k: q.nearest[k] for k in ("key", *q.point)},
+        "distance_grid_steps": q.distance,
+        "status": e.status,
+        "residual_norm": e.residual_norm,
+        "wall_s": e.wall_s,
+        "message": e.message,
+        "feasibility": None if e.gait is None else e.gait.extras.get("feasibility"),
+    }
+    if e.gait is not None and out is not None:
+        e.gait.save(out, group="gait", overwrite=True)
+        summary["output"] = str(out)
+    if args.json:
+        print(json.dumps(summary, indent=2, default=float))
+    else:
+        where = ", ".join(f"{k} = {v:g}" for k, v in q.point.items())
+        print(
+            f"{where}: {e.status}, residual {e.residual_norm:.1e} rad, from the stored gait "
+            f"{q.nearest['key']} ({q.distance:.2f} grid steps away) in {e.wall_s:.2f} s"
+            + (f"; written to {out} (group 'gait')" if "output" in summary else "")
+        )
+        if e.status != "converged":
+            print(f"reason: {e.message}")
+    return EXIT_OK if e.status == "converged" else EXIT_FAILED
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
     from ballistic.library import FAMILIES
 
     lib = sub.add_parser(
         "library",
-        help="gait libraries: build, info",
+        help="gait libraries: build, info, get",
         description="Families of ballistic gaits over a grid of step length, step time and "
         "body bending, built on a Dask cluster, stored so that a crash loses nothing.",
     )
@@ -232,3 +271,25 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_json(i)
     i.set_defaults(func=cmd_info)
+    g = lsub.add_parser(
+        "get",
+        help="the gait at a point of a library's grid",
+        description="The gait at the given parameters: the nearest stored gait polished by "
+        "LM at the exact point (continuation from it if LM fails); the residual is reported. "
+        "A value outside the library's grid is refused. Exit 1 if the polish fails.",
+    )
+    g.add_argument("file", help="library file")
+    for flag, lo, hi, lo_open, unit, what in (
+        ("--step-length", 0.0, 10.0, True, "M", "step length [m]"),
+        ("--T", 0.0, 10.0, True, "S", "step time [s]"),
+        ("--bending", -1.5, 1.5, False, "RAD", "body bending [rad]"),
+    ):
+        g.add_argument(
+            flag,
+            type=number(lo, hi, lo_open=lo_open),
+            metavar=unit,
+            help=f"{what} (needed when the library's grid varies it)",
+        )
+    add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
+    add_json(g)
+    g.set_defaults(func=cmd_get)
