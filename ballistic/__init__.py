@@ -36,10 +36,24 @@ from ballistic.ladder import (
     step_features,
     swing_ankle_lock,
 )
+from ballistic.library import (
+    BuildSettings,
+    LibraryError,
+    RunSettings,
+    parse_grid,
+    read_library,
+)
+from ballistic.library import build as build_library
+from ballistic.library import export as export_library
+from ballistic.library import family as library_family
+from ballistic.library import load_gait as library_gait
+from ballistic.library import query as query_library
 from ballistic.linear import LinearisedModel
 from ballistic.problem import RESIDUAL_TOL, BVPResult, LinearCondition, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
 from ballistic.solve import STRATEGIES, solve_step
+from ballistic.virtual import VirtualConstraints
+from ballistic.virtual import fit as fit_virtual_constraints
 
 __all__ = [
     "LADDER",
@@ -48,6 +62,7 @@ __all__ = [
     "THESIS_V0",
     "BVPResult",
     "BranchPoint",
+    "BuildSettings",
     "ContinuationResult",
     "ContinuationSettings",
     "FeasibilityReport",
@@ -59,24 +74,35 @@ __all__ = [
     "Homotopy",
     "IntegrationError",
     "LadderGoals",
+    "LibraryError",
     "LinearCondition",
     "LinearisedModel",
     "MultipleShooting",
     "ProblemError",
+    "RunSettings",
     "ShootingSettings",
     "Stage",
     "StepProblem",
+    "VirtualConstraints",
     "ZeroTorqueFlow",
     "bent_knee_posture",
     "branch_feasibility",
+    "build_library",
     "compare_with_thesis",
     "compass",
     "continue_branch",
     "dof_set",
+    "export_library",
     "feasibility",
+    "fit_virtual_constraints",
     "ground_wrench",
+    "library_family",
+    "library_gait",
     "list_gaits",
     "locks_for",
+    "parse_grid",
+    "query_library",
+    "read_library",
     "run_ladder",
     "sagittal_posture",
     "solve_lm",

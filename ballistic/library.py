@@ -54,6 +54,7 @@ from ballistic.errors import GaitError, IntegrationError
 from ballistic.gait import Gait
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
+from ballistic.virtual import fit as fit_virtual
 from rotto_dyn.errors import RottoError
 from rotto_dyn.files import atomic, package_version, temporary_beside
 from rotto_dyn.multibody import Array
@@ -324,14 +325,16 @@ def solve_point(
     settings: BuildSettings,
     seed: Array | None = None,
     seed_point: dict[str, float] | None = None,
+    guess: Array | None = None,
 ) -> Entry:
-    """Solve one grid point (a Dask task): warm from ``seed`` (the ``v(0)`` of the
-    neighbour ``seed_point``) by LM, then by continuation from the neighbour; cold
-    (``solve_step(..., "auto")``) without a seed or when both fail. Never raises for a
+    """Solve one grid point (a Dask task): warm by LM from ``guess`` (a predicted ``v(0)``,
+    the secant through the chain's last two solutions) and from ``seed`` (the ``v(0)`` of
+    the neighbour ``seed_point``), then by continuation from the neighbour; cold
+    (``solve_step(..., "auto")``) without a seed or when all fail. Never raises for a
     point that cannot be solved: its entry says why (``status``, ``message``)."""
     t0 = time.perf_counter()
     try:
-        return _solve_point(family_name, point, settings, seed, seed_point)
+        return _solve_point(family_name, point, settings, seed, seed_point, guess)
     except (RottoError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
         fam = family(family_name)
         full = dict(fam.full_point(point))
@@ -348,6 +351,7 @@ def _solve_point(
     settings: BuildSettings,
     seed: Array | None,
     seed_point: dict[str, float] | None,
+    guess: Array | None = None,
 ) -> Entry:
     from ballistic.feasibility import feasibility
     from ballistic.solve import solve_step
@@ -364,8 +368,12 @@ def _solve_point(
         problem = fam.problem(point)
         if seed is not None and seed_point is not None:
             warm = True
-            res = solve_lm(problem, problem.pack(np.asarray(seed)), s)
-            iterations += res.njev
+            for start in [z for z in (guess, seed) if z is not None]:
+                res = solve_lm(problem, problem.pack(np.asarray(start)), s)
+                iterations += res.njev
+                if res.converged:
+                    break
+            assert res is not None
             if not res.converged:
                 cont = continue_branch(
                     Homotopy(fam.problem(seed_point), problem), np.asarray(seed), s
@@ -385,7 +393,8 @@ def _solve_point(
                 max_nfev=settings.max_nfev,
                 timeout_s=settings.timeout_s,
             )
-            iterations += cold.njev or cold.iterations
+            # IPOPT's iterations and the Jacobians of its LM polish (or of the fallbacks)
+            iterations += cold.njev + int(cold.extras.get("ipopt", {}).get("iterations", 0))
             if cold.converged:
                 res, warm = cold, False
                 message = (message + "; " if message else "") + "solved cold"
@@ -408,6 +417,7 @@ def _solve_point(
         gait = Gait.from_solution(problem, res, name=key, samples=settings.samples, extras=extras)
     report = feasibility(gait)
     gait.extras["feasibility"] = report.as_dict()
+    gait.extras["virtual_constraints"] = fit_virtual(gait).as_dict()
     entry = Entry(
         key,
         dict(fam.full_point(point)),
@@ -435,8 +445,9 @@ INDEX_FIELDS: dict[str, str] = {
     "speed": "mean forward speed: step length / T [m/s]",
     "max_rate": "largest joint rate [rad/s]",
     "wall_s": "wall time of the point's solve [s]",
-    "iterations": "Jacobians (LM) or continuation steps spent on the point",
+    "iterations": "Jacobians (LM), continuation steps and IPOPT iterations spent on the point",
     "warm": "1: warm-started from its neighbour, 0: a cold start",
+    "bezier_error": "max error of the gait's Bezier virtual constraints [rad] (nan: no fit)",
 }
 
 
@@ -454,7 +465,12 @@ def _row(entry: Entry, report: Any | None) -> dict[str, Any]:
         "wall_s": entry.wall_s,
         "iterations": entry.iterations,
         "warm": int(entry.warm),
+        "bezier_error": math.nan,
     }
+    if g is not None:
+        row["bezier_error"] = float(
+            g.extras.get("virtual_constraints", {}).get("max_error", math.nan)
+        )
     return row
 
 
@@ -737,7 +753,7 @@ def build(
         todo = total - already
         report = BuildReport(path, total, already, 0, 0, 0, 0.0)
         if todo:
-            _run(fam, keyed, done, path, settings, run, report, on_entry)
+            _run(fam, keyed, along, done, path, settings, run, report, on_entry)
         merge(path, fam, settings)
         final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
         for c in keyed:
@@ -762,6 +778,7 @@ def _seed_from(path: Path, key: str) -> Array | None:
 def _run(
     fam: Family,
     keyed: list[list[tuple[str, dict[str, float]]]],
+    along: str,
     done: dict[str, dict[str, Any]],
     path: Path,
     settings: BuildSettings,
@@ -791,6 +808,22 @@ def _run(
         cursor = [0] * len(keyed)  # next point of each chain
         chain_of: dict[Any, int] = {}
         seeds: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
+        prior: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
+
+        def solved(c: int, v0: Array | None, p: dict[str, float] | None) -> None:
+            prior[c] = seeds[c] if v0 is not None else (None, None)
+            seeds[c] = (v0, p if v0 is not None else None)
+
+        def predict(c: int, p: dict[str, float]) -> Array | None:
+            """The secant predictor: v(0) extrapolated along the chain from its last two
+            solutions (None without two)."""
+            (v1, p1), (v0, p0) = seeds[c], prior[c]
+            if v1 is None or v0 is None or p1 is None or p0 is None:
+                return None
+            step = p1[along] - p0[along]
+            if step == 0.0:
+                return None
+            return np.asarray(v1 + (v1 - v0) * (p[along] - p1[along]) / step)
 
         def advance(c: int) -> Any:
             """Skip the stored points of chain ``c`` (their v(0) seeds the next) and submit
@@ -799,15 +832,16 @@ def _run(
             while cursor[c] < len(chain) and chain[cursor[c]][0] in done:
                 k, p = chain[cursor[c]]
                 v0 = _seed_from(path, k) if done[k].get("status") == "converged" else None
-                seeds[c] = (v0, p if v0 is not None else None)
+                solved(c, v0, p)
                 cursor[c] += 1
             if cursor[c] >= len(chain):
                 return None
             _, p = chain[cursor[c]]
             seed, seed_point = seeds[c]
             fut = client.submit(
-                solve_point, fam.name, p, settings, seed, seed_point, pure=False, retries=2
-            )
+                solve_point, fam.name, p, settings, seed, seed_point, predict(c, p),
+                pure=False, retries=2,
+            )  # fmt: skip
             chain_of[fut.key] = c
             return fut
 
@@ -822,10 +856,9 @@ def _run(
             report.computed += 1
             if entry.status == "converged":
                 report.converged += 1
-                seeds[c] = (entry.v0, entry.point)
             else:
                 report.failed += 1
-                seeds[c] = (None, None)
+            solved(c, entry.v0, entry.point)
             cursor[c] += 1
             bar.update(1)
             bar.set_postfix(converged=report.converged, failed=report.failed)
@@ -907,3 +940,74 @@ def query(path: str | Path, point: Mapping[str, float]) -> Query:
         fam.name, full, settings, seed, {k: float(nearest[k]) for k in fam.parameters}
     )
     return Query(full, nearest, distance(nearest), entry)
+
+
+# ---------------------------------------------------------------------- export
+#: export formats: CSV (the index), NumPy .npz and MATLAB .mat (the index and every gait)
+EXPORT_FORMATS: tuple[str, ...] = ("csv", "npz", "mat")
+
+
+def export(path: str | Path, out: str | Path, fmt: str | None = None) -> int:
+    """Write a library for tools outside rotto; returns the number of gaits written.
+
+    ``csv``: the index, one row per grid point (columns: ``key``, the grid parameters, then
+    :data:`INDEX_FIELDS`). ``npz`` / ``mat``: the index columns as arrays
+    (``index_<column>``) and, for every converged gait, its samples ``t`` [s], ``q``
+    [rad], ``v`` [rad/s] (rows in time), ``joint_names`` and its grid point, as
+    ``g_<key>_<field>`` arrays (``.npz``) or one struct ``g_<key>`` each (``.mat``). The
+    format is taken from ``out``'s extension unless given. The file is written atomically.
+
+    Raises:
+        LibraryError: an unknown format, or not a library.
+    """
+    import csv
+
+    out = Path(out)
+    fmt = (fmt or out.suffix.lstrip(".")).lower()
+    if fmt not in EXPORT_FORMATS:
+        raise LibraryError(f"unknown export format {fmt!r}; use one of {list(EXPORT_FORMATS)}")
+    info = read_library(path)
+    columns = ["key", *info.parameters, *INDEX_FIELDS]
+    rows = info.rows
+    if fmt == "csv":
+        with atomic(out) as tmp:
+            with tmp.open("w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+                w.writeheader()
+                w.writerows(rows)
+        return 0
+    arrays: dict[str, Any] = {
+        f"index_{c}": np.array(
+            [r.get(c) for r in rows], dtype=object if c in ("key", "status") else float
+        )
+        for c in columns
+    }
+    arrays["index_key"] = np.array([r["key"] for r in rows], dtype="U20")
+    arrays["index_status"] = np.array([r["status"] for r in rows], dtype="U16")
+    gaits = 0
+    for r in rows:
+        if r["status"] != "converged":
+            continue
+        g = Gait.load(path, f"gait_{r['key']}")
+        fields = {
+            "t": np.asarray(g.t),
+            "q": np.asarray(g.q),
+            "v": np.asarray(g.v),
+            "joint_names": np.array(g.joint_names, dtype="U64"),
+            "point": np.array([float(r[k]) for k in info.parameters]),
+            "point_names": np.array(list(info.parameters), dtype="U32"),
+        }
+        if fmt == "npz":
+            arrays |= {f"g_{r['key']}_{k}": v for k, v in fields.items()}
+        else:
+            arrays[f"g_{r['key']}"] = fields
+        gaits += 1
+    with atomic(out) as tmp:
+        if fmt == "npz":
+            with tmp.open("wb") as f:
+                np.savez_compressed(f, **arrays)
+        else:
+            from scipy.io import savemat
+
+            savemat(str(tmp), arrays, do_compression=True, appendmat=False)
+    return gaits

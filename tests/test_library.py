@@ -205,3 +205,34 @@ def test_a_query_polishes_the_nearest_gait_at_the_exact_point(
     ]:
         r = _rotto("library", "get", str(library), *args)
         assert r.returncode == 3 and needle in r.stderr, r.stderr
+
+
+@pytest.mark.slow
+def test_exports_hold_the_index_and_the_gaits(library: Path, tmp_path: Path) -> None:
+    import csv
+
+    from scipy.io import loadmat
+
+    info = read_library(library)
+    rows = {r["key"]: r for r in info.rows}
+    for ext in ("csv", "npz", "mat"):
+        r = _rotto("library", "export", str(library), "-o", str(tmp_path / f"lib.{ext}"))
+        assert r.returncode == 0, r.stderr
+    with (tmp_path / "lib.csv").open() as f:
+        table = list(csv.DictReader(f))
+    assert {t["key"] for t in table} == set(rows)
+    for t in table:
+        assert float(t["energy"]) == pytest.approx(rows[t["key"]]["energy"], rel=1e-12)
+    z = np.load(tmp_path / "lib.npz")
+    m = loadmat(tmp_path / "lib.mat")
+    for key in list(rows)[:5]:
+        g = load_gait(library, key)
+        np.testing.assert_array_equal(z[f"g_{key}_q"], g.q)
+        np.testing.assert_array_equal(m[f"g_{key}"]["q"][0, 0], g.q)
+    r = _rotto("library", "export", str(library), "-o", str(tmp_path / "lib.xlsx"))
+    assert r.returncode == 3 and "unknown export format" in r.stderr
+    # every gait carries its virtual constraints, and the index their fit error
+    g = load_gait(library, next(iter(rows)))
+    vc = g.extras["virtual_constraints"]
+    assert vc["degree"] == 6 and len(vc["coefficients"]) == len(g.joint_names)
+    assert all(np.isfinite(r["bezier_error"]) for r in info.rows)

@@ -200,12 +200,25 @@ def cmd_get(args: argparse.Namespace) -> int:
     return EXIT_OK if e.status == "converged" else EXIT_FAILED
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from ballistic.library import export
+    from rotto_dyn.files import check_output
+
+    out = check_output(args.output)
+    gaits = export(args.file, out, args.format)
+    print(
+        f"wrote {out}: the index"
+        + (f" and {gaits} gaits (t, q, v, joint names, grid point)" if gaits else "")
+    )
+    return EXIT_OK
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    from ballistic.library import FAMILIES
+    from ballistic.library import EXPORT_FORMATS, FAMILIES
 
     lib = sub.add_parser(
         "library",
-        help="gait libraries: build, info, get",
+        help="gait libraries: build, info, get, export",
         description="Families of ballistic gaits over a grid of step length, step time and "
         "body bending, built on a Dask cluster, stored so that a crash loses nothing.",
     )
@@ -293,3 +306,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
     add_json(g)
     g.set_defaults(func=cmd_get)
+    x = lsub.add_parser(
+        "export",
+        help="a library as CSV (the index), .npz or MATLAB .mat (the index and every gait)",
+        description="Write a library for tools outside rotto: CSV holds the index, one row "
+        "per grid point; .npz and .mat hold the index columns and every converged gait's "
+        "samples (t, q, v), joint names and grid point.",
+    )
+    x.add_argument("file", help="library file")
+    add_output(x, "file to write; its extension (.csv, .npz, .mat) picks the format", required=True)
+    x.add_argument(
+        "--format", choices=EXPORT_FORMATS, help="the format, if the extension does not say it"
+    )
+    x.set_defaults(func=cmd_export)
