@@ -325,16 +325,18 @@ def solve_point(
     settings: BuildSettings,
     seed: Array | None = None,
     seed_point: dict[str, float] | None = None,
-    guess: Array | None = None,
 ) -> Entry:
-    """Solve one grid point (a Dask task): warm by LM from ``guess`` (a predicted ``v(0)``,
-    the secant through the chain's last two solutions) and from ``seed`` (the ``v(0)`` of
-    the neighbour ``seed_point``), then by continuation from the neighbour; cold
-    (``solve_step(..., "auto")``) without a seed or when all fail. Never raises for a
-    point that cannot be solved: its entry says why (``status``, ``message``)."""
+    """Solve one grid point (a Dask task): warm by LM from ``seed`` (the ``v(0)`` of the
+    neighbour ``seed_point``), then by continuation from the neighbour; cold
+    (``solve_step(..., "auto")``) without a seed or when both fail. Never raises for a
+    point that cannot be solved: its entry says why (``status``, ``message``).
+
+    (A secant predictor through the chain's last two solutions was tried and measured
+    worse: on the five-link chain at 0.3 m, T = 0.38-0.5 s, LM from it took 196 Jacobians
+    and 13.6 s against 86 and 5.8 s from the neighbour's own ``v(0)``.)"""
     t0 = time.perf_counter()
     try:
-        return _solve_point(family_name, point, settings, seed, seed_point, guess)
+        return _solve_point(family_name, point, settings, seed, seed_point)
     except (RottoError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
         fam = family(family_name)
         full = dict(fam.full_point(point))
@@ -351,7 +353,6 @@ def _solve_point(
     settings: BuildSettings,
     seed: Array | None,
     seed_point: dict[str, float] | None,
-    guess: Array | None = None,
 ) -> Entry:
     from ballistic.feasibility import feasibility
     from ballistic.solve import solve_step
@@ -368,12 +369,8 @@ def _solve_point(
         problem = fam.problem(point)
         if seed is not None and seed_point is not None:
             warm = True
-            for start in [z for z in (guess, seed) if z is not None]:
-                res = solve_lm(problem, problem.pack(np.asarray(start)), s)
-                iterations += res.njev
-                if res.converged:
-                    break
-            assert res is not None
+            res = solve_lm(problem, problem.pack(np.asarray(seed)), s)
+            iterations += res.njev
             if not res.converged:
                 cont = continue_branch(
                     Homotopy(fam.problem(seed_point), problem), np.asarray(seed), s
@@ -753,7 +750,7 @@ def build(
         todo = total - already
         report = BuildReport(path, total, already, 0, 0, 0, 0.0)
         if todo:
-            _run(fam, keyed, along, done, path, settings, run, report, on_entry)
+            _run(fam, keyed, done, path, settings, run, report, on_entry)
         merge(path, fam, settings)
         final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
         for c in keyed:
@@ -778,7 +775,6 @@ def _seed_from(path: Path, key: str) -> Array | None:
 def _run(
     fam: Family,
     keyed: list[list[tuple[str, dict[str, float]]]],
-    along: str,
     done: dict[str, dict[str, Any]],
     path: Path,
     settings: BuildSettings,
@@ -808,22 +804,9 @@ def _run(
         cursor = [0] * len(keyed)  # next point of each chain
         chain_of: dict[Any, int] = {}
         seeds: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
-        prior: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
 
         def solved(c: int, v0: Array | None, p: dict[str, float] | None) -> None:
-            prior[c] = seeds[c] if v0 is not None else (None, None)
             seeds[c] = (v0, p if v0 is not None else None)
-
-        def predict(c: int, p: dict[str, float]) -> Array | None:
-            """The secant predictor: v(0) extrapolated along the chain from its last two
-            solutions (None without two)."""
-            (v1, p1), (v0, p0) = seeds[c], prior[c]
-            if v1 is None or v0 is None or p1 is None or p0 is None:
-                return None
-            step = p1[along] - p0[along]
-            if step == 0.0:
-                return None
-            return np.asarray(v1 + (v1 - v0) * (p[along] - p1[along]) / step)
 
         def advance(c: int) -> Any:
             """Skip the stored points of chain ``c`` (their v(0) seeds the next) and submit
@@ -839,9 +822,8 @@ def _run(
             _, p = chain[cursor[c]]
             seed, seed_point = seeds[c]
             fut = client.submit(
-                solve_point, fam.name, p, settings, seed, seed_point, predict(c, p),
-                pure=False, retries=2,
-            )  # fmt: skip
+                solve_point, fam.name, p, settings, seed, seed_point, pure=False, retries=2
+            )
             chain_of[fut.key] = c
             return fut
 

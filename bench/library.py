@@ -5,10 +5,9 @@
    (goal >= :data:`GOAL_SCALING` on a 2-core machine).
 2. ``warm_vs_cold``: one chain along T (step length 0.2 m) solved point by point cold
    (``solve_step(..., "auto")``: IPOPT, then multiple shooting, then continuation) and warm
-   (each point by LM from the secant predictor through the last two solutions, then from
-   its neighbour, then by continuation, as a build does): iterations (IPOPT iterations, LM
-   Jacobians, continuation steps) and wall time per point, and the ratio of the totals
-   (goal >= :data:`GOAL_WARM` times fewer).
+   (each point by LM from its neighbour's v(0), then by continuation, as a build does):
+   iterations (IPOPT iterations, LM Jacobians, continuation steps) and wall time per point,
+   and the ratio of the totals (goal >= :data:`GOAL_WARM` times fewer).
 3. ``grid`` (full mode): the 16 x 15 five-link grid over step lengths 0.1-0.4 m and step
    times 0.35-0.7 s with 2 workers: statuses, converged and feasible fractions, gaits per
    minute, file size per gait.
@@ -112,15 +111,7 @@ def warm_vs_cold(mode: Mode) -> dict[str, Any]:
     for p in line[1:]:
         prev = warm[-1]
         seed = prev.v0 if prev.status == "converged" else None
-        guess = None  # the secant predictor of a build (ballistic.library._run)
-        if seed is not None and len(warm) > 1 and warm[-2].v0 is not None:
-            older = warm[-2]
-            assert older.v0 is not None
-            frac = (p["T"] - prev.point["T"]) / (prev.point["T"] - older.point["T"])
-            guess = seed + (seed - older.v0) * frac
-        warm.append(
-            solve_point("five_link", p, s, seed, prev.point if seed is not None else None, guess)
-        )
+        warm.append(solve_point("five_link", p, s, seed, prev.point if seed is not None else None))
     rows = [
         {
             "T": p["T"],
