@@ -86,15 +86,22 @@ def test_polygon_margin_of_a_unit_square() -> None:
     assert polygon_margin(square, [0.5, -0.1]) == pytest.approx(-0.1)
 
 
-def test_wrench_agrees_with_the_momentum_rate_on_the_five_link_step(five_link_gait: Gait) -> None:
-    stance = five_link_gait.stance_model()
+def assert_wrench_agrees(gait: Gait, stride: int) -> None:
+    """The free-flyer RNEA wrench equals the momentum-rate one at every ``stride``-th
+    sample of ``gait``, its CoP too, with no joint torque left over (a ballistic state)."""
+    stance = gait.stance_model()
     zero = np.zeros(stance.nv)
-    for q, v in zip(five_link_gait.q[::20], five_link_gait.v[::20], strict=True):
+    for q, v in zip(gait.q[::stride], gait.v[::stride], strict=True):
         a = stance.aba(q, v, zero)
         w, ref = ground_wrench(stance, q, v, a), centroidal_wrench(stance, q, v, a)
         np.testing.assert_allclose(w.force, ref.force, atol=WRENCH_TOL)
         np.testing.assert_allclose(w.moment, ref.moment, atol=WRENCH_TOL)
+        np.testing.assert_allclose(w.cop, ref.cop, atol=WRENCH_TOL)
         assert w.joint_torque_residual < WRENCH_TOL
+
+
+def test_wrench_agrees_with_the_momentum_rate_on_the_five_link_step(five_link_gait: Gait) -> None:
+    assert_wrench_agrees(five_link_gait, 20)
 
 
 def test_five_link_step_report(five_link_gait: Gait) -> None:
@@ -166,14 +173,7 @@ def test_ladder_step_keeps_the_knees_forward_and_the_foot_up(ladder_gait: Gait) 
 
 @pytest.mark.slow
 def test_wrench_agrees_with_the_momentum_rate_on_the_ladder_gait(ladder_gait: Gait) -> None:
-    stance = ladder_gait.stance_model()
-    zero = np.zeros(stance.nv)
-    for q, v in zip(ladder_gait.q[::25], ladder_gait.v[::25], strict=True):
-        a = stance.aba(q, v, zero)
-        w, ref = ground_wrench(stance, q, v, a), centroidal_wrench(stance, q, v, a)
-        np.testing.assert_allclose(w.force, ref.force, atol=WRENCH_TOL)
-        np.testing.assert_allclose(w.moment, ref.moment, atol=WRENCH_TOL)
-        np.testing.assert_allclose(w.cop, ref.cop, atol=WRENCH_TOL)
+    assert_wrench_agrees(ladder_gait, 25)
 
 
 @pytest.mark.slow

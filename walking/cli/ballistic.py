@@ -624,8 +624,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=number(0.0, 1.0),
         default=0.01,
         metavar="M",
-        help="with --feasible: height [m] of the swing-foot frame between 10 %% and 90 %% of "
-        "the step (default 0.01)",
+        help="with --feasible: height [m] of the swing sole's corners (of a point foot: its "
+        "frame) between 10 %% and 90 %% of the step (default 0.01)",
     )
     s.add_argument(
         "--segments",
