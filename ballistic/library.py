@@ -571,16 +571,18 @@ def load_gait(path: str | Path, key: str) -> Gait:
     return Gait.load(path, f"gait_{key}")
 
 
-def _journal(path: Path) -> tuple[dict[str, dict[str, Any]], list[Path]]:
-    """Rows of the points in the journal, and its files."""
+def _journal(path: Path, clean: bool = False) -> tuple[dict[str, dict[str, Any]], list[Path]]:
+    """Rows of the points in the journal, and its files. ``clean`` (only for the holder of
+    the build lock): remove what a crash left, temporary files and unreadable points."""
     rows: dict[str, dict[str, Any]] = {}
     files: list[Path] = []
     folder = journal_dir(path)
     if not folder.is_dir():
         return rows, files
     for p in sorted(folder.iterdir()):
-        if p.name.startswith("."):  # a temporary file a crash left: the point is absent
-            p.unlink(missing_ok=True)
+        if p.name.startswith("."):  # a temporary file: being written, or left by a crash
+            if clean:
+                p.unlink(missing_ok=True)
             continue
         try:
             if p.suffix == ".json":
@@ -590,16 +592,18 @@ def _journal(path: Path) -> tuple[dict[str, dict[str, Any]], list[Path]]:
             else:
                 continue
         except (RottoError, OSError, KeyError, ValueError):
-            p.unlink(missing_ok=True)  # unreadable: it will be solved again
+            if clean:
+                p.unlink(missing_ok=True)  # unreadable: it will be solved again
             continue
         files.append(p)
     return rows, files
 
 
-def stored_rows(path: Path) -> dict[str, dict[str, Any]]:
-    """Every point stored for ``path``: in the library file and in its journal."""
+def stored_rows(path: Path, clean: bool = False) -> dict[str, dict[str, Any]]:
+    """Every point stored for ``path``: in the library file and in its journal (read
+    only, unless ``clean``: see :func:`_journal`)."""
     rows = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
-    rows.update(_journal(path)[0])
+    rows.update(_journal(path, clean)[0])
     return rows
 
 
@@ -626,7 +630,7 @@ def merge(path: Path, fam: Family, settings: BuildSettings) -> int:
     """Fold the journal into the library: a new file with the library's gaits, the
     journal's and the index, renamed over the old one; then the merged journal files go.
     Returns the number of points merged."""
-    rows, files = _journal(path)
+    rows, files = _journal(path, clean=True)  # the caller holds the build lock
     if not files and path.exists():
         return 0
     old = read_library(path).rows if path.exists() else []
@@ -742,7 +746,7 @@ def build(
         for chain in chains(axes)[1]:  # every point must make a problem before any work
             for point in chain:
                 fam.problem(point)
-        done = stored_rows(path)
+        done = stored_rows(path, clean=True)
         along, grid = chains(axes)
         total = sum(len(c) for c in grid)
         keyed = [[(gait_key(fam, p, settings), p) for p in c] for c in grid]
