@@ -11,13 +11,21 @@ foot. Four checks prove the samples are a ballistic step, each able to fail:
 * :meth:`Gait.replay_deviation`: an independent replay from the sampled ``q(0), v(0)``
   (:func:`replay_deviation`: another integrator on another dynamics algorithm) stays on the
   samples;
+
+A step too unstable for one shot (the replay from ``v(0)`` amplifies the rounding of
+``v(0)`` past the tolerance) can still be kept when it was solved by multiple shooting:
+``from_solution(..., replay="auto")`` then replays each segment from its node, and
+:attr:`Gait.restarts` lists the samples where a segment starts. Both checks above restart
+there: the boundary residual includes the node defects, and the independent replay restarts
+from the samples at the nodes.
 * :meth:`Gait.max_torque`: the torque the sampled ``q(t)`` needs (:func:`required_torque`:
   finite differences of ``q`` and inverse dynamics) is zero up to the differencing error;
 * :meth:`Gait.energy_drift`: ``H`` is conserved.
 
 Format version 1 stored ``RNEA(q, v, ABA(q, v, 0))``, zero by construction whatever
 ``q, v`` are; version 2 stores :attr:`Gait.required_torque` and the replay deviations
-instead. Version-1 files still load: both are computed from their samples then.
+instead; version 3 adds :attr:`Gait.restarts`. Version-1 files still load: both are
+computed from their samples then.
 
 Files are HDF5, one self-describing group per gait: scalars and strings as attributes,
 dicts and name lists as JSON attributes, arrays as datasets carrying ``unit`` and
@@ -31,18 +39,18 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, Literal, cast
 
 import h5py
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ballistic.errors import GaitError
+from ballistic.errors import GaitError, IntegrationError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
 from rotto_dyn.files import check_output, package_version, temporary_beside
@@ -51,9 +59,10 @@ from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
 #: the ``format`` attribute of a gait group, and the layout version this module writes
-#: (2: ``required_torque`` and the replay deviations replace version 1's ``torque``)
+#: (2: ``required_torque`` and the replay deviations replace version 1's ``torque``;
+#: 3: ``restarts``, the samples where a segment of a multiple-shooting replay starts)
 FORMAT = "rotto.gait"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: integrator of :func:`replay_deviation`, and its ``rtol = atol``: a multistep method
 #: (Adams / BDF), where the solvers use an explicit Runge-Kutta one (DOP853). Measured on
 #: the five-link steps against DOP853 at rtol 2.3e-14: LSODA at 1e-13 agrees to 4e-9 rad
@@ -78,7 +87,7 @@ _DESCRIPTIONS = {
     "required_torque": "RNEA(q, dq/dt, d2q/dt2) at t[1:-1], derivatives by three-point "
     "finite differences of q on t (central differences on an equally spaced t)",
 }
-_JSON = ("locked", "joint_names", "settings", "extras")
+_JSON = ("locked", "joint_names", "settings", "extras", "restarts")
 _SCALARS: dict[str, type] = {
     "name": str,
     "model": str,
@@ -135,10 +144,13 @@ class Gait:
     residual_norm: float
     """the solver's max |residual| [rad] (multiple shooting: node defects included)"""
     replay_residual: float
-    """max |boundary residual| [rad] of this replay, integrated from ``v(0)`` alone"""
+    """max |boundary residual| [rad] of this replay, integrated from ``v(0)`` alone (with
+    several :attr:`restarts`: segment by segment from the multiple-shooting nodes, the node
+    defects included)"""
     replay_deviation_q: float
     """max |q - q_replay| [rad] over the samples, ``q_replay`` the independent zero-torque
-    replay from the sampled ``q(0), v(0)`` (:func:`replay_deviation`); inf if it failed"""
+    replay from the sampled ``q(0), v(0)`` (:func:`replay_deviation`; restarted from the
+    samples at :attr:`restarts`); inf if it failed"""
     replay_deviation_v: float
     """max |v - v_replay| [rad/s], likewise"""
     converged: bool
@@ -150,6 +162,10 @@ class Gait:
     """UTC time of creation, ISO 8601"""
     extras: dict[str, Any] = field(default_factory=dict)
     """anything JSON-serialisable the caller wants to keep (stage name, ...)"""
+    restarts: list[int] = field(default_factory=lambda: [0])
+    """sample indices where the replay starts: ``[0]`` for one shot from ``v(0)``, else
+    ``[0, i_1, ...]`` with ``t[i_k]`` the start of multiple-shooting segment ``k`` (the
+    samples there are the node states)"""
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -174,6 +190,18 @@ class Gait:
             object.__setattr__(self, key, value)
         if self.stance_side not in SIDES:
             raise GaitError(f"gait {self.name!r}: stance side {self.stance_side!r} not in {SIDES}")
+        r = [int(i) for i in self.restarts]
+        if (
+            not r
+            or r[0] != 0
+            or any(b <= a for a, b in zip(r, r[1:], strict=False))
+            or r[-1] >= N - 1
+        ):
+            raise GaitError(
+                f"gait {self.name!r}: restarts {self.restarts} must rise from 0 and stay below "
+                f"the last sample {N - 1}"
+            )
+        object.__setattr__(self, "restarts", r)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -185,6 +213,7 @@ class Gait:
         name: str | None = None,
         allow_unconverged: bool = False,
         extras: dict[str, Any] | None = None,
+        replay: Literal["single", "auto"] = "single",
     ) -> Gait:
         """Replay a solved step problem on ``samples`` equally spaced times.
 
@@ -193,16 +222,21 @@ class Gait:
             result: its solution; ``result.settings`` gives the integrator's ``rtol``,
                 ``atol``, ``method`` and the tolerance ``tol`` [rad] the replay must meet.
             samples: number of time samples, ends included (>= 3); the error of
-                :attr:`required_torque` falls as ``1 / samples^2``.
+                :attr:`required_torque` falls as ``1 / samples^2``. With a segmented
+                replay it is raised to the next ``k N + 1`` (``N`` segments), so that the
+                nodes are samples.
             name: group name for :meth:`save` (default ``<model>_<side>_T<T>``).
             allow_unconverged: keep an unconverged result (or a replay that misses the
                 boundary conditions) instead of raising.
             extras: JSON-serialisable metadata to keep (stage name, ...).
+            replay: ``"single"``: one shot from ``v(0)``; ``"auto"``: that, and when it
+                misses a multiple-shooting solution, segment by segment from the nodes
+                (:attr:`restarts`).
 
         Raises:
-            GaitError: the result did not converge, or the replay from ``v(0)`` misses the
-                boundary conditions by more than ``tol`` (the step is too unstable to be
-                replayed by single shooting), unless ``allow_unconverged``.
+            GaitError: the result did not converge, or the replay misses the boundary
+                conditions by more than ``tol`` (one shot: the step is too unstable to be
+                replayed from ``v(0)``), unless ``allow_unconverged``.
         """
         body = problem.body
         if not isinstance(body, StanceModel):
@@ -228,19 +262,41 @@ class Gait:
         n = body.nv
         T = float(result.T)
         v0 = np.asarray(result.v0, dtype=float)
-        replay = flow.integrate(np.concatenate([problem.q0, v0]), T, dense=True)
-        xT = replay.xT
-        replay_residual = float(np.max(np.abs(problem.residual_from(xT[:n], xT[n:], v0))))
         tol = float(s.get("tol", RESIDUAL_TOL))
+        starts = [np.concatenate([problem.q0, v0])]
+        pieces = [flow.integrate(starts[0], T, dense=True)]
+        xT = pieces[0].xT
+        replay_residual = float(np.max(np.abs(problem.residual_from(xT[:n], xT[n:], v0))))
+        single_miss = replay_residual
+        nodes = result.extras.get("nodes")
+        if replay == "auto" and replay_residual > tol and nodes is not None:
+            k = int(np.sum(problem.free))
+            starts += list(np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * n)))
+            h = T / len(starts)
+            pieces = [flow.integrate(x, h, dense=True) for x in starts]
+            defects = [abs(p.xT - x) for p, x in zip(pieces, starts[1:], strict=False)]
+            xT = pieces[-1].xT
+            end = np.abs(problem.residual_from(xT[:n], xT[n:], v0))
+            replay_residual = float(np.max(np.concatenate([end, *defects])))
+            samples = len(starts) * -(-(samples - 1) // len(starts)) + 1
         if result.converged and replay_residual > tol and not allow_unconverged:
+            how = "from v(0)" if len(starts) == 1 else f"by {len(starts)} segments"
             raise GaitError(
-                f"the replay of {result.solver}'s solution from v(0) misses the boundary "
+                f"the replay of {result.solver}'s solution {how} misses the boundary "
                 f"conditions by {replay_residual:.3g} rad > tol = {tol:g}: the step is too "
-                "unstable to replay by single shooting; tighten rtol or shorten T"
+                "unstable to replay by single shooting; tighten rtol, shorten T or solve by "
+                "multiple shooting and replay='auto'"
             )
-        assert replay.sol is not None
         t = np.linspace(0.0, T, samples)
-        x = replay.sol(t).T
+        per = (samples - 1) // len(starts)
+        restarts = [i * per for i in range(len(starts))]
+        x = np.empty((samples, 2 * n))
+        for i, (first, piece) in enumerate(zip(restarts, pieces, strict=True)):
+            last = samples if i == len(starts) - 1 else first + per
+            assert piece.sol is not None
+            local = np.clip(t[first:last] - t[first], 0.0, T / len(starts))
+            x[first:last] = piece.sol(local).T
+            x[first] = starts[i]
         q, v = x[:, :n], x[:, n:]
         energy, com, swing = (np.empty((samples, k)) for k in (1, 3, 3))
         for i, (qi, vi) in enumerate(zip(q, v, strict=True)):
@@ -264,13 +320,87 @@ class Gait:
             swing_foot=swing,
             residual_norm=float(result.residual_norm),
             replay_residual=replay_residual,
-            **_measure(body, t, q, v),
+            **_measure(body, t, q, v, restarts),
             converged=bool(result.converged),
             solver=result.solver,
             settings=dict(s),
             package_version=package_version(),
             created=datetime.now(UTC).isoformat(timespec="seconds"),
+            extras=dict(extras or {})
+            | ({} if len(restarts) == 1 else {"single_shot_residual": single_miss}),
+            restarts=restarts,
+        )
+
+    @classmethod
+    def from_samples(
+        cls,
+        problem: StepProblem,
+        t: Array,
+        q: Array,
+        v: Array,
+        name: str,
+        solver: str,
+        restarts: Sequence[int] = (0,),
+        extras: dict[str, Any] | None = None,
+    ) -> Gait:
+        """A gait of given samples of a motion between the problem's boundaries (an
+        interpolated one, say), with its checks measured: :attr:`replay_residual` from
+        zero-torque replays restarted at the samples ``restarts`` (the defects at the
+        next restart and the boundary residual at ``T``), :attr:`required_torque` (the
+        torque the motion needs) and the replay deviations. It is not a solution:
+        ``converged`` is False and :attr:`residual_norm` is the replay residual.
+
+        Raises:
+            GaitError: not a stance model, or samples that do not fit.
+        """
+        body = problem.body
+        if not isinstance(body, StanceModel):
+            raise GaitError(f"a gait is a step of a stance model; {body.name} is not one")
+        t, q, v = (np.asarray(x, float) for x in (t, q, v))
+        n = body.nv
+        flow = ZeroTorqueFlow(body)
+        bounds = [*restarts, t.size - 1]
+        worst = 0.0
+        for first, last in zip(bounds, bounds[1:], strict=False):
+            x0 = np.concatenate([q[first], v[first]])
+            try:
+                xT = flow.integrate(x0, float(t[last] - t[first])).xT
+            except IntegrationError:
+                worst = math.inf
+                break
+            if last < t.size - 1:
+                gap = xT - np.concatenate([q[last], v[last]])
+            else:
+                gap = problem.residual_from(xT[:n], xT[n:], v[0])
+            worst = max(worst, float(np.max(np.abs(gap))))
+        energy = np.array([body.total_energy(a, b) for a, b in zip(q, v, strict=True)])
+        com = np.array([body.com(a) for a in q])
+        swing = np.array([body.swing_foot_placement(a).translation for a in q])
+        fl = body.floating
+        return cls(
+            name=name,
+            model=fl.name,
+            parameters_hash=fl.parameters_hash,
+            stance_side=cast(Side, body.side),
+            locked=dict(fl.locked),
+            joint_names=list(body.joint_names),
+            T=float(t[-1]),
+            t=t,
+            q=q,
+            v=v,
+            energy=energy,
+            com=com,
+            swing_foot=swing,
+            residual_norm=worst,
+            replay_residual=worst,
+            **_measure(body, t, q, v, restarts),
+            converged=False,
+            solver=solver,
+            settings={"rtol": flow.rtol, "atol": flow.atol, "method": flow.method},
+            package_version=package_version(),
+            created=datetime.now(UTC).isoformat(timespec="seconds"),
             extras=dict(extras or {}),
+            restarts=list(restarts),
         )
 
     # ------------------------------------------------------------------ checks
@@ -303,7 +433,7 @@ class Gait:
         Raises:
             GaitError: as :meth:`stance_model`.
         """
-        return replace(self, **_measure(self.stance_model(), self.t, self.q, self.v))
+        return replace(self, **_measure(self.stance_model(), self.t, self.q, self.v, self.restarts))
 
     def stance_model(self) -> StanceModel:
         """The stance model the gait was solved on, rebuilt from the bundled robot.
@@ -419,7 +549,7 @@ class Gait:
             values: dict[str, Any] = {
                 k: kind(g.attrs[k]) for k, kind in _SCALARS.items() if k in g.attrs
             }
-            values |= {k: json.loads(g.attrs[k]) for k in _JSON}
+            values |= {k: json.loads(g.attrs[k]) for k in _JSON if k in g.attrs}
             values |= {k: g[k][()] for k in _ARRAYS if k in g}
         return _from_version_1(values, f"{path}:{group}") if found == 1 else cls(**values)
 
@@ -478,7 +608,9 @@ def required_torque(body: MultiBody, t: Array, q: Array) -> Array:
     return np.array([body.rnea(*x) for x in zip(qi, v, a, strict=True)]).reshape(qi.shape)
 
 
-def replay_deviation(body: MultiBody, t: Array, q: Array, v: Array) -> tuple[float, float]:
+def replay_deviation(
+    body: MultiBody, t: Array, q: Array, v: Array, restarts: Sequence[int] = (0,)
+) -> tuple[float, float]:
     """How far an independent zero-torque replay from ``(q[0], v[0])`` leaves the samples.
 
     The replay shares only the model with the solvers' flow (:mod:`ballistic.flow`,
@@ -487,6 +619,8 @@ def replay_deviation(body: MultiBody, t: Array, q: Array, v: Array) -> tuple[flo
     ``rtol = atol =`` :data:`REPLAY_TOL`, read at the times ``t``. For a ballistic gait the
     deviation is the two integrators' error, amplified by the step's instability; it
     flags samples of another motion (a torque applied, another model, another ``v(0)``).
+    With ``restarts`` ``[0, i_1, ...]`` it starts again from the samples ``i_k`` and runs to
+    the next restart (the last piece to the end).
 
     Returns:
         ``(max |q - q_replay| [rad], max |v - v_replay| [rad/s])``; ``(inf, inf)`` when the
@@ -499,17 +633,28 @@ def replay_deviation(body: MultiBody, t: Array, q: Array, v: Array) -> tuple[flo
         a = np.linalg.solve(body.mass_matrix(x[:n]), -body.nonlinear_effects(x[:n], x[n:]))
         return np.concatenate([x[n:], a])
 
-    x0 = np.concatenate([q[0], v[0]])
-    sol = solve_ivp(f, (t[0], t[-1]), x0, REPLAY_METHOD, t_eval=t, rtol=REPLAY_TOL, atol=REPLAY_TOL)
-    if sol.status != 0 or sol.y.shape[1] != t.size or not np.all(np.isfinite(sol.y)):
-        return math.inf, math.inf
-    x = sol.y.T
-    return float(np.max(np.abs(x[:, :n] - q))), float(np.max(np.abs(x[:, n:] - v)))
+    dq = dv = 0.0
+    bounds = [*restarts, t.size - 1]
+    for first, last in zip(bounds, bounds[1:], strict=False):
+        tt = t[first : last + 1]
+        x0 = np.concatenate([q[first], v[first]])
+        sol = solve_ivp(
+            f, (tt[0], tt[-1]), x0, REPLAY_METHOD, t_eval=tt, rtol=REPLAY_TOL, atol=REPLAY_TOL
+        )
+        if sol.status != 0 or sol.y.shape[1] != tt.size or not np.all(np.isfinite(sol.y)):
+            return math.inf, math.inf
+        x = sol.y.T
+        # up to and including the next restart's sample: the node defects count too
+        dq = max(dq, float(np.max(np.abs(x[:, :n] - q[first : last + 1]))))
+        dv = max(dv, float(np.max(np.abs(x[:, n:] - v[first : last + 1]))))
+    return dq, dv
 
 
-def _measure(body: MultiBody, t: Array, q: Array, v: Array) -> dict[str, Any]:
+def _measure(
+    body: MultiBody, t: Array, q: Array, v: Array, restarts: Sequence[int] = (0,)
+) -> dict[str, Any]:
     """The measured fields of a gait with samples ``t, q, v`` of ``body``."""
-    dq, dv = replay_deviation(body, t, q, v)
+    dq, dv = replay_deviation(body, t, q, v, restarts)
     return {
         "required_torque": required_torque(body, t, q),
         "replay_deviation_q": dq,

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
+import itertools
 import json
 import logging
 import math
@@ -50,7 +51,7 @@ import h5py
 import numpy as np
 
 from ballistic.continuation import Homotopy, continue_branch
-from ballistic.errors import GaitError, IntegrationError
+from ballistic.errors import IntegrationError
 from ballistic.gait import Gait
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
@@ -58,9 +59,6 @@ from ballistic.virtual import fit as fit_virtual
 from rotto_dyn.errors import RottoError
 from rotto_dyn.files import atomic, package_version, temporary_beside
 from rotto_dyn.multibody import Array
-
-#: integrator tolerance of the second replay of a step whose first replay missed [-]
-REPLAY_RTOL = 1e-13
 
 LIBRARY_FORMAT = "rotto.library"
 LIBRARY_VERSION = 1
@@ -263,6 +261,10 @@ class BuildSettings:
     """wall-clock budget of one point's solve [s]"""
     samples: int = 201
     """gait samples"""
+    stop_at: float = 1e-13
+    """a warm LM solve stops once max |residual| <= this [rad]
+    (:attr:`ballistic.shooting.ShootingSettings.stop_at`): MINPACK's own tolerances spend
+    about half a warm solve's Jacobians below 1e-12 rad"""
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -302,8 +304,9 @@ class Entry:
     key: str
     point: dict[str, float]
     status: str
-    """``converged``, ``not converged``, ``fold``, ``blow-up``, ``unstable`` (solved, but the
-    independent replay of the step misses it: too unstable to keep) or ``error``"""
+    """``converged``, ``not converged``, ``fold``, ``blow-up``, ``unstable`` (solved, but
+    its replay misses it, even segment by segment from the shooting nodes: too unstable to
+    keep), ``error``; a query's interpolated motion is ``interpolated``"""
     message: str
     warm: bool
     """seeded by its neighbour (else a cold start)"""
@@ -314,9 +317,43 @@ class Entry:
     row: dict[str, Any] = field(default_factory=dict)
     """the index row (:data:`INDEX_FIELDS`)"""
 
-    @property
-    def v0(self) -> Array | None:
-        return None if self.gait is None else np.asarray(self.gait.v[0])
+    def seed(self, segments: int) -> Array | None:
+        """The states of its gait at the shooting nodes (:func:`node_states`), or None."""
+        return None if self.gait is None else node_states(self.gait, segments)
+
+
+def node_states(gait: Gait, segments: int) -> Array:
+    """``[q, v]`` of a gait at the normalised times ``k / segments``, ``k = 0..segments``
+    (``(segments + 1, 2n)``; linear between samples: the samples themselves, to rounding,
+    where the nodes are samples)."""
+    s = np.asarray(gait.t) / gait.T
+    x = np.hstack([gait.q, gait.v])
+    nodes = np.linspace(0.0, 1.0, segments + 1)
+    return np.column_stack([np.interp(nodes, s, col) for col in x.T])
+
+
+def move_states(old: StepProblem, new: StepProblem, states: Array) -> Array:
+    """Node states of a solution of ``old`` (:func:`node_states`) moved to its neighbour
+    ``new``: time stretched by ``T_old / T_new``, then shifted by the blend
+    ``(1 - s) dq0 + s dqT`` of the boundary changes (``s = t / T``), which puts the guess
+    on both new boundaries."""
+    n = new.n
+    states = np.asarray(states, float)
+    s = np.linspace(0.0, 1.0, len(states))[:, None]
+    dq0, dqT = new.q0 - old.q0, new.qT - old.qT
+    q = states[:, :n] + (1.0 - s) * dq0 + s * dqT
+    v = states[:, n:] * (old.T / new.T) + (dqT - dq0) / new.T
+    return np.hstack([q, v])
+
+
+def warm_start(old: StepProblem, new: StepProblem, states: Array) -> tuple[Array, Array]:
+    """The guess ``(z0, inner nodes)`` for ``new`` from the node states of a solution of
+    ``old`` (:func:`move_states`). From ``v(0)`` alone, integrated, a change of step length
+    starts multiple shooting with every node off: measured on a five-link library from
+    0.25 m, T = 0.53 s to 0.23 m, T = 0.51 s, a first residual of 2.9 rad and 84 Jacobians,
+    against 1.4 rad and 9 Jacobians from the moved nodes."""
+    m = move_states(old, new, states)
+    return new.pack(m[0, new.n :]), m[1:-1]
 
 
 def solve_point(
@@ -326,8 +363,9 @@ def solve_point(
     seed: Array | None = None,
     seed_point: dict[str, float] | None = None,
 ) -> Entry:
-    """Solve one grid point (a Dask task): warm by LM from ``seed`` (the ``v(0)`` of the
-    neighbour ``seed_point``), then by continuation from the neighbour; cold
+    """Solve one grid point (a Dask task): warm by LM from ``seed`` (the node states of the
+    neighbour ``seed_point``'s gait, :func:`node_states`, moved to this point by
+    :func:`warm_start`), then by continuation from the neighbour; cold
     (``solve_step(..., "auto")``) without a seed or when both fail. Never raises for a
     point that cannot be solved: its entry says why (``status``, ``message``).
 
@@ -361,7 +399,10 @@ def _solve_point(
     fam = family(family_name)
     key = gait_key(fam, point, settings)
     s = ShootingSettings(
-        segments=settings.segments, max_nfev=settings.max_nfev, timeout_s=settings.timeout_s
+        segments=settings.segments,
+        max_nfev=settings.max_nfev,
+        timeout_s=settings.timeout_s,
+        stop_at=settings.stop_at,
     )
     status, message, iterations, warm = "not converged", "", 0, False
     res: BVPResult | None = None
@@ -369,12 +410,17 @@ def _solve_point(
         problem = fam.problem(point)
         if seed is not None and seed_point is not None:
             warm = True
-            res = solve_lm(problem, problem.pack(np.asarray(seed)), s)
+            old = fam.problem(seed_point)
+            seed = np.asarray(seed, float)
+            if len(seed) != settings.segments + 1:
+                raise LibraryError(
+                    f"a seed of {len(seed)} node states for {settings.segments} segments"
+                )
+            z0, nodes = warm_start(old, problem, seed)
+            res = solve_lm(problem, z0, s, nodes if settings.segments > 1 else None)
             iterations += res.njev
             if not res.converged:
-                cont = continue_branch(
-                    Homotopy(fam.problem(seed_point), problem), np.asarray(seed), s
-                )
+                cont = continue_branch(Homotopy(old, problem), seed[0, problem.n :], s)
                 iterations += cont.steps
                 if cont.final is not None and cont.final.converged:
                     res = cont.final
@@ -405,13 +451,11 @@ def _solve_point(
             key, dict(fam.full_point(point)), status, message, warm, iterations, wall, math.inf
         )
     extras = {"point": fam.full_point(point), "family": fam.name}
-    try:
-        gait = Gait.from_solution(problem, res, name=key, samples=settings.samples, extras=extras)
-    except GaitError:
-        # the single-shooting replay amplifies the error of v(0) by dq(T)/dv(0): once more
-        # at the integrator's tightest tolerances before calling the step unstable
-        res.settings = {**res.settings, "rtol": REPLAY_RTOL, "atol": REPLAY_RTOL}
-        gait = Gait.from_solution(problem, res, name=key, samples=settings.samples, extras=extras)
+    # a step too unstable for one shot from v(0) is sampled segment by segment from its
+    # multiple-shooting nodes (Gait.restarts)
+    gait = Gait.from_solution(
+        problem, res, name=key, samples=settings.samples, extras=extras, replay="auto"
+    )
     report = feasibility(gait)
     gait.extras["feasibility"] = report.as_dict()
     gait.extras["virtual_constraints"] = fit_virtual(gait).as_dict()
@@ -445,6 +489,8 @@ INDEX_FIELDS: dict[str, str] = {
     "iterations": "Jacobians (LM), continuation steps and IPOPT iterations spent on the point",
     "warm": "1: warm-started from its neighbour, 0: a cold start",
     "bezier_error": "max error of the gait's Bezier virtual constraints [rad] (nan: no fit)",
+    "replay_segments": "1: sampled by one shot from v(0); N: too unstable for one shot, "
+    "sampled segment by segment from its N multiple-shooting nodes (0: no gait)",
 }
 
 
@@ -463,6 +509,7 @@ def _row(entry: Entry, report: Any | None) -> dict[str, Any]:
         "iterations": entry.iterations,
         "warm": int(entry.warm),
         "bezier_error": math.nan,
+        "replay_segments": 0 if g is None else len(g.restarts),
     }
     if g is not None:
         row["bezier_error"] = float(
@@ -765,15 +812,14 @@ def build(
         return report
 
 
-def _seed_from(path: Path, key: str) -> Array | None:
-    """``v(0)`` of a stored converged point (journal first, then the library)."""
+def _seed_from(path: Path, key: str, segments: int) -> Array | None:
+    """The node states of a stored converged point (journal first, then the library)."""
     j = journal_dir(path) / f"{key}.h5"
     try:
-        if j.exists():
-            return np.asarray(Gait.load(j).v[0])
-        return np.asarray(Gait.load(path, f"gait_{key}").v[0])
+        gait = Gait.load(j) if j.exists() else Gait.load(path, f"gait_{key}")
     except RottoError:
         return None
+    return node_states(gait, segments)
 
 
 def _run(
@@ -809,17 +855,17 @@ def _run(
         chain_of: dict[Any, int] = {}
         seeds: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
 
-        def solved(c: int, v0: Array | None, p: dict[str, float] | None) -> None:
-            seeds[c] = (v0, p if v0 is not None else None)
+        def solved(c: int, seed: Array | None, p: dict[str, float] | None) -> None:
+            seeds[c] = (seed, p if seed is not None else None)
 
         def advance(c: int) -> Any:
-            """Skip the stored points of chain ``c`` (their v(0) seeds the next) and submit
+            """Skip the stored points of chain ``c`` (their node states seed the next) and submit
             its next point, or return None when the chain is done."""
             chain = keyed[c]
             while cursor[c] < len(chain) and chain[cursor[c]][0] in done:
                 k, p = chain[cursor[c]]
-                v0 = _seed_from(path, k) if done[k].get("status") == "converged" else None
-                solved(c, v0, p)
+                ok = done[k].get("status") == "converged"
+                solved(c, _seed_from(path, k, settings.segments) if ok else None, p)
                 cursor[c] += 1
             if cursor[c] >= len(chain):
                 return None
@@ -844,7 +890,7 @@ def _run(
                 report.converged += 1
             else:
                 report.failed += 1
-            solved(c, entry.v0, entry.point)
+            solved(c, entry.seed(settings.segments), entry.point)
             cursor[c] += 1
             bar.update(1)
             bar.set_postfix(converged=report.converged, failed=report.failed)
@@ -866,66 +912,213 @@ def _run(
 # ---------------------------------------------------------------------- queries
 @dataclass
 class Query:
-    """A gait fetched from a library at a point (:func:`query`)."""
+    """A gait fetched from a library at a point (:meth:`Library.query`)."""
 
     point: dict[str, float]
     nearest: dict[str, Any]
-    """the index row of the stored gait that seeded the polish"""
+    """the index row of the nearest converged stored gait"""
     distance: float
     """from the point to the nearest stored one, in grid spacings [-]"""
     entry: Entry
-    """the polished point (its ``gait``, ``status``, ``residual_norm``)"""
+    """the polished point (its ``gait``, ``status``, ``residual_norm``), or the
+    interpolated motion (status ``interpolated``, its ``residual_norm`` the replay residual
+    of that motion)"""
+    corners: list[tuple[dict[str, Any], float]] = field(default_factory=list)
+    """the stored gaits of the grid cell around the point and their multilinear weights
+    (empty when the cell has a corner without a converged gait)"""
 
 
-def query(path: str | Path, point: Mapping[str, float]) -> Query:
-    """The gait at ``point``: the nearest converged stored gait (distance measured in grid
-    spacings), polished by LM at the exact point (then continuation from it, as a build's
-    warm start).
+class Library:
+    """A library file opened for queries: the index is read once, so a lookup is an
+    array operation (no file access).
 
     Raises:
-        LibraryError: a parameter the family lacks, a value outside the library's grid, or
-            a library without converged gaits.
+        LibraryError: as :func:`read_library`, or a library without converged gaits.
     """
-    info = read_library(path)
-    fam = family(info.family)
-    unknown = set(point) - set(fam.parameters)
-    if unknown:
-        raise LibraryError(
-            f"{info.family} libraries take {sorted(fam.parameters)}, not {sorted(unknown)}"
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.info = info = read_library(self.path)
+        self.family = fam = family(info.family)
+        self.settings = BuildSettings(**info.settings)
+        self.names = list(fam.parameters)
+        self.rows = [r for r in info.rows if r["status"] == "converged"]
+        if not self.rows:
+            raise LibraryError(f"{self.path} holds no converged gait to start from")
+        self.values = {k: np.array(info.grid_values(k)) for k in self.names}
+        self.scale = np.array(
+            [float(np.diff(v).min()) if v.size > 1 else 1.0 for v in self.values.values()]
         )
-    good = [r for r in info.rows if r["status"] == "converged"]
-    if not good:
-        raise LibraryError(f"{path} holds no converged gait to start from")
-    full: dict[str, float] = {}
-    scale: dict[str, float] = {}
-    for name in fam.parameters:
-        values = info.grid_values(name)
-        lo, hi = values[0], values[-1]
-        if name in point:
-            v = float(point[name])
-            if not lo - 1e-12 <= v <= hi + 1e-12:
+        self._points = np.array([[float(r[k]) for k in self.names] for r in self.rows])
+        self._by_point = {
+            tuple(p): r for p, r in zip(self._points.tolist(), self.rows, strict=True)
+        }
+
+    def full_point(self, point: Mapping[str, float]) -> dict[str, float]:
+        """``point`` with every parameter (a fixed axis fills in its value).
+
+        Raises:
+            LibraryError: a parameter the family lacks, a value outside the grid, or a
+                varying axis left out.
+        """
+        unknown = set(point) - set(self.names)
+        if unknown:
+            raise LibraryError(
+                f"{self.info.family} libraries take {sorted(self.names)}, not {sorted(unknown)}"
+            )
+        full: dict[str, float] = {}
+        for name, values in self.values.items():
+            lo, hi = float(values[0]), float(values[-1])
+            if name in point:
+                v = float(point[name])
+                if not lo - 1e-12 <= v <= hi + 1e-12:
+                    raise LibraryError(
+                        f"{name} = {v:g} is outside the library's grid: it spans "
+                        + (f"[{lo:g}, {hi:g}]" if hi > lo else f"only {lo:g}")
+                    )
+                full[name] = min(max(v, lo), hi)
+            elif values.size == 1:
+                full[name] = lo
+            else:
+                raise LibraryError(f"give {name}: the library's grid spans [{lo:g}, {hi:g}]")
+        return full
+
+    def distance(self, row: Mapping[str, Any], full: Mapping[str, float]) -> float:
+        """From ``full`` to a row's point, in grid spacings."""
+        d = [(float(row[k]) - full[k]) / s for k, s in zip(self.names, self.scale, strict=True)]
+        return float(np.hypot.reduce(d)) if d else 0.0
+
+    def lookup(self, full: Mapping[str, float]) -> dict[str, Any]:
+        """The index row of the converged gait nearest to a full point (in grid spacings)."""
+        x = np.array([full[k] for k in self.names])
+        d2 = np.sum(((self._points - x) / self.scale) ** 2, axis=1)
+        return self.rows[int(np.argmin(d2))]
+
+    def cell(self, full: Mapping[str, float]) -> list[tuple[dict[str, Any], float]]:
+        """The converged gaits at the corners of the grid cell around ``full`` and their
+        multilinear weights (corners of zero weight left out); empty when a corner of
+        nonzero weight has no converged gait."""
+        axes: list[list[tuple[float, float]]] = []
+        for name, values in self.values.items():
+            x = full[name]
+            i = int(np.clip(np.searchsorted(values, x) - 1, 0, max(values.size - 2, 0)))
+            if values.size == 1:
+                axes.append([(float(values[0]), 1.0)])
+                continue
+            lo, hi = float(values[i]), float(values[i + 1])
+            w = (x - lo) / (hi - lo)
+            axes.append([(c, wc) for c, wc in ((lo, 1.0 - w), (hi, w)) if wc > 1e-12])
+        out = []
+        for combo in itertools.product(*axes):
+            row = self._by_point.get(tuple(c for c, _ in combo))
+            if row is None:
+                return []
+            out.append((row, float(np.prod([w for _, w in combo]))))
+        return out
+
+    def gait(self, key: str) -> Gait:
+        """The stored gait under ``key``."""
+        return Gait.load(self.path, f"gait_{key}")
+
+    def guess(
+        self, full: Mapping[str, float], corners: Sequence[tuple[dict[str, Any], float]]
+    ) -> Array:
+        """Node states at ``full``: those of each corner's gait moved to the point
+        (:func:`warm_start`), blended by the weights."""
+        fam, N = self.family, self.settings.segments
+        problem = fam.problem(full)
+        states = np.zeros((N + 1, 2 * problem.n))
+        for row, w in corners:
+            old = fam.problem({k: float(row[k]) for k in self.names})
+            states += w * move_states(old, problem, node_states(self.gait(row["key"]), N))
+        return states
+
+    def query(self, point: Mapping[str, float], interpolate: bool = False) -> Query:
+        """The gait at ``point``. Polished (default): LM at the exact point from the
+        gaits of the grid cell around it, blended (:meth:`guess`), or from the nearest
+        gait when the cell has a gap; then continuation from the nearest, as a build's
+        warm start. ``interpolate``: no solve; the zero-torque motion from the blended
+        ``v(0)`` of the cell's gaits, which misses the exact step's end by its replay
+        residual.
+
+        Raises:
+            LibraryError: as :meth:`full_point`; ``interpolate`` at a point whose cell has a
+                corner without a converged gait.
+        """
+        full = self.full_point(point)
+        nearest = self.lookup(full)
+        corners = self.cell(full)
+        near = {k: float(nearest[k]) for k in self.names}
+        if interpolate:
+            if not corners:
                 raise LibraryError(
-                    f"{name} = {v:g} is outside the library's grid: it spans "
-                    + (f"[{lo:g}, {hi:g}]" if hi > lo else f"only {lo:g}")
+                    f"cannot interpolate at {full}: a corner of its grid cell has no converged "
+                    "gait; fetch the polished gait instead (without --interpolate)"
                 )
-            full[name] = v
-        elif len(values) == 1:
-            full[name] = values[0]
+            return Query(
+                full,
+                nearest,
+                self.distance(nearest, full),
+                self._interpolated(full, corners),
+                corners,
+            )
+        if corners:
+            seed = self.guess(full, corners)
+            entry = solve_point(self.family.name, full, self.settings, seed, full)
+            if entry.status != "converged":
+                entry = self._polish_from(full, nearest, near)
         else:
-            raise LibraryError(f"give {name}: the library's grid spans [{lo:g}, {hi:g}]")
-        steps = np.diff(values)
-        scale[name] = float(steps.min()) if steps.size else 1.0
+            entry = self._polish_from(full, nearest, near)
+        return Query(full, nearest, self.distance(nearest, full), entry, corners)
 
-    def distance(r: Mapping[str, Any]) -> float:
-        return math.sqrt(sum(((float(r[k]) - full[k]) / scale[k]) ** 2 for k in fam.parameters))
+    def _polish_from(
+        self, full: dict[str, float], row: dict[str, Any], at: dict[str, float]
+    ) -> Entry:
+        seed = node_states(self.gait(row["key"]), self.settings.segments)
+        return solve_point(self.family.name, full, self.settings, seed, at)
 
-    nearest = min(good, key=distance)
-    seed = np.asarray(Gait.load(path, f"gait_{nearest['key']}").v[0])
-    settings = BuildSettings(**info.settings)
-    entry = solve_point(
-        fam.name, full, settings, seed, {k: float(nearest[k]) for k in fam.parameters}
-    )
-    return Query(full, nearest, distance(nearest), entry)
+    def _interpolated(
+        self, full: dict[str, float], corners: Sequence[tuple[dict[str, Any], float]]
+    ) -> Entry:
+        from ballistic.feasibility import feasibility
+
+        t0 = time.perf_counter()
+        fam, N = self.family, self.settings.segments
+        problem = fam.problem(full)
+        samples = N * -(-(self.settings.samples - 1) // N) + 1
+        s = np.linspace(0.0, 1.0, samples)
+        x = np.zeros((samples, 2 * problem.n))
+        for row, w in corners:
+            g = self.gait(row["key"])
+            old = fam.problem({k: float(row[k]) for k in self.names})
+            gx = np.hstack([g.q, g.v])
+            resampled = np.column_stack([np.interp(s, g.t / g.T, col) for col in gx.T])
+            x += w * move_states(old, problem, resampled)
+        key = gait_key(fam, full, self.settings)
+        per = (samples - 1) // N
+        gait = Gait.from_samples(
+            problem, s * problem.T, x[:, : problem.n], x[:, problem.n :], name=key,
+            solver="multilinear interpolation", restarts=[i * per for i in range(N)],
+            extras={
+                "point": full,
+                "family": fam.name,
+                "interpolated_from": [{"key": c["key"], "weight": w} for c, w in corners],
+            },
+        )  # fmt: skip
+        report = feasibility(gait)
+        gait.extras["feasibility"] = report.as_dict()
+        gait.extras["virtual_constraints"] = fit_virtual(gait).as_dict()
+        entry = Entry(
+            key, full, "interpolated", f"multilinear blend of {len(corners)} stored gaits",
+            True, 0, time.perf_counter() - t0, gait.replay_residual, gait,
+        )  # fmt: skip
+        entry.row = _row(entry, report)
+        return entry
+
+
+def query(path: str | Path, point: Mapping[str, float], interpolate: bool = False) -> Query:
+    """:meth:`Library.query` on a library file opened for this one query."""
+    return Library(path).query(point, interpolate)
 
 
 # ---------------------------------------------------------------------- export

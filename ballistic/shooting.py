@@ -54,8 +54,13 @@ class ShootingSettings:
     """1 = single shooting; N > 1 = multiple shooting"""
     timeout_s: float = 600.0
     """wall-clock budget [s]: a solve still running then stops, not converged, and says so"""
+    stop_at: float = 0.0
+    """stop LM as soon as max |residual| <= stop_at [rad] (0: run MINPACK to its own
+    tolerances, at rounding level, which spends several Jacobians below 1e-12 rad)"""
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.stop_at <= self.tol:
+            raise ProblemError(f"stop_at = {self.stop_at} must be in [0, tol = {self.tol}]")
         if not (self.rtol > 0 and self.atol > 0 and self.tol > 0 and self.timeout_s > 0):
             raise ProblemError(
                 f"shooting settings need positive rtol, atol, tol and timeout_s, got "
@@ -152,20 +157,25 @@ class SingleShooting:
 
 
 def solve_lm(
-    problem: StepProblem, z0: Array, settings: ShootingSettings | None = None
+    problem: StepProblem,
+    z0: Array,
+    settings: ShootingSettings | None = None,
+    nodes: Array | None = None,
 ) -> BVPResult:
     """Levenberg-Marquardt on the shooting residual from the guess ``z0`` (unknowns of
-    ``problem``: free ``v(0)`` components, then ``T`` if free)."""
+    ``problem``: free ``v(0)`` components, then ``T`` if free); with multiple shooting,
+    ``nodes`` (``(segments - 1, 2n)``: the states at ``t = k T / segments``) guesses the
+    inner nodes instead of integrating ``z0``."""
     s = settings or ShootingSettings()
     if s.segments > 1:
-        return solve_multiple_shooting(problem, z0, s)
+        return solve_multiple_shooting(problem, z0, s, nodes)
     shoot = SingleShooting(problem, s)
     t0 = time.perf_counter()
     z0 = np.asarray(z0, float)
     if z0.shape != (problem.n_unknowns,):
         raise ProblemError(f"initial guess has shape {z0.shape}, expected ({problem.n_unknowns},)")
     try:
-        out = _lm(shoot.residual, z0, shoot.jacobian, s.max_nfev)
+        out = _lm(shoot.residual, z0, shoot.jacobian, s.max_nfev, s.stop_at)
         z, message = out.x, str(out.message)
         r = shoot.residual(z)
     except IntegrationError as exc:
@@ -175,22 +185,44 @@ def solve_lm(
     )
 
 
+class _ReachedError(Exception):
+    """Raised from the residual to stop MINPACK at ``stop_at``."""
+
+    def __init__(self, x: Array) -> None:
+        self.x = x
+
+
 def _lm(
-    fun: Callable[[Array], Array], x0: Array, jac: Callable[[Array], Array], max_nfev: int
+    fun: Callable[[Array], Array],
+    x0: Array,
+    jac: Callable[[Array], Array],
+    max_nfev: int,
+    stop_at: float = 0.0,
 ) -> OptimizeResult:
     """MINPACK's LM with tolerances at rounding level: convergence is judged on the
-    residual afterwards (``ShootingSettings.tol``)."""
-    return least_squares(
-        fun,
-        x0,
-        jac=jac,
-        method="lm",
-        xtol=1e-15,
-        ftol=1e-15,
-        gtol=1e-15,
-        max_nfev=max_nfev,
-        x_scale="jac",
-    )
+    residual afterwards (``ShootingSettings.tol``); with ``stop_at > 0`` it stops at the
+    first point whose max |residual| is at most that."""
+
+    def watched(x: Array) -> Array:
+        r = fun(x)
+        if stop_at > 0.0 and r.size and float(np.max(np.abs(r))) <= stop_at:
+            raise _ReachedError(np.array(x, copy=True))
+        return r
+
+    try:
+        return least_squares(
+            watched,
+            x0,
+            jac=jac,
+            method="lm",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=max_nfev,
+            x_scale="jac",
+        )
+    except _ReachedError as hit:
+        return OptimizeResult(x=hit.x, message=f"max |residual| <= stop_at = {stop_at:g}")
 
 
 def _result(
@@ -321,13 +353,22 @@ class MultipleShooting:
 
 
 def solve_multiple_shooting(
-    problem: StepProblem, z0: Array, settings: ShootingSettings
+    problem: StepProblem, z0: Array, settings: ShootingSettings, nodes: Array | None = None
 ) -> BVPResult:
     ms = MultipleShooting(problem, settings)
     t0 = time.perf_counter()
+    if nodes is not None:
+        nodes = np.asarray(nodes, float)
+        if nodes.shape != (ms.N - 1, 2 * problem.n):
+            raise ProblemError(
+                f"node guess has shape {nodes.shape}, expected ({ms.N - 1}, {2 * problem.n})"
+            )
     try:
-        w0 = ms.initial(np.asarray(z0, float))
-        out = _lm(ms.residual, w0, ms.jacobian, settings.max_nfev)
+        if nodes is None:
+            w0 = ms.initial(np.asarray(z0, float))
+        else:
+            w0 = np.concatenate([np.asarray(z0, float)[: ms.k], nodes.ravel()])
+        out = _lm(ms.residual, w0, ms.jacobian, settings.max_nfev, settings.stop_at)
         w, message = out.x, str(out.message)
         r = ms.residual(w)
     except IntegrationError as exc:

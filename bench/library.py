@@ -5,14 +5,17 @@
    (goal >= :data:`GOAL_SCALING` on a 2-core machine).
 2. ``warm_vs_cold``: one chain along T (step length 0.2 m) solved point by point cold
    (``solve_step(..., "auto")``: IPOPT, then multiple shooting, then continuation) and warm
-   (each point by LM from its neighbour's v(0), then by continuation, as a build does):
+   (each point by LM from its neighbour's node states moved to the point, then by
+   continuation, as a build does):
    iterations (IPOPT iterations, LM Jacobians, continuation steps) and wall time per point,
    and the ratio of the totals (goal >= :data:`GOAL_WARM` times fewer).
 3. ``grid`` (full mode): the 16 x 15 five-link grid over step lengths 0.1-0.4 m and step
    times 0.35-0.7 s with 2 workers: statuses, converged and feasible fractions, gaits per
    minute, file size per gait.
-4. ``query``: an index lookup (``read_library`` and a key) and loading one gait, the
-   minimum over repetitions (goal: a lookup < 1 ms).
+4. ``query``: opening a library (reading its index), a lookup in the index read once
+   (:meth:`ballistic.library.Library.lookup`) and loading one gait, the minimum over
+   repetitions (goal: a lookup < 1 ms); the polished query at random points inside the grid
+   (goal: < 0.5 s) and the interpolated one, with its distance from the exact gait.
 
 Usage::
 
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import sys
@@ -39,13 +43,15 @@ from typing import Any
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _HERE]
 
+import numpy as np  # noqa: E402
+
 from ballistic.library import (  # noqa: E402
     BuildSettings,
+    Library,
+    LibraryError,
     RunSettings,
     build,
     family,
-    gait_key,
-    load_gait,
     parse_grid,
     read_library,
     solve_point,
@@ -54,6 +60,7 @@ from ballistic.library import (  # noqa: E402
 GOAL_SCALING = 1.7
 GOAL_WARM = 3.0
 GOAL_LOOKUP_MS = 1.0
+GOAL_POLISHED_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -63,10 +70,15 @@ class Mode:
     scaling_rounds: int
     chain: str
     query_rounds: int
+    query_points: int
 
 
-FULL = Mode(True, "step_length=0.1:0.4:4, T=0.35:0.5:6", 2, "step_length=0.2, T=0.35:0.7:15", 50)
-QUICK = Mode(False, "step_length=0.1:0.2:2, T=0.35:0.45:3", 1, "step_length=0.2, T=0.35:0.45:3", 5)
+FULL = Mode(
+    True, "step_length=0.1:0.4:4, T=0.35:0.5:6", 2, "step_length=0.2, T=0.35:0.7:15", 50, 12
+)
+QUICK = Mode(
+    False, "step_length=0.1:0.2:2, T=0.35:0.45:3", 1, "step_length=0.2, T=0.35:0.45:3", 5, 2
+)
 FULL_GRID = "step_length=0.1:0.4:16, T=0.35:0.7:15"
 
 
@@ -110,7 +122,7 @@ def warm_vs_cold(mode: Mode) -> dict[str, Any]:
     warm = [cold[0]]
     for p in line[1:]:
         prev = warm[-1]
-        seed = prev.v0 if prev.status == "converged" else None
+        seed = prev.seed(s.segments) if prev.status == "converged" else None
         warm.append(solve_point("five_link", p, s, seed, prev.point if seed is not None else None))
     rows = [
         {
@@ -145,7 +157,9 @@ def warm_vs_cold(mode: Mode) -> dict[str, Any]:
         "same_gaits": all(
             c.status != "converged"
             or w.status != "converged"
-            or float(abs(c.v0 - w.v0).max()) < 1e-6  # type: ignore[operator]
+            or c.gait is None
+            or w.gait is None
+            or float(abs(c.gait.v[0] - w.gait.v[0]).max()) < 1e-6
             for c, w in zip(cold, warm, strict=True)
         ),
     }
@@ -176,29 +190,69 @@ def grid(folder: Path) -> dict[str, Any]:
     }
 
 
-def query(path: Path, rounds: int) -> dict[str, Any]:
-    info = read_library(path)
-    key = info.rows[len(info.rows) // 2]["key"]
-    lookups, loads = [], []
+def query(path: Path, rounds: int, points: int) -> dict[str, Any]:
+    """Opening a library (its index), a cached lookup, loading one gait, and the polished
+    and interpolated queries at ``points`` random points (seeded) inside the grid."""
+    opens, lookups, loads = [], [], []
+    lib = Library(path)
+    key = lib.rows[len(lib.rows) // 2]["key"]
+    rng = np.random.default_rng(5)
+    full = lib.full_point({k: float(np.mean(v)) for k, v in lib.values.items()})
     for _ in range(rounds):
         t0 = time.perf_counter()
-        rows = {r["key"]: r for r in read_library(path).rows}
-        assert key in rows
-        lookups.append(time.perf_counter() - t0)
+        lib = Library(path)
+        opens.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        load_gait(path, key)
+        for _ in range(100):
+            lib.lookup(full)
+        lookups.append((time.perf_counter() - t0) / 100)
+        t0 = time.perf_counter()
+        lib.gait(key)
         loads.append(time.perf_counter() - t0)
-    fam = family("five_link")
-    point = {k: info.rows[0][k] for k in fam.parameters}
-    t0 = time.perf_counter()
-    for _ in range(rounds):
-        gait_key(fam, point, BuildSettings())
-    key_s = (time.perf_counter() - t0) / rounds
+    varying = {k: v for k, v in lib.values.items() if v.size > 1}
+    polished, interpolated = [], []
+    lib.query(full)  # warm the family cache
+    for _ in range(points):
+        x = {k: float(rng.uniform(v[0], v[-1])) for k, v in varying.items()}
+        t0 = time.perf_counter()
+        q = lib.query(x)
+        polished.append(
+            {"point": x, "s": time.perf_counter() - t0, "status": q.entry.status,
+             "iterations": q.entry.iterations, "residual": q.entry.residual_norm}
+        )  # fmt: skip
+        t0 = time.perf_counter()
+        try:
+            qi = lib.query(x, interpolate=True)
+        except LibraryError as exc:
+            interpolated.append({"point": x, "s": math.nan, "error": str(exc)})
+            continue
+        g = qi.entry.gait
+        exact = q.entry.gait
+        interpolated.append(
+            {"point": x, "s": time.perf_counter() - t0, "residual": qi.entry.residual_norm,
+             "max_torque": g.max_torque() if g else math.nan,
+             "max_q_error": float(np.max(np.abs(g.q - exact.q))) if g and exact else math.nan}
+        )  # fmt: skip
+    for r in polished:
+        print(
+            f"  polished at {r['point']}: {r['s']:.2f} s, {r['status']}, "
+            f"{r['iterations']} iterations, residual {r['residual']:.1e}"
+        )
+    ps = [r["s"] for r in polished]
+    ok = [r for r in interpolated if "error" not in r]
     return {
+        "library": path.name,
+        "open_ms": 1e3 * min(opens),
         "lookup_ms": 1e3 * min(lookups),
         "load_gait_ms": 1e3 * min(loads),
-        "key_ms": 1e3 * key_s,
-        "bytes_per_gait": path.stat().st_size / max(len(info.rows), 1),
+        "polished": polished,
+        "polished_median_s": float(np.median(ps)),
+        "polished_max_s": float(np.max(ps)),
+        "interpolated": interpolated,
+        "interpolated_median_s": float(np.median([r["s"] for r in ok])) if ok else math.nan,
+        "interpolated_max_q_error": max((r["max_q_error"] for r in ok), default=math.nan),
+        "interpolated_max_torque": max((r["max_torque"] for r in ok), default=math.nan),
+        "bytes_per_gait": path.stat().st_size / max(len(lib.rows), 1),
     }
 
 
@@ -237,7 +291,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for f in g["failed"]:
                 print(f"    {f}")
         print("\n4. queries")
-        out["query"] = query(folder / "scale_0_2.h5", mode.query_rounds)
+        lib = folder / ("grid.h5" if mode.full else "scale_0_2.h5")
+        out["query"] = query(lib, mode.query_rounds, mode.query_points)
     sc, wc, q = out["scaling"], out["warm_vs_cold"], out["query"]
     goals = {
         "scaling": (
@@ -252,9 +307,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{'met' if wc['iterations_ratio'] >= GOAL_WARM else 'NOT met'}"
         ),
         "lookup": (
-            f"index lookup {q['lookup_ms']:.2f} ms (read_library + key), one gait loaded in "
-            f"{q['load_gait_ms']:.1f} ms vs goal < {GOAL_LOOKUP_MS} ms: "
+            f"index lookup {1e3 * q['lookup_ms']:.0f} us (Library.lookup on the index read "
+            f"once; opening the library {q['open_ms']:.1f} ms, one gait loaded in "
+            f"{q['load_gait_ms']:.1f} ms) vs goal < {GOAL_LOOKUP_MS} ms: "
             f"{'met' if q['lookup_ms'] < GOAL_LOOKUP_MS else 'NOT met'}"
+        ),
+        "polished": (
+            f"polished query: median {q['polished_median_s']:.2f} s, at most "
+            f"{q['polished_max_s']:.2f} s over {len(q['polished'])} random points vs goal < "
+            f"{GOAL_POLISHED_S} s: "
+            f"{'met' if q['polished_median_s'] < GOAL_POLISHED_S else 'NOT met'} (median); "
+            f"interpolated: median {q['interpolated_median_s']:.2f} s, up to "
+            f"{q['interpolated_max_q_error']:.1e} rad from the exact gait, needing up to "
+            f"{q['interpolated_max_torque']:.2g} N m"
         ),
     }
     out["goals"] = goals

@@ -20,4 +20,7 @@ def test_library_benchmark_quick(tmp_path: Path) -> None:
     wc = data["warm_vs_cold"]
     assert len(wc["rows"]) == 3 and wc["same_gaits"]
     assert all(r["cold_status"] == "converged" for r in wc["rows"])
-    assert data["query"]["lookup_ms"] > 0 and data["query"]["load_gait_ms"] > 0
+    q = data["query"]
+    assert q["lookup_ms"] > 0 and q["load_gait_ms"] > 0 and q["open_ms"] > 0
+    assert len(q["polished"]) == 2 and all(r["status"] == "converged" for r in q["polished"])
+    assert all(r["residual"] <= 1e-9 for r in q["polished"])

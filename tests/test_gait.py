@@ -18,7 +18,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ballistic.errors import GaitError
-from ballistic.gait import Gait, list_gaits
+from ballistic.gait import FORMAT_VERSION, Gait, list_gaits
 from ballistic.linear import LinearisedModel
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
@@ -228,7 +228,7 @@ def test_save_load_round_trip(gait: Gait, tmp_path: Path) -> None:
     assert loaded.replay_deviation() == gait.replay_deviation()
     with h5py.File(path, "r") as f:  # self-describing
         assert f[group].attrs["format"] == "rotto.gait"
-        assert f[group].attrs["format_version"] == 2
+        assert f[group].attrs["format_version"] == FORMAT_VERSION
         assert f[group]["required_torque"].attrs["unit"] == "N m"
         assert "t[1:-1]" in f[group]["required_torque"].attrs["description"]
 
@@ -238,7 +238,7 @@ def as_version_1(path: Path, group: str) -> None:
     with h5py.File(path, "r+") as f:
         g = f[group]
         g.attrs["format_version"] = 1
-        for key in ("replay_deviation_q", "replay_deviation_v"):
+        for key in ("replay_deviation_q", "replay_deviation_v", "restarts"):
             del g.attrs[key]
         del g["required_torque"]
         g.create_dataset("torque", data=np.zeros_like(g["q"][()])).attrs["unit"] = "N m"
@@ -332,3 +332,65 @@ def test_plots_draw(gait: Gait, tmp_path: Path) -> None:
     report = tmp_path / "report.png"
     plots.gait_report(gait, report, dpi=40)
     assert report.stat().st_size > 0
+
+
+# ---------------------------------------------------------------------- unstable steps
+#: the five-link step of 0.3 m in T = 0.7 s (section 5.2.1's family), solved by 4-segment
+#: multiple shooting: one shot from v(0) misses its end by about 1.6e-8 rad (the step
+#: amplifies the rounding of v(0)), which is more than BOUNDARY_TOL
+UNSTABLE_STEP_LENGTH, UNSTABLE_T = 0.3, 0.7
+
+
+@pytest.fixture(scope="module")
+def unstable() -> tuple[StepProblem, BVPResult]:
+    from ballistic.library import family
+    from ballistic.solve import solve_step
+
+    p = family("five_link").problem({"step_length": UNSTABLE_STEP_LENGTH, "T": UNSTABLE_T})
+    res = solve_step(p, "auto", segments=4)
+    assert res.converged and "nodes" in res.extras, res.message
+    return p, res
+
+
+def test_a_step_too_unstable_for_one_shot_is_sampled_from_its_nodes(
+    unstable: tuple[StepProblem, BVPResult], tmp_path: Path
+) -> None:
+    p, res = unstable
+    with pytest.raises(GaitError, match="from v\\(0\\) misses the boundary"):
+        Gait.from_solution(p, res, samples=101)
+    g = Gait.from_solution(p, res, samples=101, replay="auto")
+    assert g.extras["single_shot_residual"] > BOUNDARY_TOL
+    # 101 samples hold the 3 inner nodes (t = T/4, T/2, 3T/4) as samples 25, 50, 75
+    assert g.restarts == [0, 25, 50, 75] and g.t.size == 101
+    nodes = np.reshape(res.extras["nodes"][int(np.sum(p.free)) :], (-1, 2 * p.n))
+    for i, x in zip(g.restarts[1:], nodes, strict=True):
+        assert g.t[i] == pytest.approx(i / 100 * UNSTABLE_T, abs=1e-15)
+        assert np.array_equal(np.concatenate([g.q[i], g.v[i]]), x)
+    # the checks, restarted at the nodes, hold as for a stable step
+    assert g.replay_residual <= BOUNDARY_TOL
+    assert g.replay_deviation_q < REPLAY_TOL_Q and g.replay_deviation_v < REPLAY_TOL_V
+    assert g.energy_drift() < ENERGY_TOL
+    assert np.allclose(g.q[-1], p.qT, atol=BOUNDARY_TOL)
+    # 200 samples are raised to 201, the next 4 k + 1; the required torque is the
+    # differencing error alone: a quarter of it with half the spacing
+    fine = Gait.from_solution(p, res, samples=200, replay="auto")
+    assert fine.t.size == 201
+    assert abs(g.max_torque() / fine.max_torque() / 4.0 - 1.0) < ORDER_RTOL
+    path = tmp_path / "unstable.h5"
+    g.save(path)
+    loaded = Gait.load(path)
+    assert loaded == g and loaded.restarts == g.restarts
+    # the restarted independent replay still sees a jump in the samples at a node ...
+    q = g.q.copy()
+    q[50:, 1] += 1e-5
+    assert with_samples(g, g.t, q, g.v).replay_deviation_q > 1e2 * REPLAY_TOL_Q
+    # ... and a changed velocity inside a segment
+    v = g.v.copy()
+    v[25, 2] += 1e-4
+    assert with_samples(g, g.t, g.q, v).replay_deviation_q > 1e2 * REPLAY_TOL_Q
+
+
+def test_restarts_must_rise_from_zero(gait: Gait) -> None:
+    for bad in ([], [1], [0, 40, 40], [0, gait.t.size - 1]):
+        with pytest.raises(GaitError, match="restarts"):
+            replace(gait, restarts=bad)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -171,33 +172,52 @@ def cmd_get(args: argparse.Namespace) -> int:
         for k, v in (("step_length", args.step_length), ("T", args.T), ("bending", args.bending))
         if v is not None
     }
-    q = query(args.file, point)
+    t0 = time.perf_counter()
+    q = query(args.file, point, interpolate=args.interpolate)
+    wall = time.perf_counter() - t0
     e = q.entry
-    summary = {
+    summary: dict[str, Any] = {
         "point": q.point,
         "nearest": {k: q.nearest[k] for k in ("key", *q.point)},
         "distance_grid_steps": q.distance,
+        "corners": [{"key": r["key"], "weight": w} for r, w in q.corners],
         "status": e.status,
         "residual_norm": e.residual_norm,
-        "wall_s": e.wall_s,
+        "wall_s": wall,
         "message": e.message,
         "feasibility": None if e.gait is None else e.gait.extras.get("feasibility"),
     }
+    if e.gait is not None:
+        summary["max_required_torque"] = e.gait.max_torque()
     if e.gait is not None and out is not None:
         e.gait.save(out, group="gait", overwrite=True)
         summary["output"] = str(out)
+    ok = e.status in ("converged", "interpolated")
     if args.json:
         print(json.dumps(summary, indent=2, default=float))
-    else:
-        where = ", ".join(f"{k} = {v:g}" for k, v in q.point.items())
+        return EXIT_OK if ok else EXIT_FAILED
+    where = ", ".join(f"{k} = {v:g}" for k, v in q.point.items())
+    written = f"; written to {out} (group 'gait')" if "output" in summary else ""
+    if e.status == "interpolated":
         print(
-            f"{where}: {e.status}, residual {e.residual_norm:.1e} rad, from the stored gait "
-            f"{q.nearest['key']} ({q.distance:.2f} grid steps away) in {e.wall_s:.2f} s"
-            + (f"; written to {out} (group 'gait')" if "output" in summary else "")
+            f"{where}: interpolated from {len(q.corners)} stored gaits in {wall:.2f} s; not "
+            f"ballistic: its zero-torque replay, segment by segment from the blend's states at "
+            f"the shooting nodes, misses by {e.residual_norm:.2g} rad, and it needs up to "
+            f"{summary['max_required_torque']:.3g} N m{written}"
         )
-        if e.status != "converged":
-            print(f"reason: {e.message}")
-    return EXIT_OK if e.status == "converged" else EXIT_FAILED
+        return EXIT_OK
+    start = (
+        f"the {len(q.corners)} stored gaits around it"
+        if q.corners
+        else f"the stored gait {q.nearest['key']} ({q.distance:.2f} grid steps away)"
+    )
+    print(
+        f"{where}: {e.status}, residual {e.residual_norm:.1e} rad, from {start} in "
+        f"{wall:.2f} s{written}"
+    )
+    if e.status != "converged":
+        print(f"reason: {e.message}")
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -287,9 +307,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     g = lsub.add_parser(
         "get",
         help="the gait at a point of a library's grid",
-        description="The gait at the given parameters: the nearest stored gait polished by "
-        "LM at the exact point (continuation from it if LM fails); the residual is reported. "
-        "A value outside the library's grid is refused. Exit 1 if the polish fails.",
+        description="The gait at the given parameters: by default solved exactly there by "
+        "LM, started from the stored gaits of the grid cell around the point (blended), or "
+        "from the nearest one (then continuation from it if LM fails); the residual is "
+        "reported. With --interpolate, no solve: the cell's gaits blended (multilinear in "
+        "the grid, each moved to the point's boundaries), which is not ballistic; its replay "
+        "residual and the torque it needs are reported. A value outside the library's grid "
+        "is refused. Exit 1 if the polish fails.",
     )
     g.add_argument("file", help="library file")
     for flag, lo, hi, lo_open, unit, what in (
@@ -303,6 +327,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
             metavar=unit,
             help=f"{what} (needed when the library's grid varies it)",
         )
+    g.add_argument(
+        "--interpolate",
+        action="store_true",
+        help="blend the stored gaits around the point instead of solving there (fast, "
+        "approximate; needs all corners of the point's grid cell converged)",
+    )
     add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
     add_json(g)
     g.set_defaults(func=cmd_get)
