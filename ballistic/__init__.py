@@ -38,6 +38,7 @@ from ballistic.ladder import (
 )
 from ballistic.library import (
     BuildSettings,
+    Library,
     LibraryError,
     RunSettings,
     parse_grid,
@@ -74,6 +75,7 @@ __all__ = [
     "Homotopy",
     "IntegrationError",
     "LadderGoals",
+    "Library",
     "LibraryError",
     "LinearCondition",
     "LinearisedModel",

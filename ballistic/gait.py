@@ -213,7 +213,7 @@ class Gait:
         name: str | None = None,
         allow_unconverged: bool = False,
         extras: dict[str, Any] | None = None,
-        replay: Literal["single", "auto"] = "single",
+        replay: Literal["single", "auto", "segments"] = "single",
     ) -> Gait:
         """Replay a solved step problem on ``samples`` equally spaced times.
 
@@ -231,7 +231,9 @@ class Gait:
             extras: JSON-serialisable metadata to keep (stage name, ...).
             replay: ``"single"``: one shot from ``v(0)``; ``"auto"``: that, and when it
                 misses a multiple-shooting solution, segment by segment from the nodes
-                (:attr:`restarts`).
+                (:attr:`restarts`); ``"segments"``: a multiple-shooting solution always
+                segment by segment (a step that one shot barely replays can still leave the
+                independent replay far off: the error of ``v(0)`` grows over all of ``T``).
 
         Raises:
             GaitError: the result did not converge, or the replay misses the boundary
@@ -269,7 +271,8 @@ class Gait:
         replay_residual = float(np.max(np.abs(problem.residual_from(xT[:n], xT[n:], v0))))
         single_miss = replay_residual
         nodes = result.extras.get("nodes")
-        if replay == "auto" and replay_residual > tol and nodes is not None:
+        segmented = replay == "segments" or (replay == "auto" and replay_residual > tol)
+        if segmented and nodes is not None:
             k = int(np.sum(problem.free))
             starts += list(np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * n)))
             h = T / len(starts)
@@ -530,15 +533,23 @@ class Gait:
                 robot changed since (its checks cannot be computed: re-create it).
         """
         path = Path(path)
-        names = list_gaits(path)
         if group is None:
+            names = list_gaits(path)
             if len(names) != 1:
                 raise GaitError(f"{path} holds {len(names)} gaits {names}; pass group= one of them")
             group = names[0]
-        if group not in names:
-            raise GaitError(f"{path} has no gait group {group!r}; its gaits are {names}")
-        with h5py.File(path, "r") as f:
-            g = f[group]
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            raise GaitError(f"cannot read {path} as an HDF5 gait file: {exc}") from None
+        with f:
+            # one group looked up, not the file's every group listed (a library holds
+            # hundreds): the list only for the message
+            g = f.get(group) if "/" not in group else None
+            if not isinstance(g, h5py.Group) or g.attrs.get("format") != FORMAT:
+                raise GaitError(
+                    f"{path} has no gait group {group!r}; its gaits are {list_gaits(path)}"
+                )
             found = int(g.attrs["format_version"])
             if found > FORMAT_VERSION:
                 raise GaitError(

@@ -9,12 +9,15 @@ trajectory.
 the last axis), one chain per value of the other axes. Each point is one task on a Dask
 ``distributed`` cluster (a ``LocalCluster`` by default, any scheduler by address): the first
 point of a chain is solved cold (:func:`ballistic.solve.solve_step`, strategy ``auto``),
-each next one warm, by Levenberg-Marquardt from its neighbour's ``v(0)``, then, if that
-fails, by pseudo-arclength continuation from the neighbour (which reports a fold when the
-branch turns back). The client submits a chain's next point only when the previous result
-has come back, with the seed as a plain value: no task depends on another's future, so a
-worker that dies loses only the task it was running (Dask runs it again) and never makes
-finished ones run again. A failure (not converged, a fold, a blow-up of the integration)
+each next one warm, by Levenberg-Marquardt from its neighbour's states at the shooting
+nodes moved to the new boundaries (:func:`warm_start`), through midpoints if that fails
+(:data:`WARM_HALVINGS`), then by pseudo-arclength continuation from the neighbour (which
+reports a fold when the branch turns back). Each gait is sampled segment by segment from its
+shooting nodes (:attr:`ballistic.gait.Gait.restarts`), not by one shot from ``v(0)``.
+The client submits a chain's next point only when the previous result has come back, with
+the seed as a plain value: no task depends on another's future, so a worker that dies
+loses only the task it was running (Dask runs it again) and never makes finished ones run
+again. A failure (not converged, a fold, a blow-up of the integration)
 is recorded with its reason; the chain goes on from a cold start.
 
 **Storage that loses nothing**: only the client writes. Each finished point is committed
@@ -28,6 +31,10 @@ its key (:func:`gait_key`: the model's parameter hash, the family, the grid poin
 solver settings) and seeds each chain from its last stored point. A lock file
 (``<name>.lock``, ``fcntl.flock``) refuses a second build into the same library while one
 runs; the operating system releases it when its holder dies, even by ``kill -9``.
+
+**Queries** (:class:`Library`): the index is read once, so a lookup is an array search; a
+query solves the step at the exact point from the blended gaits of the grid cell around it
+(or the nearest one), or, with ``interpolate``, returns that blend without solving.
 """
 
 from __future__ import annotations
@@ -42,7 +49,7 @@ import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -356,25 +363,77 @@ def warm_start(old: StepProblem, new: StepProblem, states: Array) -> tuple[Array
     return new.pack(m[0, new.n :]), m[1:-1]
 
 
+#: times a warm step that LM cannot take at once is halved (natural-parameter
+#: continuation; each half again): measured on the five-link grid, the chain at 0.38 m
+#: failed from T = 0.55 to 0.575 s and a cold start then found another branch
+WARM_HALVINGS = 2
+#: evaluation budget of each warm LM solve: a warm solve that converges takes under 10
+#: Jacobians; one that fails would spend the whole ``max_nfev`` before the halving
+WARM_MAX_NFEV = 40
+
+
+def _solution_states(problem: StepProblem, res: BVPResult, segments: int) -> Array:
+    """Node states ``(segments + 1, 2n)`` of a multiple-shooting solution (its end row a
+    copy of the last node: :func:`move_states` does not use it); single shooting: its
+    start twice."""
+    x0 = np.concatenate([problem.q0, res.v0])
+    nodes = res.extras.get("nodes")
+    if segments == 1 or nodes is None:
+        return np.vstack([x0] * (segments + 1))
+    k = int(np.sum(problem.free))
+    inner = np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * problem.n))
+    return np.vstack([x0, inner, inner[-1]])
+
+
+def _warm_lm(
+    fam: Family,
+    old_point: dict[str, float],
+    seed: Array,
+    point: dict[str, float],
+    s: ShootingSettings,
+    depth: int = 0,
+) -> tuple[BVPResult, int]:
+    """LM at ``point`` from the node states ``seed`` of the solution at ``old_point``
+    (:func:`warm_start`); if it fails, through the midpoint of the two, up to
+    :data:`WARM_HALVINGS` times. Returns the result at ``point`` and the Jacobians spent."""
+    old, new = fam.problem(old_point), fam.problem(point)
+    z0, nodes = warm_start(old, new, seed)
+    budget = replace(s, max_nfev=min(s.max_nfev, WARM_MAX_NFEV))
+    res = solve_lm(new, z0, budget, nodes if s.segments > 1 else None)
+    its = res.njev
+    if res.converged or depth >= WARM_HALVINGS or old_point == point:
+        return res, its
+    mid = {k: 0.5 * (old_point[k] + point[k]) for k in point}
+    at_mid, i_mid = _warm_lm(fam, old_point, seed, mid, s, depth + 1)
+    its += i_mid
+    if not at_mid.converged:
+        return res, its
+    states = _solution_states(fam.problem(mid), at_mid, s.segments)
+    at_point, i_point = _warm_lm(fam, mid, states, point, s, depth + 1)
+    return (at_point if at_point.converged else res), its + i_point
+
+
 def solve_point(
     family_name: str,
     point: dict[str, float],
     settings: BuildSettings,
     seed: Array | None = None,
     seed_point: dict[str, float] | None = None,
+    fallback: bool = True,
 ) -> Entry:
     """Solve one grid point (a Dask task): warm by LM from ``seed`` (the node states of the
     neighbour ``seed_point``'s gait, :func:`node_states`, moved to this point by
-    :func:`warm_start`), then by continuation from the neighbour; cold
-    (``solve_step(..., "auto")``) without a seed or when both fail. Never raises for a
-    point that cannot be solved: its entry says why (``status``, ``message``).
+    :func:`warm_start`; through midpoints if LM fails, :data:`WARM_HALVINGS`), then by
+    continuation from the neighbour; cold (``solve_step(..., "auto")``) without a seed or
+    when both fail. ``fallback=False``: LM from the seed only. Never raises for a point
+    that cannot be solved: its entry says why (``status``, ``message``).
 
     (A secant predictor through the chain's last two solutions was tried and measured
     worse: on the five-link chain at 0.3 m, T = 0.38-0.5 s, LM from it took 196 Jacobians
     and 13.6 s against 86 and 5.8 s from the neighbour's own ``v(0)``.)"""
     t0 = time.perf_counter()
     try:
-        return _solve_point(family_name, point, settings, seed, seed_point)
+        return _solve_point(family_name, point, settings, seed, seed_point, fallback)
     except (RottoError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
         fam = family(family_name)
         full = dict(fam.full_point(point))
@@ -391,6 +450,7 @@ def _solve_point(
     settings: BuildSettings,
     seed: Array | None,
     seed_point: dict[str, float] | None,
+    fallback: bool,
 ) -> Entry:
     from ballistic.feasibility import feasibility
     from ballistic.solve import solve_step
@@ -416,10 +476,12 @@ def _solve_point(
                 raise LibraryError(
                     f"a seed of {len(seed)} node states for {settings.segments} segments"
                 )
-            z0, nodes = warm_start(old, problem, seed)
-            res = solve_lm(problem, z0, s, nodes if settings.segments > 1 else None)
-            iterations += res.njev
-            if not res.converged:
+            res, its = _warm_lm(fam, fam.full_point(seed_point), seed, fam.full_point(point), s)
+            iterations += its
+            if not res.converged and not fallback:
+                message = f"warm start failed: {res.message}"
+                res = None
+            elif not res.converged:
                 cont = continue_branch(Homotopy(old, problem), seed[0, problem.n :], s)
                 iterations += cont.steps
                 if cont.final is not None and cont.final.converged:
@@ -428,7 +490,7 @@ def _solve_point(
                     status = "fold" if cont.turning_points else "not converged"
                     message = f"warm start failed: {cont.message}"
                     res = None
-        if res is None or not res.converged:
+        if (res is None or not res.converged) and (fallback or seed is None):
             cold = solve_step(
                 problem,
                 "auto",
@@ -439,8 +501,16 @@ def _solve_point(
             # IPOPT's iterations and the Jacobians of its LM polish (or of the fallbacks)
             iterations += cold.njev + int(cold.extras.get("ipopt", {}).get("iterations", 0))
             if cold.converged:
+                note = "solved cold"
+                if seed is not None and seed_point is not None:
+                    # how far the cold solution is from the neighbour's, moved here: large
+                    # when it lies on another branch of the family
+                    moved = move_states(fam.problem(seed_point), problem, seed)
+                    got = _solution_states(problem, cold, settings.segments)
+                    gap = float(np.max(np.abs(got[:-1] - moved[:-1])))
+                    note += f", {gap:.2g} (rad, rad/s) from its neighbour's gait moved here"
                 res, warm = cold, False
-                message = (message + "; " if message else "") + "solved cold"
+                message = (message + "; " if message else "") + note
             elif res is None:
                 message = (message + "; " if message else "") + f"cold start: {cold.message}"
     except IntegrationError as exc:
@@ -451,10 +521,12 @@ def _solve_point(
             key, dict(fam.full_point(point)), status, message, warm, iterations, wall, math.inf
         )
     extras = {"point": fam.full_point(point), "family": fam.name}
-    # a step too unstable for one shot from v(0) is sampled segment by segment from its
-    # multiple-shooting nodes (Gait.restarts)
+    # sampled segment by segment from the multiple-shooting nodes (Gait.restarts): one shot
+    # from v(0) amplifies its rounding over the whole step (measured on the 16 x 15
+    # five-link grid: 69 steps missed their end by > 1e-9 rad, and 24 more that met it left
+    # the independent replay up to 3.5e-6 rad off)
     gait = Gait.from_solution(
-        problem, res, name=key, samples=settings.samples, extras=extras, replay="auto"
+        problem, res, name=key, samples=settings.samples, extras=extras, replay="segments"
     )
     report = feasibility(gait)
     gait.extras["feasibility"] = report.as_dict()
@@ -489,8 +561,10 @@ INDEX_FIELDS: dict[str, str] = {
     "iterations": "Jacobians (LM), continuation steps and IPOPT iterations spent on the point",
     "warm": "1: warm-started from its neighbour, 0: a cold start",
     "bezier_error": "max error of the gait's Bezier virtual constraints [rad] (nan: no fit)",
-    "replay_segments": "1: sampled by one shot from v(0); N: too unstable for one shot, "
-    "sampled segment by segment from its N multiple-shooting nodes (0: no gait)",
+    "replay_segments": "N: sampled segment by segment from its N multiple-shooting nodes; "
+    "1: by one shot from v(0) (0: no gait)",
+    "single_shot_residual": "how far one shot from v(0) misses the step's end [rad]: the "
+    "step's instability times the rounding of v(0) (nan: no gait)",
 }
 
 
@@ -510,6 +584,9 @@ def _row(entry: Entry, report: Any | None) -> dict[str, Any]:
         "warm": int(entry.warm),
         "bezier_error": math.nan,
         "replay_segments": 0 if g is None else len(g.restarts),
+        "single_shot_residual": math.nan
+        if g is None
+        else float(g.extras.get("single_shot_residual", g.replay_residual)),
     }
     if g is not None:
         row["bezier_error"] = float(
@@ -844,7 +921,7 @@ def _run(
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
-            silence_logs=logging.ERROR,
+            silence_logs=logging.CRITICAL,  # (a closing cluster logs heartbeat errors)
         )
         client = Client(cluster)
     todo = sum(1 for c in keyed for k, _ in c if k not in done)
@@ -1064,7 +1141,7 @@ class Library:
             )
         if corners:
             seed = self.guess(full, corners)
-            entry = solve_point(self.family.name, full, self.settings, seed, full)
+            entry = solve_point(self.family.name, full, self.settings, seed, full, fallback=False)
             if entry.status != "converged":
                 entry = self._polish_from(full, nearest, near)
         else:

@@ -52,6 +52,7 @@ from ballistic.library import (  # noqa: E402
     RunSettings,
     build,
     family,
+    load_gait,
     parse_grid,
     read_library,
     solve_point,
@@ -74,7 +75,7 @@ class Mode:
 
 
 FULL = Mode(
-    True, "step_length=0.1:0.4:4, T=0.35:0.5:6", 2, "step_length=0.2, T=0.35:0.7:15", 50, 12
+    True, "step_length=0.1:0.4:8, T=0.35:0.5:6", 2, "step_length=0.2, T=0.35:0.7:15", 50, 12
 )
 QUICK = Mode(
     False, "step_length=0.1:0.2:2, T=0.35:0.45:3", 1, "step_length=0.2, T=0.35:0.45:3", 5, 2
@@ -134,6 +135,13 @@ def warm_vs_cold(mode: Mode) -> dict[str, Any]:
             "warm_s": w.wall_s,
             "warm_status": w.status,
             "warm": w.warm,
+            "cold_energy": c.row.get("energy", math.nan),
+            "warm_energy": w.row.get("energy", math.nan),
+            "v0_difference": (
+                float(abs(c.gait.v[0] - w.gait.v[0]).max())
+                if c.gait is not None and w.gait is not None
+                else math.nan
+            ),
         }
         for p, c, w in zip(line, cold, warm, strict=True)
     ]
@@ -142,26 +150,28 @@ def warm_vs_cold(mode: Mode) -> dict[str, Any]:
     wi = sum(r["warm_iterations"] for r in rows[1:])
     ct = sum(r["cold_s"] for r in rows[1:])
     wt = sum(r["warm_s"] for r in rows[1:])
-    print("  |     T | cold its | cold s | cold      | warm its | warm s | warm      |")
+    print(
+        "  |     T | cold its | cold s | cold      | cold E/J | warm its | warm s | warm      "
+        "| warm E/J |"
+    )
     for r in rows:
         print(
             f"  | {r['T']:.3f} | {r['cold_iterations']:8d} | {r['cold_s']:6.2f} | "
-            f"{r['cold_status']:<9} | {r['warm_iterations']:8d} | {r['warm_s']:6.2f} | "
-            f"{r['warm_status']:<9} |"
+            f"{r['cold_status']:<9} | {r['cold_energy']:8.3f} | {r['warm_iterations']:8d} | "
+            f"{r['warm_s']:6.2f} | {r['warm_status']:<9} | {r['warm_energy']:8.3f} |"
         )
     return {
         "chain": mode.chain,
         "rows": rows,
         "iterations_ratio": ci / max(wi, 1),
         "time_ratio": ct / max(wt, 1e-9),
-        "same_gaits": all(
-            c.status != "converged"
-            or w.status != "converged"
-            or c.gait is None
-            or w.gait is None
-            or float(abs(c.gait.v[0] - w.gait.v[0]).max()) < 1e-6
-            for c, w in zip(cold, warm, strict=True)
-        ),
+        "same_gaits": all(not r["v0_difference"] > 1e-6 for r in rows),
+        # points where the cold start and the warm chain found different gaits (branches)
+        "other_branch": [
+            {k: r[k] for k in ("T", "cold_energy", "warm_energy", "v0_difference")}
+            for r in rows
+            if r["v0_difference"] > 1e-6
+        ],
     }
 
 
@@ -182,6 +192,15 @@ def grid(folder: Path) -> dict[str, Any]:
         "converged_fraction": converged / n,
         "feasible_fraction": feasible / n,
         "bytes_per_gait": path.stat().st_size / max(converged, 1),
+        "segment_replayed": sum(1 for r in rows if r.get("replay_segments", 1) > 1),
+        "max_replay_deviation_q": max(
+            (
+                load_gait(path, r["key"]).replay_deviation_q
+                for r in rows
+                if r["status"] == "converged"
+            ),
+            default=math.nan,
+        ),
         "failed": [
             {k: r[k] for k in ("step_length", "T", "status", "message")}
             for r in rows
@@ -286,7 +305,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"  {g['gaits']} gaits in {g['wall_s']:.0f} s ({g['gaits_per_minute']:.1f} per "
                 f"minute): {g['statuses']}; converged {100 * g['converged_fraction']:.0f} %, "
                 f"feasible {100 * g['feasible_fraction']:.0f} %, "
-                f"{g['bytes_per_gait'] / 1e3:.0f} kB per gait"
+                f"{g['bytes_per_gait'] / 1e3:.0f} kB per gait; {g['segment_replayed']} sampled "
+                f"segment by segment; independent replay within "
+                f"{g['max_replay_deviation_q']:.1e} rad"
             )
             for f in g["failed"]:
                 print(f"    {f}")
@@ -302,7 +323,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         ),
         "warm": (
             f"warm vs cold: {wc['iterations_ratio']:.1f}x fewer iterations, "
-            f"{wc['time_ratio']:.1f}x less time (same gaits: {wc['same_gaits']}) vs goal >= "
+            f"{wc['time_ratio']:.1f}x less time ("
+            + (
+                "same gaits"
+                if wc["same_gaits"]
+                else "cold starts on another branch at T = "
+                + ", ".join(f"{b['T']:.3g}" for b in wc["other_branch"])
+            )
+            + f") vs goal >= "
             f"{GOAL_WARM}x fewer iterations: "
             f"{'met' if wc['iterations_ratio'] >= GOAL_WARM else 'NOT met'}"
         ),

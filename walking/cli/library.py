@@ -89,6 +89,7 @@ _MARK = {
 
 def cmd_info(args: argparse.Namespace) -> int:
     from ballistic.library import read_library
+    from ballistic.problem import RESIDUAL_TOL
 
     info = read_library(args.file)
     rows = info.rows
@@ -122,6 +123,14 @@ def cmd_info(args: argparse.Namespace) -> int:
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
             + f"; {feasible} feasible"
         )
+        tol = RESIDUAL_TOL
+        unstable = sum(1 for r in rows if float(r.get("single_shot_residual", 0.0)) > tol)
+        if unstable:
+            print(
+                f"{unstable} converged gaits are too unstable to replay by one shot from v(0) "
+                f"(it misses their end by more than {tol:g} rad); every gait is sampled "
+                "segment by segment from its shooting nodes"
+            )
         if len(varying) >= 1:
             x = varying[0]
             y = varying[1] if len(varying) > 1 else None
@@ -131,9 +140,12 @@ def cmd_info(args: argparse.Namespace) -> int:
                 print("  " + " ".join(_mark(r) for r in sorted(rows, key=lambda r: r[x])))
             else:
                 xs, ys, grid = _coverage(rows, x, y)
-                print(f"  {y:>8s} \\ {x}: " + " ".join(f"{v:.3g}" for v in xs))
+                labels = [f"{v:.3g}" for v in xs]
+                print(f"  {y:>8s} \\ {x}: " + " ".join(labels))
+                pad = " " * (len(x) + 3)
                 for j, yv in enumerate(ys):
-                    print(f"  {yv:8.4g}   " + " ".join(_mark(grid[j, i]) for i in range(len(xs))))
+                    marks = (_mark(grid[j, i]).ljust(len(labels[i])) for i in range(len(xs)))
+                    print(f"  {yv:8.4g}  {pad}" + " ".join(marks))
     if args.plot:
         _heat_map(info, varying, args.plot, args.quantity)
         if not args.json:
