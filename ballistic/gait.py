@@ -266,15 +266,18 @@ class Gait:
         v0 = np.asarray(result.v0, dtype=float)
         tol = float(s.get("tol", RESIDUAL_TOL))
         starts = [np.concatenate([problem.q0, v0])]
-        pieces = [flow.integrate(starts[0], T, dense=True)]
-        xT = pieces[0].xT
+        nodes = result.extras.get("nodes")
+        k = int(np.sum(problem.free))
+        inner = [] if nodes is None else list(np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * n)))
+        # (no dense output when the samples will come from the segments anyway)
+        one_shot = flow.integrate(starts[0], T, dense=not (replay == "segments" and inner))
+        pieces = [one_shot]
+        xT = one_shot.xT
         replay_residual = float(np.max(np.abs(problem.residual_from(xT[:n], xT[n:], v0))))
         single_miss = replay_residual
-        nodes = result.extras.get("nodes")
         segmented = replay == "segments" or (replay == "auto" and replay_residual > tol)
-        if segmented and nodes is not None:
-            k = int(np.sum(problem.free))
-            starts += list(np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * n)))
+        if segmented and inner:
+            starts += inner
             h = T / len(starts)
             pieces = [flow.integrate(x, h, dense=True) for x in starts]
             defects = [abs(p.xT - x) for p, x in zip(pieces, starts[1:], strict=False)]

@@ -394,3 +394,16 @@ def test_restarts_must_rise_from_zero(gait: Gait) -> None:
     for bad in ([], [1], [0, 40, 40], [0, gait.t.size - 1]):
         with pytest.raises(GaitError, match="restarts"):
             replace(gait, restarts=bad)
+
+
+def test_a_stable_step_sampled_by_segments_matches_one_shot(
+    solved: tuple[StepProblem, BVPResult], gait: Gait
+) -> None:
+    p, res = solved
+    seg = Gait.from_solution(p, res, samples=101, replay="segments")
+    assert seg.restarts == [0, 25, 50, 75]
+    # two routes to the same motion: one shot from v(0), and four shots from the nodes
+    np.testing.assert_allclose(seg.q, gait.q, atol=REPLAY_TOL_Q)
+    np.testing.assert_allclose(seg.v, gait.v, atol=REPLAY_TOL_V)
+    assert seg.replay_residual <= BOUNDARY_TOL and seg.replay_deviation_q < REPLAY_TOL_Q
+    assert seg.extras["single_shot_residual"] == pytest.approx(gait.replay_residual)
