@@ -1007,6 +1007,13 @@ _LIBRARY_UNITS = {
     "worst_margin": "rad",
     "iterations": "-",
     "wall_s": "s",
+    "clearance": "m",
+    "single_shot_residual": "rad",
+    "bezier_error": "rad",
+    # grid axes
+    "step_length": "m",
+    "T": "s",
+    "bending": "rad",
 }
 
 
@@ -1043,5 +1050,9 @@ def library_map(
         fx, fy = zip(*feas, strict=True)
         ax.plot(fx, fy, "o", mfc="none", mec="white", ms=9, label="feasible")
         ax.legend(loc="best")
-    ax.set(xlabel=x, ylabel=y, title=f"{title}: {quantity} over the grid" if title else quantity)
+    ax.set(
+        xlabel=f"{x} [{_LIBRARY_UNITS.get(x, '-')}]",
+        ylabel=f"{y} [{_LIBRARY_UNITS.get(y, '-')}]",
+        title=f"{title}: {quantity} over the grid" if title else quantity,
+    )
     return root
