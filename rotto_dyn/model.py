@@ -23,7 +23,13 @@ import numpy as np
 import pinocchio as pin
 import yourdfpy
 
-from rotto_dyn.errors import RottoError, UnknownJointError, UnknownModelError, URDFError
+from rotto_dyn.errors import (
+    ParameterError,
+    RottoError,
+    UnknownJointError,
+    UnknownModelError,
+    URDFError,
+)
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
 from rotto_dyn.stance import StanceModel
@@ -149,6 +155,7 @@ class RobotModel(MultiBody):
         path: URDF file.
         spec: how the model stands (see :class:`ModelSpec`).
         locked: joints held fixed, name -> value [rad or m]; ``{}`` for the full model.
+        slope: the ground's inclination [rad], descending along +x (see :meth:`on_slope`).
     """
 
     def __init__(
@@ -157,7 +164,16 @@ class RobotModel(MultiBody):
         spec: ModelSpec,
         locked: Mapping[str, float] | None = None,
         _parsed: tuple[yourdfpy.URDF, str] | None = None,
+        slope: float = 0.0,
     ) -> None:
+        slope = float(slope)
+        if not math.isfinite(slope) or abs(slope) >= math.pi / 2:
+            raise ParameterError(
+                f"slope = {slope!r} rad: a ground's inclination must be finite and within "
+                "(-pi/2, pi/2)"
+            )
+        self.slope = slope
+        """the ground's inclination [rad]; gravity is tilted by it (:meth:`on_slope`)"""
         self.path = Path(path)
         self.spec = spec
         self.urdf, self.urdf_text = _parsed or _parse(self.path)
@@ -195,7 +211,10 @@ class RobotModel(MultiBody):
         self.limits = urdf_limits(self.urdf)
         """URDF joint -> (lower, upper) position limits [rad or m]"""
         set_limits(model, {n: (lo, hi, 1.0) for n, (lo, hi) in self.limits.items()})
-        model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity(), 0.0, 0.0, 0.0]))
+        g = gravity()
+        model.gravity = pin.Motion(
+            np.array([g * math.sin(slope), 0.0, -g * math.cos(slope), 0.0, 0.0, 0.0])
+        )
         model.name = spec.name
         super().__init__(model, spec.name)
         self.all_joint_names = all_joints
@@ -204,8 +223,11 @@ class RobotModel(MultiBody):
     # -------------------------------------------------------------- identity
     @property
     def parameters_hash(self) -> str:
-        """Hash of the URDF text (every parameter the model was built from)."""
-        return parameters_hash(self.urdf_text)
+        """Hash of the URDF text (every parameter the model was built from), and of the
+        slope when the ground is inclined."""
+        if self.slope == 0.0:
+            return parameters_hash(self.urdf_text)
+        return parameters_hash(f"{self.urdf_text}\n<!-- slope {self.slope!r} rad -->")
 
     @property
     def is_biped(self) -> bool:
@@ -233,7 +255,21 @@ class RobotModel(MultiBody):
     def locked_variant(self, locked: Mapping[str, float]) -> RobotModel:
         """The same robot with joints held fixed at the given values (name -> rad or m)."""
         merged = {**self.locked, **{k: float(v) for k, v in locked.items()}}
-        return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text))
+        return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text), self.slope)
+
+    def on_slope(self, slope: float) -> RobotModel:
+        """The same robot on a ground inclined by ``slope`` [rad], descending along +x.
+
+        The world frame stays the ground's: x along the ground (down the slope for
+        ``slope > 0``), z normal to it, the ground the plane z = 0. Gravity is tilted
+        instead, ``g (sin slope, 0, -cos slope)``, so the guards (a foot's height z), the
+        impact map and the stance models keep their form, and every energy (Pinocchio's
+        ``V = -m g . c``) is measured in the tilted field: walking down the slope lowers it.
+
+        Raises:
+            ParameterError: a slope that is not finite or not within (-pi/2, pi/2).
+        """
+        return RobotModel(self.path, self.spec, self.locked, (self.urdf, self.urdf_text), slope)
 
     def stance(self, side: Side, lock: Mapping[str, float] | None = None) -> StanceModel:
         """The robot rooted at its ``side`` foot, the foot fixed to the ground.
@@ -265,6 +301,7 @@ def load_model(
     name_or_path: str | Path,
     base: Literal["fixed", "free_flyer"] | None = None,
     feet: Mapping[str, str] | None = None,
+    slope: float = 0.0,
 ) -> RobotModel:
     """Load a bundled model by name or any URDF by path.
 
@@ -272,6 +309,7 @@ def load_model(
         name_or_path: one of :func:`model_names`, or a path to a ``.urdf`` file.
         base: for a path: ``fixed`` (default) or ``free_flyer``.
         feet: for a path: side -> ground-contact frame, which makes it a biped.
+        slope: the ground's inclination [rad] (:meth:`RobotModel.on_slope`).
 
     Raises:
         UnknownModelError: neither a bundled name nor an existing file.
@@ -283,14 +321,14 @@ def load_model(
         path = urdf_dir() / f"{key}.urdf"
         if not path.exists():
             raise URDFError(f"bundled URDF {path} is missing; regenerate it: rotto urdf")
-        return RobotModel(path, spec)
+        return RobotModel(path, spec, slope=slope)
     path = Path(key)
     if not path.exists() or path.is_dir():
         raise UnknownModelError(
             f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}) and not a URDF file"
         )
     spec = ModelSpec(path.stem, base or ("free_flyer" if feet else "fixed"), feet)
-    return RobotModel(path, spec)
+    return RobotModel(path, spec, slope=slope)
 
 
 def deg(values: Sequence[float]) -> np.ndarray:
