@@ -303,38 +303,51 @@ class Gait:
             local = np.clip(t[first:last] - t[first], 0.0, T / len(starts))
             x[first:last] = piece.sol(local).T
             x[first] = starts[i]
-        q, v = x[:, :n], x[:, n:]
-        energy, com, swing = (np.empty((samples, k)) for k in (1, 3, 3))
-        for i, (qi, vi) in enumerate(zip(q, v, strict=True)):
-            energy[i] = body.total_energy(qi, vi)
-            com[i] = body.com(qi)
-            swing[i] = body.swing_foot_placement(qi).translation
+        return cls._of_samples(
+            body,
+            t,
+            x[:, :n],
+            x[:, n:],
+            name=name or f"{body.floating.name}_{body.side}_T{T:.4g}",
+            residual_norm=float(result.residual_norm),
+            replay_residual=replay_residual,
+            converged=bool(result.converged),
+            solver=result.solver,
+            settings=dict(s),
+            extras=dict(extras or {})
+            | ({} if len(restarts) == 1 else {"single_shot_residual": single_miss}),
+            restarts=restarts,
+        )
+
+    @classmethod
+    def _of_samples(
+        cls, body: StanceModel, t: Array, q: Array, v: Array, restarts: list[int], **fields: Any
+    ) -> Gait:
+        """The gait of samples ``t, q, v`` of ``body``: the robot's identity, the sampled
+        energy, centre of mass and swing foot, and the measured checks (:func:`_measure`)
+        filled in; ``fields`` the rest (name, residuals, solver, ...)."""
+        energy = np.array([body.total_energy(a, b) for a, b in zip(q, v, strict=True)])
+        com = np.array([body.com(a) for a in q])
+        swing = np.array([body.swing_foot_placement(a).translation for a in q])
         fl = body.floating
         return cls(
-            name=name or f"{fl.name}_{body.side}_T{T:.4g}",
             model=fl.name,
             parameters_hash=fl.parameters_hash,
             stance_side=cast(Side, body.side),
             locked=dict(fl.locked),
             joint_names=list(body.joint_names),
-            T=T,
+            T=float(t[-1]),
             t=t,
             q=q,
             v=v,
-            energy=energy[:, 0],
+            energy=energy,
             com=com,
             swing_foot=swing,
-            residual_norm=float(result.residual_norm),
-            replay_residual=replay_residual,
             **_measure(body, t, q, v, restarts),
-            converged=bool(result.converged),
-            solver=result.solver,
-            settings=dict(s),
             package_version=package_version(),
             created=datetime.now(UTC).isoformat(timespec="seconds"),
-            extras=dict(extras or {})
-            | ({} if len(restarts) == 1 else {"single_shot_residual": single_miss}),
-            restarts=restarts,
+            restarts=list(restarts),
+            **fields,
         )
 
     @classmethod
@@ -379,34 +392,19 @@ class Gait:
             else:
                 gap = problem.residual_from(xT[:n], xT[n:], v[0])
             worst = max(worst, float(np.max(np.abs(gap))))
-        energy = np.array([body.total_energy(a, b) for a, b in zip(q, v, strict=True)])
-        com = np.array([body.com(a) for a in q])
-        swing = np.array([body.swing_foot_placement(a).translation for a in q])
-        fl = body.floating
-        return cls(
+        return cls._of_samples(
+            body,
+            t,
+            q,
+            v,
+            list(restarts),
             name=name,
-            model=fl.name,
-            parameters_hash=fl.parameters_hash,
-            stance_side=cast(Side, body.side),
-            locked=dict(fl.locked),
-            joint_names=list(body.joint_names),
-            T=float(t[-1]),
-            t=t,
-            q=q,
-            v=v,
-            energy=energy,
-            com=com,
-            swing_foot=swing,
             residual_norm=worst,
             replay_residual=worst,
-            **_measure(body, t, q, v, restarts),
             converged=False,
             solver=solver,
             settings={"rtol": flow.rtol, "atol": flow.atol, "method": flow.method},
-            package_version=package_version(),
-            created=datetime.now(UTC).isoformat(timespec="seconds"),
             extras=dict(extras or {}),
-            restarts=list(restarts),
         )
 
     # ------------------------------------------------------------------ checks

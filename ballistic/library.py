@@ -329,14 +329,17 @@ class Entry:
         return None if self.gait is None else node_states(self.gait, segments)
 
 
-def node_states(gait: Gait, segments: int) -> Array:
-    """``[q, v]`` of a gait at the normalised times ``k / segments``, ``k = 0..segments``
-    (``(segments + 1, 2n)``; linear between samples: the samples themselves, to rounding,
-    where the nodes are samples)."""
-    s = np.asarray(gait.t) / gait.T
+def states_at(gait: Gait, s: Array) -> Array:
+    """``[q, v]`` of a gait at the normalised times ``s`` (``t / T``), ``(len(s), 2n)``:
+    linear between samples, the samples themselves (to rounding) where ``s`` hits them."""
     x = np.hstack([gait.q, gait.v])
-    nodes = np.linspace(0.0, 1.0, segments + 1)
-    return np.column_stack([np.interp(nodes, s, col) for col in x.T])
+    return np.column_stack([np.interp(s, np.asarray(gait.t) / gait.T, col) for col in x.T])
+
+
+def node_states(gait: Gait, segments: int) -> Array:
+    """``[q, v]`` of a gait at the shooting nodes' normalised times ``k / segments``,
+    ``k = 0..segments`` (:func:`states_at`)."""
+    return states_at(gait, np.linspace(0.0, 1.0, segments + 1))
 
 
 def move_states(old: StepProblem, new: StepProblem, states: Array) -> Array:
@@ -1097,22 +1100,28 @@ class Library:
         """The stored gait under ``key``."""
         return Gait.load(self.path, f"gait_{key}")
 
-    def guess(
-        self, full: Mapping[str, float], corners: Sequence[tuple[dict[str, Any], float]]
+    def blend(
+        self,
+        full: Mapping[str, float],
+        corners: Sequence[tuple[dict[str, Any], float]],
+        s: Array | None = None,
     ) -> Array:
-        """Node states at ``full``: those of each corner's gait moved to the point
-        (:func:`warm_start`), blended by the weights."""
-        fam, N = self.family, self.settings.segments
+        """States at ``full`` and the normalised times ``s`` (default: the shooting nodes):
+        those of each corner's gait (:func:`states_at`) moved to the point
+        (:func:`move_states`), blended by the weights."""
+        fam = self.family
+        if s is None:
+            s = np.linspace(0.0, 1.0, self.settings.segments + 1)
         problem = fam.problem(full)
-        states = np.zeros((N + 1, 2 * problem.n))
+        states = np.zeros((len(s), 2 * problem.n))
         for row, w in corners:
             old = fam.problem({k: float(row[k]) for k in self.names})
-            states += w * move_states(old, problem, node_states(self.gait(row["key"]), N))
+            states += w * move_states(old, problem, states_at(self.gait(row["key"]), s))
         return states
 
     def query(self, point: Mapping[str, float], interpolate: bool = False) -> Query:
         """The gait at ``point``. Polished (default): LM at the exact point from the
-        gaits of the grid cell around it, blended (:meth:`guess`), or from the nearest
+        gaits of the grid cell around it, blended (:meth:`blend`), or from the nearest
         gait when the cell has a gap; then continuation from the nearest, as a build's
         warm start. ``interpolate``: no solve; the zero-torque motion from the blended
         ``v(0)`` of the cell's gaits, which misses the exact step's end by its replay
@@ -1140,7 +1149,7 @@ class Library:
                 corners,
             )
         if corners:
-            seed = self.guess(full, corners)
+            seed = self.blend(full, corners)
             entry = solve_point(self.family.name, full, self.settings, seed, full, fallback=False)
             if entry.status != "converged":
                 entry = self._polish_from(full, nearest, near)
@@ -1164,13 +1173,7 @@ class Library:
         problem = fam.problem(full)
         samples = N * -(-(self.settings.samples - 1) // N) + 1
         s = np.linspace(0.0, 1.0, samples)
-        x = np.zeros((samples, 2 * problem.n))
-        for row, w in corners:
-            g = self.gait(row["key"])
-            old = fam.problem({k: float(row[k]) for k in self.names})
-            gx = np.hstack([g.q, g.v])
-            resampled = np.column_stack([np.interp(s, g.t / g.T, col) for col in gx.T])
-            x += w * move_states(old, problem, resampled)
+        x = self.blend(full, corners, s)
         key = gait_key(fam, full, self.settings)
         per = (samples - 1) // N
         gait = Gait.from_samples(

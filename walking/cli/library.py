@@ -311,7 +311,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     i.add_argument(
         "--quantity",
         default="energy",
-        choices=["energy", "speed", "max_rate", "worst_margin", "iterations", "wall_s"],
+        choices=[
+            "energy",
+            "speed",
+            "max_rate",
+            "worst_margin",
+            "clearance",
+            "iterations",
+            "wall_s",
+            "bezier_error",
+            "single_shot_residual",
+        ],
         help="what the heat map shows (default energy)",
     )
     add_json(i)
