@@ -370,3 +370,31 @@ def test_scene_marks_what_the_robot_cannot_do(
     assert any(str(p).endswith("violations/limits") for p in paths)
     good = gait_motion.violations()
     assert len(good["limits"]) == 0 and len(good["ground"]) == 0
+
+
+def test_a_motion_on_a_slope_is_drawn_with_gravity_down() -> None:
+    """The scene is in the ground's frame; the viewer turns it so that the robot model's
+    own (tilted) gravity, read from ``RobotModel.on_slope``, points straight down."""
+    from rotto_dyn.model import load_model
+
+    slope = np.radians(5.0)
+    q = load_model("five_link").neutral()[None, :].repeat(3, axis=0)
+
+    def root(scene: object) -> np.ndarray:
+        (cmd,) = [c for c in scene.commands if c.get("path") == "/meshcat"]  # type: ignore[attr-defined]
+        return np.array(cmd["matrix"]).reshape(4, 4).T  # meshcat's column-major order
+
+    level = root(build_scene(Motion("five_link", np.array([0.0, 0.1, 0.2]), q)))
+    tilted_scene = build_scene(Motion("five_link", np.array([0.0, 0.1, 0.2]), q, slope=slope))
+    tilted = root(tilted_scene)
+    np.testing.assert_allclose(level[:3, :3], np.eye(3), atol=1e-15)
+    g = load_model("five_link", slope=slope).model.gravity.linear
+    np.testing.assert_allclose(tilted[:3, :3] @ g, [0.0, 0.0, -np.linalg.norm(g)], atol=1e-12)
+    # both scenes put the same point (the scene's centre) at the origin the camera looks at
+    centre = -level[:3, 3]
+    np.testing.assert_allclose(tilted[:3, :3] @ centre + tilted[:3, 3], 0.0, atol=1e-12)
+    assert tilted_scene.info["slope_rad"] == slope
+    # a cut keeps the slope; a wall is no ground
+    assert Motion("five_link", np.array([0.0, 0.1]), q[:2], slope=slope).cut(0.05).slope == slope
+    with pytest.raises(ViewerError, match="slope"):
+        Motion("five_link", np.zeros(1), q[:1], slope=np.pi / 2)

@@ -57,6 +57,10 @@ class Motion:
     label: str = ""
     supports: list[float] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    slope: float = 0.0
+    """inclination [rad] of the ground the motion is on (:meth:`RobotModel.on_slope`: the
+    configurations are in the ground's frame); the viewer draws the ground inclined by it,
+    with gravity vertical"""
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float)
@@ -68,6 +72,8 @@ class Motion:
             )
         if np.any(np.diff(self.t) < 0):
             raise ViewerError("a motion's times must not decrease")
+        if not (math.isfinite(self.slope) and abs(self.slope) < math.pi / 2):
+            raise ViewerError(f"slope = {self.slope!r} rad: not a ground's inclination")
         if not (np.all(np.isfinite(self.t)) and np.all(np.isfinite(self.q))):
             raise ViewerError("a motion's times and configurations must be finite")
         robot = self.robot
@@ -99,6 +105,7 @@ class Motion:
             self.label,
             [s for s in self.supports if s <= end],
             dict(self.info),
+            self.slope,
         )
 
     def frame_indices(self, fps: float) -> Array:

@@ -195,14 +195,18 @@ def _quat_xyzw(H: Array) -> list[float]:
     return [float(c) for c in pin.Quaternion(H[:3, :3]).coeffs()]
 
 
-def _camera(scene: Scene, view: str, lo: Array, hi: Array) -> None:
+def _camera(scene: Scene, view: str, lo: Array, hi: Array, slope: float = 0.0) -> None:
     target = 0.5 * (lo + hi)
     extent = float(max(np.max(hi - lo), 0.5))
     d = np.asarray(VIEWS[view], float)
     d = d / np.linalg.norm(d) * (1.1 * extent + 0.4)
-    # Meshcat's orbit controls look at the world origin: move the scene, not the target
+    # Meshcat's orbit controls look at the world origin: move the scene, not the target.
+    # On a slope the scene (in the ground's frame, gravity tilted) is also turned about
+    # y by the slope, so that gravity points down the screen.
+    c, s = math.cos(slope), math.sin(slope)
     T = np.eye(4)
-    T[:3, 3] = -target
+    T[:3, :3] = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+    T[:3, 3] = -T[:3, :3] @ target
     scene.add(set_transform("/meshcat", T))
     # the camera sits in Meshcat's y-up frame "rotated": world (x, y, z) -> (x, z, -y)
     scene.add(set_property("/Cameras/default/rotated/<object>", "position", [d[0], d[2], -d[1]]))
@@ -291,7 +295,8 @@ def build_scene(
         marker[:3, 3] = com_frames[0]
         scene.add(set_object(f"{TRACES}/com_marker", _mesh(mg.Sphere(0.025), _COLOURS["com"])))
         scene.add(set_transform(f"{TRACES}/com_marker", marker))
-    _camera(scene, view, lo, hi)
+    _camera(scene, view, lo, hi, motion.slope)
+    scene.info["slope_rad"] = motion.slope
     if len(idx) > 1:
         scene.add(_animation(geo, frames, com_frames if traces else None, fps, loop))
     return scene
