@@ -61,3 +61,27 @@ def test_the_check_can_fail() -> None:
     p = argparse.ArgumentParser(description="x")
     p.add_argument("--quiet", action="store_true")
     assert undocumented(p) == ["--quiet"]
+
+
+def test_a_reader_that_leaves_ends_the_command_quietly() -> None:
+    """``rotto ... | head``: the pipe closes before the output is written; the command stops
+    with 141 (128 + SIGPIPE) and no traceback."""
+    import os
+    import subprocess
+    import sys
+
+    r, w = os.pipe()
+    os.close(r)  # the reader is gone before the first byte
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "walking.cli", "simulate", "--list"],
+            stdout=w,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+    finally:
+        os.close(w)
+    assert proc.returncode == 141, proc.stderr
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
