@@ -114,7 +114,7 @@ class SimulationSettings:
     dt_log: float = 1e-3
     """spacing of the logged samples [s] (event instants are logged too)"""
     rtol: float = 1e-10
-    """relative tolerance of the integrator (DOP853)"""
+    """relative tolerance of the integrator"""
     atol: float = 1e-10
     """absolute tolerance of the integrator"""
     max_events: int = 10_000
@@ -125,6 +125,8 @@ class SimulationSettings:
     """... within this many seconds [s] end the run (status ``"zeno"``)"""
     max_step: float = math.inf
     """largest integration step [s]"""
+    method: str = "DOP853"
+    """the integrator (a ``scipy.integrate.solve_ivp`` method)"""
     max_speed: float = 1e4
     """a joint rate above this [rad/s or m/s] means the run blew up (status ``"diverged"``)"""
     timeout_s: float = 3600.0
@@ -190,8 +192,9 @@ def joint_torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:
     tau = np.zeros(mode.body.nv)
     if mode.controller is not None:
         tau = tau + mode.controller.torque(t, q, v, z)
-    if np.any(mode.friction):
-        tau = tau - np.asarray(mode.friction) * v
+    friction = mode.friction
+    if not (isinstance(friction, float) and friction == 0.0) and np.any(friction):
+        tau = tau - np.asarray(friction) * v
     if mode.external is not None:
         tau = tau + mode.external(t, q, v)
     return tau
@@ -226,6 +229,14 @@ class _RunStopError(Exception):
         super().__init__(message)
         self.status: Status = status
         self.message = message
+
+
+class RunEndedError(_RunStopError):
+    """Raised by a guard's reset to end the run there (status ``"terminated"``, the log
+    kept up to the event) with ``message`` saying why: a fall found at an impact."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("terminated", message)
 
 
 def _flow(m: Mode, counter: list[int]) -> Callable[[float, Array], Array]:
@@ -367,7 +378,7 @@ def _segment(
         _flow(m, rhs),
         (t, t_end),
         np.concatenate([q, v, z]),
-        method="DOP853",
+        method=s.method,
         rtol=s.rtol,
         atol=s.atol,
         events=[*guards, _blow_up_event(m, s.max_speed)],

@@ -6,6 +6,7 @@ one every scenario of chapters 2-4 uses (energy levels in J, or angles in rad).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -52,5 +53,7 @@ class StepSchedule:
         return cls(values, tuple(np.cumsum((0.0, *durations[:-1])).tolist()))
 
     def __call__(self, t: float) -> float:
-        k = int(np.searchsorted(np.asarray(self.times), t, side="right")) - 1
+        if len(self.times) == 1:
+            return float(self.values[0])
+        k = bisect.bisect_right(self.times, t) - 1
         return float(self.values[max(k, 0)])

@@ -4,6 +4,7 @@
 * :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``, ``gait show``, ``demo``;
 * :mod:`walking.cli.simulate`: ``simulate``, ``log show``;
 * :mod:`walking.cli.orbit`: ``orbit find|continue|basin``;
+* :mod:`walking.cli.walk`: ``walk five-mass``;
 * :mod:`walking.cli.view`: ``view``, ``export-html``.
 
 Exit codes (:mod:`walking.cli.options`): 0 ok, 1 no solution or a check failed, 2 usage
@@ -18,7 +19,7 @@ import sys
 from collections.abc import Sequence
 
 from rotto_dyn.errors import RottoError
-from walking.cli import ballistic, library, models, orbit, simulate, view
+from walking.cli import ballistic, library, models, orbit, simulate, view, walk
 from walking.cli.options import EXIT_CODES, EXIT_INPUT
 
 
@@ -31,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXIT_CODES,
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (models, ballistic, library, simulate, orbit, view):
+    for group in (models, ballistic, library, simulate, orbit, walk, view):
         group.add_commands(sub)
     _finish(ap)
     return ap

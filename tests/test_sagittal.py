@@ -1,0 +1,205 @@
+"""Sagittal walking of the five-mass biped (issue 14, thesis section 5.3): the step
+constraint from a ballistic step, the walk from standing, its energy laws, the impact, the
+stride map's multipliers, falls and bad input.
+
+Expected values are physical properties or independent references: the symmetric step's
+constraint is odd in the support angle and meets the touchdown posture; angular momentum
+about the striking foot is conserved through the impact (the hand-written reference
+:mod:`rotto_dyn.analytic.five_mass` computes it); a walk does not fall, and walks faster
+with more energy; the set-point-reaching law's mean energy meets its set point; the stride
+map's multipliers lie inside the unit circle."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from rotto_dyn.analytic.five_mass import FiveMassReference
+from rotto_dyn.hybrid import SimulationSettings, simulate
+from walking.sagittal import constraint as sc
+from walking.sagittal.controller import WalkParameters
+from walking.sagittal.walk import (
+    MODE,
+    Push,
+    Walker,
+    WalkError,
+    parse_push,
+    parse_schedule,
+    walk_cycle,
+)
+
+A = math.radians(20.0)
+#: the nominal set point [J] (energy above standing still) of the tests' walk
+NOMINAL = 1.0
+#: a walk of at least this many steps must not fall (the issue: >= 100)
+STEPS = 100
+#: the reduced step's constraint: its fit error [rad], and the symmetric step's oddness
+#: f(-phi) = -f(phi) and end values [rad] (measured: 1.1e-5, 2e-14)
+FIT_TOL = 1e-4
+SYMMETRY_TOL = 1e-6
+#: angular momentum about the striking foot through the impact, relative (measured 1e-15)
+MOMENTUM_RTOL = 1e-10
+#: the set-point-reaching law's steady mean energy, relative to its set point (the issue: 1 %)
+SETPOINT_RTOL = 0.01
+
+
+@pytest.fixture(scope="module")
+def reduced_gait():  # type: ignore[no-untyped-def]
+    return sc.reduced_step(A)
+
+
+@pytest.fixture(scope="module")
+def nominal():  # type: ignore[no-untyped-def]
+    walker = Walker(NOMINAL)
+    return walker, walker.run(0.49 * STEPS)
+
+
+def test_reduced_constraint_is_the_symmetric_step(reduced_gait) -> None:  # type: ignore[no-untyped-def]
+    c = sc.StepConstraint.from_dict(reduced_gait.extras[sc.EXTRAS_KEY])
+    assert c.max_error < FIT_TOL
+    assert c.amplitude == pytest.approx(A, abs=SYMMETRY_TOL)
+    phi = np.linspace(-A / 2, A / 2, 41)
+    f = c.evaluate(phi)
+    np.testing.assert_allclose(f, -c.evaluate(-phi), atol=SYMMETRY_TOL)
+    assert f[0] == pytest.approx(-A, abs=SYMMETRY_TOL) and f[-1] == pytest.approx(
+        A, abs=SYMMETRY_TOL
+    )
+    # the swing leg moves one way all along the step
+    assert np.all(np.diff(f) > 0)
+    # scaling to another amplitude scales both angles (Fig. 5.13 a)
+    half = c.scaled(A / 2)
+    assert half(A / 8)[0] == pytest.approx(0.5 * c(A / 4)[0], rel=1e-12)
+
+
+def test_constraint_stored_with_the_gait(reduced_gait, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "step.h5"
+    reduced_gait.save(path)
+    from ballistic.gait import Gait
+
+    c = sc.from_gait(Gait.load(path))
+    assert c == sc.StepConstraint.from_dict(reduced_gait.extras[sc.EXTRAS_KEY])
+    # without the stored constraint the fit to the gait's samples gives the same one
+    bare = replace(reduced_gait, extras={})
+    fitted = sc.from_gait(bare)
+    phi = np.linspace(-A / 2, A / 2, 21)
+    np.testing.assert_allclose(fitted.evaluate(phi), c.evaluate(phi), atol=1e-9)
+
+
+def test_gait_of_another_model_is_refused(reduced_gait) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(sc.ConstraintError, match="rimless_wheel"):
+        sc.from_gait(replace(reduced_gait, model="rimless_wheel"))
+
+
+def test_linear_and_sinusoidal_constraints() -> None:
+    lin, sine = sc.linear(A), sc.sinusoidal(A)
+    assert lin(A / 4)[0] == pytest.approx(A / 2) and lin(0.1)[1] == pytest.approx(2.0)
+    assert sine(0.0)[0] == pytest.approx(0.0, abs=1e-12)
+    assert sine(-A / 2)[0] == pytest.approx(-A) and sine(A / 2)[0] == pytest.approx(A)
+    with pytest.raises(sc.ConstraintError, match="monotonic"):
+        sc.fit_constraint(np.array([0.0, 0.1, 0.05, 0.2]), np.zeros(4), knots=4)
+
+
+def test_walks_100_steps_from_standing(nominal) -> None:  # type: ignore[no-untyped-def]
+    walker, res = nominal
+    assert res.status == "walking", res.message
+    assert res.step_times.size >= STEPS
+    st = res.metrics["steady"]
+    # a periodic gait: the last steps repeat
+    assert st["step_time_spread_s"] < 1e-3
+    # forward, every step the same way, no scuffing: the stance knee never hyper-extended
+    # past its stop's compliance, the torso upright
+    assert np.all(res.step_lengths > 0.15)
+    assert np.max(res.log.q[:, 1]) < math.radians(1.0)
+    assert np.max(np.abs(res.log.q[:, 0] + res.log.q[:, 1] + res.log.q[:, 2])) < math.radians(30)
+    assert res.metrics["cost_of_transport"] > 0
+
+
+def test_impact_conserves_angular_momentum_about_the_striking_foot(nominal) -> None:  # type: ignore[no-untyped-def]
+    walker, res = nominal
+    ref = FiveMassReference()
+    guard = walker.mode.guards[0]
+    assert guard.name == "touchdown" and guard.reset is not None
+    log = res.log
+    checked = 0
+    for t in res.step_times[2:6]:
+        i = int(np.flatnonzero(log.t == t)[0])  # the sample before the reset
+        q, v, z = log.q[i], log.v[i], log.z[i]
+        foot = ref.swing_foot(q)
+        before = ref.angular_momentum(q, v, foot)
+        after = guard.reset(float(t), q, v, z)
+        L = ref.angular_momentum(after.q, after.v, np.zeros(2))
+        assert L == pytest.approx(before, rel=MOMENTUM_RTOL)
+        # the new stance foot is the old swing foot, at rest on the ground
+        assert abs(foot[1]) < 1e-6
+        checked += 1
+    assert checked == 4
+
+
+def test_speed_increases_with_the_energy_set_point(nominal) -> None:  # type: ignore[no-untyped-def]
+    _, res = nominal
+    slow = Walker(0.5).run(12.0)
+    assert slow.status == "walking", slow.message
+    fast_speed = res.metrics["steady"]["speed_m_s"]
+    assert slow.metrics["steady"]["speed_m_s"] < fast_speed - 0.05
+    assert slow.metrics["steady"]["step_time_s"] > res.metrics["steady"]["step_time_s"] + 0.05
+
+
+def test_thesis_law_misses_and_integral_law_reaches_its_set_point(nominal) -> None:  # type: ignore[no-untyped-def]
+    _, res = nominal
+    # the proportional law (4.20) settles well away from its set point
+    assert abs(res.metrics["energy"]["relative_error"]) > 0.5
+    target = 2.0
+    ours = Walker(target, params=WalkParameters(law="integral")).run(30.0)
+    assert ours.status == "walking", ours.message
+    en = ours.metrics["energy"]
+    assert abs(en["mean_J"] - target) < SETPOINT_RTOL * target
+
+
+def test_stride_map_multipliers_inside_the_unit_circle(nominal) -> None:  # type: ignore[no-untyped-def]
+    walker, res = nominal
+    m = walk_cycle(walker, res)
+    orbit = m["orbit"]
+    assert orbit["converged"], orbit["message"]
+    assert m["periodic_orbit"] and orbit["spectral_radius"] < 1.0
+    # the orbit's period is the walk's step time
+    assert orbit["period_s"] == pytest.approx(res.metrics["steady"]["step_time_s"], abs=2e-3)
+
+
+def test_a_fall_ends_the_run_with_a_clear_status() -> None:
+    res = Walker(NOMINAL).run(4.0, pushes=[Push(1.5, -25.0)])
+    assert res.status == "fell" and res.fell
+    assert res.fall in ("hip", "torso", "knee", "stumble", "lift", "slip", "double support")
+    assert "fell" in res.message or "slips" in res.message or "lifts" in res.message
+    assert res.log.t[-1] < 4.0
+
+
+def test_bad_inputs() -> None:
+    with pytest.raises(WalkError, match="set point"):
+        Walker(-1.0)
+    with pytest.raises(WalkError, match="schedule"):
+        parse_schedule("0:1,x")
+    with pytest.raises(WalkError, match="push"):
+        parse_push("3")
+    with pytest.raises(WalkError, match="after the walk"):
+        Walker(NOMINAL).run(1.0, pushes=[Push(2.0, 1.0)])
+    with pytest.raises(WalkError, match="duration"):
+        Walker(NOMINAL).run(-1.0)
+
+
+def test_knee_strike_stops_the_knee() -> None:
+    walker = Walker(NOMINAL)
+    q, v, z = walker.standing()
+    log = simulate(
+        walker.modes, MODE, q, v, 1.2, z, SimulationSettings(dt_log=2e-3, rtol=1e-7, atol=1e-7)
+    )
+    strikes = [e for e in log.events if e.guard.startswith("knee strike")]
+    assert strikes, "a knee reaching its stop is struck"
+    for e in strikes:
+        i = int(np.flatnonzero(log.t == e.t)[-1])
+        j = 1 if e.guard.endswith("1") else 4
+        assert log.v[i, j] == pytest.approx(0.0, abs=1e-12)
+        # an inelastic stop loses kinetic energy
+        assert e.energy_after <= e.energy_before + 1e-12

@@ -1,0 +1,227 @@
+"""``rotto walk five-mass``: the sagittal walk of section 5.3, from standing to a steady gait,
+with its steps, energy tracking, torques, falls and the stride map's multipliers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file, number
+
+ROBOTS = ("five-mass",)
+CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
+
+
+def _constraint(args: argparse.Namespace, amplitude: float) -> Any:
+    from walking.sagittal import constraint as c
+
+    if args.gait:
+        from ballistic.gait import Gait
+
+        return c.from_gait(Gait.load(args.gait, args.group))
+    if args.constraint == "reduced":
+        return c.reduced_constraint(amplitude)
+    if args.constraint == "compass":
+        return c.compass_constraint(amplitude)[0]
+    if args.constraint == "linear":
+        return c.linear(amplitude)
+    return c.sinusoidal(amplitude)
+
+
+def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
+    rows = [("status", f"{m['status']}: {m['message']}"), ("steps", str(m["steps"]))]
+    st = m.get("steady")
+    if st:
+        rows += [
+            ("steady from", f"{st['from_s']:.2f} s ({st['steps']} steps)"),
+            ("step time", f"{st['step_time_s']:.4f} s (spread {st['step_time_spread_s']:.2g} s)"),
+            ("step length", f"{st['step_length_m']:.4f} m"),
+            ("speed", f"{st['speed_m_s']:.4f} m/s"),
+        ]
+    en = m.get("energy")
+    if en:
+        rel = en["relative_error"]
+        rows.append(
+            (
+                "energy",
+                f"mean {en['mean_J']:.4g} J against the set point {en['setpoint_J']:.4g} J "
+                f"(error {en['steady_error_J']:+.3g} J"
+                + (f", {100 * rel:+.2f} %" if rel is not None else "")
+                + f"; ripple {en['ripple_J']:.3g} J in a step)",
+            )
+        )
+    if m.get("cost_of_transport") is not None:
+        rows.append(("cost of transport", f"{m['cost_of_transport']:.3f}"))
+    torques = ", ".join(f"{k} {v:.3g}" for k, v in m["max_torque_N_m"].items())
+    rows.append(("largest torques [N m]", torques))
+    orbit = m.get("orbit")
+    if orbit is not None:
+        from walking.orbits import describe
+
+        rows.append(("stride map", describe(orbit)))
+    rows.append(("wall time", f"{m['wall_s']:.1f} s for {m['duration_s']:.1f} s walked"))
+    return rows
+
+
+def cmd_walk(args: argparse.Namespace) -> int:
+    from rotto_dyn.files import check_output
+    from walking.sagittal.controller import WalkParameters
+    from walking.sagittal.walk import Walker, parse_push, parse_schedule, walk_cycle
+
+    if args.save_log:
+        check_output(args.save_log, "rotto.simlog")
+    if args.plot:
+        check_output(args.plot)
+    amplitude = math.radians(args.amplitude)
+    params = WalkParameters(amplitude=amplitude, law=args.law, direction=args.direction)
+    setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
+    pushes = [parse_push(p) for p in args.push or ()]
+    walker = Walker(setpoint, _constraint(args, amplitude), params)
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=args.duration,
+        unit="s",
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s walked [{elapsed}<{remaining}]",
+        disable=args.json or args.quiet,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def progress(t: float) -> None:
+        bar.update(t - bar.n)
+
+    try:
+        result = walker.run(args.duration, pushes=pushes, progress=progress)
+    finally:
+        bar.close()
+    m = dict(result.metrics)
+    m["constraint"] = {
+        "source": walker.constraint.source,
+        "max_error_rad": walker.constraint.max_error,
+    }
+    if not args.no_orbit and result.status == "walking":
+        if not args.json and not args.quiet:
+            print("finding the stride map's fixed point ...", file=sys.stderr)
+        m.update(walk_cycle(walker, result))
+    if args.plot:
+        from walking.viz.walk import walk_figure
+
+        walk_figure(result, walker, args.plot, f"five-mass walk: {result.message}")
+    if args.save_log:
+        from rotto_dyn.logfile import save_log
+
+        save_log(args.save_log, result.log, name="five-mass walk", metrics=_jsonable(m))
+    if args.json:
+        print(json.dumps(_jsonable(m), indent=2))
+    else:
+        width = max(len(k) for k, _ in _rows(m, result))
+        for k, v in _rows(m, result):
+            print(f"{k:<{width}}  {v}")
+        for what, path in (("figure", args.plot), ("log", args.save_log)):
+            if path:
+                print(f"wrote {what} {path}")
+    return EXIT_OK if result.status == "walking" else EXIT_FAILED
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if hasattr(x, "item"):
+        return x.item()
+    return x
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    w = sub.add_parser(
+        "walk",
+        help="sagittal walking of the five-mass biped (section 5.3)",
+        description="Walk the five-mass biped of section 5.3 from standing: position loops "
+        "on every joint but the passive support, the knee function (4.16), the step "
+        "constraint f_sri (4.17) from a ballistic step, the body set point (4.18) and an "
+        "energy law (4.20). Reports step time, step length, speed, energy tracking, "
+        "torques, cost of transport, a fall if there is one, and the stride map's fixed "
+        "point and Floquet multipliers at the last set point. Exit 1 when the robot falls.",
+    )
+    w.add_argument("robot", choices=ROBOTS, help="the walker (five-mass: section 5.3)")
+    src = w.add_mutually_exclusive_group()
+    src.add_argument(
+        "--gait",
+        metavar="FILE",
+        help="a gait file whose step gives the constraint (its stored one, or a fit to its "
+        "samples: a step of compass, five_mass or five_link)",
+    )
+    src.add_argument(
+        "--constraint",
+        choices=CONSTRAINTS,
+        default="reduced",
+        help="the constraint without --gait: the ballistic step of the reduced five-mass "
+        "biped (Fig. 5.14 b, default), the compass's of section 5.2.3, or a plain linear "
+        "or sinusoidal one of the same amplitude",
+    )
+    w.add_argument("--group", help="the gait's group in --gait FILE (when it holds several)")
+    energy = w.add_mutually_exclusive_group()
+    energy.add_argument(
+        "--energy",
+        type=number(0.0),
+        default=1.0,
+        metavar="J",
+        help="energy set point H_s [J], counted from standing still (default 1)",
+    )
+    energy.add_argument(
+        "--schedule",
+        metavar="T:J,...",
+        help="set points from times on, e.g. '0:1,12:1.5,20:0.5' [s:J]",
+    )
+    w.add_argument(
+        "--law",
+        choices=["thesis", "integral"],
+        default="thesis",
+        help="the thesis's proportional law (4.20), or ours with integral action, which "
+        "reaches its set point (default thesis)",
+    )
+    w.add_argument(
+        "--direction",
+        choices=["forward", "backward"],
+        default="forward",
+        help="walk forward (knee factor 1.1 in (4.17)) or backward (0.9) (default forward)",
+    )
+    w.add_argument(
+        "--amplitude",
+        type=number(0.0, 60.0, lo_open=True),
+        default=20.0,
+        metavar="DEG",
+        help="inter-leg amplitude phi_2max [deg] (section 5.3: 20)",
+    )
+    w.add_argument(
+        "--duration",
+        type=number(0.0, 3600.0, lo_open=True),
+        default=30.0,
+        metavar="S",
+        help="how long to walk [s] (default 30)",
+    )
+    w.add_argument(
+        "--push",
+        action="append",
+        metavar="T:N",
+        help="a horizontal push on the torso of N [N s] at T [s] (repeatable)",
+    )
+    w.add_argument("--plot", type=figure_file, metavar="FILE", help="figure (.png, .svg, .pdf)")
+    w.add_argument(
+        "--save-log",
+        metavar="H5",
+        help="write the walk (HDF5) for `rotto export-html` / `rotto view` / `rotto log show`",
+    )
+    w.add_argument(
+        "--no-orbit", action="store_true", help="skip the stride map's fixed point (minutes)"
+    )
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json(w)
+    w.set_defaults(func=cmd_walk)

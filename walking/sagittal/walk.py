@@ -1,0 +1,699 @@
+"""Walking the five-mass biped in the sagittal plane (thesis section 5.3).
+
+One hybrid mode serves both legs (the two stance models have the same dynamics in the same
+coordinates, stance leg first): single support on a passive point foot under the
+controller of :mod:`walking.sagittal.controller`; the swing foot's touchdown triggers the
+perfectly inelastic impact and the support swap (:class:`rotto_dyn.impact.SwingImpact`,
+the old stance foot must leave the ground: this model has no double support), and the
+controller's states follow their joints (:func:`~walking.sagittal.controller.swap_states`).
+
+Touchdown is the swing foot reaching the ground ahead of the stance foot (behind, walking
+backwards): the guard is ``z + max(0, d - x)`` (``x`` the foot's place along the walking
+direction, ``d`` :data:`ARM` of the leg), so the foot just lifted behind does not land
+again. A run ends early -- a fall -- when
+
+* the hip sinks below :data:`FALL_HIP` of its standing height (``hip``),
+* the torso tips more than :data:`FALL_TORSO` from the vertical (``torso``),
+* a knee is hyper-extended by more than :data:`HYPEREXTENSION` (``knee``),
+* the swing foot goes :data:`STUMBLE` under the ground short of a step (``stumble``),
+* the old stance foot would be pulled into the ground by the impact (``double support``),
+* the ground would have to pull the stance foot down (the normal force below zero:
+  ``lift``) or hold it with more than the friction coefficient :data:`FRICTION` allows
+  (``slip``): checked on the logged samples after the run, which is then cut there.
+
+Every run reports its steps (times, lengths, speed), how the energy tracks its set point,
+the torques and the cost of transport; :func:`walk_cycle` gives the stride map's fixed
+point and Floquet multipliers with the controller in the loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.hybrid import Guard, Mode, Reset, RunEndedError, SimLog, SimulationSettings, simulate
+from rotto_dyn.impact import SwingImpact
+from rotto_dyn.model import RobotModel, load_model
+from rotto_dyn.multibody import Array
+from rotto_dyn.orbit import StepError
+from rotto_dyn.params import gravity, parameters
+from walking.errors import ControllerError
+from walking.orbits import Cycle, cycle_metrics
+from walking.sagittal.constraint import StepConstraint, reduced_constraint
+from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
+from walking.setpoints import StepSchedule
+
+MODEL = "five_mass"
+MODE = "left"
+#: the touchdown guard is armed this fraction of the leg ahead of the stance foot
+ARM = 0.05
+FALL_HIP = 0.6
+FALL_TORSO = math.radians(60.0)
+HYPEREXTENSION = math.radians(5.0)
+STUMBLE = 0.01
+"""[m]"""
+FRICTION = 0.8
+"""friction coefficient of the ground (assumed: rubber on wood)"""
+#: the knee stops' stiffness [N m/rad] and damping [N m s/rad] (assumed: 1 deg of
+#: hyper-extension under 87 N m)
+STOP_STIFFNESS = 5000.0
+STOP_DAMPING = 20.0
+#: a knee strike is armed once the knee bends this much [rad]
+STRIKE_ARM = 1e-9
+#: a stance knee within this of straight [rad] is at its stop (:func:`knee_stop`)
+KNEE_STOP_TOL = math.radians(1.0)
+#: the old stance foot may move down this fast [m/s] after the impact and still leave
+LIFT_TOL = 1e-9
+#: integration tolerance (rtol = atol) and method of a walk: RK45 at 1e-7 puts the touchdowns
+#: of a 10 s walk within 4e-7 s of DOP853's at 1e-8, in 40 % of the time
+WALK_TOL = 1e-7
+WALK_METHOD = "RK45"
+#: the set-point-reaching law's reference at the start, as a fraction of the set point: the
+#: proportional law's mean energy over a step is about twice its set point (measured: 1.84,
+#: 3.75, 4.33 J at 0.5, 1, 1.5 J), so the walk starts near its cycle; from R = 0 the first
+#: steps are slow enough to stall
+START_REFERENCE = 0.5
+#: the support leg's rate at the standing start [rad/s]
+START_RATE = 0.3
+#: a walk is simulated in pieces of this many seconds (progress, pushes) [s]
+CHUNK = 1.0
+#: the energy band of the transient time (the thesis's 5 %)
+BAND = 0.05
+#: the steps a steady gait is measured over (the run's last ones)
+STEADY_STEPS = 10
+
+
+class WalkError(ControllerError):
+    """A walk that cannot be set up (bad set point, duration, push, model)."""
+
+
+class FallError(StepError, RunEndedError):
+    """A reset that ends the walk (a fall at the impact); a step map sees a failed step."""
+
+    def __init__(self, message: str) -> None:
+        StepError.__init__(self, message)
+        RunEndedError.__init__(self, message)
+
+
+@dataclass(frozen=True)
+class Push:
+    """A horizontal impulse [N s] on the torso at its hip joint at time ``t`` [s]."""
+
+    t: float
+    impulse: float
+
+    def __post_init__(self) -> None:
+        if not (self.t > 0 and math.isfinite(self.t) and math.isfinite(self.impulse)):
+            raise WalkError(f"push at t = {self.t} s of {self.impulse} N s: need t > 0, finite")
+
+
+class Walker:
+    """The five-mass biped's walking mode (module docstring).
+
+    Args:
+        constraint: the step constraint (default: the compass's ballistic step of the
+            walk's amplitude, :func:`~walking.sagittal.constraint.compass_constraint`).
+        params: the controller's parameters.
+        setpoint: the energy set point ``H_s(t)`` [J] (a number or a schedule).
+    """
+
+    def __init__(
+        self,
+        setpoint: float | StepSchedule,
+        constraint: StepConstraint | None = None,
+        params: WalkParameters | None = None,
+        robot: RobotModel | None = None,
+    ) -> None:
+        self.params = params or WalkParameters()
+        self.robot = robot or load_model(MODEL)
+        if self.robot.name != MODEL:
+            raise WalkError(f"the sagittal walk is for model {MODEL!r}, not {self.robot.name!r}")
+        self.stance = self.robot.stance("left")
+        self.impact = SwingImpact(self.stance, self.robot.stance("right"))
+        if constraint is None:
+            constraint = reduced_constraint(self.params.amplitude)
+        self.constraint = constraint.scaled(self.params.amplitude)
+        self.schedule = _schedule(setpoint)
+        self.controller = SagittalController(
+            self.stance, self.constraint, self.schedule, self.params
+        )
+        st = self.stance
+        self.leg = float(st.frame_placement(st.neutral(), self.robot.root_link).translation[2])
+        self.direction = 1.0 if self.params.direction == "forward" else -1.0
+        self.torso_length = float(parameters(MODEL)["l_torso"])
+        self.g = gravity()
+        self.mode = self._mode(self.controller)
+
+    @property
+    def modes(self) -> dict[str, Mode]:
+        return {MODE: self.mode}
+
+    def _mode(self, ctrl: SagittalController) -> Mode:
+        st, imp, sgn = self.stance, self.impact, self.direction
+        armed = ARM * self.leg
+        root = st.frame_id(self.robot.root_link)
+
+        def touchdown(t: float, q: Array, v: Array, z: Array) -> float:
+            p = st.swing_foot_placement(q).translation
+            return float(p[2] + max(0.0, armed - sgn * p[0]))
+
+        def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+            q_new, v_new, lift = imp(q, v)
+            v_new = knee_stop(st, q_new, v_new)
+            if lift < -LIFT_TOL:
+                raise FallError(
+                    f"double support at t = {t:.4g} s: the impact would push the old stance "
+                    f"foot into the ground ({lift:.3g} m/s); this model has no double support"
+                )
+            return Reset(MODE, q_new, v_new, ctrl.step_update(t, swap_states(z, ctrl.n_lag)))
+
+        def hip(t: float, q: Array, v: Array, z: Array) -> float:
+            pin.framesForwardKinematics(st.model, st.data, q)
+            return float(st.data.oMf[root].translation[2]) - FALL_HIP * self.leg
+
+        def torso(t: float, q: Array, v: Array, z: Array) -> float:
+            return FALL_TORSO - abs(float(q[0] + q[1] + q[2]))
+
+        def knee(t: float, q: Array, v: Array, z: Array) -> float:
+            return min(float(-q[1]), float(q[4])) + HYPEREXTENSION
+
+        def strike(j: int) -> Guard:
+            sign = 1.0 if j == 1 else -1.0  # hyper-extension is +q1, -q4
+
+            def fn(t: float, q: Array, v: Array, z: Array) -> float:
+                # armed only once the knee is bent: on the stop (locked there by the
+                # strike, or pressed on it) it does not fire again
+                return float(-sign * q[j]) - STRIKE_ARM
+
+            def lock(t: float, q: Array, v: Array, z: Array) -> Reset:
+                q = q.copy()
+                q[j] = 0.0  # on the stop: off the guard's zero
+                return Reset(MODE, q, knee_stop(st, q, v, j), z.copy())
+
+            return Guard(f"knee strike {j}", fn, -1.0, lock)
+
+        def stumble(t: float, q: Array, v: Array, z: Array) -> float:
+            return float(st.swing_foot_placement(q).translation[2]) + STUMBLE
+
+        return Mode(
+            MODE,
+            st,
+            ctrl,
+            external=knee_stops,
+            guards=(
+                Guard("touchdown", touchdown, -1.0, reset),
+                strike(1),
+                strike(4),
+                Guard("hip", hip, -1.0),
+                Guard("torso", torso, -1.0),
+                Guard("knee", knee, -1.0),
+                Guard("stumble", stumble, -1.0),
+            ),
+        )
+
+    # ------------------------------------------------------------------ states
+    def standing(self, rate: float | None = None) -> tuple[Array, Array, Array]:
+        """Upright on the left foot (the support leg vertical) in the posture the controller
+        asks for there (the swing knee bent, the swing thigh where the constraint puts it,
+        the torso between the thighs), the joints at rest (and torque lags, if any, at the
+        static torques), tipping the walking way at ``rate`` [rad/s] (default
+        :data:`START_RATE`): the start of a walk. From rest exactly the law (4.20) cannot
+        start: its ``sign(omega1)`` is a relay of gain ``gamma |H - H_s| Delta_max`` at
+        ``omega1 = 0`` (smoothed, a velocity feedback of ~5 rad per rad/s through the stance
+        hip's loop), which makes the standing robot chatter."""
+        p = self.params
+        rate = START_RATE if rate is None else float(rate)
+        if not (rate > 0 and math.isfinite(rate)):
+            raise WalkError(f"start rate {rate} rad/s must be positive")
+        f = self.constraint(0.0)[0]
+        k2 = p.knee_max * (1.0 - min(abs(f), p.amplitude) / p.amplitude * (self.direction * f > 0))
+        phi2 = f + 0.5 * self.controller.factor * k2
+        q = np.array([0.0, 0.0, -0.5 * phi2, -0.5 * phi2, k2])
+        g = self.stance.rnea(q, np.zeros(5), np.zeros(5))
+        z = np.zeros(self.controller.n_states)
+        if self.controller.n_lag:
+            z[0:8:2] = g[1:]
+        if p.law == "integral":
+            z[-3] = START_REFERENCE * self.schedule(0.0)
+        v = np.zeros(5)
+        v[0] = self.direction * rate
+        for _ in range(3):  # the torso at the lean the law asks for at the start
+            u = self.controller.lean(0.0, q, v, z)[0]
+            q[2], q[3] = -0.5 * phi2 + u, -0.5 * phi2 - u
+        return q, v, z
+
+    def push(self, q: Array, v: Array, impulse: float) -> Array:
+        """The velocity after a horizontal impulse [N s] at the hip (stance coordinates)."""
+        st = self.stance
+        fid = st.frame_id(self.robot.root_link)
+        J = pin.computeFrameJacobian(
+            st.model, st.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return np.asarray(v + np.linalg.solve(st.mass_matrix(q), J[0] * impulse))
+
+    # ------------------------------------------------------------------ runs
+    def run(
+        self,
+        duration: float,
+        start: tuple[Array, Array, Array] | None = None,
+        pushes: Sequence[Push] = (),
+        settings: SimulationSettings | None = None,
+        progress: Callable[[float], None] | None = None,
+    ) -> WalkResult:
+        """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
+        ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds."""
+        if not (math.isfinite(duration) and duration > 0):
+            raise WalkError(f"duration {duration} s must be positive and finite")
+        for p in pushes:
+            if p.t >= duration:
+                raise WalkError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
+        s = settings or SimulationSettings(
+            dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
+        )
+        q, v, z = start if start is not None else self.standing()
+        kicks = {p.t: p.impulse for p in pushes}
+        cuts = sorted({*kicks, *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
+        logs: list[SimLog] = []
+        t0 = 0.0
+        try:
+            for t_end in cuts:
+                self.controller.t0 = t0
+                log = _shifted(simulate(self.modes, MODE, q, v, t_end - t0, z, s), t0)
+                logs.append(log)
+                if progress is not None:
+                    progress(float(log.t[-1]))
+                if log.status != "completed" or t_end >= duration:
+                    break
+                q, v, z = log.q[-1], log.v[-1], log.z[-1]
+                if t_end in kicks:
+                    v = self.push(q, v, kicks[t_end])
+                t0 = t_end
+        finally:
+            self.controller.t0 = 0.0
+        log = _joined(logs, kicks)
+        if log.status == "completed":
+            log = replace(log, message=f"reached t = {duration:g} s")
+        return WalkResult.of(self, log, pushes)
+
+
+def knee_stops(t: float, q: Array, v: Array) -> Array:
+    """The knees' mechanical stops at straight [N m]: a stiff spring and damper
+    (:data:`STOP_STIFFNESS`, :data:`STOP_DAMPING`) acting only on a hyper-extended knee
+    (a knee reaching the stop is stopped by a knee strike first),
+    part of the mechanism, not of the controller (a straight knee held by a position loop
+    alone buckles backwards under the hip's reaction)."""
+    tau = np.zeros(5)
+    if q[1] > 0.0:  # stance knee: flexion is -q1
+        tau[1] = -STOP_STIFFNESS * q[1] - STOP_DAMPING * v[1]
+    if q[4] < 0.0:  # swing knee: flexion is +q4
+        tau[4] = -STOP_STIFFNESS * q[4] - STOP_DAMPING * v[4]
+    return tau
+
+
+def knee_stop(st: Any, q: Array, v: Array, j: int = 1) -> Array:
+    """A knee reaching its mechanical stop (``j = 1`` the stance knee, ``4`` the swing
+    knee): straight (or hyper-extended) and moving further into hyper-extension, it is
+    stopped inelastically, a knee strike (an impulsive moment at the knee that zeroes its
+    rate: the velocity closest to ``v`` in the kinetic metric with ``dq_j = 0``, the stance
+    foot held); otherwise ``v`` unchanged."""
+    sign = 1.0 if j == 1 else -1.0  # hyper-extension is +q1, -q4
+    if sign * q[j] < -KNEE_STOP_TOL or sign * v[j] <= 0.0:
+        return v
+    Minv_e = np.linalg.solve(st.mass_matrix(q), np.eye(5)[j])
+    return np.asarray(v - Minv_e * (v[j] / Minv_e[j]))
+
+
+def _schedule(setpoint: float | StepSchedule) -> StepSchedule:
+    sched = setpoint if isinstance(setpoint, StepSchedule) else StepSchedule((float(setpoint),))
+    for h in sched.values:
+        if not (h >= 0 and math.isfinite(h)):
+            raise WalkError(
+                f"energy set point {h} J: the energy above standing still must be >= 0 J"
+            )
+    return sched
+
+
+def parse_schedule(text: str) -> StepSchedule:
+    """``"t:J,t:J,..."`` (times [s] from 0, energies [J]) as a schedule."""
+    try:
+        pairs = [item.split(":") for item in text.split(",") if item.strip()]
+        times = [float(a) for a, _ in pairs]
+        values = [float(b) for _, b in pairs]
+    except ValueError:
+        raise WalkError(
+            f"schedule {text!r}: write times and energies as 't:J,t:J,...', e.g. '0:2,10:3'"
+        ) from None
+    return _schedule(StepSchedule(values, times))
+
+
+def parse_push(text: str) -> Push:
+    """``"T:N"``: a push of ``N`` [N s] at ``T`` [s]."""
+    try:
+        t, n = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise WalkError(
+            f"push {text!r}: write 'T:N' (time [s], impulse [N s]), e.g. '12:8'"
+        ) from None
+    return Push(t, n)
+
+
+def _shifted(log: SimLog, t0: float) -> SimLog:
+    if t0 == 0.0:
+        return log
+    events = [replace(e, t=e.t + t0) for e in log.events]
+    return replace(log, t=log.t + t0, events=events)
+
+
+def _joined(logs: list[SimLog], kicks: Collection[float] = ()) -> SimLog:
+    """One log of consecutive pieces; a piece's first sample repeats the last one of the
+    piece before, and is dropped unless a push changed the velocity there."""
+    if len(logs) == 1:
+        return logs[0]
+    keep = [np.ones(logs[0].t.size, bool)]
+    for lg in logs[1:]:
+        k = np.ones(lg.t.size, bool)
+        if lg.t.size and float(lg.t[0]) not in kicks:
+            k[0] = False
+        keep.append(k)
+    last = logs[-1]
+    return replace(
+        last,
+        t=np.concatenate([lg.t[k] for lg, k in zip(logs, keep, strict=True)]),
+        q=np.vstack([lg.q[k] for lg, k in zip(logs, keep, strict=True)]),
+        v=np.vstack([lg.v[k] for lg, k in zip(logs, keep, strict=True)]),
+        tau=np.vstack([lg.tau[k] for lg, k in zip(logs, keep, strict=True)]),
+        z=np.vstack([lg.z[k] for lg, k in zip(logs, keep, strict=True)]),
+        energy=np.concatenate([lg.energy[k] for lg, k in zip(logs, keep, strict=True)]),
+        mode=[
+            m
+            for lg, k in zip(logs, keep, strict=True)
+            for m, kk in zip(lg.mode, k, strict=True)
+            if kk
+        ],
+        events=[e for lg in logs for e in lg.events],
+        wall_s=sum(lg.wall_s for lg in logs),
+        rhs_evals=sum(lg.rhs_evals for lg in logs),
+    )
+
+
+# ---------------------------------------------------------------------- results
+@dataclass
+class WalkResult:
+    """A walk and its measures (SI units)."""
+
+    log: SimLog
+    status: str
+    """``"walking"`` (the run reached its end), ``"fell"``, or the simulator's status"""
+    message: str
+    H: Array
+    """energy above standing still at each sample [J]"""
+    Hs: Array
+    """the set point at each sample [J]"""
+    phi1: Array
+    omega1: Array
+    step_times: Array
+    """instants of the touchdowns [s]"""
+    step_lengths: Array
+    """signed distance from the stance foot to the landing foot at each touchdown [m]"""
+    foot_x: Array
+    """world place of the stance foot at each sample [m]"""
+    pushes: tuple[Push, ...] = ()
+    fall: str | None = None
+    metrics: dict[str, Any] = field(default_factory=dict)
+    schedule_times: tuple[float, ...] = (0.0,)
+    """when the set point changes [s]"""
+    schedule_values: tuple[float, ...] = (0.0,)
+
+    def setpoint_at(self, t: float) -> float:
+        k = max(0, int(np.searchsorted(self.schedule_times, t, side="right")) - 1)
+        return float(self.schedule_values[k])
+
+    @classmethod
+    def of(cls, walker: Walker, log: SimLog, pushes: Sequence[Push]) -> WalkResult:
+        ctrl, st = walker.controller, walker.stance
+        status, message, fall = "walking", log.message, None
+        if log.status == "terminated":
+            last = log.events[-1].guard if log.events and log.events[-1].mode_to is None else None
+            fall = last or "double support"
+            status = "fell"
+        elif log.status != "completed":
+            status = log.status
+        cut = _ground_violation(walker, log)
+        if cut is not None:
+            i, what, why = cut
+            log = _truncated(log, i)
+            status, fall, message = "fell", what, why
+        H = np.array([ctrl.energy(q, v) for q, v in zip(log.q, log.v, strict=True)])
+        Hs = np.array([walker.schedule(t) for t in log.t])
+        sup = np.array([ctrl.support(q, v) for q, v in zip(log.q, log.v, strict=True)])
+        times, lengths = [], []
+        for ev in log.events:
+            if ev.guard != "touchdown":
+                continue
+            hits = np.flatnonzero(log.t == ev.t)
+            if not hits.size:
+                continue
+            i = int(hits[0])
+            times.append(ev.t)
+            lengths.append(float(st.swing_foot_placement(log.q[i]).translation[0]))
+        foot = np.zeros(log.t.size)
+        place = 0.0
+        k = 0
+        for i in range(log.t.size):
+            while k < len(times) and log.t[i] >= times[k] and (i == 0 or log.mode[i] == MODE):
+                if _after_event(log, i, times[k]):
+                    place += lengths[k]
+                    k += 1
+                else:
+                    break
+            foot[i] = place
+        if status == "fell" and fall != "double support" and cut is None:
+            message = f"fell ({fall}) at t = {log.t[-1]:.3f} s: {log.message}"
+        res = cls(
+            log,
+            status,
+            message,
+            H,
+            Hs,
+            sup[:, 0],
+            sup[:, 1],
+            np.array(times),
+            np.array(lengths),
+            foot,
+            tuple(pushes),
+            fall,
+            schedule_times=tuple(walker.schedule.times),
+            schedule_values=tuple(walker.schedule.values),
+        )
+        res.metrics = walk_metrics(res, walker)
+        return res
+
+    @property
+    def fell(self) -> bool:
+        return self.status == "fell"
+
+
+def _after_event(log: SimLog, i: int, t_ev: float) -> bool:
+    """Sample ``i`` is after the touchdown at ``t_ev`` (the log holds the instant twice:
+    before and after the reset)."""
+    if log.t[i] > t_ev:
+        return True
+    same = np.flatnonzero(log.t == t_ev)
+    return bool(same.size > 1 and i == same[-1])
+
+
+def _truncated(log: SimLog, n: int) -> SimLog:
+    n = max(n, 1)  # the start sample stays: the run began there
+    t_end = float(log.t[n - 1])
+    return replace(
+        log,
+        t=log.t[:n],
+        q=log.q[:n],
+        v=log.v[:n],
+        tau=log.tau[:n],
+        z=log.z[:n],
+        energy=log.energy[:n],
+        mode=log.mode[:n],
+        events=[e for e in log.events if e.t <= t_end],
+        status="terminated",
+    )
+
+
+def ground_force(walker: Walker, q: Array, v: Array, tau: Array) -> Array:
+    """The ground's force on the stance foot [N] (x, z) at a state with joint torques
+    ``tau``: the robot's mass times its centre of mass's acceleration, plus its weight."""
+    st = walker.stance
+    a = pin.aba(st.model, st.data, q, v, tau)
+    pin.centerOfMass(st.model, st.data, q, v, a)
+    m = st.total_mass
+    acc = np.asarray(st.data.acom[0])
+    return np.array([m * acc[0], m * (acc[2] + walker.g)])
+
+
+def _ground_violation(walker: Walker, log: SimLog) -> tuple[int, str, str] | None:
+    """The first sample at which the rigid ground cannot hold the stance foot."""
+    for i in range(log.t.size):
+        fx, fz = ground_force(walker, log.q[i], log.v[i], log.tau[i])
+        if fz < 0.0:
+            return (
+                i,
+                "lift",
+                (
+                    f"the stance foot lifts at t = {log.t[i]:.3f} s: the ground would have to pull "
+                    f"it down ({fz:.3g} N)"
+                ),
+            )
+        if abs(fx) > FRICTION * fz:
+            return (
+                i,
+                "slip",
+                (
+                    f"the stance foot slips at t = {log.t[i]:.3f} s: |f_x| / f_z = "
+                    f"{abs(fx) / fz:.3g} > friction coefficient {FRICTION}"
+                ),
+            )
+    return None
+
+
+def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
+    """The measures of a walk (see :class:`WalkResult`); the steady figures over the last
+    :data:`STEADY_STEPS` steps after the last set-point change or push."""
+    log = res.log
+    st = walker.stance
+    n = res.step_times.size
+    out: dict[str, Any] = {
+        "status": res.status,
+        "message": res.message,
+        "fall": res.fall,
+        "duration_s": float(log.t[-1]) if log.t.size else 0.0,
+        "steps": int(n),
+        "distance_m": float(np.sum(res.step_lengths)),
+        "wall_s": log.wall_s,
+    }
+    dt = np.diff(res.step_times)
+    out["step_time_s"] = dt.tolist()
+    out["step_length_m"] = res.step_lengths.tolist()
+    since = max([0.0, *[t for t in walker.schedule.times], *[p.t for p in res.pushes]])
+    steady: Any = np.flatnonzero(res.step_times[1:] > since)[-STEADY_STEPS:] if n > 1 else []
+    if len(steady) >= 2:
+        T = dt[steady]
+        L = res.step_lengths[1:][steady]
+        out["steady"] = {
+            "steps": len(steady),
+            "from_s": float(res.step_times[steady[0]]),
+            "step_time_s": float(np.mean(T)),
+            "step_time_spread_s": float(np.ptp(T)),
+            "step_length_m": float(np.mean(L)),
+            "speed_m_s": float(np.sum(L) / np.sum(T)),
+            "frequency_hz": float(1.0 / np.mean(T)),
+        }
+        t_a, t_b = res.step_times[steady[0]], res.step_times[steady[-1] + 1]
+        late = (log.t >= t_a) & (log.t <= t_b)
+        H, Hs = res.H[late], res.Hs[late]
+        tt = log.t[late]
+        mean_H = float(np.trapezoid(H, tt) / (tt[-1] - tt[0]))
+        out["energy"] = {
+            "setpoint_J": float(Hs[-1]),
+            "mean_J": mean_H,
+            "steady_error_J": mean_H - float(Hs[-1]),
+            "relative_error": (mean_H - float(Hs[-1])) / float(Hs[-1]) if Hs[-1] else None,
+            "ripple_J": float(np.ptp(H)),
+        }
+        # step-to-step variation of the energy right after each touchdown
+        after = [
+            float(np.interp(t, log.t, res.H)) for t in res.step_times[steady[0] : steady[-1] + 2]
+        ]
+        out["energy"]["step_to_step_J"] = (
+            float(np.max(np.abs(np.diff(after)))) if len(after) > 1 else None
+        )
+    # the energy's mean over each step, and when it enters the 5 % band for good
+    means = step_means(res)
+    out["step_mean_energy_J"] = means.tolist()
+    out["transient_time_s"] = _band_time(res, means)
+    # torques and the cost of transport: positive mechanical work of the joints
+    power = np.abs(np.sum(log.tau * log.v, axis=1))
+    work = float(np.trapezoid(power, log.t)) if log.t.size > 1 else 0.0
+    dist = abs(out["distance_m"])
+    weight = st.total_mass * gravity()
+    out["work_J"] = work
+    out["cost_of_transport"] = work / (weight * dist) if dist > 1e-3 else None
+    out["max_torque_N_m"] = {
+        name: float(np.max(np.abs(log.tau[:, j]))) if log.t.size else 0.0
+        for j, name in enumerate(["pivot", "stance knee", "stance hip", "swing hip", "swing knee"])
+        if j > 0
+    }
+    return out
+
+
+def step_means(res: WalkResult) -> Array:
+    """The energy's time average over each step (touchdown to touchdown) [J]."""
+    t, H = res.log.t, res.H
+    out = []
+    for a, b in zip(res.step_times[:-1], res.step_times[1:], strict=True):
+        k = (t >= a) & (t <= b)
+        if np.count_nonzero(k) > 1:
+            out.append(float(np.trapezoid(H[k], t[k]) / (t[k][-1] - t[k][0])))
+        else:
+            out.append(float("nan"))
+    return np.array(out)
+
+
+def _band_time(res: WalkResult, means: Array, band: float = BAND) -> float | None:
+    """Time from the last set-point change to the touchdown after which every step's mean
+    energy stays within ``band`` of the set point [s] (None: never)."""
+    if means.size == 0:
+        return None
+    ends = res.step_times[1:]
+    change = max([0.0, *[x for x in res.schedule_times if x <= res.log.t[-1]]])
+    hs = np.array([res.setpoint_at(x) for x in ends])
+    inside = np.abs(means - hs) <= band * np.abs(hs)
+    late = ends > change
+    if not late.any():
+        return None
+    idx = np.flatnonzero(late)
+    ok = inside[idx]
+    if not ok[-1]:
+        return None
+    first = idx[0]
+    bad = np.flatnonzero(~ok)
+    start = idx[bad[-1] + 1] if bad.size else first
+    return float(ends[start] - change)
+
+
+def walk_cycle(walker: Walker, result: WalkResult) -> dict[str, Any]:
+    """The stride map's fixed point and Floquet multipliers at the walk's last set point,
+    with the controller in the loop (the map from right after one touchdown to right after
+    the next; :func:`walking.orbits.cycle_metrics`). The guess is the run's state right
+    after its last touchdown."""
+    if result.step_times.size < 3:
+        return {
+            "periodic_orbit": False,
+            "orbit": {"converged": False, "message": "fewer than 3 steps"},
+        }
+    hs = float(walker.schedule.values[-1])
+    ctrl = SagittalController(walker.stance, walker.constraint, lambda t: hs, walker.params)
+    mode = walker._mode(ctrl)
+    log = result.log
+    t_last = float(result.step_times[-1])
+    i = int(np.flatnonzero(log.t == t_last)[-1])
+    guess = np.concatenate([log.q[i], log.v[i], log.z[i]])
+    period = float(np.mean(np.diff(result.step_times)[-3:]))
+    cycle = Cycle(
+        {MODE: mode},
+        MODE,
+        "touchdown",
+        guess,
+        period=period,
+        tolerance=WALK_TOL,
+        description="stride map of the five-mass walk",
+    )
+    return cycle_metrics(cycle)
+
+
+def default_walker(setpoint: float | StepSchedule, **params: Any) -> Walker:
+    return Walker(setpoint, params=WalkParameters(**params))

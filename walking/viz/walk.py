@@ -1,0 +1,120 @@
+"""Figures of a sagittal walk (:class:`walking.sagittal.walk.WalkResult`): energy against its
+set point, step time and speed step by step, the support leg's phase portrait over the
+steady steps, the joint torques, and the walk itself as stick figures over the ground with
+the footprints and the centre of mass's path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from rotto_dyn.multibody import Array
+from walking.viz.plots import FOOT_COLOUR, ROBOT_COLOUR, _styled, save
+
+JOINTS = ("stance knee", "stance hip", "swing hip", "swing knee")
+
+
+def _points(result: Any, walker: Any, i: int) -> Array:
+    """Stick-figure points (x, z) in the world at sample ``i``: stance foot, knee, hip,
+    torso top, and the swing knee and foot."""
+    st = walker.stance
+    import pinocchio as pin
+
+    pin.framesForwardKinematics(st.model, st.data, result.log.q[i])
+    names = [
+        st.foot,
+        "left_knee_pitch",
+        walker.robot.root_link,
+        None,
+        walker.robot.root_link,
+        "right_knee_pitch",
+        st.swing_foot,
+    ]
+    pts = []
+    for n in names:
+        if n is None:
+            R = st.data.oMf[st.frame_id(walker.robot.root_link)]
+            top = R.translation + R.rotation @ np.array([0.0, 0.0, walker.torso_length])
+            pts.append(top)
+            continue
+        pts.append(st.data.oMf[st.frame_id(n)].translation.copy())
+    p = np.array(pts)[:, [0, 2]]
+    p[:, 0] += result.foot_x[i]
+    return p
+
+
+@_styled
+def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> Path:
+    """The walk's figure (module docstring), written to ``path``."""
+    log = result.log
+    fig = Figure(figsize=(11, 8.5), layout="constrained")
+    axs = fig.subplots(3, 2)
+    t = log.t
+    ax = axs[0, 0]
+    ax.plot(t, result.H, lw=0.6, label="H (energy above standing still)")
+    ax.plot(t, result.Hs, "--", label="set point H_s")
+    means = np.asarray(result.metrics.get("step_mean_energy_J", []), float)
+    if means.size:
+        ax.plot(result.step_times[1 : means.size + 1], means, "o", ms=3, label="mean over a step")
+    for ts in result.step_times:
+        ax.axvline(ts, color="0.85", lw=0.5, zorder=0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("energy [J]")
+    ax.set_title("energy and its set point (grey: touchdowns)")
+    ax.legend()
+    ax = axs[0, 1]
+    if result.step_times.size > 1:
+        T = np.diff(result.step_times)
+        L = result.step_lengths[1:]
+        ax.plot(result.step_times[1:], T, "o-", ms=3, label="step time [s]")
+        ax.plot(result.step_times[1:], L / T, "s-", ms=3, label="speed [m/s]")
+        ax.plot(result.step_times[1:], L, "^-", ms=3, label="step length [m]")
+        ax.legend()
+    ax.set_xlabel("t [s] (at each touchdown)")
+    ax.set_title("steps")
+    ax = axs[1, 0]
+    steady = result.metrics.get("steady")
+    t0 = steady["from_s"] if steady else t[0]
+    late = t >= t0
+    x, y = np.degrees(result.phi1[late]), np.degrees(result.omega1[late])
+    jumps = np.flatnonzero(np.abs(np.diff(x)) > 5.0) + 1  # the support swaps
+    ax.plot(np.insert(x, jumps, np.nan), np.insert(y, jumps, np.nan), lw=0.8)
+    ax.set_xlabel("support-leg angle phi1 [deg]")
+    ax.set_ylabel("omega1 [deg/s]")
+    ax.set_title(f"phase portrait from t = {t0:.1f} s")
+    ax = axs[1, 1]
+    for j, name in enumerate(JOINTS):
+        ax.plot(t, log.tau[:, j + 1], lw=0.8, label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("torque [N m]")
+    ax.set_title("joint torques (the loops' commands)")
+    ax.legend(ncol=2)
+    gs = axs[2, 0].get_gridspec()
+    for a in axs[2]:
+        a.remove()
+    ax = fig.add_subplot(gs[2, :])
+    every = max(1, int(round(0.1 / max(float(np.median(np.diff(t))), 1e-6))))
+    for i in range(0, t.size, every):
+        p = _points(result, walker, i)
+        ax.plot(p[:4, 0], p[:4, 1], color=ROBOT_COLOUR, lw=0.6, alpha=0.5)
+        ax.plot(p[4:, 0], p[4:, 1], color=ROBOT_COLOUR, lw=0.6, alpha=0.3)
+    com = np.array(
+        [
+            walker.stance.com(q)[[0, 2]] + [fx, 0.0]
+            for q, fx in zip(log.q, result.foot_x, strict=True)
+        ]
+    )
+    ax.plot(com[:, 0], com[:, 1], color="tab:red", lw=1.0, label="centre of mass")
+    feet = np.unique(np.round(result.foot_x, 9))
+    ax.plot(feet, np.zeros_like(feet), "^", color=FOOT_COLOUR, ms=5, label="footprints")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title("the walk, every 0.1 s")
+    ax.legend(loc="upper right")
+    fig.suptitle(title or "five-mass sagittal walk")
+    return save(fig, path)
