@@ -115,12 +115,25 @@ def cmd_walk(args: argparse.Namespace) -> int:
         from rotto_dyn.logfile import save_log
 
         save_log(args.save_log, result.log, name="five-mass walk", metrics=_jsonable(m))
+    if args.compare:
+        from walking.sagittal.thesis import rows, table
+
+        m["thesis"] = rows(m)
     if args.json:
         print(json.dumps(_jsonable(m), indent=2))
     else:
         width = max(len(k) for k, _ in _rows(m, result))
         for k, v in _rows(m, result):
             print(f"{k:<{width}}  {v}")
+        for seg in m["segments"]:
+            if "step_time_s" in seg:
+                print(
+                    f"  set point {seg['setpoint_J']:g} J from {seg['from_s']:g} s: step "
+                    f"{seg['step_time_s']:.4f} s, {seg['step_length_m']:.4f} m, "
+                    f"{seg['speed_m_s']:.4f} m/s (last {seg['steps']} steps)"
+                )
+        if args.compare:
+            print("\nbeside the thesis (section 5.3):\n" + table(m))
         for what, path in (("figure", args.plot), ("log", args.save_log)):
             if path:
                 print(f"wrote {what} {path}")
@@ -221,6 +234,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     w.add_argument(
         "--no-orbit", action="store_true", help="skip the stride map's fixed point (minutes)"
+    )
+    w.add_argument(
+        "--compare",
+        action="store_true",
+        help="the thesis's step times and speeds (section 5.3) beside the walk's: its first "
+        "set point against the thesis's first regime, its second against the one after "
+        "the increase (use --schedule for both)",
     )
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     add_json(w)

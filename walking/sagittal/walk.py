@@ -19,7 +19,8 @@ again. A run ends early -- a fall -- when
 * the old stance foot would be pulled into the ground by the impact (``double support``),
 * the ground would have to pull the stance foot down (the normal force below zero:
   ``lift``) or hold it with more than the friction coefficient :data:`FRICTION` allows
-  (``slip``): checked on the logged samples after the run, which is then cut there.
+  (``slip``): checked on the logged samples after the run, which is then cut there (not at
+  the instants of impulses: :func:`_ground_violation`).
 
 Every run reports its steps (times, lengths, speed), how the energy tracks its set point,
 the torques and the cost of transport; :func:`walk_cycle` gives the stride map's fixed
@@ -82,6 +83,9 @@ START_REFERENCE = 0.5
 START_RATE = 0.3
 #: a walk is simulated in pieces of this many seconds (progress, pushes) [s]
 CHUNK = 1.0
+#: integration tolerance of the stride map (Newton stops at 100 times it; the differenced
+#: monodromy's noise is about it over :data:`walking.orbits.FD_STEP`)
+CYCLE_TOL = 1e-8
 #: the energy band of the transient time (the thesis's 5 %)
 BAND = 0.05
 #: the steps a steady gait is measured over (the run's last ones)
@@ -102,7 +106,8 @@ class FallError(StepError, RunEndedError):
 
 @dataclass(frozen=True)
 class Push:
-    """A horizontal impulse [N s] on the torso at its hip joint at time ``t`` [s]."""
+    """A horizontal impulse [N s] on the torso at its centre of mass at time ``t`` [s]
+    (positive forward)."""
 
     t: float
     impulse: float
@@ -245,16 +250,30 @@ class Walker:
         for _ in range(3):  # the torso at the lean the law asks for at the start
             u = self.controller.lean(0.0, q, v, z)[0]
             q[2], q[3] = -0.5 * phi2 + u, -0.5 * phi2 - u
-        return q, v, z
+        # the joints at rest, or moving as their set points do: whichever start the ground
+        # holds with the least friction (forward the first, backward the second)
+        moving = v.copy()
+        for _ in range(5):
+            moving[1:] = self.controller.setpoints(0.0, q, moving, z)[1]
+        best, need = v, math.inf
+        for cand in (v, moving):
+            fx, fz = ground_force(self, q, cand, self.controller.torque(0.0, q, cand, z))
+            if fz > 0 and abs(fx) / fz < need:
+                best, need = cand, abs(fx) / fz
+        return q, best, z
 
     def push(self, q: Array, v: Array, impulse: float) -> Array:
-        """The velocity after a horizontal impulse [N s] at the hip (stance coordinates)."""
+        """The velocity after a horizontal impulse [N s] at the torso's centre of mass
+        (stance coordinates; the stance foot held by the ground)."""
         st = self.stance
         fid = st.frame_id(self.robot.root_link)
         J = pin.computeFrameJacobian(
             st.model, st.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        return np.asarray(v + np.linalg.solve(st.mass_matrix(q), J[0] * impulse))
+        R = st.data.oMf[fid].rotation
+        a = R @ np.array([0.0, 0.0, 0.5 * self.torso_length])
+        Jx = J[0] - (a[1] * J[5] - a[2] * J[4])  # x row of J_lin - [a]x J_ang
+        return np.asarray(v + np.linalg.solve(st.mass_matrix(q), Jx * impulse))
 
     # ------------------------------------------------------------------ runs
     def run(
@@ -443,7 +462,7 @@ class WalkResult:
             status = "fell"
         elif log.status != "completed":
             status = log.status
-        cut = _ground_violation(walker, log)
+        cut = _ground_violation(walker, log, [p.t for p in pushes])
         if cut is not None:
             i, what, why = cut
             log = _truncated(log, i)
@@ -535,9 +554,17 @@ def ground_force(walker: Walker, q: Array, v: Array, tau: Array) -> Array:
     return np.array([m * acc[0], m * (acc[2] + walker.g)])
 
 
-def _ground_violation(walker: Walker, log: SimLog) -> tuple[int, str, str] | None:
-    """The first sample at which the rigid ground cannot hold the stance foot."""
+def _ground_violation(
+    walker: Walker, log: SimLog, kicks: Collection[float] = ()
+) -> tuple[int, str, str] | None:
+    """The first sample at which the rigid ground cannot hold the stance foot. The
+    instants of impulses -- touchdowns, knee strikes, pushes (``kicks``) -- are not
+    judged: there the ground's force is an impulse, and the loops' torques jump with the
+    velocities (the walk's actuators have no lag); the samples after them are."""
+    skip = {float(e.t) for e in log.events} | {float(k) for k in kicks}
     for i in range(log.t.size):
+        if float(log.t[i]) in skip:
+            continue
         fx, fz = ground_force(walker, log.q[i], log.v[i], log.tau[i])
         if fz < 0.0:
             return (
@@ -611,6 +638,7 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
         out["energy"]["step_to_step_J"] = (
             float(np.max(np.abs(np.diff(after)))) if len(after) > 1 else None
         )
+    out["segments"] = segment_metrics(res)
     # the energy's mean over each step, and when it enters the 5 % band for good
     means = step_means(res)
     out["step_mean_energy_J"] = means.tolist()
@@ -628,6 +656,35 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
         if j > 0
     }
     return out
+
+
+def segment_metrics(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
+    """Per set point of the schedule (from its time to the next one's): the set point [J],
+    and over the segment's last ``steps`` steps the mean step time [s], step length [m] and
+    speed [m/s] (None where the segment has fewer than 2 steps)."""
+    edges = [*res.schedule_times, math.inf]
+    rows = []
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        if a > res.log.t[-1]:
+            break
+        ends = res.step_times[1:]
+        inside = np.flatnonzero((ends > a) & (ends <= b))[-steps:]
+        row: dict[str, Any] = {
+            "from_s": a,
+            "to_s": min(b, float(res.log.t[-1])),
+            "setpoint_J": float(res.schedule_values[k]),
+        }
+        if inside.size >= 2:
+            T = np.diff(res.step_times)[inside]
+            L = res.step_lengths[1:][inside]
+            row.update(
+                step_time_s=float(np.mean(T)),
+                step_length_m=float(np.mean(L)),
+                speed_m_s=float(np.sum(L) / np.sum(T)),
+                steps=int(inside.size),
+            )
+        rows.append(row)
+    return rows
 
 
 def step_means(res: WalkResult) -> Array:
@@ -665,7 +722,7 @@ def _band_time(res: WalkResult, means: Array, band: float = BAND) -> float | Non
     return float(ends[start] - change)
 
 
-def walk_cycle(walker: Walker, result: WalkResult) -> dict[str, Any]:
+def walk_cycle(walker: Walker, result: WalkResult, tolerance: float = CYCLE_TOL) -> dict[str, Any]:
     """The stride map's fixed point and Floquet multipliers at the walk's last set point,
     with the controller in the loop (the map from right after one touchdown to right after
     the next; :func:`walking.orbits.cycle_metrics`). The guess is the run's state right
@@ -689,7 +746,7 @@ def walk_cycle(walker: Walker, result: WalkResult) -> dict[str, Any]:
         "touchdown",
         guess,
         period=period,
-        tolerance=WALK_TOL,
+        tolerance=tolerance,
         description="stride map of the five-mass walk",
     )
     return cycle_metrics(cycle)
@@ -697,3 +754,86 @@ def walk_cycle(walker: Walker, result: WalkResult) -> dict[str, Any]:
 
 def default_walker(setpoint: float | StepSchedule, **params: Any) -> Walker:
     return Walker(setpoint, params=WalkParameters(**params))
+
+
+def cycle_walker(walker: Walker, setpoint: float) -> tuple[SagittalController, Mode]:
+    """The walker's controller and mode with the set point held at ``setpoint`` [J]."""
+    ctrl = SagittalController(walker.stance, walker.constraint, lambda t: setpoint, walker.params)
+    return ctrl, walker._mode(ctrl)
+
+
+def walk_family(
+    walker: Walker,
+    result: WalkResult,
+    setpoints: Sequence[float],
+    tolerance: float = CYCLE_TOL,
+) -> list[dict[str, Any]]:
+    """The family of gaits over ``setpoints`` [J] (the thesis law's or ours, as the walker's
+    parameters say), by natural continuation: each fixed point of the stride map is found
+    from the last one (the first from ``result``'s last touchdown, which should be at or
+    near ``setpoints[0]``). Per set point: whether a fixed point was found, its period
+    (the step time) [s], step length [m] and speed [m/s], the multipliers' largest modulus,
+    and whether the rigid ground can hold the gait (the ground check of a walk over one
+    period). The family stops at the first set point without a fixed point."""
+    from rotto_dyn.orbit import find_orbit
+    from walking.orbits import CHORD, FD_STEP, NEWTON_FACTOR, Cycle
+
+    if result.step_times.size < 3:
+        raise WalkError("the walk has fewer than 3 steps: no gait to continue from")
+    log = result.log
+    i = int(np.flatnonzero(log.t == float(result.step_times[-1]))[-1])
+    x = np.concatenate([log.q[i], log.v[i], log.z[i]])
+    period = float(np.mean(np.diff(result.step_times)[-3:]))
+    rows: list[dict[str, Any]] = []
+    for hs in setpoints:
+        ctrl, mode = cycle_walker(walker, float(hs))
+        cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
+        row: dict[str, Any] = {"setpoint_J": float(hs)}
+        try:
+            orbit = find_orbit(
+                cyc.step_map(),
+                x,
+                tol=NEWTON_FACTOR * tolerance,
+                max_iterations=20,
+                monodromy="fd",
+                fd_step=FD_STEP,
+                fd_order=2,
+                chord_refresh=CHORD,
+            )
+        except StepError as exc:
+            row.update(converged=False, message=str(exc))
+            rows.append(row)
+            break
+        row.update(converged=orbit.converged, message=orbit.message)
+        if not orbit.converged:
+            rows.append(row)
+            break
+        x, period = orbit.x, orbit.period
+        q, v, z = x[:5], x[5:10], x[10:]
+        one = simulate({MODE: mode}, MODE, q, v, 1.2 * period, z, _cycle_settings())
+        td = [e for e in one.events if e.guard == "touchdown"]
+        k = int(np.flatnonzero(one.t == td[0].t)[0]) if td else -1
+        length = float(walker.stance.swing_foot_placement(one.q[k]).translation[0])
+        cut = _ground_violation(walker, _truncated(one, k + 1)) if td else None
+        row.update(
+            period_s=period,
+            step_length_m=length,
+            speed_m_s=length / period,
+            spectral_radius=orbit.floquet.spectral_radius,
+            stable=bool(orbit.floquet.spectral_radius < 1.0),
+            multipliers=[[float(m.real), float(m.imag)] for m in orbit.floquet.multipliers],
+            ground=cut[2] if cut else "held",
+            mean_energy_J=float(
+                np.mean([ctrl.energy(qq, vv) for qq, vv in zip(one.q[:k], one.v[:k], strict=True)])
+            )
+            if k > 0
+            else None,
+        )
+        rows.append(row)
+    return rows
+
+
+def _cycle_settings() -> SimulationSettings:
+    return SimulationSettings(
+        dt_log=1e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100, method=WALK_METHOD
+    )

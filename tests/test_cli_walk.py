@@ -1,0 +1,53 @@
+"""``rotto walk five-mass``: the walk's report, its figure and log, the thesis comparison,
+and bad input."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+from walking.cli import main
+from walking.cli.view import load_motion
+from walking.sagittal.constraint import reduced_step
+
+
+def test_walk_reports_steps_and_writes_figure_and_log(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    png, h5 = tmp_path / "walk.png", tmp_path / "walk.h5"
+    argv = ["walk", "five-mass", "--duration", "4", "--no-orbit", "--quiet", "--compare"]
+    assert main([*argv, "--plot", str(png), "--save-log", str(h5), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "walking" and out["steps"] >= 6
+    assert len(out["step_time_s"]) == out["steps"] - 1
+    assert out["segments"][0]["setpoint_J"] == 1.0
+    rows = out["thesis"]
+    assert rows[0]["thesis"] == 0.54 and rows[0]["ours"] is not None
+    assert png.stat().st_size > 10_000
+    motion = load_motion(h5)
+    assert motion.t[-1] > 3.9
+    html = tmp_path / "walk.html"
+    assert main(["export-html", str(h5), "-o", str(html)]) == 0
+    assert html.stat().st_size > 10_000
+
+
+def test_walk_table_output(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["walk", "five-mass", "--duration", "2", "--no-orbit", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "status" in text and "walking" in text and "largest torques" in text
+
+
+def test_bad_inputs_give_clear_errors(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    missing = tmp_path / "none.h5"
+    assert main(["walk", "five-mass", "--gait", str(missing), "--duration", "1"]) == 3
+    assert "none.h5" in capsys.readouterr().err
+    other = tmp_path / "other.h5"
+    replace(reduced_step(), model="rimless_wheel", extras={}).save(other)
+    assert main(["walk", "five-mass", "--gait", str(other), "--duration", "1"]) == 3
+    assert "rimless_wheel" in capsys.readouterr().err
+    assert main(["walk", "five-mass", "--schedule", "0:1,oops", "--duration", "1"]) == 3
+    assert "schedule" in capsys.readouterr().err
+    try:
+        main(["walk", "five-mass", "--energy", "-1"])
+    except SystemExit as exc:  # argparse: a usage error
+        assert exc.code == 2
+    else:
+        raise AssertionError("a negative energy set point was accepted")
