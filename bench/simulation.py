@@ -29,6 +29,22 @@ first (the goal of the issue: >= 20x real time for two-DOF systems with impacts)
   under the speed-gradient law (3.15); the baseline integrates (3.3)-(3.5) with the same
   controller object).
 
+And the five-DOF walk, its own goal (the issue: five-mass walking on rigid ground >= 20x
+real time, with the same walk's analytic baseline in the same run as the ratio to beat):
+
+* ``five-mass-walk`` (5 DOF, touchdowns and knee strikes): the nominal walk of
+  :class:`walking.sagittal.walk.Walker` (``Walker(1.0)``: the thesis's law, 1 J set point)
+  from standing, 10 s (``--quick``: 3 s), at the walk's own integrator and tolerances
+  (``WALK_METHOD``, ``WALK_TOL``: RK45 at 1e-7). rotto is
+  :func:`rotto_dyn.hybrid.simulate` on the walker's mode (the simulation alone, in one
+  piece); also timed in the same rounds, ``rotto_run``, the whole ``Walker.run`` (the
+  simulation in 1 s pieces, then its metrics: the ground-force check over every sample,
+  the steps, the energy). The baseline integrates the hand-written five-link Lagrangian
+  model and impact (:class:`rotto_dyn.analytic.five_mass.FiveMassReference`) under the
+  same controller object, the touchdown and knee-strike guards and resets written out
+  (:func:`five_mass_walk_baseline`). The two must land the same touchdowns, the last
+  within :data:`TOUCHDOWN_ATOL` (printed, and in the JSON under ``check``).
+
 Also timed, once each: the short runs of the VLP scenarios (``run_scenario(name,
 short=True)``), whose budget (< 5 s each, so the test suite stays fast) is checked here
 rather than in the tests.
@@ -71,6 +87,13 @@ GOAL_REALTIME = 20.0
 """the issue's goal for two-DOF systems with impacts [simulated s / wall s]"""
 SHORT_SCENARIO_BUDGET_S = 5.0
 """wall-clock budget of one short VLP scenario run [s] (the test suite runs them all)"""
+WALK_T_END, WALK_T_END_QUICK = 10.0, 3.0
+"""[s] the five-mass walk's duration (``--quick``: the short one)"""
+WALK_SETPOINT = 1.0
+"""[J] the nominal walk's energy set point (``Walker(1.0)``)"""
+TOUCHDOWN_ATOL = 1e-4
+"""[s] the five-mass walk's last touchdown, rotto against the baseline: the two agree when
+they count the same touchdowns and the last ones are this close"""
 
 Run = Callable[[], tuple[int, float]]
 """a timed variant: returns (events, simulated seconds)"""
@@ -283,6 +306,140 @@ def vlp_feedback_baseline(
     return events, t
 
 
+# ------------------------------------------------------------------ five-mass walk
+def _walk_settings() -> SimulationSettings:
+    """The settings :meth:`walking.sagittal.walk.Walker.run` walks with."""
+    from walking.sagittal.walk import WALK_METHOD, WALK_TOL
+
+    return SimulationSettings(
+        dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
+    )
+
+
+def five_mass_walk_rotto(
+    walker: Any, t_end: float, times: list[float] | None = None, status: list[str] | None = None
+) -> tuple[int, float]:
+    """The simulation of the nominal walk alone: :func:`rotto_dyn.hybrid.simulate` on the
+    walker's mode from :meth:`~walking.sagittal.walk.Walker.standing`, in one piece, with
+    :meth:`~walking.sagittal.walk.Walker.run`'s settings. The touchdown times are put in
+    ``times``, the run's status in ``status``."""
+    from walking.sagittal.walk import MODE
+
+    q, v, z = walker.standing()
+    log = simulate(walker.modes, MODE, q, v, t_end, z, _walk_settings())
+    if times is not None:
+        times[:] = [e.t for e in log.events if e.guard == "touchdown"]
+    if status is not None:
+        status[:] = [log.status]
+    return len(log.events), float(log.t[-1])
+
+
+def five_mass_walk_run(
+    walker: Any, t_end: float, times: list[float] | None = None, status: list[str] | None = None
+) -> tuple[int, float]:
+    """The whole :meth:`walking.sagittal.walk.Walker.run`: the simulation in pieces of
+    :data:`~walking.sagittal.walk.CHUNK`, then the metrics (the ground-force check over
+    every sample, the steps, the energy, the torques)."""
+    res = walker.run(t_end)
+    if times is not None:
+        times[:] = [float(t) for t in res.step_times]
+    if status is not None:
+        status[:] = [res.status]
+    return len(res.log.events), float(res.log.t[-1])
+
+
+def five_mass_walk_baseline(
+    walker: Any, t_end: float, times: list[float] | None = None
+) -> tuple[int, float]:
+    """The same walk on the hand-written Lagrangian model
+    (:class:`rotto_dyn.analytic.five_mass.FiveMassReference`: ``rhs`` and the impact with
+    the support swap), ``y = [q, v, z]``, driven by the walker's own controller object with
+    the knees' stops (:func:`~walking.sagittal.walk.knee_stops`) added, the same integrator
+    and tolerances. The guards and resets of ``Walker._mode`` written out:
+
+    * touchdown, ``z_F + max(0, ARM l - x_F)`` crossing down (``F`` the swing foot, ``l``
+      the leg, the reference's hip height standing): the impact, then the stance knee's stop
+      (:func:`_knee_stop`), the controller's states swapped and updated for the step;
+    * knee strike, the stance knee ``-q1`` or the swing knee ``q4`` crossing down through
+      :data:`~walking.sagittal.walk.STRIKE_ARM` (once bent): that knee set straight and its
+      rate zeroed by the inelastic projection.
+
+    Where two guards cross in one step the first in that order fires, as in
+    :func:`rotto_dyn.hybrid.simulate`. The fall guards are left out: the benchmark's walk
+    does not fall (:func:`five_mass_walk_rotto` reports its status). The touchdown times
+    are put in ``times``."""
+    from rotto_dyn.analytic.five_mass import FiveMassReference
+    from walking.sagittal.controller import swap_states
+    from walking.sagittal.walk import ARM, STRIKE_ARM, WALK_METHOD, WALK_TOL, knee_stops
+
+    ref, ctrl = FiveMassReference(), walker.controller
+    sgn = walker.direction
+    armed = ARM * float(ref.hip(np.zeros(5))[1])
+    nz = ctrl.n_states
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        q, v, z = y[:5], y[5:10], y[10:]
+        tau = ctrl.torque(t, q, v, z) + knee_stops(t, q, v)
+        dz = ctrl.dz(t, q, v, z) if nz else z
+        return np.concatenate([v, ref.rhs(q, v, tau), dz])
+
+    def touchdown(_t: float, y: np.ndarray) -> float:
+        x, height = ref.swing_foot(y[:5])
+        return float(height + max(0.0, armed - sgn * x))
+
+    def stance_knee(_t: float, y: np.ndarray) -> float:
+        return float(-y[1]) - STRIKE_ARM
+
+    def swing_knee(_t: float, y: np.ndarray) -> float:
+        return float(y[4]) - STRIKE_ARM
+
+    guards = (touchdown, stance_knee, swing_knee)
+    for g in guards:
+        g.terminal = True  # type: ignore[attr-defined]
+        g.direction = -1.0  # type: ignore[attr-defined]
+    q, v, z = walker.standing()
+    y, t, events = np.concatenate([q, v, z]), 0.0, 0
+    while t < t_end:
+        sol = solve_ivp(
+            f, (t, t_end), y, method=WALK_METHOD, rtol=WALK_TOL, atol=WALK_TOL, events=guards
+        )
+        if sol.status == -1:
+            raise RuntimeError(f"five-mass baseline: integration failed at t = {t}: {sol.message}")
+        t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+        if sol.status == 0:
+            break
+        fired = next(i for i, te in enumerate(sol.t_events) if te.size)
+        q, v, z = y[:5], y[5:10], y[10:]
+        if fired == 0:
+            q, v = ref.impact(q, v)
+            v = _knee_stop(ref, q, v, 1)
+            z = ctrl.step_update(t, swap_states(z, ctrl.n_lag))
+            if times is not None:
+                times.append(t)
+        else:
+            j = (1, 4)[fired - 1]
+            q = q.copy()
+            q[j] = 0.0
+            v = _knee_stop(ref, q, v, j)
+        y = np.concatenate([q, v, z])
+        events += 1
+    return events, t
+
+
+def _knee_stop(ref: Any, q: np.ndarray, v: np.ndarray, j: int) -> np.ndarray:
+    """:func:`walking.sagittal.walk.knee_stop` on the reference's mass matrix: knee ``j``
+    (1 stance, 4 swing) within :data:`~walking.sagittal.walk.KNEE_STOP_TOL` of straight or
+    beyond, moving into hyper-extension (``+q1``, ``-q4``), loses its rate to an impulsive
+    moment at the knee: ``v+ = v - M^-1 e_j v_j / (M^-1)_jj``."""
+    from walking.sagittal.walk import KNEE_STOP_TOL
+
+    sign = 1.0 if j == 1 else -1.0
+    if sign * q[j] < -KNEE_STOP_TOL or sign * v[j] <= 0.0:
+        return v
+    Minv_e = np.linalg.solve(ref.mass_matrix(q), np.eye(5)[j])
+    return np.asarray(v - Minv_e * (v[j] / Minv_e[j]))
+
+
 def interleaved(variants: dict[str, Run], rounds: int) -> dict[str, dict[str, Any]]:
     """Run the variants in turn, ``rounds`` times (A, B, A, B, ...); per variant the wall
     times [s], the best, and the events and simulated seconds of its last run."""
@@ -308,6 +465,12 @@ class Family(NamedTuple):
     impacts: bool
     rotto: Run
     baseline: Run
+    extra: tuple[tuple[str, Run], ...] = ()
+    """further variants timed in the same rounds, by name (``rotto_run``: a whole run)"""
+    check: Callable[[], dict[str, Any]] | None = None
+    """after the rounds: how the variants' last runs agree (printed, and in the JSON)"""
+    goal_realtime: float | None = None
+    """the family's own goal [simulated s / wall s], judged on rotto's time"""
 
     @property
     def goal_applies(self) -> bool:
@@ -315,7 +478,55 @@ class Family(NamedTuple):
         return self.dof == 2 and self.impacts
 
 
-def families(t_end: float) -> list[Family]:
+def five_mass_walk_family(t_end: float) -> Family:
+    """``five-mass-walk``: the nominal walk of ``Walker(1.0)`` from standing on rigid ground,
+    ``t_end`` [s]; rotto's simulation alone, the baseline, and the whole ``Walker.run``
+    (``rotto_run``), all on one walker (built here, not timed: its controller drives the
+    baseline too). The check compares the touchdowns of the last runs."""
+    from walking.sagittal.walk import Walker
+
+    walker = Walker(WALK_SETPOINT)
+    ours: list[float] = []
+    base: list[float] = []
+    whole: list[float] = []
+    status: list[str] = []
+    run_status: list[str] = []
+
+    def baseline() -> tuple[int, float]:
+        base.clear()
+        return five_mass_walk_baseline(walker, t_end, base)
+
+    def check() -> dict[str, Any]:
+        same = len(ours) == len(base) > 0
+        last = ours[-1] - base[-1] if same else None
+        return {
+            "touchdowns": len(ours),
+            "baseline_touchdowns": len(base),
+            "run_touchdowns": len(whole),
+            "last_touchdown_s": ours[-1] if ours else None,
+            "last_touchdown_diff_s": last,
+            "max_touchdown_diff_s": max(abs(a - b) for a, b in zip(ours, base, strict=True))
+            if same
+            else None,
+            "run_last_touchdown_diff_s": whole[-1] - ours[-1] if ours and whole else None,
+            "status": status[0],
+            "run_status": run_status[0],
+            "agree": last is not None and abs(last) <= TOUCHDOWN_ATOL and status[0] == "completed",
+        }
+
+    return Family(
+        "five-mass-walk",
+        5,
+        True,
+        lambda: five_mass_walk_rotto(walker, t_end, ours, status),
+        baseline,
+        extra=(("rotto_run", lambda: five_mass_walk_run(walker, t_end, whole, run_status)),),
+        check=check,
+        goal_realtime=GOAL_REALTIME,
+    )
+
+
+def families(t_end: float, walk_t_end: float = WALK_T_END) -> list[Family]:
     phi_vlp, phi_fr, q_dp = -0.1, math.radians(3.0), np.array([0.3, 0.0])
 
     def relay() -> tuple[int, float]:
@@ -358,6 +569,7 @@ def families(t_end: float) -> list[Family]:
             lambda: (dp_speed_gradient_rotto(q_dp, t_end), t_end),
             lambda: (dp_speed_gradient_baseline(q_dp, t_end), t_end),
         ),
+        five_mass_walk_family(walk_t_end),
     ]
 
 
@@ -381,11 +593,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="write the results to this file")
     args = ap.parse_args(argv)
     t_end, rounds = (2.0, 1) if args.quick else (10.0, 5)
+    walk_t_end = WALK_T_END_QUICK if args.quick else WALK_T_END
     load_start = _load()
     print(
-        f"hybrid simulation, {t_end} s simulated (frontal-pd {min(t_end, PD_T_END)} s), "
-        f"rounds interleaved rotto/baseline, best of {rounds}; python "
-        f"{platform.python_version()}; load average {load_start}"
+        f"hybrid simulation, {t_end} s simulated (frontal-pd {min(t_end, PD_T_END)} s, "
+        f"five-mass-walk {walk_t_end} s), rounds interleaved rotto/baseline, best of {rounds}; "
+        f"python {platform.python_version()}; load average {load_start}"
     )
     print(
         "| family            | DOF | impacts | rotto s | rotto x real time | events "
@@ -396,28 +609,42 @@ def main(argv: list[str] | None = None) -> int:
         "|-----------:|---------------------:|-------:|--------------------:|"
     )
     rows = []
-    for fam in families(t_end):
-        res = interleaved({"rotto": fam.rotto, "baseline": fam.baseline}, rounds)
+    fams = families(t_end, walk_t_end)
+    for fam in fams:
+        res = interleaved({"rotto": fam.rotto, "baseline": fam.baseline, **dict(fam.extra)}, rounds)
         r, b = res["rotto"], res["baseline"]
-        rows.append(
-            {
-                "family": fam.name,
-                "dof": fam.dof,
-                "impacts": fam.impacts,
-                "simulated_s": r["simulated_s"],
-                "rotto_s": r["best_s"],
-                "rotto_wall_s": r["wall_s"],
-                "rotto_events": r["events"],
-                "baseline_s": b["best_s"],
-                "baseline_wall_s": b["wall_s"],
-                "baseline_simulated_s": b["simulated_s"],
-                "baseline_events": b["events"],
-                "rotto_realtime": r["realtime"],
-                "baseline_realtime": b["realtime"],
-                "ratio": r["best_s"] / b["best_s"],
-                "goal_applies": fam.goal_applies,
+        row: dict[str, Any] = {
+            "family": fam.name,
+            "dof": fam.dof,
+            "impacts": fam.impacts,
+            "simulated_s": r["simulated_s"],
+            "rotto_s": r["best_s"],
+            "rotto_wall_s": r["wall_s"],
+            "rotto_events": r["events"],
+            "baseline_s": b["best_s"],
+            "baseline_wall_s": b["wall_s"],
+            "baseline_simulated_s": b["simulated_s"],
+            "baseline_events": b["events"],
+            "rotto_realtime": r["realtime"],
+            "baseline_realtime": b["realtime"],
+            "ratio": r["best_s"] / b["best_s"],
+            "goal_applies": fam.goal_applies,
+        }
+        for name, _ in fam.extra:
+            x = res[name]
+            row |= {
+                f"{name}_s": x["best_s"],
+                f"{name}_wall_s": x["wall_s"],
+                f"{name}_simulated_s": x["simulated_s"],
+                f"{name}_events": x["events"],
+                f"{name}_realtime": x["realtime"],
             }
-        )
+        if fam.check is not None:
+            row["check"] = fam.check()
+        if fam.goal_realtime is not None:
+            row["goal_realtime"] = fam.goal_realtime
+            row["goal_met"] = r["realtime"] >= fam.goal_realtime
+        rows.append(row)
         print(
             f"| {fam.name:17s} | {fam.dof:3d} | {'yes' if fam.impacts else 'no':7s} "
             f"| {r['best_s']:7.3f} | {r['realtime']:17.1f} | {r['events']:6d} "
@@ -430,6 +657,24 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"goal >= {GOAL_REALTIME:g}x real time, {row['family']} (2 DOF, impacts): "
                 f"{row['rotto_realtime']:.1f}x: {'met' if met else 'NOT met'}"
+            )
+    for row in rows:
+        if "rotto_run_s" in row:
+            print(
+                f"{row['family']}: the whole Walker.run (the simulation in pieces, then the "
+                f"metrics) {row['rotto_run_s']:.3f} s, {row['rotto_run_realtime']:.1f}x real "
+                f"time, {row['rotto_run_events']} events, rotto run/baseline time "
+                f"{row['rotto_run_s'] / row['baseline_s']:.2f}"
+            )
+        if "check" in row and row["family"] == "five-mass-walk":
+            print(_walk_agreement(row["check"]))
+        if "goal_met" in row:
+            print(
+                f"goal >= {row['goal_realtime']:g}x real time, {row['family']} "
+                f"({row['dof']} DOF, impacts): {row['rotto_realtime']:.1f}x (the simulation; "
+                f"the whole run {row.get('rotto_run_realtime', math.nan):.1f}x; the baseline "
+                f"{row['baseline_realtime']:.1f}x, rotto/baseline time {row['ratio']:.2f}): "
+                f"{'met' if row['goal_met'] else 'NOT met'}"
             )
     scenarios = short_scenarios(args.quick)
     for sc in scenarios:
@@ -449,6 +694,23 @@ def main(argv: list[str] | None = None) -> int:
         }
         Path(args.json).write_text(json.dumps(doc, indent=2))
     return 0
+
+
+def _walk_agreement(c: dict[str, Any]) -> str:
+    """The five-mass walk's check (:func:`five_mass_walk_family`) in one line."""
+    if c["last_touchdown_diff_s"] is None:
+        return (
+            f"five-mass-walk: rotto and the baseline DISAGREE: {c['touchdowns']} touchdowns "
+            f"against {c['baseline_touchdowns']} (rotto {c['status']})"
+        )
+    return (
+        f"five-mass-walk: {c['touchdowns']} touchdowns in both (Walker.run: "
+        f"{c['run_touchdowns']}), the last at {c['last_touchdown_s']:.4f} s, rotto - baseline "
+        f"{c['last_touchdown_diff_s']:.2e} s (largest over all {c['max_touchdown_diff_s']:.2e}"
+        f" s; Walker.run - rotto {c['run_last_touchdown_diff_s']:.2e} s); within "
+        f"{TOUCHDOWN_ATOL:g} s and no fall (rotto {c['status']}, Walker.run "
+        f"{c['run_status']}): {'agree' if c['agree'] else 'DISAGREE'}"
+    )
 
 
 def _load() -> str:

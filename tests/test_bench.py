@@ -41,6 +41,7 @@ def test_simulation_benchmark_quick(tmp_path: Path) -> None:
         "vlp-relay",
         "frontal-blocked",
         "dp-speed-gradient",
+        "five-mass-walk",
     }
     for r in rows.values():
         assert r["rotto_events"] == r["baseline_events"], r["family"]
@@ -53,6 +54,13 @@ def test_simulation_benchmark_quick(tmp_path: Path) -> None:
     assert rows["frontal-pd"]["rotto_events"] > 0 and rows["vlp-feedback"]["rotto_events"] > 0
     for f in goal:
         assert f"real time, {f} (2 DOF, impacts)" in stdout
+    # the five-mass walk: the baseline lands the same steps, and its own goal is reported
+    walk = rows["five-mass-walk"]
+    check = walk["check"]
+    assert check["agree"] and check["touchdowns"] == check["baseline_touchdowns"] >= 3
+    assert walk["rotto_run_events"] == walk["rotto_events"]
+    assert walk["goal_met"] == (walk["rotto_realtime"] >= walk["goal_realtime"])
+    assert "real time, five-mass-walk (5 DOF, impacts)" in stdout
     assert data["short_scenarios"]  # type: ignore[index]
 
 
