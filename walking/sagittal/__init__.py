@@ -1,3 +1,52 @@
 """Sagittal walking of the five-mass biped (thesis section 5.3): the step's virtual
 constraint from a ballistic motion (:mod:`.constraint`), the position loops, knee function
-and energy laws (:mod:`.controller`), and the walk itself with its measures (:mod:`.walk`)."""
+and energy laws (:mod:`.controller`), the walk itself with its measures, falls and stride
+map (:mod:`.walk`), and the thesis's figures beside a walk's (:mod:`.thesis`)."""
+
+from walking.sagittal import thesis
+from walking.sagittal.constraint import (
+    ConstraintError,
+    StepConstraint,
+    compass_constraint,
+    fit_constraint,
+    from_gait,
+    linear,
+    reduced_constraint,
+    reduced_step,
+    sinusoidal,
+)
+from walking.sagittal.controller import JointGains, SagittalController, WalkParameters
+from walking.sagittal.walk import (
+    Push,
+    Walker,
+    WalkError,
+    WalkResult,
+    parse_push,
+    parse_schedule,
+    walk_cycle,
+    walk_family,
+)
+
+__all__ = [
+    "ConstraintError",
+    "JointGains",
+    "Push",
+    "SagittalController",
+    "StepConstraint",
+    "WalkError",
+    "WalkParameters",
+    "WalkResult",
+    "Walker",
+    "compass_constraint",
+    "fit_constraint",
+    "from_gait",
+    "linear",
+    "parse_push",
+    "parse_schedule",
+    "reduced_constraint",
+    "reduced_step",
+    "sinusoidal",
+    "thesis",
+    "walk_cycle",
+    "walk_family",
+]

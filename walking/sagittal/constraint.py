@@ -145,7 +145,7 @@ class StepConstraint:
             "phi2": list(self.phi2),
             "max_error": self.max_error,
             "source": self.source,
-            "kind": "pchip",
+            "kind": "natural cubic spline",
         }
 
     @classmethod

@@ -41,15 +41,15 @@ lag of section 4.4 (:class:`walking.actuators.TorqueLoop`): controller states
 ``z = [M, dM/dt]`` per actuated joint in the order stance knee, stance hip, swing hip,
 swing knee, then the energy law's integral.
 
-The energy ``H`` is that of the reduced mechanism (Fig. 5.14 b), whose one free motion is
-the support leg's: the robot frozen in its current posture and turning about the stance
-foot at ``omega1``, ``H = I_O(q) omega1^2 / 2 + V(q) - V_standing`` (``I_O`` the frozen
-robot's inertia about the foot, ``V`` counted from standing upright at rest, so ``H = 0``
-standing still). The thesis states neither the energy's zero nor how the reduced
-mechanism's energy is computed. The whole mechanism's ``T + V`` (:meth:`full_energy`)
-would count the swing leg's motion, which the loops drive: about 2 J at mid-swing of a
-0.5 s step, more than the set point, so a law on it leans the torso back in the middle of
-every step.
+The energy ``H`` (:attr:`WalkParameters.energy`). The reduced mechanism of Fig. 5.14 b is
+this one with the knees slaved to (4.16); its total energy ``H = T + V`` is taken as the
+five-mass mechanism's (the default, ``"full"``: every link's motion, the knees' too), with
+``V`` counted from standing upright at rest (all joints at 0), so ``H = 0`` standing still.
+The thesis states the energy's zero nowhere. The swing leg's motion, which the loops
+drive, is part of it: ``H`` swings by about 8 J within a 0.47 s step. The alternative,
+``"reduced"``, freezes the posture: ``H = I_O(q) omega1^2 / 2 + V(q) - V_standing``
+(``I_O`` the frozen robot's inertia about the foot); measured, with it the thesis's law at
+1 J walks 9 steps and falls at 4.9 s (a slow drift of the step).
 
 The set-point-reaching law (``law="integral"``, beyond the thesis): with impact losses
 and the loops' own work a proportional law settles wherever the energy put in over a step

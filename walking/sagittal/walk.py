@@ -44,7 +44,7 @@ from rotto_dyn.multibody import Array
 from rotto_dyn.orbit import StepError
 from rotto_dyn.params import gravity, parameters
 from walking.errors import ControllerError
-from walking.orbits import Cycle, cycle_metrics
+from walking.orbits import NEUTRAL_TOL
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
 from walking.setpoints import StepSchedule
@@ -86,6 +86,8 @@ CHUNK = 1.0
 #: integration tolerance of the stride map (Newton stops at 100 times it; the differenced
 #: monodromy's noise is about it over :data:`walking.orbits.FD_STEP`)
 CYCLE_TOL = 1e-8
+#: the last steps' times spread less than this when the gait has settled [s]
+SETTLED_SPREAD = 1e-3
 #: the energy band of the transient time (the thesis's 5 %)
 BAND = 0.05
 #: the steps a steady gait is measured over (the run's last ones)
@@ -121,8 +123,9 @@ class Walker:
     """The five-mass biped's walking mode (module docstring).
 
     Args:
-        constraint: the step constraint (default: the compass's ballistic step of the
-            walk's amplitude, :func:`~walking.sagittal.constraint.compass_constraint`).
+        constraint: the step constraint (default: the ballistic step of the reduced
+            five-mass mechanism of the walk's amplitude,
+            :func:`~walking.sagittal.constraint.reduced_constraint`).
         params: the controller's parameters.
         setpoint: the energy set point ``H_s(t)`` [J] (a number or a schedule).
     """
@@ -618,6 +621,7 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
             "step_length_m": float(np.mean(L)),
             "speed_m_s": float(np.sum(L) / np.sum(T)),
             "frequency_hz": float(1.0 / np.mean(T)),
+            "settled": bool(np.ptp(T) < SETTLED_SPREAD),
         }
         t_a, t_b = res.step_times[steady[0]], res.step_times[steady[-1] + 1]
         late = (log.t >= t_a) & (log.t <= t_b)
@@ -725,35 +729,26 @@ def _band_time(res: WalkResult, means: Array, band: float = BAND) -> float | Non
 def walk_cycle(walker: Walker, result: WalkResult, tolerance: float = CYCLE_TOL) -> dict[str, Any]:
     """The stride map's fixed point and Floquet multipliers at the walk's last set point,
     with the controller in the loop (the map from right after one touchdown to right after
-    the next; :func:`walking.orbits.cycle_metrics`). The guess is the run's state right
-    after its last touchdown."""
+    the next), from the run's state right after its last touchdown: :func:`walk_family` at
+    that one set point, as ``periodic_orbit`` (found and orbitally stable) and ``orbit``
+    (the figures :func:`walking.orbits.describe` prints)."""
     if result.step_times.size < 3:
         return {
             "periodic_orbit": False,
             "orbit": {"converged": False, "message": "fewer than 3 steps"},
         }
-    hs = float(walker.schedule.values[-1])
-    ctrl = SagittalController(walker.stance, walker.constraint, lambda t: hs, walker.params)
-    mode = walker._mode(ctrl)
-    log = result.log
-    t_last = float(result.step_times[-1])
-    i = int(np.flatnonzero(log.t == t_last)[-1])
-    guess = np.concatenate([log.q[i], log.v[i], log.z[i]])
-    period = float(np.mean(np.diff(result.step_times)[-3:]))
-    cycle = Cycle(
-        {MODE: mode},
-        MODE,
-        "touchdown",
-        guess,
-        period=period,
-        tolerance=tolerance,
-        description="stride map of the five-mass walk",
-    )
-    return cycle_metrics(cycle)
-
-
-def default_walker(setpoint: float | StepSchedule, **params: Any) -> Walker:
-    return Walker(setpoint, params=WalkParameters(**params))
+    row = walk_family(walker, result, [float(walker.schedule.values[-1])], tolerance, 0.0)[0]
+    orbit = {k: v for k, v in row.items() if k != "setpoint_J"}
+    if row.get("converged"):
+        rho = row["spectral_radius"]
+        orbit.update(
+            stable=rho < 1.0 - NEUTRAL_TOL,
+            neutral=abs(rho - 1.0) <= NEUTRAL_TOL,
+            margin=1.0 - rho,
+            method="fd",
+            section="touchdown",
+        )
+    return {"periodic_orbit": bool(orbit.get("stable", False)), "orbit": orbit}
 
 
 def cycle_walker(walker: Walker, setpoint: float) -> tuple[SagittalController, Mode]:
@@ -767,14 +762,18 @@ def walk_family(
     result: WalkResult,
     setpoints: Sequence[float],
     tolerance: float = CYCLE_TOL,
+    settle: float = 8.0,
 ) -> list[dict[str, Any]]:
     """The family of gaits over ``setpoints`` [J] (the thesis law's or ours, as the walker's
-    parameters say), by natural continuation: each fixed point of the stride map is found
-    from the last one (the first from ``result``'s last touchdown, which should be at or
-    near ``setpoints[0]``). Per set point: whether a fixed point was found, its period
-    (the step time) [s], step length [m] and speed [m/s], the multipliers' largest modulus,
-    and whether the rigid ground can hold the gait (the ground check of a walk over one
-    period). The family stops at the first set point without a fixed point."""
+    parameters say): at each set point in turn the walk goes on from the last gait's state
+    for ``settle`` seconds with that set point held, and the stride map's fixed point is
+    found by Newton from its last touchdown (Newton from the neighbour's fixed point alone
+    fails already 0.2 J away: the knee strikes come and go along the family and the map is
+    only piecewise smooth). Per set point: whether a fixed point was found, its period (the
+    step time) [s], step length [m] and speed [m/s], the mean energy over the step [J], the
+    multipliers and their largest modulus, and whether the rigid ground holds the gait
+    (the ground check of one period). The family stops at the first set point where the
+    walk falls or no fixed point is found."""
     from rotto_dyn.orbit import find_orbit
     from walking.orbits import CHORD, FD_STEP, NEWTON_FACTOR, Cycle
 
@@ -787,8 +786,18 @@ def walk_family(
     rows: list[dict[str, Any]] = []
     for hs in setpoints:
         ctrl, mode = cycle_walker(walker, float(hs))
-        cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
         row: dict[str, Any] = {"setpoint_J": float(hs)}
+        if settle > 0:
+            walk = simulate({MODE: mode}, MODE, x[:5], x[5:10], settle, x[10:], _cycle_settings())
+            tds = [e.t for e in walk.events if e.guard == "touchdown"]
+            if walk.status != "completed" or len(tds) < 3:
+                row.update(converged=False, message=f"the walk at {hs:g} J: {walk.message}")
+                rows.append(row)
+                break
+            j = int(np.flatnonzero(walk.t == tds[-1])[-1])
+            x = np.concatenate([walk.q[j], walk.v[j], walk.z[j]])
+            period = float(np.mean(np.diff(tds)[-3:]))
+        cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
         try:
             orbit = find_orbit(
                 cyc.step_map(),
@@ -804,7 +813,13 @@ def walk_family(
             row.update(converged=False, message=str(exc))
             rows.append(row)
             break
-        row.update(converged=orbit.converged, message=orbit.message)
+        row.update(
+            converged=orbit.converged,
+            message=orbit.message,
+            residual=orbit.residual,
+            iterations=orbit.iterations,
+            state=orbit.x.tolist(),
+        )
         if not orbit.converged:
             rows.append(row)
             break
@@ -815,6 +830,7 @@ def walk_family(
         k = int(np.flatnonzero(one.t == td[0].t)[0]) if td else -1
         length = float(walker.stance.swing_foot_placement(one.q[k]).translation[0])
         cut = _ground_violation(walker, _truncated(one, k + 1)) if td else None
+        energies = [ctrl.energy(qq, vv) for qq, vv in zip(one.q[:k], one.v[:k], strict=True)]
         row.update(
             period_s=period,
             step_length_m=length,
@@ -823,11 +839,7 @@ def walk_family(
             stable=bool(orbit.floquet.spectral_radius < 1.0),
             multipliers=[[float(m.real), float(m.imag)] for m in orbit.floquet.multipliers],
             ground=cut[2] if cut else "held",
-            mean_energy_J=float(
-                np.mean([ctrl.energy(qq, vv) for qq, vv in zip(one.q[:k], one.v[:k], strict=True)])
-            )
-            if k > 0
-            else None,
+            mean_energy_J=float(np.mean(energies)) if energies else None,
         )
         rows.append(row)
     return rows

@@ -16,6 +16,7 @@ from walking.viz.viewer import (
     pose_scene,
     scene_html,
 )
+from walking.viz.walk import walk_figure
 
 __all__ = [
     "BranchCurve",
@@ -33,4 +34,5 @@ __all__ = [
     "plots",
     "pose_scene",
     "scene_html",
+    "walk_figure",
 ]

@@ -15,6 +15,8 @@ from rotto_dyn.multibody import Array
 from walking.viz.plots import FOOT_COLOUR, ROBOT_COLOUR, _styled, save
 
 JOINTS = ("stance knee", "stance hip", "swing hip", "swing knee")
+#: the stick figures show the walk's last this many seconds [s]
+STICK_SECONDS = 4.0
 
 
 def _points(result: Any, walker: Any, i: int) -> Array:
@@ -97,7 +99,8 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
         a.remove()
     ax = fig.add_subplot(gs[2, :])
     every = max(1, int(round(0.1 / max(float(np.median(np.diff(t))), 1e-6))))
-    for i in range(0, t.size, every):
+    shown = np.flatnonzero(t >= t[-1] - STICK_SECONDS)
+    for i in range(int(shown[0]) if shown.size else 0, t.size, every):
         p = _points(result, walker, i)
         ax.plot(p[:4, 0], p[:4, 1], color=ROBOT_COLOUR, lw=0.6, alpha=0.5)
         ax.plot(p[4:, 0], p[4:, 1], color=ROBOT_COLOUR, lw=0.6, alpha=0.3)
@@ -107,14 +110,15 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
             for q, fx in zip(log.q, result.foot_x, strict=True)
         ]
     )
-    ax.plot(com[:, 0], com[:, 1], color="tab:red", lw=1.0, label="centre of mass")
-    feet = np.unique(np.round(result.foot_x, 9))
+    keep = t >= t[-1] - STICK_SECONDS
+    ax.plot(com[keep, 0], com[keep, 1], color="tab:red", lw=1.0, label="centre of mass")
+    feet = np.unique(np.round(result.foot_x[keep], 9))
     ax.plot(feet, np.zeros_like(feet), "^", color=FOOT_COLOUR, ms=5, label="footprints")
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title("the walk, every 0.1 s")
+    ax.set_title(f"the walk's last {STICK_SECONDS:g} s, every 0.1 s")
     ax.legend(loc="upper right")
     fig.suptitle(title or "five-mass sagittal walk")
     return save(fig, path)
