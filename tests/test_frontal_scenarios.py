@@ -306,3 +306,20 @@ def test_blocked_impact_loss_equals_the_rigid_body_closed_form(blocked: Scenario
     expected = I_F * ratio_w**2 / I_O
     first = blocked.log.events[0]
     assert first.energy_after / first.energy_before == pytest.approx(expected, rel=IMPACT_RTOL)
+
+
+def test_reaching_law_reaches_its_set_point_and_the_thesis_law_does_not() -> None:
+    """Beyond the thesis: (3.83) on a reference moved at each impact by the swing's energy
+    error settles on its set point (mean energy within 1 %); (3.83) itself, proportional,
+    stays well below it with the impact losses."""
+    res = run_scenario("frontal-reaching", True)
+    assert res.log.status == "completed"
+    (ours,), (theirs,) = res.metrics["ours"], res.metrics["thesis_law"]
+    assert ours["reached"] and abs(ours["relative_error"]) < 0.01
+    assert ours["band_time_s"] is not None
+    assert theirs["relative_error"] < -0.2 and not theirs["reached"]
+    # the reference moves only at impacts: between them it is constant
+    R = res.log.z[:, 2]
+    jumps = np.flatnonzero(np.abs(np.diff(R)) > 0)
+    impact_times = {ev.t for ev in res.log.events}
+    assert jumps.size and all(res.log.t[j + 1] in impact_times for j in jumps)

@@ -328,6 +328,29 @@ def relay_verdict(thesis: float) -> Callable[[ScenarioResult], Verdict]:
     return verdict
 
 
+def _law_text(rows: Sequence[Mapping[str, Any]]) -> str:
+    return "; ".join(
+        f"{r['setpoint_J']:g} J: error {100 * r['relative_error']:+.1f} %, 5 % band "
+        f"{_num(r['band_time_s'], 's')}, step to step {_num(r['step_to_step_J'], 'J')}"
+        for r in rows
+    )
+
+
+def _reaching_text(res: ScenarioResult) -> str:
+    m = res.metrics
+    return f"ours: {_law_text(m['ours'])} | (3.83): {_law_text(m['thesis_law'])}"
+
+
+def _reaching_verdict(res: ScenarioResult) -> Verdict:
+    m = res.metrics
+    ours = all(r["reached"] for r in m["ours"])
+    theirs = all(r["reached"] for r in m["thesis_law"])
+    return combine(
+        claim("ours reaches every set point (within 1 %)", ours, _law_text(m["ours"])),
+        claim("(3.83) reaches every set point (within 1 %)", theirs, _law_text(m["thesis_law"])),
+    )
+
+
 def _periodic(res: ScenarioResult, attracting: bool = True) -> Verdict:
     """The cycle as a fixed point of the step map (:mod:`walking.orbits`): orbitally stable
     (``attracting``), or only closed (a fixed point, whatever its multipliers)."""
@@ -805,6 +828,16 @@ ROWS: tuple[Row, ...] = (
         E_FRONTAL,
         "(3.83) is a proportional law; `rotto reference frontal` runs it under other "
         "readings of the text (printed impact map, alpha from OB)",
+    ),
+    Row(
+        "frontal-reaching",
+        "set points reached? (3.83) against ours, (3.83) with a per-swing integral",
+        "the control system reaches the desired level of the energy (Fig. 4.18)",
+        _reaching_text,
+        _reaching_verdict,
+        E_FRONTAL,
+        "(3.83) is proportional: with the impact losses it settles below its set point; the "
+        "thesis's 0.4 J, reached, tips the mechanism over, so the protocol is 0.25 and 0.35 J",
     ),
     Row(
         "frontal-friction",

@@ -28,6 +28,7 @@ import numpy as np
 
 from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.multibody import Array, MultiBody
+from walking.actuators import PositionLoop, TorqueLoop
 from walking.errors import ControllerError
 
 #: gain of the intuitive law (3.83) [rad/J], section 4.6
@@ -122,3 +123,71 @@ def _F(alpha: Array | float) -> Array:
     r = math.sqrt(a * a - b * b)
     al = np.asarray(alpha, float)
     return al / 2.0 + c * 2.0 / r * np.arctan(math.sqrt((a - b) / (a + b)) * np.tan(al / 2.0))
+
+
+#: the per-swing gain of :class:`ReachingController` [-] (assumed: (3.83) holds about half
+#: its set point, so the reference moves by about k / 2 of the error a swing)
+STEP_GAIN = 0.3
+
+
+class ReachingController:
+    """The set-point-reaching law (beyond the thesis): (3.83) on a reference ``R`` in place
+    of ``H_s``, ``alpha_s = -gamma (R - H) sign(phi)``, and ``R`` moved once a swing, at each
+    impact, by integral action on the swing's mean energy, ``R <- R + k (H_s - mean H)``
+    (:meth:`step_update`), from ``R = H_s`` at the start. (3.83) is proportional: with the
+    impact losses it settles where the injection per swing equals the loss, about half its
+    set point; at a periodic rocking ``R`` is constant, so the swing's mean energy is the
+    set point. Through the same position loop and torque lag as
+    :class:`walking.actuators.ActuatedController`.
+
+    ``n_states = 5``: the torque lag's ``(M, dM/dt)``, ``R`` [J], and the integrals of ``H``
+    [J s] and of time [s] over the current swing (physical angles: continuous through the
+    support swap, where :meth:`step_update` moves ``R`` and restarts the integrals).
+    """
+
+    n_states = 5
+
+    def __init__(
+        self,
+        H: Callable[[Array, Array], float],
+        Hs: Callable[[float], float],
+        side: float = 1.0,
+        gamma: float = GAMMA,
+        step_gain: float = STEP_GAIN,
+        position: PositionLoop | None = None,
+        torque_loop: TorqueLoop | None = None,
+        joint: int = 1,
+        nv: int = 2,
+    ) -> None:
+        if not (gamma > 0 and 0 < step_gain <= 1):
+            raise ControllerError(f"gamma = {gamma} > 0 and step_gain = {step_gain} in (0, 1]")
+        self.H, self.Hs, self.side = H, Hs, side
+        self.gamma, self.step_gain = gamma, step_gain
+        self.position = position or PositionLoop()
+        self.torque_loop = torque_loop or TorqueLoop()
+        self.joint, self.nv = joint, nv
+
+    def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        tau = np.zeros(self.nv)
+        tau[self.joint] = self.torque_loop.applied(z[:2])
+        return tau
+
+    def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        H = self.H(q, v)
+        s = float(np.sign(q[0])) or self.side
+        alpha_s = -self.gamma * (float(z[2]) - H) * s
+        cmd = self.position.command(alpha_s, float(q[self.joint]), float(v[self.joint]))
+        lag = self.torque_loop.dz(z[:2], cmd)
+        return np.array([lag[0], lag[1], 0.0, H, 1.0])
+
+    def start(self, t: float = 0.0) -> Array:
+        """The controller states at the start: no torque, ``R = H_s(t)``."""
+        return np.array([0.0, 0.0, self.Hs(t), 0.0, 0.0])
+
+    def step_update(self, t: float, z: Array) -> Array:
+        """At an impact: ``R <- R + k (H_s - mean H over the swing)``; the integrals restart."""
+        z = np.asarray(z, float).copy()
+        if z[4] > 0:
+            z[2] += self.step_gain * (self.Hs(t) - z[3] / z[4])
+        z[3:] = 0.0
+        return z

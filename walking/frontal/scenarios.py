@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -38,7 +39,13 @@ from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
 from walking.actuators import ActuatedController, constant_setpoint
 from walking.frontal.controllers import GAMMA as INTUITIVE_GAMMA
-from walking.frontal.controllers import IntuitiveLaw, OptimalLaw, oscillation_energy
+from walking.frontal.controllers import (
+    STEP_GAIN,
+    IntuitiveLaw,
+    OptimalLaw,
+    ReachingController,
+    oscillation_energy,
+)
 from walking.orbits import (
     SECTION,
     Cycle,
@@ -533,3 +540,129 @@ def static_torque(short: bool) -> ScenarioResult:
         _transients(log, Hs) | extra,
     )
     return _with_cycle(res, _cycle("intuitive", 0.3, log, static_torque=STATIC_TORQUE))
+
+
+#: the set-point-reaching law's protocol (:func:`reaching`): each set point held this long
+#: [s] (the reference needs about 10 s to settle; the thesis holds each for 6 s). The thesis's
+#: 0.4 J is not among them: reached, it tips the mechanism over (measured: the fall at
+#: 21-27 s), which (3.83), holding about 0.26 J there, never comes near
+REACHING_SETPOINTS = (0.25, 0.35)
+REACHING_HOLD = 15.0
+REACHING_SHORT_HOLD = 20.0
+#: a set point is reached when the energy's mean over a segment's last seconds is within
+#: this fraction of it
+REACHED_RTOL = 0.01
+
+
+def _reaching_modes(schedule: StepSchedule) -> dict[str, Mode]:
+    """The modes of :class:`ReachingController`, whose reference moves at each impact."""
+    modes = frontal_modes(
+        lambda s, st: ReachingController(oscillation_energy(st), schedule, side=s)
+    )
+
+    def updated(g: Guard) -> Guard:
+        assert g.reset is not None
+        inner = g.reset
+
+        def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+            r = inner(t, q, v, z)
+            ctrl = modes[r.mode].controller
+            assert isinstance(ctrl, ReachingController)
+            return Reset(r.mode, r.q, r.v, ctrl.step_update(t, z if r.z is None else r.z))
+
+        return replace(g, reset=reset, reset_jacobian=None)
+
+    return {
+        name: replace(
+            m,
+            guards=tuple(
+                updated(g) if g.name == "touchdown" and g.reset is not None else g for g in m.guards
+            ),
+        )
+        for name, m in modes.items()
+    }
+
+
+def law_figures(log: SimLog, schedule: StepSchedule, tail: float = 3.0) -> list[dict[str, Any]]:
+    """Per set point of ``schedule``: the steady error (the energy's mean over the
+    segment's last ``tail`` seconds minus the set point) [J] and relative, the time from the
+    change to the swing after which every swing's mean energy stays within 5 % of the set
+    point [s] (None: never), and the step-to-step variation (the largest change of the
+    energy right after an impact between consecutive impacts of the segment's last five)
+    [J]."""
+    edges = [*schedule.times, float(log.t[-1])]
+    impacts = np.array([ev.t for ev in log.events])
+    out = []
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        hs = float(schedule.values[k])
+        late = (log.t >= b - tail) & (log.t <= b)
+        mean = float(np.mean(log.energy[late])) if late.any() else math.nan
+        inside = impacts[(impacts > a) & (impacts <= b)]
+        means = [
+            float(np.mean(log.energy[(log.t >= c) & (log.t <= d)]))
+            for c, d in zip(inside[:-1], inside[1:], strict=True)
+        ]
+        ok = np.abs(np.array(means) - hs) <= 0.05 * hs
+        band = None
+        if ok.size and ok[-1]:
+            bad = np.flatnonzero(~ok)
+            band = float(inside[bad[-1] + 1] - a) if bad.size else float(inside[0] - a)
+        after = [float(np.interp(t, log.t, log.energy)) for t in inside[-5:]]
+        out.append(
+            {
+                "setpoint_J": hs,
+                "steady_error_J": mean - hs,
+                "relative_error": (mean - hs) / hs,
+                "reached": bool(abs(mean - hs) <= REACHED_RTOL * hs),
+                "band_time_s": band,
+                "step_to_step_J": float(np.max(np.abs(np.diff(after)))) if len(after) > 1 else None,
+            }
+        )
+    return out
+
+
+@scenario(
+    "frontal-reaching",
+    "frontal mechanism: (3.83) with a per-swing integral (ours) beside (3.83) itself",
+)
+def reaching(short: bool) -> ScenarioResult:
+    # short: the last set point alone, from rest, held longer (the reference starts farther)
+    values = REACHING_SETPOINTS[-1:] if short else REACHING_SETPOINTS
+    hold = REACHING_SHORT_HOLD if short else REACHING_HOLD
+    schedule = StepSchedule.from_durations(values, [hold] * len(values))
+    t_end = hold * len(values)
+    modes = _reaching_modes(schedule)
+    ctrl = modes["right"].controller
+    assert isinstance(ctrl, ReachingController)
+    q0 = np.zeros(2)
+    q0[0] = PHI0
+    log = simulate(
+        modes,
+        "right",
+        q0,
+        np.zeros(2),
+        t_end,
+        z0=ctrl.start(),
+        settings=SimulationSettings(rtol=1e-8, atol=1e-9),
+    )
+    rest = modes["right"].body.total_energy(np.zeros(2), np.zeros(2))
+    log.energy = log.energy - rest
+    for ev in log.events:
+        ev.energy_before -= rest
+        ev.energy_after -= rest
+    Hs = np.array([schedule(t) for t in log.t])
+    thesis_log, _ = _energy_run("intuitive", schedule, t_end)
+    return _result(
+        "frontal-reaching",
+        f"ours: (3.83) on a reference moved by {STEP_GAIN:g} x the swing's energy error at "
+        "each impact, against (3.83); set points "
+        + ", ".join(f"{v:g} J" for v in values)
+        + f", {hold:g} s each",
+        log,
+        Hs,
+        {
+            "claim": "the control system reaches the desired level of the energy",
+            "source": "thesis section 4.5, Fig. 4.18",
+        },
+        {"ours": law_figures(log, schedule), "thesis_law": law_figures(thesis_log, schedule)},
+    )
