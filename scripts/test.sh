@@ -24,7 +24,7 @@ if [[ $# -eq 0 ]]; then
 fi
 
 rc=0
-.venv/bin/python -m pytest -q --timeout=600 "$@" || rc=$?
+.venv/bin/python -m pytest -q --timeout=600 --durations=30 "$@" || rc=$?
 
 if [[ $rc -eq 5 ]]; then
     echo "test.sh: pytest collected no tests (exit 5); treating this as a failure" >&2
