@@ -96,22 +96,6 @@ KNEE_FACTOR = {"forward": 1.1, "backward": 0.9}
 #: from one branch to the other at every turn, and the loops ring); walking, ``omega1``
 #: stays above 0.3 rad/s, where the two differ by less than 1e-5
 SIGN_WIDTH = 0.2
-#: the torque lag of the walk: 1 ms, not section 4.4's 9 ms. The section-5.3 torso (12 kg
-#: with J_4 = 0.001 kg m^2 about its centre of mass) leaves the five-mass mechanism a mode of
-#: tiny effective inertia (the torso turning about its own centre of mass, the legs
-#: counter-rotating: eig(M^-1 K_D) reaches 3.6e3 1/s), and behind a 9 ms lag every position
-#: loop stiff enough to hold the posture is unstable there: the linearised closed loop at a
-#: single-support posture (phi1 = 0.05 rad, 0.5 rad/s) has eigenvalues with real parts +99
-#: (hip 600 / 40, knee 200 / 10), +46 (300 / 5, 100 / 3) and +66 (200 / 20, 100 / 5); with
-#: this lag and the default gains, -60 +- 61j and the slow modes at -3.8 +- 21.6j (the
-#: forward fall, +3.3, is the walk's)
-FAST_LAG = TorqueLoop(0.001, 0.707, 1e9)
-#: why the default walk has no lag: even the 1 ms lag (:data:`FAST_LAG`) leaves the closed
-#: loop a lightly damped mode at about 6.7e3 rad/s (eigenvalues -354 +- 6747j at the standing
-#: start), which the integrator must resolve: 0.16 ms steps, 5e4 right-hand sides per
-#: simulated second; without it the fastest mode is real (the D terms on the light torso
-#: mode), and the walk runs faster than real time
-LAG_NOTE = "see the module's FAST_LAG"
 
 
 def _require(ok: bool, what: str) -> None:
@@ -180,7 +164,11 @@ class WalkParameters:
     """the swing knee's loop (assumed)"""
     lag: TorqueLoop | None = None
     """the torque lag of section 4.4 (its limit unused here: each joint has its own), or
-    None: the commanded torque acts at once (the default: see :data:`LAG_NOTE`)"""
+    None: the commanded torque acts at once. The default has none: the section-5.3 torso
+    (12 kg, J_4 = 0.001 kg m^2 about its centre of mass) leaves the mechanism a mode of tiny
+    effective inertia, and behind section 4.4's 9 ms lag the linearised closed loop with the
+    default gains is unstable (eigenvalues +27 +- 132j in single support, measured); a 3 ms
+    lag is stable there, but the walk then slips in its first steps"""
 
     def __post_init__(self) -> None:
         _require(
