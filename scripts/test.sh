@@ -23,8 +23,12 @@ if [[ $# -eq 0 ]]; then
     .venv/bin/mypy -p rotto_dyn -p ballistic -p walking
 fi
 
+# Two worker processes (pytest-xdist; PYTEST_WORKERS to change), each test file in one of
+# them so that a file's cached runs are computed once: on the 2-core CI machine the
+# suite takes about 60 % of its serial time.
 rc=0
-.venv/bin/python -m pytest -q --timeout=600 --durations=30 "$@" || rc=$?
+.venv/bin/python -m pytest -q --timeout=600 --durations=30 \
+    --numprocesses="${PYTEST_WORKERS:-2}" --dist=loadfile "$@" || rc=$?
 
 if [[ $rc -eq 5 ]]; then
     echo "test.sh: pytest collected no tests (exit 5); treating this as a failure" >&2
