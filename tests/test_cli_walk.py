@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+import pytest
+
 from walking.cli import main
 from walking.cli.view import load_motion
 from walking.sagittal.constraint import reduced_step
@@ -51,3 +53,18 @@ def test_bad_inputs_give_clear_errors(tmp_path, capsys) -> None:  # type: ignore
         assert exc.code == 2
     else:
         raise AssertionError("a negative energy set point was accepted")
+
+
+def test_walk_on_wood_reports_the_ground_and_plays(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    h5 = tmp_path / "wood.h5"
+    argv = ["walk", "five-mass", "--ground", "wood", "--duration", "2", "--quiet", "--json"]
+    assert main([*argv, "--save-log", str(h5)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "walking" and out["steps"] >= 2
+    assert out["ground"]["surface"] == "wood" and out["ground"]["static_sink_m"] > 0
+    assert "orbit" not in out and "rigid" in out["orbit_note"]
+    motion = load_motion(h5)  # the floating model's log: the robot in the world
+    assert motion.t[-1] > 1.9
+    with pytest.raises(SystemExit) as exc:
+        main(["walk", "five-mass", "--ground", "ice", "--duration", "1"])
+    assert exc.value.code == 2

@@ -57,6 +57,17 @@ def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
         rows.append(("cost of transport", f"{m['cost_of_transport']:.3f}"))
     torques = ", ".join(f"{k} {v:.3g}" for k, v in m["max_torque_N_m"].items())
     rows.append(("largest torques [N m]", torques))
+    g = m.get("ground")
+    if g:
+        rows.append(
+            (
+                "ground",
+                f"{g['surface']}: static sink {1e3 * g['static_sink_m']:.2f} mm, deepest "
+                f"{1e3 * g['max_depth_m']:.2f} mm, stance-foot creep {1e3 * g['max_creep_m']:.2f} "
+                f"mm, peak normal force {g['peak_normal_force_N']:.0f} N, friction used "
+                f"{100 * g['friction_used']:.0f} % (sliding {1e3 * g['sliding_s']:.1f} ms in all)",
+            )
+        )
     orbit = m.get("orbit")
     if orbit is not None:
         from walking.orbits import describe
@@ -79,7 +90,15 @@ def cmd_walk(args: argparse.Namespace) -> int:
     params = WalkParameters(amplitude=amplitude, law=args.law, direction=args.direction)
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
     pushes = [parse_push(p) for p in args.push or ()]
-    walker = Walker(setpoint, _constraint(args, amplitude), params)
+    constraint = _constraint(args, amplitude)
+    ground: Any = None
+    if args.ground == "rigid":
+        walker = Walker(setpoint, constraint, params)
+    else:
+        from walking.sagittal.compliant import CompliantWalker
+
+        ground = CompliantWalker(setpoint, args.ground, constraint, params)
+        walker = ground.rigid
     from tqdm import tqdm
 
     bar = tqdm(
@@ -95,7 +114,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
         bar.update(t - bar.n)
 
     try:
-        result = walker.run(args.duration, pushes=pushes, progress=progress)
+        runner = ground if ground is not None else walker
+        result = runner.run(args.duration, pushes=pushes, progress=progress)
     finally:
         bar.close()
     m = dict(result.metrics)
@@ -103,18 +123,27 @@ def cmd_walk(args: argparse.Namespace) -> int:
         "source": walker.constraint.source,
         "max_error_rad": walker.constraint.max_error,
     }
-    if not args.no_orbit and result.status == "walking":
+    if ground is not None:
+        m["orbit_note"] = "the stride map is computed on the rigid ground only"
+    elif not args.no_orbit and result.status == "walking":
         if not args.json and not args.quiet:
             print("finding the stride map's fixed point ...", file=sys.stderr)
         m.update(walk_cycle(walker, result))
     if args.plot:
         from walking.viz.walk import walk_figure
 
-        walk_figure(result, walker, args.plot, f"five-mass walk: {result.message}")
+        walk_figure(
+            result,
+            walker,
+            args.plot,
+            f"five-mass walk{'' if ground is None else ' on ' + args.ground}: {result.message}",
+        )
     if args.save_log:
         from rotto_dyn.logfile import save_log
 
-        save_log(args.save_log, result.log, name="five-mass walk", metrics=_jsonable(m))
+        log = result.world_log if result.world_log is not None else result.log
+        name = "five-mass walk" + (f" on {args.ground}" if ground is not None else "")
+        save_log(args.save_log, log, name=name, metrics=_jsonable(m))
     if args.compare:
         from walking.sagittal.thesis import rows, table
 
@@ -205,6 +234,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         choices=["forward", "backward"],
         default="forward",
         help="walk forward (knee factor 1.1 in (4.17)) or backward (0.9) (default forward)",
+    )
+    w.add_argument(
+        "--ground",
+        choices=["rigid", "wood", "carpet"],
+        default="rigid",
+        help="rigid ground (impacts, default), or the compliant wood or carpet of "
+        "urdf/parameters.toml (spring-damper feet, no impact map; the stride map is not "
+        "computed there)",
     )
     w.add_argument(
         "--amplitude",

@@ -1,9 +1,11 @@
 """Sagittal walking of the five-mass biped (thesis section 5.3): the step's virtual
 constraint from a ballistic motion (:mod:`.constraint`), the position loops, knee function
 and energy laws (:mod:`.controller`), the walk itself with its measures, falls and stride
-map (:mod:`.walk`), and the thesis's figures beside a walk's (:mod:`.thesis`)."""
+map (:mod:`.walk`), the same walk on compliant ground (:mod:`.compliant`), and the thesis's
+figures beside a walk's (:mod:`.thesis`)."""
 
 from walking.sagittal import thesis
+from walking.sagittal.compliant import CompliantWalker
 from walking.sagittal.constraint import (
     ConstraintError,
     StepConstraint,
@@ -28,6 +30,7 @@ from walking.sagittal.walk import (
 )
 
 __all__ = [
+    "CompliantWalker",
     "ConstraintError",
     "JointGains",
     "Push",

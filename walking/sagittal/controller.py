@@ -256,9 +256,12 @@ class SagittalController:
         """``(u, H)``: the torso lean [rad] and the energy [J] it was computed from."""
         return self._lean(t, q, v, z, self.support(q, v)[1])
 
-    def _lean(self, t: float, q: Array, v: Array, z: Array, omega1: float) -> tuple[float, float]:
+    def _lean(
+        self, t: float, q: Array, v: Array, z: Array, omega1: float, H: float | None = None
+    ) -> tuple[float, float]:
         p = self.params
-        H = self.energy(q, v)
+        if H is None:
+            H = self.energy(q, v)
         # (4.20) on the set point, or (ours) on the reference the per-step integral sets
         ref = float(z[-3]) if p.law == "integral" else self.setpoint(t + self.t0)
         sgn = math.tanh(omega1 / SIGN_WIDTH)
@@ -273,9 +276,9 @@ class SagittalController:
         return np.array(qs), np.array(dqs), H
 
     def _setpoints(
-        self, t: float, q: Array, v: Array, z: Array
+        self, t: float, q: Array, v: Array, z: Array, H: float | None = None
     ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
-        """Set points, their rates, and the energy ``H`` [J]."""
+        """Set points, their rates, and the energy ``H`` [J] (given, or :meth:`energy`)."""
         p = self.params
         phi1, omega1 = self.support(q, v)
         q2, q3, q4 = float(q[2]), float(q[3]), float(q[4])
@@ -296,7 +299,7 @@ class SagittalController:
         else:
             phi2s = f + 0.5 * self.factor * k2
             dphi2s = df * omega1 + 0.5 * self.factor * dk2
-        u, H = self._lean(t, q, v, z, omega1)
+        u, H = self._lean(t, q, v, z, omega1, H)
         return (
             (p.knee_preload, -0.5 * phi2 + u, -phi2s - q2, k2),
             (0.0, -0.5 * dphi2, -dphi2s - v2, dk2),
@@ -304,14 +307,17 @@ class SagittalController:
         )
 
     # ------------------------------------------------------------------ Controller protocol
-    def commands(self, t: float, q: Array, v: Array, z: Array) -> tuple[Array, float]:
-        """The loops' torque commands [N m] (saturated, (3.75)) and the energy ``H`` [J];
-        the last evaluation is kept (the simulator asks for the torques and ``dz`` at the
-        same state)."""
-        key = (t, q.tobytes(), v.tobytes(), z.tobytes()) if self.n_states else None
+    def commands(
+        self, t: float, q: Array, v: Array, z: Array, H: float | None = None
+    ) -> tuple[Array, float]:
+        """The loops' torque commands [N m] (saturated, (3.75)) and the energy ``H`` [J]
+        (given: a walk on compliant ground measures it on its own model; default
+        :meth:`energy`); the last evaluation is kept (the simulator asks for the torques and
+        ``dz`` at the same state)."""
+        key = (t, q.tobytes(), v.tobytes(), z.tobytes(), H) if self.n_states else None
         if key is not None and key == self._key:
             return self._cached
-        qs, dqs, H = self._setpoints(t, q, v, z)
+        qs, dqs, H = self._setpoints(t, q, v, z, H)
         cmd = np.empty(4)
         for k, (j, g) in enumerate(zip(ACTUATED, self.gains, strict=True)):
             c = g.K_p * (qs[k] - float(q[j])) + g.K_D * (dqs[k] - float(v[j]))
@@ -319,19 +325,19 @@ class SagittalController:
         self._key, self._cached = key, (cmd, H)
         return cmd, H
 
-    def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
+    def torque(self, t: float, q: Array, v: Array, z: Array, H: float | None = None) -> Array:
         tau = np.zeros(5)
         if self.n_lag:
             tau[1:] = np.clip(z[0 : self.n_lag : 2], -self._limits, self._limits)
         else:
-            tau[1:] = self.commands(t, q, v, z)[0]
+            tau[1:] = self.commands(t, q, v, z, H)[0]
         return tau
 
-    def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
+    def dz(self, t: float, q: Array, v: Array, z: Array, H: float | None = None) -> Array:
         out = np.empty(self.n_states)
         if not self.n_states:
             return out
-        cmd, H = self.commands(t, q, v, z)
+        cmd, H = self.commands(t, q, v, z, H)
         if self.n_lag:
             lag = self.params.lag
             assert lag is not None

@@ -40,7 +40,7 @@ import pinocchio as pin
 from rotto_dyn.hybrid import Guard, Mode, Reset, RunEndedError, SimLog, SimulationSettings, simulate
 from rotto_dyn.impact import SwingImpact
 from rotto_dyn.model import RobotModel, load_model
-from rotto_dyn.multibody import Array
+from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.orbit import StepError
 from rotto_dyn.params import gravity, parameters
 from walking.errors import ControllerError
@@ -92,6 +92,17 @@ SETTLED_SPREAD = 1e-3
 BAND = 0.05
 #: the steps a steady gait is measured over (the run's last ones)
 STEADY_STEPS = 10
+
+
+#: what each fall guard means (the compliant ground adds ``lift`` and ``slip``)
+FALLS = {
+    "hip": f"the hip sank below {FALL_HIP:.0%} of its standing height",
+    "torso": f"the torso tipped more than {math.degrees(FALL_TORSO):.0f} deg from the vertical",
+    "knee": f"a knee hyper-extended by more than {math.degrees(HYPEREXTENSION):.0f} deg",
+    "stumble": f"the swing foot went {100 * STUMBLE:.0f} cm into the ground short of a step",
+    "lift": "the stance foot left the ground",
+    "slip": "the stance foot slid away from where it landed",
+}
 
 
 class WalkError(ControllerError):
@@ -268,15 +279,7 @@ class Walker:
     def push(self, q: Array, v: Array, impulse: float) -> Array:
         """The velocity after a horizontal impulse [N s] at the torso's centre of mass
         (stance coordinates; the stance foot held by the ground)."""
-        st = self.stance
-        fid = st.frame_id(self.robot.root_link)
-        J = pin.computeFrameJacobian(
-            st.model, st.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        R = st.data.oMf[fid].rotation
-        a = R @ np.array([0.0, 0.0, 0.5 * self.torso_length])
-        Jx = J[0] - (a[1] * J[5] - a[2] * J[4])  # x row of J_lin - [a]x J_ang
-        return np.asarray(v + np.linalg.solve(st.mass_matrix(q), Jx * impulse))
+        return torso_push(self.stance, self.robot.root_link, self.torso_length, q, v, impulse)
 
     # ------------------------------------------------------------------ runs
     def run(
@@ -289,38 +292,85 @@ class Walker:
     ) -> WalkResult:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
         ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds."""
-        if not (math.isfinite(duration) and duration > 0):
-            raise WalkError(f"duration {duration} s must be positive and finite")
-        for p in pushes:
-            if p.t >= duration:
-                raise WalkError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
+        check_run(duration, pushes)
         s = settings or SimulationSettings(
             dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
         )
         q, v, z = start if start is not None else self.standing()
-        kicks = {p.t: p.impulse for p in pushes}
-        cuts = sorted({*kicks, *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
-        logs: list[SimLog] = []
-        t0 = 0.0
-        try:
-            for t_end in cuts:
-                self.controller.t0 = t0
-                log = _shifted(simulate(self.modes, MODE, q, v, t_end - t0, z, s), t0)
-                logs.append(log)
-                if progress is not None:
-                    progress(float(log.t[-1]))
-                if log.status != "completed" or t_end >= duration:
-                    break
-                q, v, z = log.q[-1], log.v[-1], log.z[-1]
-                if t_end in kicks:
-                    v = self.push(q, v, kicks[t_end])
-                t0 = t_end
-        finally:
-            self.controller.t0 = 0.0
-        log = _joined(logs, kicks)
-        if log.status == "completed":
-            log = replace(log, message=f"reached t = {duration:g} s")
+        log = run_pieces(
+            self.modes, MODE, (q, v, z), duration, pushes, s, self.controller, self.push, progress
+        )
         return WalkResult.of(self, log, pushes)
+
+
+def check_run(duration: float, pushes: Sequence[Push]) -> None:
+    """A walk's duration [s] and pushes must make sense."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise WalkError(f"duration {duration} s must be positive and finite")
+    for p in pushes:
+        if p.t >= duration:
+            raise WalkError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
+
+
+def run_pieces(
+    modes: dict[str, Mode],
+    mode: str,
+    start: tuple[Array, Array, Array],
+    duration: float,
+    pushes: Sequence[Push],
+    settings: SimulationSettings,
+    controller: SagittalController,
+    push: Callable[[Array, Array, float], Array],
+    progress: Callable[[float], None] | None = None,
+    before: Callable[[str, Array], None] | None = None,
+) -> SimLog:
+    """Simulate ``modes`` from ``start`` in ``mode`` for ``duration`` [s] in pieces of
+    :data:`CHUNK` seconds and up to each push (``push(q, v, impulse)`` gives the velocity
+    after it), calling ``progress(t)`` after each piece and ``before(mode, z)`` before it;
+    the pieces joined into one log."""
+    check_run(duration, pushes)
+    q, v, z = start
+    kicks = {p.t: p.impulse for p in pushes}
+    cuts = sorted({*kicks, *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
+    logs: list[SimLog] = []
+    t0 = 0.0
+    try:
+        for t_end in cuts:
+            controller.t0 = t0
+            if before is not None:
+                before(mode, z)
+            log = _shifted(simulate(modes, mode, q, v, t_end - t0, z, settings), t0)
+            logs.append(log)
+            if progress is not None:
+                progress(float(log.t[-1]))
+            if log.status != "completed" or t_end >= duration:
+                break
+            q, v, z, mode = log.q[-1], log.v[-1], log.z[-1], log.mode[-1]
+            if t_end in kicks:
+                v = push(q, v, kicks[t_end])
+            t0 = t_end
+    finally:
+        controller.t0 = 0.0
+    log = _joined(logs, kicks)
+    if log.status == "completed":
+        log = replace(log, message=f"reached t = {duration:g} s")
+    return log
+
+
+def torso_push(
+    body: MultiBody, root: str, torso_length: float, q: Array, v: Array, impulse: float
+) -> Array:
+    """The velocity of ``body`` after a horizontal impulse [N s] at the torso's centre of
+    mass (half ``torso_length`` up the ``root`` link), through the body's inertia: its
+    ``x`` row of the point's Jacobian, ``dv = M^-1 J_x^T impulse``."""
+    fid = body.frame_id(root)
+    J = pin.computeFrameJacobian(
+        body.model, body.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )
+    R = body.data.oMf[fid].rotation
+    a = R @ np.array([0.0, 0.0, 0.5 * torso_length])
+    Jx = J[0] - (a[1] * J[5] - a[2] * J[4])  # x row of J_lin - [a]x J_ang
+    return np.asarray(v + np.linalg.solve(body.mass_matrix(q), Jx * impulse))
 
 
 def knee_stops(t: float, q: Array, v: Array) -> Array:
@@ -450,13 +500,26 @@ class WalkResult:
     schedule_times: tuple[float, ...] = (0.0,)
     """when the set point changes [s]"""
     schedule_values: tuple[float, ...] = (0.0,)
+    world_log: SimLog | None = None
+    """a walk on compliant ground: the floating model's log (:mod:`.compliant`)"""
 
     def setpoint_at(self, t: float) -> float:
         k = max(0, int(np.searchsorted(self.schedule_times, t, side="right")) - 1)
         return float(self.schedule_values[k])
 
     @classmethod
-    def of(cls, walker: Walker, log: SimLog, pushes: Sequence[Push]) -> WalkResult:
+    def of(
+        cls,
+        walker: Walker,
+        log: SimLog,
+        pushes: Sequence[Push],
+        check_ground: bool = True,
+        energy: Array | None = None,
+    ) -> WalkResult:
+        """The measures of ``log``; ``check_ground``: cut it where the rigid ground could
+        not hold the stance foot (:func:`_ground_violation`; a compliant ground's own
+        contact forces need no such check); ``energy``: ``H`` at the log's samples [J]
+        (default: the controller's, from the stance coordinates)."""
         ctrl, st = walker.controller, walker.stance
         status, message, fall = "walking", log.message, None
         if log.status == "terminated":
@@ -465,12 +528,15 @@ class WalkResult:
             status = "fell"
         elif log.status != "completed":
             status = log.status
-        cut = _ground_violation(walker, log, [p.t for p in pushes])
+        cut = _ground_violation(walker, log, [p.t for p in pushes]) if check_ground else None
         if cut is not None:
             i, what, why = cut
             log = _truncated(log, i)
             status, fall, message = "fell", what, why
-        H = np.array([ctrl.energy(q, v) for q, v in zip(log.q, log.v, strict=True)])
+        if energy is not None and energy.size == log.t.size:
+            H = np.asarray(energy, float)
+        else:
+            H = np.array([ctrl.energy(q, v) for q, v in zip(log.q, log.v, strict=True)])
         Hs = np.array([walker.schedule(t) for t in log.t])
         sup = np.array([ctrl.support(q, v) for q, v in zip(log.q, log.v, strict=True)])
         times, lengths = [], []
@@ -495,7 +561,10 @@ class WalkResult:
                     break
             foot[i] = place
         if status == "fell" and fall != "double support" and cut is None:
-            message = f"fell ({fall}) at t = {log.t[-1]:.3f} s: {log.message}"
+            # the simulator's "guard NAME at t = ..." counts from the piece's start: say what
+            # the guard means instead
+            meaning = FALLS.get(str(fall)) if log.message.startswith("guard ") else None
+            message = f"fell ({fall}) at t = {log.t[-1]:.3f} s: {meaning or log.message}"
         res = cls(
             log,
             status,
