@@ -203,3 +203,34 @@ def test_knee_strike_stops_the_knee() -> None:
         assert log.v[i, j] == pytest.approx(0.0, abs=1e-12)
         # an inelastic stop loses kinetic energy
         assert e.energy_after <= e.energy_before + 1e-12
+
+
+def _momentum_about_foot(walker: Walker, q: np.ndarray, v: np.ndarray) -> float:
+    """The robot's angular momentum about the stance foot (the stance model's origin),
+    ``L_y`` [kg m^2/s], from its centroidal momentum."""
+    import pinocchio as pin
+
+    st = walker.stance
+    h = pin.computeCentroidalMomentum(st.model, st.data, q, v)
+    c = st.data.com[0]
+    lin, ang = np.asarray(h.linear), np.asarray(h.angular)
+    return float(ang[1] + (c[2] * lin[0] - c[0] * lin[2]))
+
+
+def test_a_push_changes_the_momentum_by_its_moment_and_the_walk_recovers() -> None:
+    """A backward push of 2 N s on the torso's centre of mass mid-walk: the robot's angular
+    momentum about the stance foot jumps by the impulse's moment (height times impulse:
+    the foot's own impulse has no moment about it), and the gait comes back to its step
+    time within a few steps."""
+    walker = Walker(NOMINAL)
+    q, v, _ = walker.standing()
+    z_p = float(walker.stance.frame_placement(q, walker.robot.root_link).translation[2])
+    z_p += 0.5 * walker.torso_length * math.cos(float(q[0] + q[1] + q[2]))
+    jump = _momentum_about_foot(walker, q, walker.push(q, v, -2.0)) - _momentum_about_foot(
+        walker, q, v
+    )
+    assert jump == pytest.approx(z_p * -2.0, rel=1e-10)
+    res = walker.run(14.0, pushes=[Push(9.0, -2.0)])
+    assert res.status == "walking", res.message
+    (row,) = res.metrics["pushes"]
+    assert row["recovered"] and row["steps"] <= 12, row

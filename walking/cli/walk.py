@@ -154,6 +154,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
         width = max(len(k) for k, _ in _rows(m, result))
         for k, v in _rows(m, result):
             print(f"{k:<{width}}  {v}")
+        for push in m.get("pushes", ()):
+            detail = (
+                f"recovered after {push['steps']} disturbed steps ({push['time_s']:.2f} s)"
+                if push.get("recovered")
+                else push["message"]
+            )
+            print(f"  push {push['impulse_N_s']:+g} N s at {push['t_s']:g} s: {detail}")
         for seg in m["segments"]:
             if "step_time_s" in seg:
                 print(

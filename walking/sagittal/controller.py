@@ -290,7 +290,7 @@ class SagittalController:
         # (4.16) on the constraint's inter-leg angle (module docstring), its branch on the
         # sign of omega1 * f smoothed like sign(omega1): continuous at a standing start
         reach = min(abs(f), A) / A
-        w = 0.5 * (1.0 + math.tanh(math.copysign(omega1, f) / SIGN_WIDTH))
+        w = 0.5 * (1.0 + math.tanh(omega1 * math.copysign(1.0, f) / SIGN_WIDTH))
         k2 = p.knee_max * (1.0 - w * reach)
         dk2 = -p.knee_max * w * math.copysign(1.0, f) * df * omega1 / A if abs(f) < A else 0.0
         if p.knee_in_hip == "measured":

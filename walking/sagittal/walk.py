@@ -92,6 +92,9 @@ SETTLED_SPREAD = 1e-3
 BAND = 0.05
 #: the steps a steady gait is measured over (the run's last ones)
 STEADY_STEPS = 10
+#: a pushed walk has recovered once every step's time is within this of its time before the
+#: push (relative)
+RECOVERY_RTOL = 0.01
 
 
 #: what each fall guard means (the compliant ground adds ``lift`` and ``slip``)
@@ -264,6 +267,13 @@ class Walker:
         for _ in range(3):  # the torso at the lean the law asks for at the start
             u = self.controller.lean(0.0, q, v, z)[0]
             q[2], q[3] = -0.5 * phi2 + u, -0.5 * phi2 - u
+        # the stance knee resting on its stop, pressed by the loop's preload: the stop's
+        # deflection (a fraction of a degree) balances the loop and gravity at the knee, so
+        # the first instant has the stop's reaction rather than a knee free to snap into it
+        for _ in range(5):
+            g = self.stance.rnea(q, np.zeros(5), np.zeros(5))
+            tau = self.controller.torque(0.0, q, v, z)
+            q[1] = max(float(tau[1] - g[1]) / STOP_STIFFNESS, 0.0)
         # the joints at rest, or moving as their set points do: whichever start the ground
         # holds with the least friction (forward the first, backward the second)
         moving = v.copy()
@@ -712,6 +722,7 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
             float(np.max(np.abs(np.diff(after)))) if len(after) > 1 else None
         )
     out["segments"] = segment_metrics(res)
+    out["pushes"] = push_recovery(res)
     # the energy's mean over each step, and when it enters the 5 % band for good
     means = step_means(res)
     out["step_mean_energy_J"] = means.tolist()
@@ -729,6 +740,46 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
         if j > 0
     }
     return out
+
+
+def push_recovery(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
+    """Per push: the impulse [N s] and its time [s], the mean step time over the ``steps``
+    steps before it [s], and whether the walk recovered: the touchdown after which every
+    step's time stays within :data:`RECOVERY_RTOL` of that mean: ``steps``, the steps
+    after the push that were off by more (the disturbed ones), and ``time_s``, from the
+    push to the first steady step's start (``recovered`` False: the walk fell, or had not
+    settled back by its end)."""
+    rows = []
+    dt, ends = np.diff(res.step_times), res.step_times[1:]
+    for p in res.pushes:
+        row: dict[str, Any] = {"t_s": p.t, "impulse_N_s": p.impulse}
+        before = np.flatnonzero(ends <= p.t)[-steps:]
+        after = np.flatnonzero(ends > p.t)
+        if before.size < 2:
+            row.update(recovered=None, message="fewer than 2 steps before the push")
+            rows.append(row)
+            continue
+        ref = float(np.mean(dt[before]))
+        row["step_time_before_s"] = ref
+        ok = np.abs(dt[after] - ref) <= RECOVERY_RTOL * ref
+        if res.fell and res.log.t[-1] > p.t:
+            row.update(
+                recovered=False, message=f"fell ({res.fall}) {res.log.t[-1] - p.t:.2f} s after it"
+            )
+        elif after.size < 2 or not ok[-1]:
+            row.update(recovered=False, message="not back to its step time by the walk's end")
+        else:
+            bad = np.flatnonzero(~ok)
+            k = int(bad[-1]) + 1 if bad.size else 0
+            # the step from step_times[after[k]] on is the first of the steady ones
+            row.update(
+                recovered=True,
+                steps=k,
+                time_s=float(res.step_times[after[k]] - p.t),
+                message="recovered",
+            )
+        rows.append(row)
+    return rows
 
 
 def segment_metrics(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
