@@ -36,7 +36,12 @@ def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
     st = m.get("steady")
     if st:
         rows += [
-            ("steady from", f"{st['from_s']:.2f} s ({st['steps']} steps)"),
+            (
+                "steady from" if st["settled"] else "last steps from",
+                f"{st['from_s']:.2f} s ({st['steps']} steps"
+                + ("" if st["settled"] else "; not settled: their times spread")
+                + ")",
+            ),
             ("step time", f"{st['step_time_s']:.4f} s (spread {st['step_time_spread_s']:.2g} s)"),
             ("step length", f"{st['step_length_m']:.4f} m"),
             ("speed", f"{st['speed_m_s']:.4f} m/s"),
@@ -87,7 +92,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.plot:
         check_output(args.plot)
     amplitude = math.radians(args.amplitude)
-    params = WalkParameters(amplitude=amplitude, law=args.law, direction=args.direction)
+    params = WalkParameters(
+        amplitude=amplitude,
+        law=args.law,
+        direction=args.direction,
+        knee_max=math.radians(args.knee_max),
+    )
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
     pushes = [parse_push(p) for p in args.push or ()]
     constraint = _constraint(args, amplitude)
@@ -256,6 +266,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=20.0,
         metavar="DEG",
         help="inter-leg amplitude phi_2max [deg] (section 5.3: 20)",
+    )
+    w.add_argument(
+        "--knee-max",
+        type=number(0.0, 90.0, lo_open=True),
+        default=40.0,
+        metavar="DEG",
+        help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40; not given by "
+        "the thesis)",
     )
     w.add_argument(
         "--duration",
