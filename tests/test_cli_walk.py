@@ -47,6 +47,8 @@ def test_bad_inputs_give_clear_errors(tmp_path, capsys) -> None:  # type: ignore
     assert "rimless_wheel" in capsys.readouterr().err
     assert main(["walk", "five-mass", "--schedule", "0:1,oops", "--duration", "1"]) == 3
     assert "schedule" in capsys.readouterr().err
+    assert main(["walk", "five-mass", "--family", "1:0:0.1", "--duration", "1"]) == 3
+    assert "family" in capsys.readouterr().err
     try:
         main(["walk", "five-mass", "--energy", "-1"])
     except SystemExit as exc:  # argparse: a usage error

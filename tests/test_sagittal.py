@@ -26,6 +26,8 @@ from walking.sagittal.walk import (
     Push,
     Walker,
     WalkError,
+    family_both_ways,
+    parse_family,
     parse_push,
     parse_schedule,
     walk_cycle,
@@ -139,12 +141,20 @@ def test_impact_conserves_angular_momentum_about_the_striking_foot(nominal) -> N
 
 
 def test_speed_increases_with_the_energy_set_point(nominal) -> None:  # type: ignore[no-untyped-def]
-    _, res = nominal
-    slow = Walker(0.5).run(12.0)
-    assert slow.status == "walking", slow.message
-    fast_speed = res.metrics["steady"]["speed_m_s"]
-    assert slow.metrics["steady"]["speed_m_s"] < fast_speed - 0.05
-    assert slow.metrics["steady"]["step_time_s"] > res.metrics["steady"]["step_time_s"] + 0.05
+    """The gait family followed from the nominal walk down to 0.6 J: a stable fixed point of
+    the stride map there, slower than the nominal walk (longer steps in time, lower speed),
+    the rigid ground holding it."""
+    walker, res = nominal
+    (slow,) = family_both_ways(walker, res, [0.6])
+    assert slow["setpoint_J"] == 0.6 and slow["converged"], slow["message"]
+    steady = res.metrics["steady"]
+    assert slow["speed_m_s"] < steady["speed_m_s"] - 0.05
+    assert slow["period_s"] > steady["step_time_s"] + 0.05
+    assert 0 < slow["spectral_radius"] < 1 and slow["ground"] == "held"
+    assert parse_family("0:1:0.25") == [0.0, 0.25, 0.5, 0.75, 1.0]
+    for bad in ("1:0:0.1", "0:1", "0:1:0"):
+        with pytest.raises(WalkError, match="family"):
+            parse_family(bad)
 
 
 def test_thesis_law_misses_and_integral_law_reaches_its_set_point(nominal) -> None:  # type: ignore[no-untyped-def]
@@ -234,3 +244,10 @@ def test_a_push_changes_the_momentum_by_its_moment_and_the_walk_recovers() -> No
     assert res.status == "walking", res.message
     (row,) = res.metrics["pushes"]
     assert row["recovered"] and row["steps"] <= 12, row
+
+
+def test_family_set_points_parse() -> None:
+    assert parse_family("0:1:0.25") == [0.0, 0.25, 0.5, 0.75, 1.0]
+    for bad in ("1:0:0.1", "0:1", "0:1:0", "-1:1:0.5"):
+        with pytest.raises(WalkError, match="family"):
+            parse_family(bad)

@@ -91,6 +91,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
         check_output(args.save_log, "rotto.simlog")
     if args.plot:
         check_output(args.plot)
+    if args.family_plot:
+        check_output(args.family_plot)
+    if args.family:
+        from walking.sagittal.walk import parse_family
+
+        parse_family(args.family)  # bad text fails before the walk
     amplitude = math.radians(args.amplitude)
     params = WalkParameters(
         amplitude=amplitude,
@@ -139,6 +145,20 @@ def cmd_walk(args: argparse.Namespace) -> int:
         if not args.json and not args.quiet:
             print("finding the stride map's fixed point ...", file=sys.stderr)
         m.update(walk_cycle(walker, result))
+    if args.family:
+        if ground is not None or result.status != "walking":
+            m["family"] = {"message": "a family continues a walk on the rigid ground only"}
+        else:
+            from walking.sagittal.walk import family_both_ways, parse_family
+
+            if not args.json and not args.quiet:
+                print("following the gait family ...", file=sys.stderr)
+            family = family_both_ways(walker, result, parse_family(args.family))
+            m["family"] = {"rows": family}
+            if args.family_plot:
+                from walking.viz.walk import family_figure
+
+                family_figure(family, args.family_plot, "five-mass gaits by energy set point")
     if args.plot:
         from walking.viz.walk import walk_figure
 
@@ -178,9 +198,29 @@ def cmd_walk(args: argparse.Namespace) -> int:
                     f"{seg['step_time_s']:.4f} s, {seg['step_length_m']:.4f} m, "
                     f"{seg['speed_m_s']:.4f} m/s (last {seg['steps']} steps)"
                 )
+        fam = m.get("family", {})
+        if "rows" in fam:
+            print("\ngait family (stride map's fixed point at each set point):")
+            print("  H_s [J]  step [s]  length [m]  speed [m/s]  |lambda|max  mean H [J]  ground")
+            for r in fam["rows"]:
+                if r.get("converged"):
+                    print(
+                        f"  {r['setpoint_J']:7.3g}  {r['period_s']:8.4f}"
+                        f"  {r['step_length_m']:10.4f}  {r['speed_m_s']:11.4f}"
+                        f"  {r['spectral_radius']:11.3g}"
+                        f"  {r['mean_energy_J']:10.3g}  {r['ground']}"
+                    )
+                else:
+                    print(f"  {r['setpoint_J']:7.3g}  no gait: {r.get('message', '')}")
+        elif fam:
+            print(fam["message"])
         if args.compare:
             print("\nbeside the thesis (section 5.3):\n" + table(m))
-        for what, path in (("figure", args.plot), ("log", args.save_log)):
+        for what, path in (
+            ("figure", args.plot),
+            ("family figure", args.family_plot if "rows" in m.get("family", {}) else None),
+            ("log", args.save_log),
+        ):
             if path:
                 print(f"wrote {what} {path}")
     return EXIT_OK if result.status == "walking" else EXIT_FAILED
@@ -304,6 +344,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "set point against the thesis's first regime, its second against the one after "
         "the increase (use --schedule for both)",
     )
+    w.add_argument(
+        "--family",
+        metavar="A:B:STEP",
+        help="after the walk, follow its gait to the set points A, A+STEP, ..., B [J] "
+        "(down and up from the walk's own; the stride map's fixed point and multipliers at "
+        "each, 8 s of walking between them; rigid ground only)",
+    )
+    w.add_argument("--family-plot", type=figure_file, metavar="FILE", help="figure of the family")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     add_json(w)
     w.set_defaults(func=cmd_walk)

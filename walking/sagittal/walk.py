@@ -892,8 +892,10 @@ def walk_family(
     only piecewise smooth). Per set point: whether a fixed point was found, its period (the
     step time) [s], step length [m] and speed [m/s], the mean energy over the step [J], the
     multipliers and their largest modulus, and whether the rigid ground holds the gait
-    (the ground check of one period). The family stops at the first set point where the
-    walk falls or no fixed point is found."""
+    (the ground check of one period). Where Newton fails, the walk settles as long again and
+    Newton tries once more; a set point without a fixed point is reported as such and the
+    family goes on from the walk's state (with ``settle = 0``: it stops there). The family
+    stops at the first set point where the walk falls."""
     from rotto_dyn.orbit import find_orbit
     from walking.orbits import CHORD, FD_STEP, NEWTON_FACTOR, Cycle
 
@@ -907,41 +909,52 @@ def walk_family(
     for hs in setpoints:
         ctrl, mode = cycle_walker(walker, float(hs))
         row: dict[str, Any] = {"setpoint_J": float(hs)}
-        if settle > 0:
-            walk = simulate({MODE: mode}, MODE, x[:5], x[5:10], settle, x[10:], _cycle_settings())
-            tds = [e.t for e in walk.events if e.guard == "touchdown"]
-            if walk.status != "completed" or len(tds) < 3:
-                row.update(converged=False, message=f"the walk at {hs:g} J: {walk.message}")
-                rows.append(row)
-                break
-            j = int(np.flatnonzero(walk.t == tds[-1])[-1])
-            x = np.concatenate([walk.q[j], walk.v[j], walk.z[j]])
-            period = float(np.mean(np.diff(tds)[-3:]))
-        cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
-        try:
-            orbit = find_orbit(
-                cyc.step_map(),
-                x,
-                tol=NEWTON_FACTOR * tolerance,
-                max_iterations=20,
-                monodromy="fd",
-                fd_step=FD_STEP,
-                fd_order=2,
-                chord_refresh=CHORD,
+        orbit = None
+        # at most two tries: settle, Newton; if Newton fails, settle as long again and retry
+        for _attempt in range(2 if settle > 0 else 1):
+            if settle > 0:
+                walk = simulate(
+                    {MODE: mode}, MODE, x[:5], x[5:10], settle, x[10:], _cycle_settings()
+                )
+                tds = [e.t for e in walk.events if e.guard == "touchdown"]
+                if walk.status != "completed" or len(tds) < 3:
+                    row.update(converged=False, message=f"the walk at {hs:g} J: {walk.message}")
+                    rows.append(row)
+                    return rows  # the walk fell: the family ends here
+                j = int(np.flatnonzero(walk.t == tds[-1])[-1])
+                x = np.concatenate([walk.q[j], walk.v[j], walk.z[j]])
+                period = float(np.mean(np.diff(tds)[-3:]))
+            cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
+            try:
+                orbit = find_orbit(
+                    cyc.step_map(),
+                    x,
+                    tol=NEWTON_FACTOR * tolerance,
+                    max_iterations=20,
+                    monodromy="fd",
+                    fd_step=FD_STEP,
+                    fd_order=2,
+                    chord_refresh=CHORD,
+                )
+            except StepError as exc:
+                row.update(converged=False, message=str(exc))
+                orbit = None
+                continue
+            row.update(
+                converged=orbit.converged,
+                message=orbit.message,
+                residual=orbit.residual,
+                iterations=orbit.iterations,
+                state=orbit.x.tolist(),
             )
-        except StepError as exc:
-            row.update(converged=False, message=str(exc))
+            if orbit.converged:
+                break
+        if orbit is None or not orbit.converged:
+            # no fixed point found here (the map is only piecewise smooth where knee strikes
+            # come and go); the walk goes on from where it settled to the next set point
             rows.append(row)
-            break
-        row.update(
-            converged=orbit.converged,
-            message=orbit.message,
-            residual=orbit.residual,
-            iterations=orbit.iterations,
-            state=orbit.x.tolist(),
-        )
-        if not orbit.converged:
-            rows.append(row)
+            if settle > 0:
+                continue
             break
         x, period = orbit.x, orbit.period
         q, v, z = x[:5], x[5:10], x[10:]
@@ -963,6 +976,35 @@ def walk_family(
         )
         rows.append(row)
     return rows
+
+
+def family_both_ways(
+    walker: Walker, result: WalkResult, setpoints: Sequence[float], settle: float = 8.0
+) -> list[dict[str, Any]]:
+    """:func:`walk_family` over ``setpoints`` [J] from the walk's last set point: downwards
+    through those below it, then upwards through the others (each way from the walk's own
+    gait); the rows sorted by set point."""
+    here = float(walker.schedule.values[-1])
+    down = sorted((h for h in setpoints if h < here), reverse=True)
+    up = sorted(h for h in setpoints if h >= here)
+    rows: list[dict[str, Any]] = []
+    for part in (down, up):
+        if part:
+            rows += walk_family(walker, result, part, settle=settle)
+    return sorted(rows, key=lambda r: r["setpoint_J"])
+
+
+def parse_family(text: str) -> list[float]:
+    """``"A:B:STEP"`` (energies [J], ``A <= B``, ``STEP > 0``) as the set points from ``A`` to
+    ``B``."""
+    try:
+        a, b, step = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise WalkError(f"family {text!r}: write 'A:B:STEP' [J], e.g. '0:1.6:0.2'") from None
+    if not (0 <= a <= b and step > 0 and math.isfinite(b) and (b - a) / step <= 100):
+        raise WalkError(f"family {text!r}: need 0 <= A <= B and STEP > 0, at most 100 points")
+    n = int(math.floor((b - a) / step + 1e-9)) + 1
+    return [round(a + k * step, 12) for k in range(n)]
 
 
 def _cycle_settings() -> SimulationSettings:

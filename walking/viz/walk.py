@@ -122,3 +122,41 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.legend(loc="upper right")
     fig.suptitle(title or "five-mass sagittal walk")
     return save(fig, path)
+
+
+def family_figure(rows: list[dict[str, Any]], path: str | Path, title: str = "") -> Path:
+    """The gait family against the energy set point: step time and speed, and the largest
+    Floquet multiplier's modulus with the unit circle (open marks: not stable)."""
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    ok = [r for r in rows if r.get("converged")]
+    hs = np.array([r["setpoint_J"] for r in ok])
+    if ok:
+        a1.plot(hs, [r["period_s"] for r in ok], "o-", label="step time [s]")
+        a1.plot(hs, [r["speed_m_s"] for r in ok], "s-", label="speed [m/s]")
+        rho = np.array([r["spectral_radius"] for r in ok])
+        stable = rho < 1.0
+        a2.plot(hs, rho, "-", color="0.5")
+        a2.plot(hs[stable], rho[stable], "o", color="tab:blue", label="stable")
+        if (~stable).any():
+            a2.plot(hs[~stable], rho[~stable], "o", mfc="none", color="tab:red", label="unstable")
+    for r in rows:
+        if not r.get("converged"):
+            a2.axvline(r["setpoint_J"], color="tab:red", ls=":", label="no gait found")
+    a1.set_xlabel("energy set point H_s [J]")
+    a1.set_title("step time and speed along the family")
+    a1.legend()
+    a2.axhline(1.0, color="k", lw=0.8)
+    a2.set_xlabel("energy set point H_s [J]")
+    a2.set_ylabel("largest |multiplier| [-]")
+    a2.set_title("the stride map's largest Floquet multiplier")
+    a2.legend()
+    if title:
+        fig.suptitle(title)
+    return save(_styled_figure(fig), path)
+
+
+def _styled_figure(fig: Figure) -> Figure:
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    return fig
