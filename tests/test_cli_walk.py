@@ -25,7 +25,7 @@ def test_walk_reports_steps_and_writes_figure_and_log(tmp_path, capsys) -> None:
     assert rows[0]["thesis"] == 0.54 and rows[0]["ours"] is not None
     assert png.stat().st_size > 10_000
     motion = load_motion(h5)
-    assert motion.t[-1] > 3.9
+    assert motion.t[-1] > 3.9 and not motion.compliant
     html = tmp_path / "walk.html"
     assert main(["export-html", str(h5), "-o", str(html)]) == 0
     assert html.stat().st_size > 10_000
@@ -67,6 +67,8 @@ def test_walk_on_wood_reports_the_ground_and_plays(tmp_path, capsys) -> None:  #
     assert "orbit" not in out and "rigid" in out["orbit_note"]
     motion = load_motion(h5)  # the floating model's log: the robot in the world
     assert motion.t[-1] > 1.9
+    # the feet sink into the compliant ground: that is not marked as a violation
+    assert motion.compliant and motion.violations()["ground"].size == 0
     with pytest.raises(SystemExit) as exc:
         main(["walk", "five-mass", "--ground", "ice", "--duration", "1"])
     assert exc.value.code == 2

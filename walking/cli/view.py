@@ -104,6 +104,8 @@ def cmd_export_html(args: argparse.Namespace) -> int:
         if any(bad.values())
         else "; no joint beyond its limits, no sole under the ground"
     )
+    if motion.compliant:
+        marks += " (a compliant ground: the feet's sink into it is not marked)"
     print(
         f"wrote {out}: {size / 1e6:.2f} MB, {_frames(frames)} at "
         f"{args.fps:g} fps of "

@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from rotto_dyn.bodies import full_configuration, model_name, robot_of
+from rotto_dyn.compliant import PlanarFloating
 from rotto_dyn.errors import RottoError, ViewerError
 from rotto_dyn.mirror import mirror_configuration
 from rotto_dyn.model import RobotModel, load_model
@@ -61,6 +62,9 @@ class Motion:
     """inclination [rad] of the ground the motion is on (:meth:`RobotModel.on_slope`: the
     configurations are in the ground's frame); the viewer draws the ground inclined by it,
     with gravity vertical"""
+    compliant: bool = False
+    """the ground is compliant (:mod:`rotto_dyn.compliant`): a foot under ``z = 0`` is its
+    sink into the ground, not a violation"""
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float)
@@ -153,8 +157,9 @@ class Motion:
         ``"limits"``: the origins [m] of the joints beyond their URDF position limits by
         more than ``tol`` [rad, m], one point per joint and sample; ``"ground"``: the
         ground-contact frame [m] of a foot whose sole has a corner more than ``tol`` [m]
-        under the ground ``z = 0`` (free-flyer walkers only), one point per foot and
-        sample. Both ``(k, 3)``, possibly empty."""
+        under the ground ``z = 0`` (free-flyer walkers on a rigid ground only: on a
+        :attr:`compliant` one the feet sink by design), one point per foot and sample. Both
+        ``(k, 3)``, possibly empty."""
         import pinocchio as pin
 
         robot = self.robot
@@ -165,7 +170,7 @@ class Motion:
             j for j in range(1, m.njoints) if m.joints[j].nq == 1 and np.isfinite(lo[m.idx_qs[j]])
         ]
         soles = {}
-        if robot.spec.base == "free_flyer" and robot.spec.feet:
+        if robot.spec.base == "free_flyer" and robot.spec.feet and not self.compliant:
             for side, frame in robot.spec.feet.items():
                 stance = robot.stance(side)  # type: ignore[arg-type]
                 soles[frame] = stance.sole_polygon().T  # in the foot frame
@@ -301,7 +306,9 @@ class Motion:
             out[i] = qi
         robot = robot_of(next(iter(bodies.values())))
         slope = robot.slope if isinstance(robot, RobotModel) else 0.0
-        return cls(name, t, out, label=label, supports=supports, slope=slope)
+        # a planar floating model is the compliant ground's (rotto_dyn.compliant)
+        compliant = any(isinstance(b, PlanarFloating) for b in bodies.values())
+        return cls(name, t, out, label=label, supports=supports, slope=slope, compliant=compliant)
 
 
 # ---------------------------------------------------------------- helpers
