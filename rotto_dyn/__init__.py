@@ -1,7 +1,8 @@
 """rotto_dyn: robots on Pinocchio, the lowest layer of rotto.
 
 Models from URDF (:func:`load_model`), stance models rooted at a foot, locked-joint
-variants, energies, the impact map, compliant ground, hybrid simulation and its log files,
+variants, energies, the impact map, compliant ground (planar models; 3-D soles in
+:mod:`rotto_dyn.contact3d`), hybrid simulation and its log files,
 step maps, periodic orbits with their Floquet multipliers, orbit families and basins
 (:mod:`rotto_dyn.orbit`, :mod:`rotto_dyn.bifurcation`, :mod:`rotto_dyn.basin`, passive
 walkers in :mod:`rotto_dyn.walkers`), mirror images, and the analytic reference models
@@ -22,6 +23,14 @@ from rotto_dyn.bodies import full_configuration, model_name, robot_of
 from rotto_dyn.check import CheckResult
 from rotto_dyn.check import run_all as run_checks
 from rotto_dyn.compliant import CompliantGround, Ground, PlanarFloating, planar_floating
+from rotto_dyn.contact3d import (
+    ContactError,
+    FootContact,
+    SoleContact,
+    SpatialFloating,
+    sole_points,
+    spatial_floating,
+)
 from rotto_dyn.errors import (
     DimensionError,
     ImpactError,
@@ -76,11 +85,13 @@ __all__ = [
     "Branch",
     "CheckResult",
     "CompliantGround",
+    "ContactError",
     "ContinuationSettings",
     "Controller",
     "DimensionError",
     "Event",
     "Floquet",
+    "FootContact",
     "Ground",
     "Guard",
     "ImpactError",
@@ -106,6 +117,8 @@ __all__ = [
     "SimLog",
     "SimulationError",
     "SimulationSettings",
+    "SoleContact",
+    "SpatialFloating",
     "StanceModel",
     "StepError",
     "StepMap",
@@ -145,4 +158,6 @@ __all__ = [
     "save_log",
     "save_orbit",
     "simulate",
+    "sole_points",
+    "spatial_floating",
 ]

@@ -67,52 +67,42 @@ class PlanarFloating(MultiBody):
         return self.frame_placement(q, self.robot.root_link)
 
 
-def planar_floating(robot: RobotModel, plane: Plane) -> PlanarFloating:
-    """``robot`` with its root link free in the ``plane`` (three 1-DOF joints), so that
-    ``q = [horizontal, z, angle, joints...]`` with the root link's origin at
-    ``(horizontal, z)`` and its attitude ``angle`` (about x for frontal, y for sagittal)."""
+def floating_model(robot: RobotModel, base: list[tuple[str, object]], name: str) -> pin.Model:
+    """``robot`` (its locked joints locked) hung from the world by the chain of 1-DOF
+    ``base`` joints (name, ``pinocchio.graph`` joint), world first, the root link last."""
     if not robot.is_biped:
         raise RottoError(f"{robot.name} has no feet")
     graph = graph_from_urdf(robot.urdf, str(robot.path))
     if robot.locked:
         names = list(robot.locked)
         graph = G.lockJoints(graph, names, [np.array([robot.locked[n]]) for n in names])
+    chain = [f"{name}_world", *(f"{name}_{j}" for j, _ in base[:-1]), robot.root_link]
+    for body in chain[:-1]:
+        graph.addBody(body, pin.Inertia.Zero())
+    for (joint, kind), parent, child in zip(base, chain[:-1], chain[1:], strict=True):
+        graph.addJoint(joint, kind, parent, pin.SE3.Identity(), child, pin.SE3.Identity())
+    model, _ = G.buildModelWithBuildInfo(graph, chain[0], pin.SE3.Identity())
+    rebuild_inertias(model, robot.link_inertias)
+    model.gravity = robot.model.gravity
+    model.name = f"{robot.name}/{name}"
+    return model
+
+
+def planar_floating(robot: RobotModel, plane: Plane) -> PlanarFloating:
+    """``robot`` with its root link free in the ``plane`` (three 1-DOF joints), so that
+    ``q = [horizontal, z, angle, joints...]`` with the root link's origin at
+    ``(horizontal, z)`` and its attitude ``angle`` (about x for frontal, y for sagittal)."""
     h_axis, r_axis, h, r = (
         (np.array([0.0, 1, 0]), np.array([1.0, 0, 0]), "y", "roll")
         if plane == "frontal"
         else (np.array([1.0, 0, 0]), np.array([0.0, 1, 0]), "x", "pitch")
     )
-    for body in ("planar_ground", "planar_h", "planar_z"):
-        graph.addBody(body, pin.Inertia.Zero())
-    graph.addJoint(
-        f"base_{h}",
-        G.JointPrismatic(h_axis),
-        "planar_ground",
-        pin.SE3.Identity(),
-        "planar_h",
-        pin.SE3.Identity(),
-    )
-    graph.addJoint(
-        "base_z",
-        G.JointPrismatic(np.array([0.0, 0, 1])),
-        "planar_h",
-        pin.SE3.Identity(),
-        "planar_z",
-        pin.SE3.Identity(),
-    )
-    graph.addJoint(
-        f"base_{r}",
-        G.JointRevolute(r_axis),
-        "planar_z",
-        pin.SE3.Identity(),
-        robot.root_link,
-        pin.SE3.Identity(),
-    )
-    model, _ = G.buildModelWithBuildInfo(graph, "planar_ground", pin.SE3.Identity())
-    rebuild_inertias(model, robot.link_inertias)
-    model.gravity = robot.model.gravity
-    model.name = f"{robot.name}/planar_{plane}"
-    return PlanarFloating(model, robot, plane)
+    base = [
+        (f"base_{h}", G.JointPrismatic(h_axis)),
+        ("base_z", G.JointPrismatic(np.array([0.0, 0, 1]))),
+        (f"base_{r}", G.JointRevolute(r_axis)),
+    ]
+    return PlanarFloating(floating_model(robot, base, f"planar_{plane}"), robot, plane)
 
 
 class CompliantGround:

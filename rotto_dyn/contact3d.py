@@ -1,0 +1,231 @@
+"""3-D compliant contact of flat soles: ROTTO standing, rocking and walking on wood or carpet.
+
+:func:`spatial_floating` frees the robot's root link in space with six 1-DOF joints (slides
+``base_x``, ``base_y``, ``base_z``, then hinges ``base_yaw``, ``base_pitch``, ``base_roll``:
+the root's attitude is ``R = Rz(yaw) Ry(pitch) Rx(roll)``), so every coordinate is a plain
+number and :func:`rotto_dyn.hybrid.simulate` integrates the robot like any other model (the
+attitude is singular only at a pitch of 90 deg, far from any walk). The robot's locked joints
+stay locked.
+
+:class:`SoleContact` puts each sole on the ground as a grid of points in the sole frame (the
+corners by default, :func:`sole_points`). A point ``i`` pressing ``d_i = -z_i > 0`` into the
+ground gets
+
+* a normal spring-damper ``F_n = max(0, k d - c z')``;
+* a tangential grip, the surface's viscous one ``F_t = -c_t v_t``, capped by Coulomb
+  friction ``|F_t| <= mu F_n`` with its direction kept (regularised Coulomb friction: the
+  law of the planar :class:`~rotto_dyn.compliant.CompliantGround`, in the ground plane).
+
+The surface's numbers (:class:`~rotto_dyn.compliant.Ground`: wood, carpet) describe a whole
+foot, as for the planar models' point feet: each of a sole's ``n`` points gets ``1/n`` of its
+stiffness, damping and grip (a sole flat on the ground sinks as a point foot would). The law
+is passive: with ``c = c_t = 0`` the ground stores what it takes (the springs' energy,
+:meth:`SoleContact.elastic_energy`), and otherwise it only dissipates. A viscous grip has no
+memory: a sole under a lasting tangential load creeps at ``F_t / c_t`` (a standing robot
+carries none; a walk's creep is measured). A bristle model with sticking (a deflection state
+per point) was tried and dropped: at a touchdown, where the friction cap starts at zero,
+the direction of a bristle's slip is singular and the integrators' steps fell to 1e-6 s.
+
+A :class:`SoleContact` is a mode's ``external`` forces (:class:`rotto_dyn.hybrid.Mode`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.compliant import Ground, floating_model
+from rotto_dyn.errors import RottoError
+from rotto_dyn.model import RobotModel
+from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.params import parameters
+
+G = pin.graph
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: the base coordinates of :func:`spatial_floating`, in ``q`` order
+BASE = ("base_x", "base_y", "base_z", "base_yaw", "base_pitch", "base_roll")
+
+
+class ContactError(RottoError):
+    """A contact that cannot be built: no feet, a bad point grid, bad states."""
+
+
+class SpatialFloating(MultiBody):
+    """A :func:`spatial_floating` model: it keeps the ``robot`` it was built from."""
+
+    def __init__(self, model: pin.Model, robot: RobotModel) -> None:
+        super().__init__(model, model.name)
+        self.robot = robot
+        self.plane = "spatial"
+
+    def root_placement(self, q: Array) -> pin.SE3:
+        """World placement of the robot's root link at ``q``."""
+        return self.frame_placement(q, self.robot.root_link)
+
+    def joint_index(self, names: Sequence[str]) -> list[int]:
+        """``q`` (= ``v``) indices of joints by name."""
+        return [self.idx_q(n) for n in names]
+
+
+def spatial_floating(robot: RobotModel) -> SpatialFloating:
+    """``robot`` with its root link free in space through six 1-DOF joints (:data:`BASE`):
+    ``q = [x, y, z, yaw, pitch, roll, joints...]``, the root link's origin at ``(x, y, z)``."""
+    x, y, z = np.eye(3)
+    base = [
+        ("base_x", G.JointPrismatic(x)),
+        ("base_y", G.JointPrismatic(y)),
+        ("base_z", G.JointPrismatic(z)),
+        ("base_yaw", G.JointRevolute(z)),
+        ("base_pitch", G.JointRevolute(y)),
+        ("base_roll", G.JointRevolute(x)),
+    ]
+    model = floating_model(robot, base, "spatial")
+    if list(model.names[1:7]) != list(BASE):
+        raise ContactError(f"the base joints came out as {list(model.names[1:7])}")
+    return SpatialFloating(model, robot)
+
+
+def sole_points(nx: int = 2, ny: int = 2, model: str = "rotto") -> Array:
+    """A ``nx`` by ``ny`` grid of points over the sole, in the sole frame [m], shape
+    ``(nx ny, 3)``: the corners for 2 by 2. The sole is the foot box of
+    ``urdf/parameters.toml`` (``foot_length`` by ``foot_width``, its centre ``foot_forward``
+    ahead of the ankle; the sole frame is under the ankle)."""
+    if nx < 2 or ny < 2:
+        raise ContactError(f"a sole grid needs at least 2 by 2 points, got {nx} by {ny}")
+    p = parameters(model)
+    xs = p["foot_forward"] + np.linspace(-0.5, 0.5, nx) * p["foot_length"]
+    ys = np.linspace(-0.5, 0.5, ny) * p["foot_width"]
+    return np.array([[x, y, 0.0] for x in xs for y in ys])
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """The ground's action on one sole at a state (world axes)."""
+
+    points: Array
+    """world positions of the sole's points, ``(n, 3)`` [m]"""
+    velocities: Array
+    """their velocities, ``(n, 3)`` [m/s]"""
+    forces: Array
+    """force on each point, ``(n, 3)`` [N]"""
+    touching: Array
+    """which points press into the ground, ``(n,)`` bool"""
+    slipping: Array
+    """which touching points' grip is at the friction cap, ``(n,)`` bool"""
+
+    @property
+    def force(self) -> Array:
+        """The resultant [N]."""
+        return self.forces.sum(axis=0)
+
+    @property
+    def cop(self) -> Array | None:
+        """Centre of pressure on the ground [m] (``None`` off the ground)."""
+        fz = self.forces[:, 2]
+        total = float(fz.sum())
+        if total <= 0.0:
+            return None
+        return (fz @ self.points) / total
+
+
+class SoleContact:
+    """The ground under the soles of a :class:`SpatialFloating` model (module docstring):
+    use as ``Mode(external=SoleContact(...))``."""
+
+    def __init__(
+        self,
+        body: MultiBody,
+        feet: Mapping[str, str],
+        ground: Ground,
+        points: Array | None = None,
+    ) -> None:
+        pts = sole_points() if points is None else np.asarray(points, float)
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 1:
+            raise ContactError(f"sole points must have shape (n, 3), got {pts.shape}")
+        if not feet:
+            raise ContactError("a sole contact needs at least one foot")
+        self.body, self.ground, self.points = body, ground, pts
+        self.sides = list(feet)
+        self.fids = [body.frame_id(feet[s]) for s in self.sides]
+        n = len(pts)
+        self.k, self.c, self.c_t = (
+            ground.stiffness / n,
+            ground.damping / n,
+            ground.tangential_damping / n,
+        )
+        self.mu = ground.friction
+        self.n_points = n
+        self.data = body.model.createData()
+
+    def feet(self, q: Array, v: Array) -> dict[str, FootContact]:
+        """Side -> the contact of that sole at ``(q, v)``."""
+        m, d = self.body.model, self.data
+        pin.forwardKinematics(m, d, q, v)
+        out = {}
+        for side, fid in zip(self.sides, self.fids, strict=True):
+            oMf = pin.updateFramePlacement(m, d, fid)
+            vel = pin.getFrameVelocity(m, d, fid, LWA)
+            r = self.points @ oMf.rotation.T
+            P, V = oMf.translation + r, vel.linear + r @ _skew(vel.angular).T
+            out[side] = self._law(P, V)
+        return out
+
+    def _law(self, P: Array, V: Array) -> FootContact:
+        touching = P[:, 2] < 0.0
+        fn = np.where(touching, np.maximum(0.0, -self.k * P[:, 2] - self.c * V[:, 2]), 0.0)
+        cap = self.mu * fn
+        trial = -self.c_t * V[:, :2]
+        size = np.sqrt(np.sum(trial * trial, axis=1))
+        slipping = touching & (size > cap)
+        scale = np.where(slipping, cap / np.where(size > 0, size, 1.0), 1.0)
+        forces = np.zeros_like(P)
+        forces[:, :2] = np.where(touching[:, None], trial * scale[:, None], 0.0)
+        forces[:, 2] = fn
+        return FootContact(P, V, forces, touching, slipping)
+
+    def __call__(self, t: float, q: Array, v: Array) -> Array:
+        """The ground's generalized forces [N, N m] on the model."""
+        feet = self.feet(q, v)
+        m, d = self.body.model, self.data
+        tau = np.zeros(self.body.nv)
+        jac = False
+        for fid, foot in zip(self.fids, feet.values(), strict=True):
+            if not foot.touching.any():
+                continue
+            if not jac:
+                pin.computeJointJacobians(m, d, q)
+                jac = True
+            J = pin.getFrameJacobian(m, d, fid, LWA)
+            moment = _moment(foot.points - d.oMf[fid].translation, foot.forces)
+            tau += J[:3].T @ foot.force + J[3:].T @ moment
+        return tau
+
+    def elastic_energy(self, q: Array) -> float:
+        """Energy stored in the ground springs [J]: ``1/2 k d^2`` per pressed point."""
+        m, d = self.body.model, self.data
+        pin.framesForwardKinematics(m, d, q)
+        stored = 0.0
+        for fid in self.fids:
+            oMf = d.oMf[fid]
+            z = oMf.translation[2] + self.points @ oMf.rotation[2]
+            stored += 0.5 * self.k * float(np.sum(np.minimum(z, 0.0) ** 2))
+        return stored
+
+
+def _skew(w: Array) -> Array:
+    """``[w]x``: ``_skew(w) @ r = w x r``."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _moment(r: Array, f: Array) -> Array:
+    """``sum_i r_i x f_i`` of ``(n, 3)`` arrays (np.cross costs ten times more)."""
+    return np.array(
+        [
+            r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1],
+            r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2],
+            r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0],
+        ]
+    )
