@@ -44,9 +44,9 @@ UPPER_BODY = (
 )
 SURFACES = ("wood", "carpet")
 #: integration of a 3-D run: the ankles' loops on the light feet make the system stiff
-#: (``K_D / J_foot`` is about 2e4 1/s); LSODA at 1e-7 runs 10 s of standing in about 1 s
-#: of wall time, RK45 needs 140 times as many right-hand sides for the same motion
-#: (measured: the pelvis within 1e-8 m of each other after 10 s)
+#: (``K_D / J_foot`` is about 2e4 1/s). Measured on 10 s of standing from the straight
+#: posture: LSODA at 1e-7 took 4,498 right-hand sides (0.84 s of wall time), RK45 640,448,
+#: and the two ended with the pelvis 3.2e-8 m apart
 TOL = 1e-7
 METHOD = "LSODA"
 
