@@ -160,20 +160,22 @@ class SoleContact:
         self.n_points = n
         self.data = body.model.createData()
 
-    def feet(self, q: Array, v: Array) -> dict[str, FootContact]:
-        """Side -> the contact of that sole at ``(q, v)``."""
+    def _points(self, q: Array, v: Array) -> tuple[Array, Array]:
+        """World positions and velocities of every sole point, feet stacked ``(n f, 3)``."""
         m, d = self.body.model, self.data
         pin.forwardKinematics(m, d, q, v)
-        out = {}
-        for side, fid in zip(self.sides, self.fids, strict=True):
+        Ps, Vs = [], []
+        for fid in self.fids:
             oMf = pin.updateFramePlacement(m, d, fid)
             vel = pin.getFrameVelocity(m, d, fid, LWA)
             r = self.points @ oMf.rotation.T
-            P, V = oMf.translation + r, vel.linear + r @ _skew(vel.angular).T
-            out[side] = self._law(P, V)
-        return out
+            Ps.append(oMf.translation + r)
+            Vs.append(vel.linear + r @ _skew(vel.angular).T)
+        return np.concatenate(Ps), np.concatenate(Vs)
 
-    def _law(self, P: Array, V: Array) -> FootContact:
+    def _law(self, P: Array, V: Array) -> tuple[Array, Array, Array]:
+        """Forces on points at ``P`` moving at ``V`` (module docstring), which touch, which
+        slip."""
         touching = P[:, 2] < 0.0
         fn = np.where(touching, np.maximum(0.0, -self.k * P[:, 2] - self.c * V[:, 2]), 0.0)
         cap = self.mu * fn
@@ -184,23 +186,36 @@ class SoleContact:
         forces = np.zeros_like(P)
         forces[:, :2] = np.where(touching[:, None], trial * scale[:, None], 0.0)
         forces[:, 2] = fn
-        return FootContact(P, V, forces, touching, slipping)
+        return forces, touching, slipping
+
+    def feet(self, q: Array, v: Array) -> dict[str, FootContact]:
+        """Side -> the contact of that sole at ``(q, v)``."""
+        P, V = self._points(q, v)
+        F, touching, slipping = self._law(P, V)
+        n = self.n_points
+        return {
+            side: FootContact(
+                P[i : i + n], V[i : i + n], F[i : i + n], touching[i : i + n], slipping[i : i + n]
+            )
+            for side, i in zip(self.sides, range(0, len(P), n), strict=True)
+        }
 
     def __call__(self, t: float, q: Array, v: Array) -> Array:
         """The ground's generalized forces [N, N m] on the model."""
-        feet = self.feet(q, v)
-        m, d = self.body.model, self.data
+        P, V = self._points(q, v)
         tau = np.zeros(self.body.nv)
-        jac = False
-        for fid, foot in zip(self.fids, feet.values(), strict=True):
-            if not foot.touching.any():
+        if not (P[:, 2] < 0.0).any():
+            return tau
+        F, touching, _ = self._law(P, V)
+        m, d, n = self.body.model, self.data, self.n_points
+        pin.computeJointJacobians(m, d, q)
+        for k, fid in enumerate(self.fids):
+            rows = slice(k * n, (k + 1) * n)
+            if not touching[rows].any():
                 continue
-            if not jac:
-                pin.computeJointJacobians(m, d, q)
-                jac = True
             J = pin.getFrameJacobian(m, d, fid, LWA)
-            moment = _moment(foot.points - d.oMf[fid].translation, foot.forces)
-            tau += J[:3].T @ foot.force + J[3:].T @ moment
+            moment = _moment(P[rows] - d.oMf[fid].translation, F[rows])
+            tau += J[:3].T @ F[rows].sum(axis=0) + J[3:].T @ moment
         return tau
 
     def elastic_energy(self, q: Array) -> float:
