@@ -22,7 +22,7 @@ stiffness, damping and grip (a sole flat on the ground sinks as a point foot wou
 is passive: with ``c = c_t = 0`` the ground stores what it takes (the springs' energy,
 :meth:`SoleContact.elastic_energy`), and otherwise it only dissipates. A viscous grip has no
 memory: a sole under a lasting tangential load creeps at ``F_t / c_t`` (a standing robot
-carries none; a walk's creep is measured). A bristle model with sticking (a deflection state
+carries none). A bristle model with sticking (a deflection state
 per point) was tried and dropped: at a touchdown, where the friction cap starts at zero,
 the direction of a bristle's slip is singular and the integrators' steps fell to 1e-6 s.
 
@@ -50,7 +50,7 @@ BASE = ("base_x", "base_y", "base_z", "base_yaw", "base_pitch", "base_roll")
 
 
 class ContactError(RottoError):
-    """A contact that cannot be built: no feet, a bad point grid, bad states."""
+    """A contact that cannot be built: a bad point grid, no foot to put on the ground."""
 
 
 class SpatialFloating(MultiBody):

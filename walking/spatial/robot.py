@@ -1,13 +1,12 @@
 """ROTTO on the ground in 3-D: the robot the frontal swinging and 3-D walking of section 5.4
 drive.
 
-The model is ROTTO with its upper body (torso, neck, arms) held at its zero posture by
-position loops stiff enough to count as locked (:data:`UPPER_BODY`, assumed: section 5.4
-drives the legs only), free in space (:func:`rotto_dyn.contact3d.spatial_floating`:
-``q = [x, y, z, yaw, pitch, roll, left leg, right leg]``, each leg hip yaw, hip roll, hip
-pitch, knee, ankle pitch, ankle roll), its soles on a compliant ground
-(:class:`rotto_dyn.contact3d.SoleContact`). Every leg joint has a position loop (3.74) with
-its torque limit (3.75) (:class:`LegGains`).
+The model is ROTTO with its upper body (torso, neck, arms) locked at its zero posture
+(:data:`UPPER_BODY`, assumed: section 5.4 drives the legs only), free in space
+(:func:`rotto_dyn.contact3d.spatial_floating`: ``q = [x, y, z, yaw, pitch, roll, left leg,
+right leg]``, each leg hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll), its
+soles on a compliant ground (:class:`rotto_dyn.contact3d.SoleContact`). Every leg joint has
+a position loop (3.74) with its torque limit (3.75) (:class:`LegGains`).
 
 The energy ``H`` is the total energy of the robot and the ground springs above the robot
 standing still in its posture (:meth:`Rotto3D.energy`): chapter 4's oscillation energy for
