@@ -208,7 +208,7 @@ class SoleContact:
             return tau
         F, touching, _ = self._law(P, V)
         m, d, n = self.body.model, self.data, self.n_points
-        pin.computeJointJacobians(m, d, q)
+        pin.computeJointJacobians(m, d)  # on the kinematics _points computed
         for k, fid in enumerate(self.fids):
             rows = slice(k * n, (k + 1) * n)
             if not touching[rows].any():

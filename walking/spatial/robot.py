@@ -27,6 +27,7 @@ from rotto_dyn.contact3d import SoleContact, SpatialFloating, spatial_floating
 from rotto_dyn.hybrid import Mode, SimLog, SimulationSettings, simulate
 from rotto_dyn.model import load_model
 from rotto_dyn.multibody import Array
+from rotto_dyn.params import gravity
 from walking.errors import ControllerError
 
 SIDES = ("left", "right")
@@ -148,7 +149,7 @@ class Rotto3D:
         q = np.zeros(body.nq)
         q[self.legs] = ref
         sole = body.frame_placement(q, FEET["left"]).translation[2]
-        q[2] = -sole - self.mass * 9.81 / (2 * self.ground.stiffness)
+        q[2] = -sole - self.mass * gravity() / (2 * self.ground.stiffness)
 
         def residual(u: Array) -> Array:
             qq = q.copy()
