@@ -22,7 +22,11 @@ stiffness, damping and grip (a sole flat on the ground sinks as a point foot wou
 is passive: with ``c = c_t = 0`` the ground stores what it takes (the springs' energy,
 :meth:`SoleContact.elastic_energy`), and otherwise it only dissipates. A viscous grip has no
 memory: a sole under a lasting tangential load creeps at ``F_t / c_t`` (a standing robot
-carries none). A bristle model with sticking (a deflection state
+carries none). With a ``slip_speed`` ``v_s`` the grip of a point is at least
+``mu F_n / v_s``: a point below its friction cap then creeps slower than ``v_s`` (the usual
+regularisation of Coulomb's law). A walking robot needs it: its swing leg's reaction turns
+the support sole about the vertical, and the surface's grip alone (2000 N s/m a foot) lets it
+turn at 10 deg/s under 5 N m. A bristle model with sticking (a deflection state
 per point) was tried and dropped: at a touchdown, where the friction cap starts at zero,
 the direction of a bristle's slip is singular and the integrators' steps fell to 1e-6 s.
 
@@ -141,8 +145,12 @@ class SoleContact:
         feet: Mapping[str, str],
         ground: Ground,
         points: Array | None = None,
+        slip_speed: float | None = None,
     ) -> None:
         pts = sole_points() if points is None else np.asarray(points, float)
+        if slip_speed is not None and not slip_speed > 0:
+            raise ContactError(f"slip speed {slip_speed} m/s must be positive")
+        self.slip_speed = slip_speed
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 1:
             raise ContactError(f"sole points must have shape (n, 3), got {pts.shape}")
         if not feet:
@@ -179,7 +187,10 @@ class SoleContact:
         touching = P[:, 2] < 0.0
         fn = np.where(touching, np.maximum(0.0, -self.k * P[:, 2] - self.c * V[:, 2]), 0.0)
         cap = self.mu * fn
-        trial = -self.c_t * V[:, :2]
+        grip: float | Array = self.c_t
+        if self.slip_speed is not None:
+            grip = np.maximum(self.c_t, cap / self.slip_speed)[:, None]
+        trial = -grip * V[:, :2]
         size = np.sqrt(np.sum(trial * trial, axis=1))
         slipping = touching & (size > cap)
         scale = np.where(slipping, cap / np.where(size > 0, size, 1.0), 1.0)

@@ -385,14 +385,17 @@ def _segment(
         dense_output=True,
         max_step=s.max_step,
     )
+    t_stop = float(sol.t[-1])
+    if sol.sol is not None:  # the samples up to where it stopped, failed or not
+        for ti in np.arange(t, t_stop, s.dt_log) if t_stop > t else np.array([t]):
+            yy = sol.sol(ti)
+            rec.add(float(ti), yy[:n], yy[n : 2 * n], yy[2 * n :], m)
     if sol.status == -1:
         raise _RunStopError(
-            "failed", f"integration failed in mode {m.name} at t = {t:.6g} s: {sol.message}"
+            "failed",
+            f"integration failed in mode {m.name} at t = {t_stop:.6g} s (the segment began at "
+            f"t = {t:.6g} s): {sol.message}",
         )
-    t_stop = float(sol.t[-1])
-    for ti in np.arange(t, t_stop, s.dt_log) if t_stop > t else np.array([t]):
-        yy = sol.sol(ti)
-        rec.add(float(ti), yy[:n], yy[n : 2 * n], yy[2 * n :], m)
     y_end = sol.y[:, -1]
     q, v, z = y_end[:n].copy(), y_end[n : 2 * n].copy(), y_end[2 * n :].copy()
     blown = sol.status == 1 and sol.t_events[-1].size > 0

@@ -162,6 +162,46 @@ def test_sliding_stops_where_coulomb_friction_says(rigid) -> None:  # type: igno
     assert np.all(np.diff(total) <= 1e-9 * abs(total[0]))
 
 
+#: a steady creep's speed against its closed form, relative (the body rocks on in pitch as it
+#: creeps, which moves the sole frames a little)
+RTOL_CREEP = 0.02
+
+
+def test_a_slip_speed_bounds_the_creep_under_a_lasting_load(rigid) -> None:  # type: ignore[no-untyped-def]
+    """Pushed along x by a lasting force ``F`` far below the friction cap, the body creeps:
+    with the surface's grip alone at ``F / (2 c_t)`` (``c_t`` is a foot's); with a slip speed
+    ``v_s`` every point grips with ``mu F_n / v_s``, so the soles together with
+    ``mu m g / v_s`` and the creep is ``F v_s / (mu m g)``."""
+    ground = Ground.surface("wood")
+    weight = rigid.total_mass * gravity()
+    F, v_s = 0.05 * ground.friction * weight, 5e-3
+    q0 = _standing(rigid, -weight / (2 * ground.stiffness))
+    speeds = []
+    for slip in (None, v_s):
+        contact = SoleContact(rigid, FEET, ground, slip_speed=slip)
+
+        def pushed(t: float, q: np.ndarray, v: np.ndarray, c: SoleContact = contact) -> np.ndarray:
+            tau = c(t, q, v)
+            tau[0] += F  # a force along x through the root's origin
+            return tau
+
+        log = simulate(
+            {"g": Mode("g", rigid, external=pushed)},
+            "g",
+            q0,
+            np.zeros(rigid.nv),
+            2.0,
+            settings=SimulationSettings(rtol=1e-9, atol=1e-9, dt_log=1e-3, method="RK45"),
+        )
+        assert log.status == "completed", log.message
+        x = [rigid.frame_placement(log.q[k], "left_sole").translation[0] for k in (1000, -1)]
+        speeds.append((x[1] - x[0]) / (log.t[-1] - log.t[1000]))
+    assert speeds[0] == pytest.approx(F / (2 * ground.tangential_damping), rel=RTOL_CREEP)
+    assert speeds[1] == pytest.approx(F * v_s / (ground.friction * weight), rel=RTOL_CREEP)
+    with pytest.raises(ContactError, match="slip speed"):
+        SoleContact(rigid, FEET, ground, slip_speed=0.0)
+
+
 def test_bad_contacts_are_refused(rigid) -> None:  # type: ignore[no-untyped-def]
     ground = Ground.surface("wood")
     with pytest.raises(ContactError, match="shape"):

@@ -83,3 +83,25 @@ def test_rocking_matches_the_rigid_block_impact_law() -> None:
     ours = [e.t for e in log.events]
     assert len(ours) == len(times) >= 8
     assert np.allclose(ours, times, atol=1e-6)
+
+
+def test_a_failed_integration_keeps_its_samples_up_to_the_failure() -> None:
+    """An external force that is not a number from ``t = 0.5 s`` on stops the integrator
+    there: the run says failed, and when, and its log reaches there."""
+    body = _blocked_frontal()["right"].body
+
+    def singular(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.full(body.nv, np.nan if t > 0.5 else 0.0)
+
+    log = simulate(
+        {"m": Mode("m", body, external=singular)},
+        "m",
+        np.radians([3.0]),
+        np.zeros(1),
+        1.0,
+        settings=SimulationSettings(rtol=1e-8, atol=1e-8, dt_log=1e-2),
+    )
+    assert log.status == "failed", log.message
+    assert 0.45 < log.t[-1] < 0.5
+    stopped = float(log.message.split("at t = ")[1].split(" s")[0])
+    assert stopped == pytest.approx(0.5, abs=0.05) and stopped >= log.t[-1]

@@ -43,6 +43,10 @@ UPPER_BODY = (
     *(f"{s}_elbow_pitch" for s in SIDES),
 )
 SURFACES = ("wood", "carpet")
+#: the soles' creep below the friction cap is at most this [m/s]
+#: (:class:`rotto_dyn.contact3d.SoleContact`; assumed: 5 mm/s, 2.5 mm over a half-second
+#: stance at the cap)
+SLIP_SPEED = 5e-3
 #: integration of a 3-D run: the ankles' loops on the light feet make the system stiff
 #: (``K_D / J_foot`` is about 2e4 1/s). Measured on 10 s of standing from the straight
 #: posture: LSODA at 1e-7 took 4,498 right-hand sides (0.84 s of wall time), RK45 640,448,
@@ -112,7 +116,7 @@ class Rotto3D:
         robot = load_model("rotto")
         self.robot = robot.locked_variant({j: 0.0 for j in UPPER_BODY})
         self.body: SpatialFloating = spatial_floating(self.robot)
-        self.contact = SoleContact(self.body, FEET, self.ground)
+        self.contact = SoleContact(self.body, FEET, self.ground, slip_speed=SLIP_SPEED)
         self.leg_names = [f"{s}_{j}" for s in SIDES for j in LEG]
         self.legs = np.array(self.body.joint_index(self.leg_names))
         self.mass = self.body.total_mass

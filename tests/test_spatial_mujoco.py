@@ -1,0 +1,257 @@
+"""ROTTO's 3-D dynamics in MuJoCo (:mod:`walking.spatial.mujoco_engine`) against rotto's own:
+the model and the state mapping, standing, and the frontal rocking of
+:mod:`walking.spatial.frontal` driven by the same controller objects on MuJoCo's contacts.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from rotto_dyn.hybrid import Guard
+from rotto_dyn.params import gravity
+from walking.errors import ControllerError
+from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun
+from walking.spatial.robot import LegLoops, Rotto3D
+
+if os.environ.get("CI"):
+    import mujoco  # a dev dependency: under CI its absence fails the run
+else:
+    mujoco = pytest.importorskip("mujoco")
+
+from walking.spatial.mujoco_engine import MujocoEngineError, MujocoRotto  # noqa: E402
+
+#: the brief's bound on the masses of two models built from the same URDF
+RTOL_MASS = 1e-9
+#: the state mapping is a few trigonometric operations on numbers of order 1: rounding only
+ATOL_ROUNDTRIP = 1e-12
+#: central differences of ``mj_integratePos`` over +-DT_FD: truncation O(DT_FD^2) = 1e-12,
+#: rounding 1e-16 / DT_FD = 1e-10
+DT_FD = 1e-6
+ATOL_FD = 1e-7
+#: two implementations of the same rigid-body energies from the same URDF: rounding, relative
+RTOL_ENERGY = 1e-9
+#: random states per check
+N_STATES = 20
+#: standing: the pelvis's drift after settling [m] (the brief's bound)
+DRIFT = 1e-3
+#: standing: each sole's share of the weight, off one half by at most this (a few %; the
+#: straight, symmetric robot splits it evenly, MuJoCo's soft contacts to 1e-4 N)
+SHARE = 0.03
+#: rocking: a foot counts as off the ground below this vertical force [N] (the brief's)
+LIFT_FORCE = 1.0
+#: rocking: each foot off the ground at least this share of the run
+LIFT_SHARE = 0.15
+#: rocking: at least this many support changes in RUN_S seconds
+CROSSINGS = 8
+RUN_S = 6.0
+HS = 1.5
+#: rotto's own rocking (walking.spatial.frontal.swing, the same law and set point, on its
+#: compliant wood): period [s] and amplitude [deg]
+ROTTO_PERIOD = 1.0
+ROTTO_AMPLITUDE = 3.6
+#: MuJoCo's ground is not rotto's (soles sinking 3.7/1.6 mm at heel/toe against 3.0/1.3 mm):
+#: the rocking's period and amplitude may differ by this share from rotto's
+RTOL_ROCKING = 0.15
+#: the last oscillation's mean energy within this share of the set point: the reaching
+#: law's integral has not quite converged after 6 s (rotto: 0.9 % below)
+RTOL_HS = 0.03
+
+
+@pytest.fixture(scope="module")
+def robot() -> Rotto3D:
+    return Rotto3D()
+
+
+@pytest.fixture(scope="module")
+def engine(robot: Rotto3D) -> MujocoRotto:
+    return MujocoRotto(robot)
+
+
+def random_state(robot: Rotto3D, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Rotto's (q, v): the root anywhere near the origin, any yaw and roll, a pitch away
+    from the Euler angles' singularity at 90 deg, the legs within +-1 rad."""
+    q = np.zeros(robot.body.nq)
+    q[0:3] = rng.normal(size=3)
+    q[3] = rng.uniform(-math.pi, math.pi)
+    q[4] = rng.uniform(-1.3, 1.3)
+    q[5] = rng.uniform(-math.pi, math.pi)
+    q[robot.legs] = rng.uniform(-1.0, 1.0, size=len(robot.legs))
+    return q, rng.normal(size=robot.body.nv)
+
+
+# ------------------------------------------------------------------ the model
+def test_model_matches_rotto(robot: Rotto3D, engine: MujocoRotto) -> None:
+    m = engine.model
+    assert engine.mass == pytest.approx(robot.mass, rel=RTOL_MASS)
+    assert m.nv == robot.body.nv == 18
+    assert m.ngeom == 3  # the ground and the two soles, nothing else
+    assert np.allclose(m.opt.gravity, [0.0, 0.0, -gravity()], rtol=0, atol=0)
+    for extra in (m.dof_armature, m.dof_damping, m.dof_frictionloss, m.jnt_stiffness):
+        assert not extra.any()
+    assert not m.jnt_limited.any()
+
+
+def test_state_mapping_round_trips(
+    robot: Rotto3D, engine: MujocoRotto, rng: np.random.Generator
+) -> None:
+    d = mujoco.MjData(engine.model)
+    for _ in range(N_STATES):
+        q, v = random_state(robot, rng)
+        engine.from_rotto(q, v, d)
+        q2, v2 = engine.to_rotto(d)
+        assert np.abs(q2 - q).max() < ATOL_ROUNDTRIP
+        assert np.abs(v2 - v).max() < ATOL_ROUNDTRIP
+        # and from MuJoCo's side: any quaternion (up to its sign), any velocity
+        qpos, qvel = d.qpos.copy(), rng.normal(size=engine.model.nv)
+        quat = rng.normal(size=4)
+        qpos[3:7] = quat / np.linalg.norm(quat)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        engine.from_rotto(*engine.to_rotto(d), d)
+        sign = np.sign(d.qpos[3:7] @ qpos[3:7])
+        assert np.abs(d.qpos[3:7] * sign - qpos[3:7]).max() < ATOL_ROUNDTRIP
+        assert np.abs(np.delete(d.qpos - qpos, range(3, 7))).max() < ATOL_ROUNDTRIP
+        assert np.abs(d.qvel - qvel).max() < ATOL_ROUNDTRIP
+
+
+def test_velocity_mapping_follows_mujocos_free_joint(
+    robot: Rotto3D, engine: MujocoRotto, rng: np.random.Generator
+) -> None:
+    """Rotto's ``v`` is the rate of its ``q``: MuJoCo's own integration of ``qvel`` over
+    +-DT_FD, mapped back, differentiates to ``v`` (this fixes which frame MuJoCo's free
+    joint angular velocity is in)."""
+    m = engine.model
+    for _ in range(N_STATES):
+        q, v = random_state(robot, rng)
+        d = mujoco.MjData(m)
+        engine.from_rotto(q, v, d)
+        ends = []
+        for sign in (1.0, -1.0):
+            qpos = d.qpos.copy()
+            mujoco.mj_integratePos(m, qpos, d.qvel, sign * DT_FD)
+            other = mujoco.MjData(m)
+            other.qpos[:] = qpos
+            ends.append(engine.to_rotto(other, yaw_near=q[3])[0])
+        assert np.abs((ends[0] - ends[1]) / (2 * DT_FD) - v).max() < ATOL_FD
+
+
+def test_energies_match_pinocchio(
+    robot: Rotto3D, engine: MujocoRotto, rng: np.random.Generator
+) -> None:
+    V_prev = None
+    for _ in range(N_STATES):
+        q, v = random_state(robot, rng)
+        T, V = engine.energies(q, v)
+        assert T == pytest.approx(robot.body.kinetic_energy(q, v), rel=RTOL_ENERGY)
+        V_ours = robot.body.potential_energy(q)
+        if V_prev is not None:
+            assert V - V_prev[0] == pytest.approx(V_ours - V_prev[1], rel=RTOL_ENERGY)
+        V_prev = (V, V_ours)
+
+
+# ------------------------------------------------------------------ standing
+def test_standing_holds_still_on_both_soles(robot: Rotto3D, engine: MujocoRotto) -> None:
+    ref = robot.posture()
+    loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)
+    log = engine.run(loops, 5.0)
+    assert log.status == "completed", log.message
+    drift = np.linalg.norm(log.q[:, 0:3] - log.q[0, 0:3], axis=1).max()
+    share = log.extras["normal"] / (robot.mass * gravity())
+    print(
+        f"\nMuJoCo standing: {log.wall_s / log.duration:.2f} s wall per simulated s, "
+        f"drift {drift * 1e3:.4f} mm, sole shares {share.mean(axis=0)}"
+    )
+    assert drift < DRIFT
+    assert np.abs(share - 0.5).max() < SHARE
+
+
+# ------------------------------------------------------------------ frontal rocking
+def test_frontal_rocking_in_mujoco(robot: Rotto3D, engine: MujocoRotto) -> None:
+    def Hs(t: float) -> float:
+        return HS
+
+    ctrl = SwingController(robot, FrontalLaw(robot.energy, Hs, "reaching"), robot.posture())
+    q0, v0 = engine.standing()
+    log = engine.run(ctrl, RUN_S, q0, v0, z0=ctrl.law.start(0.0, robot.energy(q0, v0)))
+    assert log.status == "completed", log.message
+    normal = log.extras["normal"]
+    run = SwingRun(log, Hs, log.energy, log.q[:, 5].copy(), log.v[:, 5].copy(), normal)
+    crossings = run.crossings()
+    periods = np.diff(crossings[::2])
+    ends, means = run.cycle_means()
+    lift = run.lift_times(LIFT_FORCE) / log.duration
+    late = log.t > log.t[-1] - 2.0
+    amplitude = math.degrees(float(np.abs(run.phi[late]).max()))
+    print(
+        f"\nMuJoCo rocking: {log.wall_s / log.duration:.2f} s wall per simulated s, "
+        f"{len(crossings)} support changes, periods {np.round(periods, 3)} s, "
+        f"amplitude {amplitude:.2f} deg (last 2 s), cycle means {np.round(means, 3)} J, "
+        f"feet off {np.round(lift, 3)}"
+    )
+    assert len(crossings) >= CROSSINGS
+    assert (lift >= LIFT_SHARE).all()
+    assert not (normal < LIFT_FORCE).all(axis=1).any()  # never both feet off at once
+    assert means[-1] == pytest.approx(HS, rel=RTOL_HS)
+    assert periods[-3:].mean() == pytest.approx(ROTTO_PERIOD, rel=RTOL_ROCKING)
+    assert amplitude == pytest.approx(ROTTO_AMPLITUDE, rel=RTOL_ROCKING)
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("step", [0.0, -5e-5, math.nan, math.inf])
+def test_bad_timestep_raises(robot: Rotto3D, step: float) -> None:
+    assert issubclass(MujocoEngineError, ControllerError)
+    with pytest.raises(ControllerError, match="time step"):
+        MujocoRotto(robot, timestep=step)
+
+
+def test_torque_on_the_base_raises(robot: Rotto3D, engine: MujocoRotto) -> None:
+    class Pushing:
+        n_states = 0
+
+        def torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+            tau = np.zeros(robot.body.nv)
+            tau[2] = 1.0
+            return tau
+
+        def dz(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+            return np.zeros(0)
+
+    with pytest.raises(MujocoEngineError, match="base"):
+        engine.run(Pushing(), 1e-3, q0=engine.standing_start())
+
+
+class Torques:
+    """A controller of fixed leg torques (the base entries zero)."""
+
+    n_states = 0
+
+    def __init__(self, robot: Rotto3D, value: float) -> None:
+        self.tau = np.zeros(robot.body.nv)
+        self.tau[robot.legs] = value
+
+    def torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return self.tau
+
+    def dz(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+
+def test_limp_robot_falls_and_nan_diverges(robot: Rotto3D, engine: MujocoRotto) -> None:
+    fell = engine.run(Torques(robot, 0.0), 3.0, q0=engine.standing_start())
+    assert fell.status == "terminated" and "fell" in fell.message
+    assert fell.t[-1] < 3.0
+    nan = engine.run(Torques(robot, math.nan), 0.01, q0=engine.standing_start())
+    assert nan.status == "diverged"
+
+
+def test_a_guard_without_reset_ends_the_run(robot: Rotto3D, engine: MujocoRotto) -> None:
+    ref = robot.posture()
+    loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)
+    timer = Guard("timer", lambda t, q, v, z: 0.005 - t, direction=-1.0)
+    log = engine.run(loops, 0.05, q0=engine.standing_start(), guards=(timer,))
+    assert log.status == "terminated"
+    assert [e.guard for e in log.events] == ["timer"]
+    assert log.events[0].t == pytest.approx(0.005, abs=engine.timestep)
