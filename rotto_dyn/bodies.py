@@ -23,6 +23,10 @@ def robot_of(body: MultiBody) -> MultiBody:
         return body.floating
     if isinstance(body, PlanarFloating):
         return body.robot
+    from rotto_dyn.contact3d import SpatialFloating
+
+    if isinstance(body, SpatialFloating):
+        return body.robot
     return body
 
 
@@ -39,12 +43,15 @@ def model_name(body: MultiBody) -> str:
 
 
 def full_configuration(full: RobotModel, body: MultiBody, q: Array) -> Array:
-    """A configuration of ``body`` (stance model, planar-floating model or locked variant)
+    """A configuration of ``body`` (stance model, planar- or spatial-floating model, locked
+    variant)
     -> the configuration of ``full``, the same robot with no joint locked."""
+    from rotto_dyn.contact3d import SpatialFloating
+
     if isinstance(body, StanceModel):
         variant = body.floating
         qv, _ = body.to_floating(q)
-    elif isinstance(body, PlanarFloating):
+    elif isinstance(body, (PlanarFloating, SpatialFloating)):
         variant = body.robot
         qv = variant.neutral()
         qv[:7] = pin.SE3ToXYZQUAT(body.root_placement(q))

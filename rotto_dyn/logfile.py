@@ -50,7 +50,8 @@ class ModeBody:
     locked: dict[str, float]
     base: str = ""
     """``""``, or ``planar_frontal`` / ``planar_sagittal`` for a model on compliant ground
-    (:func:`rotto_dyn.compliant.planar_floating`)"""
+    (:func:`rotto_dyn.compliant.planar_floating`), ``spatial`` for one free in space
+    (:func:`rotto_dyn.contact3d.spatial_floating`)"""
     slope: float = 0.0
     """the ground's inclination [rad] (:meth:`RobotModel.on_slope`)"""
 
@@ -60,18 +61,27 @@ class ModeBody:
         if not isinstance(robot, RobotModel):
             raise LogFileError(
                 f"cannot save a log of {body.name}: only models built from a URDF (a "
-                "RobotModel, its stance models or its planar-floating models) can be rebuilt "
+                "RobotModel, its stance models or its planar- or spatial-floating models) can be "
+                "rebuilt "
                 "from a file"
             )
         name = model_name(body)
         side = body.side if isinstance(body, StanceModel) else ""
         base = f"planar_{body.plane}" if isinstance(body, PlanarFloating) else ""
+        from rotto_dyn.contact3d import SpatialFloating
+
+        if isinstance(body, SpatialFloating):
+            base = "spatial"
         return cls(name, side, dict(robot.locked), base, robot.slope)
 
     def build(self) -> MultiBody:
         robot = load_model(self.model, slope=self.slope)
         if self.locked:
             robot = robot.locked_variant(self.locked)
+        if self.base == "spatial":
+            from rotto_dyn.contact3d import spatial_floating
+
+            return spatial_floating(robot)
         if self.base:
             plane = self.base.removeprefix("planar_")
             if plane not in ("frontal", "sagittal"):

@@ -78,3 +78,14 @@ def test_vlp_feedback_baseline_switches_when_rotto_does() -> None:
     ours = [e.t for e in log.events]
     assert simulated == 6.0 and events == len(times) == len(ours) >= 12
     np.testing.assert_allclose(ours, times, atol=SWITCH_TIME_ATOL, rtol=0)
+
+
+def test_walk3d_benchmark_quick(tmp_path: Path) -> None:
+    """Both engines walk the same 3 s and the table says how fast, against real time."""
+    stdout, data = run_bench("walk3d.py", tmp_path / "walk3d.json")
+    rows = {r["engine"]: r for r in data["rows"]}  # type: ignore[index]
+    assert set(rows) == {"rotto", "mujoco"}
+    for r in rows.values():
+        assert r["status"] == "completed" and r["realtime"] > 0
+        assert r["realtime"] == np.float64(r["simulated_s"]) / r["best_s"]
+    assert "x real time" in stdout and "rotto/MuJoCo" in stdout

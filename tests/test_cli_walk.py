@@ -72,3 +72,28 @@ def test_walk_on_wood_reports_the_ground_and_plays(tmp_path, capsys) -> None:  #
     with pytest.raises(SystemExit) as exc:
         main(["walk", "five-mass", "--ground", "ice", "--duration", "1"])
     assert exc.value.code == 2
+
+
+def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """`rotto walk rotto`: ROTTO rocks and starts stepping in 4 s; the report, the thesis's
+    table, the figure, and a log that `rotto export-html` plays."""
+    png, h5, html = tmp_path / "w.png", tmp_path / "w.h5", tmp_path / "w.html"
+    argv = ["walk", "rotto", "--duration", "4", "--quiet", "--compare", "--json"]
+    assert main([*argv, "--plot", str(png), "--save-log", str(h5)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "walking" and out["engine"] == "rotto" and out["law"] == "reaching"
+    assert out["support_changes"] >= 4 and out["duration_s"] == pytest.approx(4.0)
+    assert [r["quantity"] for r in out["thesis"]][0] == "step_length_m"
+    assert png.stat().st_size > 10_000
+    assert main(["export-html", str(h5), "-o", str(html)]) == 0
+    assert html.stat().st_size > 10_000
+    motion = load_motion(h5)
+    assert motion.compliant and motion.t[-1] > 3.9
+
+
+def test_walk_rotto_bad_inputs(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["walk", "rotto", "--ground", "rigid", "--duration", "1"]) == 3
+    assert "compliant ground" in capsys.readouterr().err
+    assert main(["walk", "rotto", "--push", "1:2", "--duration", "1"]) == 3
+    assert main(["walk", "five-mass", "--engine", "mujoco", "--duration", "1"]) == 3
+    assert "--engine mujoco is for ROTTO" in capsys.readouterr().err

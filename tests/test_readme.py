@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PUBLIC = ("rotto_dyn", "ballistic", "walking", "walking.sagittal", "walking.viz")
+PUBLIC = ("rotto_dyn", "ballistic", "walking", "walking.sagittal", "walking.spatial", "walking.viz")
 
 
 def readme_python() -> str:

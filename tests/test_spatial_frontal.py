@@ -13,7 +13,7 @@ from walking.spatial.frontal import FrontalLaw, SwingRun, swing
 #: the energy set point of the runs [J] (about 3.5 deg of rocking, the thesis's 3 deg)
 HS = 1.5
 #: the reaching law's mean energy over its last oscillation, relative to the set point
-#: (measured 0.9 % after 6 s)
+#: (measured 1.1 % after 6 s)
 REACHED = 0.02
 #: ... and over its second oscillation: the thesis reaches the set point "having made
 #: approximately two oscillations" (Fig. 5.19); measured 4.7 %
@@ -24,15 +24,15 @@ SECOND = 0.05
 MOMENTUM = 1e-2
 #: a foot is off the ground when its reaction is below this [N]
 OFF = 1.0
-#: the share of a run each foot spends off the ground, at least (measured: 0.22 and 0.28
-#: at 1 J under (3.83), 0.31 and 0.36 at 1.5 J under the reaching law)
+#: the share of a run each foot spends off the ground, at least (measured: 0.29 and 0.23
+#: at 1 J under (3.83), 0.37 and 0.32 at 1.5 J under the reaching law)
 LIFTED = 0.15
 
 
-def rocks(run: SwingRun, changes: int) -> None:
+def rocks(run: SwingRun, changes: int, robot: Rotto3D) -> None:
     """It stood up to the end, the support changed side ``changes`` times or more, each
     foot was off the ground for a share :data:`LIFTED` of the run but never both at once,
-    and the ground carried the weight."""
+    the ground carried the weight, and every leg joint stayed within its range."""
     assert run.log.status == "completed", run.log.message
     assert len(run.crossings()) >= changes
     assert np.all(run.lift_times(OFF) > LIFTED * run.t[-1])
@@ -42,6 +42,7 @@ def rocks(run: SwingRun, changes: int) -> None:
     mean = np.trapezoid(run.normal.sum(axis=1), run.t) / run.t[-1]
     assert mean == pytest.approx(weight, rel=MOMENTUM)
     assert not (off.all(axis=1)).any()  # never both off: it rocks, it does not hop
+    assert not robot.outside_limits(run.log.q)  # every leg joint within its URDF range
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +52,7 @@ def robot() -> Rotto3D:
 
 def test_the_reaching_law_rocks_rotto_to_its_energy_from_standing(robot: Rotto3D) -> None:
     run = swing(robot, HS, 6.0, law="reaching")
-    rocks(run, changes=10)
+    rocks(run, changes=10, robot=robot)
     _, means = run.cycle_means()
     assert abs(means[1] - HS) < SECOND * HS
     assert abs(means[-1] - HS) < REACHED * HS
@@ -62,12 +63,12 @@ def test_the_intuitive_law_settles_below_its_set_point_and_more_energy_rocks_wid
 ) -> None:
     """(3.83) is proportional: it holds the rocking where its injection matches the impacts'
     loss, below the set point; a larger set point rocks with a larger amplitude and higher
-    rates (the phase portraits of Fig. 5.20). Measured: mean H 0.911 J of 1 J, 2.6 deg and
-    0.82 rad/s; 1.909 J of 2 J, 4.9 deg and 1.11 rad/s."""
+    rates (the phase portraits of Fig. 5.20). Measured: mean H 0.911 J of 1 J, 2.7 deg and
+    0.82 rad/s; 1.908 J of 2 J, 5.0 deg and 1.14 rad/s."""
     runs = [swing(robot, Hs, 4.0, law="intuitive") for Hs in (1.0, 2.0)]
     amplitude, rate = [], []
     for Hs, run in zip((1.0, 2.0), runs, strict=True):
-        rocks(run, changes=6)
+        rocks(run, changes=6, robot=robot)
         _, means = run.cycle_means()
         assert 0.5 * Hs < means[-1] < Hs
         late = run.t > 2.0

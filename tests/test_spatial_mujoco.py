@@ -14,7 +14,7 @@ import pytest
 from rotto_dyn.hybrid import Guard
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
-from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun
+from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun, swing
 from walking.spatial.robot import LegLoops, Rotto3D
 
 if os.environ.get("CI"):
@@ -49,10 +49,6 @@ LIFT_SHARE = 0.15
 CROSSINGS = 8
 RUN_S = 6.0
 HS = 1.5
-#: rotto's own rocking (walking.spatial.frontal.swing, the same law and set point, on its
-#: compliant wood): period [s] and amplitude [deg]
-ROTTO_PERIOD = 1.0
-ROTTO_AMPLITUDE = 3.6
 #: MuJoCo's ground is not rotto's (soles sinking 3.7/1.6 mm at heel/toe against 3.0/1.3 mm):
 #: the rocking's period and amplitude may differ by this share from rotto's
 RTOL_ROCKING = 0.15
@@ -173,8 +169,8 @@ def test_frontal_rocking_in_mujoco(robot: Rotto3D, engine: MujocoRotto) -> None:
     def Hs(t: float) -> float:
         return HS
 
-    ctrl = SwingController(robot, FrontalLaw(robot.energy, Hs, "reaching"), robot.posture())
-    q0, v0 = engine.standing()
+    ctrl = SwingController(robot, FrontalLaw(robot.energy, Hs, "reaching"), robot.bent())
+    q0, v0 = engine.standing(robot.bent())
     log = engine.run(ctrl, RUN_S, q0, v0, z0=ctrl.law.start(0.0, robot.energy(q0, v0)))
     assert log.status == "completed", log.message
     normal = log.extras["normal"]
@@ -195,8 +191,15 @@ def test_frontal_rocking_in_mujoco(robot: Rotto3D, engine: MujocoRotto) -> None:
     assert (lift >= LIFT_SHARE).all()
     assert not (normal < LIFT_FORCE).all(axis=1).any()  # never both feet off at once
     assert means[-1] == pytest.approx(HS, rel=RTOL_HS)
-    assert periods[-3:].mean() == pytest.approx(ROTTO_PERIOD, rel=RTOL_ROCKING)
-    assert amplitude == pytest.approx(ROTTO_AMPLITUDE, rel=RTOL_ROCKING)
+    assert not robot.outside_limits(log.q)
+    # rotto's own rocking: the same law and set point on its compliant wood
+    ours = swing(robot, HS, RUN_S, law="reaching")
+    ours_late = ours.t > ours.t[-1] - 2.0
+    ours_periods = np.diff(ours.crossings()[::2])
+    ours_amplitude = math.degrees(float(np.abs(ours.phi[ours_late]).max()))
+    print(f"rotto rocking: periods {np.round(ours_periods, 3)} s, amplitude {ours_amplitude:.2f}")
+    assert periods[-3:].mean() == pytest.approx(ours_periods[-3:].mean(), rel=RTOL_ROCKING)
+    assert amplitude == pytest.approx(ours_amplitude, rel=RTOL_ROCKING)
 
 
 # ------------------------------------------------------------------ bad input

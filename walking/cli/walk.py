@@ -9,9 +9,9 @@ import math
 import sys
 from typing import Any
 
-from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file, number
+from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file, jsonable, number
 
-ROBOTS = ("five-mass",)
+ROBOTS = ("five-mass", "rotto")
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
 
 
@@ -83,6 +83,18 @@ def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
+    if args.robot == "rotto":
+        from walking.cli.walk3d import cmd_walk_rotto
+
+        return cmd_walk_rotto(args)
+    from walking.sagittal.walk import WalkError
+
+    if args.engine != "rotto":
+        raise WalkError("rotto walk five-mass: --engine mujoco is for ROTTO (rotto walk rotto)")
+    args.law = args.law or "thesis"
+    args.ground = args.ground or "rigid"
+    args.energy = 1.0 if args.energy is None else args.energy
+    args.duration = 30.0 if args.duration is None else args.duration
     from rotto_dyn.files import check_output
     from walking.sagittal.controller import WalkParameters
     from walking.sagittal.walk import Walker, parse_push, parse_schedule, walk_cycle
@@ -173,13 +185,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
         log = result.world_log if result.world_log is not None else result.log
         name = "five-mass walk" + (f" on {args.ground}" if ground is not None else "")
-        save_log(args.save_log, log, name=name, metrics=_jsonable(m))
+        save_log(args.save_log, log, name=name, metrics=jsonable(m))
     if args.compare:
         from walking.sagittal.thesis import rows, table
 
         m["thesis"] = rows(m)
     if args.json:
-        print(json.dumps(_jsonable(m), indent=2))
+        print(json.dumps(jsonable(m), indent=2))
     else:
         width = max(len(k) for k, _ in _rows(m, result))
         for k, v in _rows(m, result):
@@ -226,30 +238,27 @@ def cmd_walk(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status == "walking" else EXIT_FAILED
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if hasattr(x, "item"):
-        return x.item()
-    return x
-
-
 def add_commands(sub: argparse._SubParsersAction) -> None:
     w = sub.add_parser(
         "walk",
-        help="sagittal walking of the five-mass biped (section 5.3)",
+        help="sagittal walking of the five-mass biped (section 5.3), 3-D walking of ROTTO "
+        "(section 5.4.2)",
         description="Walk the five-mass biped of section 5.3 from standing: position loops "
         "on every joint but the passive support, the knee function (4.16), the step "
         "constraint f_sri (4.17) from a ballistic step, the body set point (4.18) and an "
         "energy law (4.20). Reports step time, step length, speed, energy tracking, "
         "torques, cost of transport, a fall if there is one, and the stride map's fixed "
-        "point and Floquet multipliers at the last set point. Exit 1 when the robot falls.",
+        "point and Floquet multipliers at the last set point. `rotto walk rotto` walks ROTTO in "
+        "3-D: it rocks on its soles under a frontal energy law and the sagittal step follows "
+        "the rocking, (4.21)-(4.22); it reports steps, step length, foot lift, knee bend, "
+        "support-leg angle, speed and energy, on rotto's ground or MuJoCo's (--engine). Exit "
+        "1 when the robot falls.",
     )
-    w.add_argument("robot", choices=ROBOTS, help="the walker (five-mass: section 5.3)")
+    w.add_argument(
+        "robot",
+        choices=ROBOTS,
+        help="the walker (five-mass: section 5.3; rotto: section 5.4.2, on --ground wood)",
+    )
     src = w.add_mutually_exclusive_group()
     src.add_argument(
         "--gait",
@@ -270,9 +279,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     energy.add_argument(
         "--energy",
         type=number(0.0),
-        default=1.0,
+        default=None,
         metavar="J",
-        help="energy set point H_s [J], counted from standing still (default 1)",
+        help="energy set point H_s [J], counted from standing still (default 1; rotto: 1.5, "
+        "reached along a 3 s ramp)",
     )
     energy.add_argument(
         "--schedule",
@@ -282,9 +292,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     w.add_argument(
         "--law",
         choices=["thesis", "integral"],
-        default="thesis",
-        help="the thesis's proportional law (4.20), or ours with integral action, which "
-        "reaches its set point (default thesis)",
+        default=None,
+        help="the thesis's proportional law ((4.20); for rotto the frontal (3.83)), or ours "
+        "with integral action, which reaches its set point (default: thesis for five-mass, "
+        "integral for rotto)",
+    )
+    w.add_argument(
+        "--engine",
+        choices=["rotto", "mujoco"],
+        default="rotto",
+        help="rotto walk rotto only: rotto's simulator and ground, or MuJoCo's (the "
+        "independent cross-check, `pip install rotto[mujoco]`) (default rotto)",
     )
     w.add_argument(
         "--direction",
@@ -295,10 +313,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     w.add_argument(
         "--ground",
         choices=["rigid", "wood", "carpet"],
-        default="rigid",
+        default=None,
         help="rigid ground (impacts, default), or the compliant wood or carpet of "
         "urdf/parameters.toml (spring-damper feet, no impact map; the stride map is not "
-        "computed there)",
+        "computed there); rotto walks on wood (default) or carpet",
     )
     w.add_argument(
         "--amplitude",
@@ -318,9 +336,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     w.add_argument(
         "--duration",
         type=number(0.0, 3600.0, lo_open=True),
-        default=30.0,
+        default=None,
         metavar="S",
-        help="how long to walk [s] (default 30)",
+        help="how long to walk [s] (default 30; rotto: 20)",
     )
     w.add_argument(
         "--push",

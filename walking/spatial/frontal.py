@@ -202,6 +202,31 @@ def fall_guard(robot: Rotto3D) -> Guard:
     return Guard("fall", margin, direction=-1.0)
 
 
+def setpoint(Hs: float | Callable[[float], float], ramp: float = 0.0) -> Callable[[float], float]:
+    """The energy set point as a function of time [J]: ``Hs`` (a constant or a function of
+    time), scaled by a straight ramp from 0 to 1 over the first ``ramp`` [s]."""
+    if not (math.isfinite(ramp) and ramp >= 0):
+        raise ControllerError(f"set-point ramp {ramp} s must be finite and >= 0")
+    if callable(Hs):
+        given = Hs
+    else:
+        if not (math.isfinite(Hs) and Hs >= 0):
+            raise ControllerError(f"energy set point {Hs} J must be finite and >= 0")
+        value = float(Hs)
+
+        def given(t: float) -> float:
+            return value
+
+    length = float(ramp)
+    if length == 0:
+        return given
+
+    def fn(t: float) -> float:
+        return given(t) * min(1.0, t / length)
+
+    return fn
+
+
 def default_settings(dt_log: float = 5e-3) -> SimulationSettings:
     """The integration of a frontal or 3-D run: BDF at :data:`walking.spatial.robot.TOL`
     (measured on 2 s of rocking from a 2 deg tilt: BDF took 33,000 right-hand sides, LSODA
@@ -262,23 +287,15 @@ def swing(
     settings: SimulationSettings | None = None,
 ) -> SwingRun:
     """ROTTO swinging in the frontal plane for ``duration`` [s] under ``law`` towards the
-    energy set point ``Hs`` [J] (a number or a function of time), from standing still at its
-    equilibrium (or from ``(q0, v0)``)."""
+    energy set point ``Hs`` [J] (a number or a function of time), its knees slightly bent
+    (:meth:`Rotto3D.bent`), from standing still at its equilibrium (or from ``(q0, v0)``)."""
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
-    if callable(Hs):
-        Hs_fn = Hs
-    else:
-        if not (math.isfinite(Hs) and Hs >= 0):
-            raise ControllerError(f"energy set point {Hs} J must be finite and >= 0")
-        value = float(Hs)
-
-        def Hs_fn(t: float) -> float:
-            return value
-
+    Hs_fn = setpoint(Hs)
     flaw = FrontalLaw(robot.energy, Hs_fn, law, gamma)
-    ctrl = SwingController(robot, flaw, robot.posture())
-    q = robot.equilibrium() if q0 is None else np.asarray(q0, float)
+    posture = robot.bent()
+    ctrl = SwingController(robot, flaw, posture)
+    q = robot.equilibrium(posture) if q0 is None else np.asarray(q0, float)
     v = np.zeros(robot.body.nv) if v0 is None else np.asarray(v0, float)
     mode = Mode("swing", robot.body, ctrl, (fall_guard(robot),), external=robot.contact)
     s = settings or default_settings()

@@ -55,10 +55,10 @@ from __future__ import annotations
 import math
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -70,6 +70,9 @@ from rotto_dyn.params import gravity
 from walking.errors import ControllerError
 from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT
 from walking.spatial.robot import FEET, SIDES, Rotto3D
+
+if TYPE_CHECKING:
+    from walking.spatial.walk import WalkRun
 
 #: MuJoCo's URDF extension: every link a body of its own, masses and inertias from
 #: ``<inertial>`` alone and unaltered, the visual geometry dropped
@@ -279,7 +282,7 @@ class MujocoRotto:
         self._soles = [int(m.geom(f"{side}_sole_box").id) for side in SIDES]
         #: MuJoCo's total mass [kg]
         self.mass = float(m.body_mass.sum())
-        self._standing: tuple[Array, Array] | None = None
+        self._standing: dict[tuple[float, ...], tuple[Array, Array]] = {}
 
     @property
     def timestep(self) -> float:
@@ -384,19 +387,21 @@ class MujocoRotto:
         q[2] -= min(self._lowest_corner(d, g) for g in self._soles)
         return q
 
-    def standing(self) -> tuple[Array, Array]:
-        """MuJoCo's standing state with straight legs, rotto's ``(q, v)``: from
-        :meth:`standing_start`, :data:`SETTLE` seconds of the straight-leg loops
-        (:meth:`Rotto3D.loops` at :meth:`Rotto3D.posture`, the loops
-        :meth:`Rotto3D.equilibrium` stands with). Computed once per engine."""
-        if self._standing is None:
-            ref = self.robot.posture()
+    def standing(self, ref: Array | None = None) -> tuple[Array, Array]:
+        """MuJoCo's standing state at the leg set points ``ref`` (default straight legs),
+        rotto's ``(q, v)``: from :meth:`standing_start`, :data:`SETTLE` seconds of the loops
+        at ``ref`` (:meth:`Rotto3D.loops`, the loops :meth:`Rotto3D.equilibrium` stands
+        with). Computed once per engine and posture."""
+        ref = self.robot.posture() if ref is None else np.asarray(ref, float)
+        key = tuple(np.round(ref, 12))
+        if key not in self._standing:
             loops = self.robot.loops(lambda t, q, v: ref)
-            log = self.run(loops, SETTLE, q0=self.standing_start(), dt_log=SETTLE, fall=False)
+            q0 = self.standing_start(ref)
+            log = self.run(loops, SETTLE, q0=q0, dt_log=SETTLE, fall=False)
             if log.status != "completed":
                 raise MujocoEngineError(f"the robot did not settle standing: {log.message}")
-            self._standing = (log.q[-1].copy(), log.v[-1].copy())
-        q, v = self._standing
+            self._standing[key] = (log.q[-1].copy(), log.v[-1].copy())
+        q, v = self._standing[key]
         return q.copy(), v.copy()
 
     def _lowest_corner(self, d: mujoco.MjData, geom: int) -> float:
@@ -621,3 +626,22 @@ def _initial_states(controller: Controller, z0: Array | None) -> Array:
     if z.shape != (n,):
         raise MujocoEngineError(f"controller states must have shape ({n},), got {z.shape}")
     return z
+
+
+def walk(
+    engine: MujocoRotto,
+    Hs: float | Callable[[float], float],
+    duration: float,
+    **options: Any,
+) -> WalkRun:
+    """The 3-D walk of :func:`walking.spatial.walk.walk` on MuJoCo: the same controller
+    (``options`` as there) and latches, MuJoCo's ground; measured with
+    :func:`walking.spatial.walk.measure` on MuJoCo's own vertical reactions."""
+    from walking.spatial.walk import controller, measure
+
+    if not duration > 0:
+        raise MujocoEngineError(f"duration {duration} s must be positive")
+    ctrl = controller(engine.robot, Hs, **options)
+    q0, v0 = engine.standing(engine.robot.bent(ctrl.shape.crouch))
+    log = engine.run(ctrl, duration, q0=q0, v0=v0, guards=ctrl.guards())
+    return measure(engine.robot, log, ctrl)

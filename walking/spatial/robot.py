@@ -43,6 +43,9 @@ UPPER_BODY = (
     *(f"{s}_elbow_pitch" for s in SIDES),
 )
 SURFACES = ("wood", "carpet")
+#: the knees' bend when the robot rocks and walks [rad] (assumed, 3 deg: with straight legs
+#: the rocking robot's knees were pushed 0.13 deg past their straight stop)
+KNEE_BENT = 0.05
 #: the soles' creep below the friction cap is at most this [m/s]
 #: (:class:`rotto_dyn.contact3d.SoleContact`; assumed: 5 mm/s, 2.5 mm over a half-second
 #: stance at the cap)
@@ -134,6 +137,35 @@ class Rotto3D:
                 raise ControllerError(f"{name!r} is not a leg joint; they are {self.leg_names}")
             ref[self.leg_names.index(name)] = float(value)
         return ref
+
+    def leg_limits(self) -> tuple[Array, Array]:
+        """The URDF's ranges of the twelve leg joints [rad]: lower and upper bounds."""
+        m, r = self.robot.model, self.robot
+        lo = np.array([m.lowerPositionLimit[r.idx_q(n)] for n in self.leg_names])
+        hi = np.array([m.upperPositionLimit[r.idx_q(n)] for n in self.leg_names])
+        return lo, hi
+
+    def outside_limits(self, q: Array) -> list[str]:
+        """The leg joints outside their URDF range anywhere in ``q`` (samples x nq)."""
+        lo, hi = self.leg_limits()
+        legs = np.atleast_2d(q)[:, self.legs]
+        bad = np.asarray((legs < lo).any(axis=0) | (legs > hi).any(axis=0))
+        return [n for n, b in zip(self.leg_names, bad.tolist(), strict=True) if b]
+
+    def bent(self, knee: float | None = None) -> Array:
+        """The twelve leg set points of a slight crouch: both knees at ``knee`` [rad]
+        (default :data:`KNEE_BENT`), the hips and ankles pitched by half of it the other way
+        (the soles flat under a level pelvis). The knee's range starts at 0: straight legs
+        under load are pushed past it by the loops' deflection."""
+        k = KNEE_BENT if knee is None else float(knee)
+        if not 0 <= k < 1.0:
+            raise ControllerError(f"knee bend {k} rad must be in [0, 1)")
+        values = {}
+        for side in SIDES:
+            values[f"{side}_hip_pitch"] = -k / 2
+            values[f"{side}_knee_pitch"] = k
+            values[f"{side}_ankle_pitch"] = -k / 2
+        return self.posture(values)
 
     def loops(self, setpoints: SetpointFn) -> LegLoops:
         return LegLoops(setpoints, self.legs, self.body.nv, self.gains)

@@ -17,6 +17,7 @@ from walking.viz.viewer import (
     scene_html,
 )
 from walking.viz.walk import walk_figure
+from walking.viz.walk3d import walk3d_figure
 
 __all__ = [
     "BranchCurve",
@@ -35,4 +36,5 @@ __all__ = [
     "pose_scene",
     "scene_html",
     "walk_figure",
+    "walk3d_figure",
 ]

@@ -306,8 +306,11 @@ class Motion:
             out[i] = qi
         robot = robot_of(next(iter(bodies.values())))
         slope = robot.slope if isinstance(robot, RobotModel) else 0.0
-        # a planar floating model is the compliant ground's (rotto_dyn.compliant)
-        compliant = any(isinstance(b, PlanarFloating) for b in bodies.values())
+        # a planar or spatial floating model is a compliant ground's (rotto_dyn.compliant,
+        # rotto_dyn.contact3d)
+        from rotto_dyn.contact3d import SpatialFloating
+
+        compliant = any(isinstance(b, (PlanarFloating, SpatialFloating)) for b in bodies.values())
         return cls(name, t, out, label=label, supports=supports, slope=slope, compliant=compliant)
 
 

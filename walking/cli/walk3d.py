@@ -1,0 +1,118 @@
+"""``rotto walk rotto``: ROTTO walking in 3-D (section 5.4.2), on rotto's ground or MuJoCo's,
+with the section's measures and, with ``--compare``, the thesis's figures beside them."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable
+
+
+def cmd_walk_rotto(args: argparse.Namespace) -> int:
+    import time
+
+    from rotto_dyn.files import check_output
+    from walking.sagittal.walk import WalkError, parse_schedule
+    from walking.spatial import Rotto3D
+    from walking.spatial.walk import summary, thesis_rows, walk
+
+    if args.plot:
+        check_output(args.plot)
+    if args.save_log:
+        check_output(args.save_log, "rotto.simlog")
+    args.ground = args.ground or "wood"
+    args.energy = 1.5 if args.energy is None else args.energy
+    args.duration = 20.0 if args.duration is None else args.duration
+    if args.ground == "rigid":
+        raise WalkError(
+            "rotto walk rotto: ROTTO walks on a compliant ground: --ground wood or carpet"
+        )
+    if args.push:
+        raise WalkError("rotto walk rotto: --push is not available for ROTTO yet")
+    unused = [
+        f"--{name.replace('_', '-')}"
+        for name in ("gait", "family", "family_plot")
+        if getattr(args, name, None)
+    ]
+    if unused:
+        raise WalkError(f"rotto walk rotto: {', '.join(unused)} are options of the five-mass walk")
+    law = {"thesis": "intuitive", "integral": "reaching", None: "reaching"}[args.law]
+    setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
+    robot = Rotto3D(args.ground)
+    if not (args.json or args.quiet):
+        print(
+            f"walking ROTTO for {args.duration:g} s on {args.engine}'s ground (about "
+            f"{5 if args.engine == 'rotto' else 3} s of wall time a second) ...",
+            file=sys.stderr,
+        )
+    wall0 = time.perf_counter()
+    if args.engine == "mujoco":
+        from walking.spatial.mujoco_engine import MujocoRotto
+        from walking.spatial.mujoco_engine import walk as walk_mujoco
+
+        run = walk_mujoco(MujocoRotto(robot), setpoint, args.duration, law=law)
+    else:
+        run = walk(robot, setpoint, args.duration, law=law)
+    m = summary(run, args.engine, time.perf_counter() - wall0)
+    m["law"] = law
+    m["ground"] = args.ground
+    if args.compare:
+        m["thesis"] = thesis_rows(m)
+    if args.plot:
+        from walking.viz.walk3d import walk3d_figure
+
+        walk3d_figure(run, args.plot, f"ROTTO 3-D walk ({args.engine}): {m['status']}")
+    if args.save_log:
+        from rotto_dyn.logfile import save_log
+
+        save_log(
+            args.save_log, run.log, name=f"ROTTO 3-D walk ({args.engine})", metrics=jsonable(m)
+        )
+    if args.json:
+        print(json.dumps(jsonable(m), indent=2))
+    else:
+        _print(m, args)
+    return EXIT_OK if m["status"] == "walking" else EXIT_FAILED
+
+
+def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
+    rows = [
+        ("status", f"{m['status']}: {m['message']}"),
+        ("engine", f"{m['engine']} ({m['ground']}), frontal law {m['law']}"),
+        ("steps", f"{m['forward_steps']} forward of {m['support_changes']} support changes"),
+        ("distance", f"{m['distance_m']:.3f} m"),
+        (
+            "speed",
+            f"{m['speed_m_s']:.4f} m/s ({3.6 * m['speed_m_s']:.3f} km/h) from "
+            f"{m['steady_from_s']:.1f} s",
+        ),
+    ]
+    if "step_length_m" in m:
+        rows += [
+            ("step length", f"{100 * m['step_length_m']:.2f} cm"),
+            ("foot lift", f"{100 * m['foot_lift_m']:.2f} cm"),
+            ("swing knee", f"{m['knee_deg']:.1f} deg"),
+        ]
+    rows += [
+        ("support leg", f"{m['support_leg_deg']:.2f} deg from the vertical (sagittal, at most)"),
+        ("frontal angle", f"{m['max_frontal_deg']:.2f} deg at most"),
+        ("energy", f"mean {m['mean_energy_J']:.4g} J"),
+        ("heading", f"{m['yaw_end_deg']:+.2f} deg at the end"),
+        ("wall time", f"{m['wall_s']:.1f} s for {m['duration_s']:.1f} s walked"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    if "thesis" in m:
+        print("\nbeside the thesis (section 5.4.2):")
+        print(f"  {'quantity':<16} {'ours':>10} {'thesis':>8} {'difference':>11}")
+        for r in m["thesis"]:
+            ours = "-" if r["ours"] is None else f"{r['ours']:.4g}"
+            diff = "-" if r["difference"] is None else f"{100 * r['difference']:+.1f} %"
+            print(f"  {r['quantity']:<16} {ours:>10} {r['thesis']:>8g} {diff:>11}")
+    for what, path in (("figure", args.plot), ("log", args.save_log)):
+        if path:
+            print(f"wrote {what} {path}")

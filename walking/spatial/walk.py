@@ -1,0 +1,478 @@
+"""3-D walking of ROTTO (section 5.4.2): the sagittal step paced by the frontal rocking.
+
+The frontal plane leads: the robot rocks from sole to sole under a frontal energy law
+(:mod:`walking.spatial.frontal`), and the sagittal step follows the synchronisation law
+(4.21)-(4.22):
+
+* ``alpha_sagittal = r f(phi_sagittal)``: the inter-leg angle, ``f`` a ballistic step's
+  constraint (:mod:`walking.sagittal.constraint`, default the reduced five-mass biped's
+  symmetric ballistic step scaled to the step amplitude ``A``), ``phi_sagittal`` the support
+  leg's angle (sole to hip, from the vertical, positive with the hip ahead). It is read
+  with ``f`` scaled to the step it paces, ``r f(phi / r)`` (the thesis notes that ``f``
+  scales with the step, Fig. 5.13a; the two agree at ``r = 1``), and ``phi_sagittal`` is
+  the angle commanded to the support leg, which its loop follows: with the measured angle
+  the swing leg's set points jump at each support change by the loop's error, and the
+  integrator cannot step over those jumps;
+* ``r = k1 phi_f^2 + k2 phi_f'^2`` (4.22), low-pass filtered with the step's time
+  (``tau_r r_f' = r - r_f``); ``k1 = 1/phi_0^2`` and ``k2 = 1/(omega_0 phi_0)^2`` make ``r``
+  about 1 on a rocking of amplitude ``phi_0`` and angular frequency ``omega_0``
+  (:class:`Pacing`; the thesis tunes them by experiment so that ``r`` is constant in steady
+  walking).
+
+The support leg is the one under the side the robot leans to (``phi > 0``: the right).
+What the thesis leaves open, assumed here (:class:`StepShape`):
+
+* the support changes side when ``phi`` passes a small angle beyond zero, after a shortest
+  stance (a latch, :meth:`WalkController.support_guard`), and the frontal law's
+  ``sign(phi)`` is latched the same way (:meth:`WalkController.lean_guard`);
+* the support leg sweeps from ``-r_f A/2`` to ``+r_f A/2`` over its stance, paced by a
+  clock: the time since the support changed over the stance time expected (the mean of
+  the last one and the one expected before). Its ankle keeps the sole flat and the pelvis
+  level: the robot's flat feet carry it forward as the legs sweep. Pacing by the frontal
+  phase (the angle of ``(phi, phi'/omega_0)``) was tried first: where a landing stalls the
+  rocking on both soles the phase jumps between a stance's start and its end, and so do
+  the legs;
+* the swing leg's knee bends by ``knee`` [rad] at mid-stance (:data:`KNEE`), its hip
+  flexing by half of that, its ankle keeping the sole level.
+
+Every leg joint follows its set point through the position loop of
+:class:`walking.spatial.robot.LegGains`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, simulate
+from rotto_dyn.multibody import Array
+from walking.errors import ControllerError
+from walking.sagittal.constraint import StepConstraint, reduced_constraint
+from walking.spatial.frontal import (
+    GAMMA,
+    HALF_SWING,
+    FrontalLaw,
+    Sway,
+    _loop_torques,
+    default_settings,
+    fall_guard,
+    frontal_angle,
+    frontal_rate,
+    setpoint,
+)
+from walking.spatial.robot import KNEE_BENT, Rotto3D
+
+#: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
+#: ``2 asin(0.045 / 0.66)``
+THESIS_AMPLITUDE = 2.0 * math.asin(0.045 / 0.66)
+#: the step amplitude ``A`` [rad]: 0.6 of the thesis's, a 5.4 cm step (measured, at 1.5 J:
+#: with the thesis's 9 cm the steps grow to 8-10 cm, a landing stalls the rocking on both
+#: soles and the robot falls over sideways after 8.4 s; at 0.6 it walked the 12 s run)
+STEP_AMPLITUDE = 0.6 * THESIS_AMPLITUDE
+#: a constant energy set point is reached along a ramp of this length from standing [s]
+#: (assumed; the thesis's robot "starts to move from a vertical position slowly gaining
+#: energy": a set point stepped to 1.5 J at once throws the robot onto one sole at 0.3 rad/s
+#: and spins it 16 deg about the vertical)
+RAMP = 3.0
+#: the support changes side this far past ``phi = 0`` [rad] (assumed: 0.3 deg, a tenth of
+#: the rocking's amplitude)
+SWAP = math.radians(0.3)
+#: the frontal law's side changes this far past ``phi = 0`` [rad] (assumed: 0.05 deg, a
+#: centimetre of the body's lean on wood)
+LEAN_SWAP = math.radians(0.05)
+#: the stance times the step's clock accepts [s]
+STANCE = (0.2, 1.0)
+#: the thesis's swing knee bend [rad]
+THESIS_KNEE = math.radians(7.0)
+#: the swing knee's bend at mid-stance [rad] (assumed: 35 deg. Measured at 1.5 J over 20 s:
+#: with the thesis's 7 deg the swing sole clears the ground by 5 mm, the steps scuff, and the
+#: robot fell at 13.0 s; with 25 deg and 35 deg it walked the 20 s, at 35 deg the more
+#: regularly)
+KNEE = math.radians(35.0)
+
+
+@dataclass(frozen=True)
+class Pacing:
+    """(4.22) and its filter: ``r = (phi / phi_0)^2 + (phi' / (omega_0 phi_0))^2``,
+    ``tau_r r_f' = r - r_f``."""
+
+    phi_0: float = math.radians(3.5)
+    """the rocking's amplitude at which ``r = 1`` [rad] (measured: 3.5-3.7 deg at 1.5 J)"""
+    omega_0: float = 2 * math.pi / 1.0
+    """the rocking's angular frequency [rad/s] (measured: a 1.0 s cycle at 1.5 J)"""
+    tau_r: float = 0.5
+    """the filter's time constant [s]: a step's time (half a rocking cycle)"""
+    r_max: float = 1.5
+    """``r`` is capped here (assumed: steps at most 1.5 times ``A``)"""
+    r_min: float = 0.5
+    """below this ``r`` the robot does not step; above it ``r`` is mapped to ``(r - r_min) /
+    (1 - r_min)`` (assumed: at a third of the rocking's amplitude the swing sole is still on
+    the ground, and a step then drags it: measured, a walk that steps from the start of the
+    rocking turns 15 deg about the vertical and falls within 4 s)"""
+
+    def __post_init__(self) -> None:
+        if not (self.phi_0 > 0 and self.omega_0 > 0 and self.tau_r > 0 and self.r_max > 0):
+            raise ControllerError(
+                f"pacing phi_0 = {self.phi_0}, omega_0 = {self.omega_0}, tau_r = {self.tau_r}"
+                f" and r_max = {self.r_max} must be positive"
+            )
+        if not 0 <= self.r_min < 1:
+            raise ControllerError(f"pacing r_min = {self.r_min} must be in [0, 1)")
+
+    def r(self, phi: float, rate: float) -> float:
+        """(4.22) with its dead zone and cap, before the filter."""
+        r = (phi / self.phi_0) ** 2 + (rate / (self.omega_0 * self.phi_0)) ** 2
+        return min(max(r - self.r_min, 0.0) / (1.0 - self.r_min), self.r_max)
+
+
+@dataclass(frozen=True)
+class StepShape:
+    """What the step does beyond (4.21) (module docstring)."""
+
+    amplitude: float = STEP_AMPLITUDE
+    """``A`` [rad]"""
+    knee: float = KNEE
+    """[rad]"""
+    crouch: float = KNEE_BENT
+    """both knees' bend beneath the step's [rad] (:meth:`Rotto3D.bent`)"""
+
+    def __post_init__(self) -> None:
+        if not (0 < self.amplitude < math.radians(40) and 0 <= self.knee < math.radians(60)):
+            raise ControllerError(
+                f"step amplitude {self.amplitude} rad in (0, 40 deg) and knee bend "
+                f"{self.knee} rad in [0, 60 deg)"
+            )
+        if not 0 <= self.crouch < math.radians(30):
+            raise ControllerError(f"crouch {self.crouch} rad in [0, 30 deg)")
+
+
+@dataclass
+class WalkController:
+    """The frontal law, (4.21)-(4.22) and the step shape through the leg position loops
+    (:class:`rotto_dyn.hybrid.Controller`). States: the frontal law's (``R`` for the reaching
+    law), then ``r_f``."""
+
+    robot: Rotto3D
+    law: FrontalLaw
+    constraint: StepConstraint
+    pacing: Pacing = field(default_factory=Pacing)
+    shape: StepShape = field(default_factory=StepShape)
+
+    def __post_init__(self) -> None:
+        self.sway = Sway.of(self.robot)
+        self.n_states = self.law.n_states + 5
+        names = self.robot.leg_names
+        self.ref_index = {n: names.index(n) for n in names}
+        self.q_index = {n: self.robot.body.idx_q(n) for n in names}
+        self.sole = {s: self.robot.body.frame_id(f"{s}_sole") for s in ("left", "right")}
+        self.hip = {s: self.robot.body.frame_id(f"{s}_hip_pitch") for s in ("left", "right")}
+        if self.constraint.amplitude <= 0:
+            raise ControllerError("the step constraint needs a positive amplitude")
+        #: the constraint scaled to the step amplitude ``A``
+        self.scale = self.shape.amplitude / self.constraint.amplitude
+
+    def support_angle(self, q: Array, side: str) -> float:
+        """``phi_sagittal`` [rad] of the leg on ``side``: the line from its sole to its hip,
+        from the vertical in the robot's sagittal plane, positive with the hip ahead."""
+        body = self.robot.body
+        pin.framesForwardKinematics(body.model, body.data, q)
+        d = body.data.oMf[self.hip[side]].translation - body.data.oMf[self.sole[side]].translation
+        yaw = q[3]
+        forward = d[0] * math.cos(yaw) + d[1] * math.sin(yaw)
+        return math.atan2(forward, d[2])
+
+    def setpoints(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        side = 1.0 if z[-3] > 0 else -1.0
+        stance, swing = ("right", "left") if side > 0 else ("left", "right")
+        r_f = min(max(float(z[-4]), 0.0), self.pacing.r_max)
+        A = r_f * self.shape.amplitude
+        p = min(1.0, max(0.0, (t - float(z[-2])) / float(z[-1])))
+        ref = np.zeros(len(self.robot.leg_names))
+        k0 = self.shape.crouch
+        # the support leg sweeps forward, its sole flat, the pelvis level
+        phi1 = -A / 2 + A * p
+        ref[self.ref_index[f"{stance}_hip_pitch"]] = phi1 - k0 / 2
+        ref[self.ref_index[f"{stance}_knee_pitch"]] = k0
+        ref[self.ref_index[f"{stance}_ankle_pitch"]] = -phi1 - k0 / 2
+        # the swing leg: (4.21) on the support angle, its knee bent mid-stance
+        k = r_f * self.scale
+        phi2 = k * self.constraint(phi1 / k)[0] if k > 0 else 0.0
+        bend = k0 + self.shape.knee * math.sin(math.pi * p) * min(r_f, 1.0)
+        hip = phi1 - phi2 - bend / 2
+        ref[self.ref_index[f"{swing}_hip_pitch"]] = hip
+        ref[self.ref_index[f"{swing}_knee_pitch"]] = bend
+        ref[self.ref_index[f"{swing}_ankle_pitch"]] = -(hip + bend)
+        return self.sway.apply(ref, self.law.alpha(t, q, v, z, 1.0 if z[-5] > 0 else -1.0))
+
+    def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        return _loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
+
+    def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        r = self.pacing.r(frontal_angle(q), frontal_rate(v))
+        dr = (r - float(z[-4])) / self.pacing.tau_r
+        return np.concatenate([self.law.dz(t, q, v, z), [0.0, dr, 0.0, 0.0, 0.0]])
+
+    def start(self, t: float = 0.0, H0: float = 0.0) -> Array:
+        """The states at the start: the law's, ``r_f = 0``, the right side supporting since
+        ``t``, a stance of :data:`walking.spatial.frontal.HALF_SWING` expected."""
+        return np.concatenate([self.law.start(t, H0), [1.0, 0.0, 1.0, t, HALF_SWING]])
+
+    def support_guard(self) -> Guard:
+        """The support changes side when ``phi`` passes :data:`SWAP` beyond zero on the other
+        side, a stance lasting at least ``STANCE[0]`` (a latch: near ``phi = 0`` the robot
+        stands on both soles, and ``phi``'s sign alone would switch the legs' programs back
+        and forth; measured without the shortest stance, a wobble on both soles swapped the
+        support every 10-20 ms and the robot fell)."""
+
+        def fn(t: float, q: Array, v: Array, z: Array) -> float:
+            if t - float(z[-2]) < STANCE[0]:  # a stance lasts at least this
+                return SWAP
+            return (1.0 if z[-3] > 0 else -1.0) * frontal_angle(q) + SWAP
+
+        def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+            z = np.asarray(z, float).copy()
+            z[-3] = -1.0 if z[-3] > 0 else 1.0
+            last = min(max(t - float(z[-2]), STANCE[0]), STANCE[1])
+            z[-1] = 0.5 * (float(z[-1]) + last)
+            z[-2] = t
+            return Reset("walk", q, v, z)
+
+        return Guard("support", fn, direction=-1.0, reset=reset)
+
+    def guards(self) -> tuple[Guard, Guard]:
+        """The latches the controller needs from the simulator."""
+        return self.support_guard(), self.lean_guard()
+
+    def lean_guard(self) -> Guard:
+        """The side the frontal law takes for ``sign(phi)`` changes when ``phi`` passes
+        :data:`LEAN_SWAP` beyond zero (a latch: where a landing stalls the rocking on both
+        soles, ``phi``'s sign flips back and forth and with it the lean, faster than the
+        integrator can follow)."""
+
+        def fn(t: float, q: Array, v: Array, z: Array) -> float:
+            return (1.0 if z[-5] > 0 else -1.0) * frontal_angle(q) + LEAN_SWAP
+
+        def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+            z = np.asarray(z, float).copy()
+            z[-5] = -1.0 if z[-5] > 0 else 1.0
+            return Reset("walk", q, v, z)
+
+        return Guard("lean", fn, direction=-1.0, reset=reset)
+
+
+def controller(
+    robot: Rotto3D,
+    Hs: float | Callable[[float], float],
+    law: str = "reaching",
+    gamma: float = GAMMA,
+    constraint: StepConstraint | None = None,
+    pacing: Pacing | None = None,
+    shape: StepShape | None = None,
+) -> WalkController:
+    """The walk's controller, the frontal energy set point ``Hs`` [J] (a number, reached
+    along a :data:`RAMP` from 0, or a function of time)."""
+    shape = shape or StepShape()
+    c = constraint or reduced_constraint(shape.amplitude)
+    law_ = FrontalLaw(robot.energy, setpoint(Hs, RAMP), law, gamma)
+    return WalkController(robot, law_, c, pacing or Pacing(), shape)
+
+
+def walk(
+    robot: Rotto3D,
+    Hs: float | Callable[[float], float],
+    duration: float,
+    law: str = "reaching",
+    gamma: float = GAMMA,
+    constraint: StepConstraint | None = None,
+    pacing: Pacing | None = None,
+    shape: StepShape | None = None,
+    settings: SimulationSettings | None = None,
+) -> WalkRun:
+    """ROTTO walking in 3-D on rotto's ground for ``duration`` [s] from standing still
+    (:func:`controller`)."""
+    if not duration > 0:
+        raise ControllerError(f"duration {duration} s must be positive")
+    ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape)
+    mode = Mode(
+        "walk", robot.body, ctrl, (fall_guard(robot), *ctrl.guards()), external=robot.contact
+    )
+    q = robot.equilibrium(robot.bent(ctrl.shape.crouch))
+    s = settings or default_settings()
+    log = simulate(
+        {"walk": mode}, "walk", q, np.zeros(robot.body.nv), duration, z0=ctrl.start(), settings=s
+    )
+    return measure(robot, log, ctrl)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One support change of a walk."""
+
+    t: float
+    """when [s]"""
+    side: str
+    """the new support foot"""
+    x: float
+    """where it stands [m], along x"""
+    length: float
+    """how far ahead of the previous support foot [m]"""
+    lift: float
+    """the swing sole's largest clearance over the stance before [m] (its lowest point)"""
+    knee: float
+    """the swing knee's largest bend over the stance before [rad]"""
+
+
+@dataclass(frozen=True)
+class WalkRun:
+    """A 3-D walk and its measures (section 5.4.2's)."""
+
+    log: SimLog
+    steps: list[Step]
+    setpoint: Callable[[float], float]
+    """the energy set point [J] against time"""
+    H: Array
+    """[J] per sample"""
+    normal: Array
+    """vertical reactions [N], ``(samples, 2)``: left, right"""
+    com: Array
+    """centre of mass [m], ``(samples, 3)``"""
+    cop: Array
+    """centre of pressure of both soles (the ZMP on flat ground) [m], ``(samples, 2)``, NaN
+    off the ground or where the forces come from another engine"""
+    support_angle: Array
+    """the support leg's sagittal angle [rad] per sample"""
+
+    @property
+    def forward_steps(self) -> list[Step]:
+        """The steps that put the new support foot ahead: more than :data:`FORWARD` [m]."""
+        return [s for s in self.steps if s.length > FORWARD]
+
+    def speed(self, since: float = 0.0) -> float:
+        """Mean forward speed of the centre of mass from ``since`` to the end [m/s]."""
+        t, x = self.log.t, self.com[:, 0]
+        k = int(np.searchsorted(t, since))
+        return float((x[-1] - x[k]) / (t[-1] - t[k])) if t[-1] > t[k] else 0.0
+
+
+#: a step moves the support foot forward by more than this [m]
+FORWARD = 0.01
+
+
+def measure(robot: Rotto3D, log: SimLog, controller: WalkController) -> WalkRun:
+    """The measures of a walk's log; the vertical reactions are the log's own where it has
+    them (``extras["normal"]``, another engine's ground), else rotto's ground's."""
+    body = robot.body
+    given = log.extras.get("normal")
+    n = len(log.t)
+    H = np.zeros(n)
+    normal, com, cop = np.zeros((n, 2)), np.zeros((n, 3)), np.full((n, 2), np.nan)
+    low = np.zeros((n, 2))
+    support = np.zeros(n)
+    for k, (q, v, z) in enumerate(zip(log.q, log.v, log.z, strict=True)):
+        H[k] = robot.energy(q, v)
+        feet = robot.contact.feet(q, v)
+        for i, side in enumerate(("left", "right")):
+            normal[k, i] = feet[side].force[2]
+            low[k, i] = float(feet[side].points[:, 2].min())
+        if given is not None:
+            normal[k] = np.asarray(given)[k]
+        elif normal[k].sum() > 0:
+            pts = np.concatenate([feet[s].points for s in ("left", "right")])
+            fz = np.concatenate([feet[s].forces[:, 2] for s in ("left", "right")])
+            cop[k] = (fz @ pts[:, :2]) / fz.sum()
+        com[k] = body.com(q)
+        support[k] = controller.support_angle(q, "right" if z[-3] > 0 else "left")
+    knees = {s: body.idx_q(f"{s}_knee_pitch") for s in ("left", "right")}
+    steps: list[Step] = []
+    changes = [e.t for e in log.events if e.guard == "support"]
+    start, side = 0.0, "right"
+    x_prev = float(body.frame_placement(log.q[0], "right_sole").translation[0])
+    for tc in changes:
+        new = "left" if side == "right" else "right"
+        k = min(int(np.searchsorted(log.t, tc)), n - 1)
+        x = float(body.frame_placement(log.q[k], f"{new}_sole").translation[0])
+        span = (log.t >= start) & (log.t <= tc)
+        i = 0 if new == "left" else 1
+        lift = float(low[span, i].max()) if span.any() else 0.0
+        knee = float(log.q[span, knees[new]].max()) if span.any() else 0.0
+        steps.append(Step(tc, new, x, x - x_prev, lift, knee))
+        start, side, x_prev = tc, new, x
+    return WalkRun(log, steps, controller.law.Hs, H, normal, com, cop, support)
+
+
+#: section 5.4.2's figures of the robot: a 9 cm step, the swing foot 3 cm up, the knee bent
+#: 7 deg, the support leg 3 deg from the vertical, up to 0.5 km/h
+THESIS = {
+    "step_length_m": 0.09,
+    "foot_lift_m": 0.03,
+    "knee_deg": 7.0,
+    "support_leg_deg": 3.0,
+    "speed_km_h": 0.5,
+}
+#: the steady part of a walk: its second half
+STEADY = 0.5
+
+
+def summary(run: WalkRun, engine: str, wall_s: float) -> dict[str, Any]:
+    """The walk's measures (a fall is a status), over its steady second half."""
+    log = run.log
+    T = float(log.t[-1]) if len(log.t) else 0.0
+    since = STEADY * T
+    late = [s for s in run.forward_steps if s.t >= since]
+    k = log.t >= since
+    fell = log.status == "terminated"
+    m: dict[str, Any] = {
+        "engine": engine,
+        "status": "fell" if fell else ("walking" if log.status == "completed" else log.status),
+        "message": log.message,
+        "duration_s": T,
+        "wall_s": wall_s,
+        "support_changes": len(run.steps),
+        "forward_steps": len(run.forward_steps),
+        "distance_m": float(run.com[-1, 0] - run.com[0, 0]) if len(log.t) else 0.0,
+        "steady_from_s": since,
+        "speed_m_s": run.speed(since),
+        "yaw_end_deg": math.degrees(float(log.q[-1, 3])) if len(log.t) else 0.0,
+        "max_frontal_deg": math.degrees(float(np.max(np.abs(log.q[k, 5])))) if k.any() else 0.0,
+        "support_leg_deg": math.degrees(float(np.max(np.abs(run.support_angle[k]))))
+        if k.any()
+        else 0.0,
+        "mean_energy_J": float(run.H[k].mean()) if k.any() else math.nan,
+        "peak_normal_N": float(run.normal.max()) if len(log.t) else 0.0,
+    }
+    if late:
+        m.update(
+            step_length_m=float(np.mean([s.length for s in late])),
+            step_time_s=float(np.mean(np.diff([s.t for s in late]))) if len(late) > 1 else None,
+            foot_lift_m=float(np.mean([s.lift for s in late])),
+            knee_deg=math.degrees(float(np.mean([s.knee for s in late]))),
+        )
+    return m
+
+
+def thesis_rows(m: dict[str, Any]) -> list[dict[str, Any]]:
+    """Ours beside section 5.4.2's figures, each with its relative difference."""
+    ours = {
+        "step_length_m": m.get("step_length_m"),
+        "foot_lift_m": m.get("foot_lift_m"),
+        "knee_deg": m.get("knee_deg"),
+        "support_leg_deg": m.get("support_leg_deg"),
+        "speed_km_h": 3.6 * m["speed_m_s"],
+    }
+    rows = []
+    for key, ref in THESIS.items():
+        value = ours[key]
+        rows.append(
+            {
+                "quantity": key,
+                "ours": value,
+                "thesis": ref,
+                "difference": None if value is None else (value - ref) / ref,
+            }
+        )
+    return rows
