@@ -81,7 +81,16 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
 def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
     rows = [
         ("status", f"{m['status']}: {m['message']}"),
-        ("engine", f"{m['engine']} ({m['ground']}), frontal law {m['law']}"),
+        (
+            "engine",
+            f"{m['engine']} ("
+            + (
+                "rotto's " + m["ground"]
+                if m["engine"] == "rotto"
+                else "MuJoCo's contact, " + m["ground"] + "'s friction"
+            )
+            + f"), frontal law {m['law']}",
+        ),
         ("steps", f"{m['forward_steps']} forward of {m['support_changes']} support changes"),
         ("distance", f"{m['distance_m']:.3f} m"),
         (
