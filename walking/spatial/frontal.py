@@ -91,10 +91,6 @@ class Sway:
         ref[list(self.ref_ankles)] -= alpha
         return ref
 
-    def lean(self, q: Array) -> float:
-        """The body's lean [rad]: the mean of the hip rolls."""
-        return 0.5 * float(q[self.hips[0]] + q[self.hips[1]])
-
 
 def frontal_angle(q: Array) -> float:
     """``phi`` [rad], the pelvis roll (module docstring)."""

@@ -168,7 +168,6 @@ class WalkController:
         self.n_states = self.law.n_states + 5
         names = self.robot.leg_names
         self.ref_index = {n: names.index(n) for n in names}
-        self.q_index = {n: self.robot.body.idx_q(n) for n in names}
         self.sole = {s: self.robot.body.frame_id(f"{s}_sole") for s in ("left", "right")}
         self.hip = {s: self.robot.body.frame_id(f"{s}_hip_pitch") for s in ("left", "right")}
         if self.constraint.amplitude <= 0:
@@ -410,7 +409,7 @@ def measure(robot: Rotto3D, log: SimLog, controller: WalkController) -> WalkRun:
 THESIS = {
     "step_length_m": 0.09,
     "foot_lift_m": 0.03,
-    "knee_deg": 7.0,
+    "knee_deg": math.degrees(THESIS_KNEE),
     "support_leg_deg": 3.0,
     "speed_km_h": 0.5,
 }
