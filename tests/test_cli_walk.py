@@ -79,8 +79,10 @@ def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type:
     table, the figure, and a log that `rotto export-html` plays."""
     png, h5, html = tmp_path / "w.png", tmp_path / "w.h5", tmp_path / "w.html"
     argv = ["walk", "rotto", "--duration", "4", "--quiet", "--compare", "--json"]
-    assert main([*argv, "--plot", str(png), "--save-log", str(h5)]) == 0
+    assert main([*argv, "--plot", str(png), "--save-log", str(h5), "--push", "3.5:1:90"]) == 0
     out = json.loads(capsys.readouterr().out)
+    assert out["pushes"][0]["outcome"] == "walked on"
+    assert out["pushes"][0]["direction_deg"] == 90.0
     assert out["status"] == "walking" and out["engine"] == "rotto" and out["law"] == "reaching"
     assert out["support_changes"] >= 4 and out["duration_s"] == pytest.approx(4.0)
     assert [r["quantity"] for r in out["thesis"]][0] == "step_length_m"
@@ -94,6 +96,20 @@ def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type:
 def test_walk_rotto_bad_inputs(capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(["walk", "rotto", "--ground", "rigid", "--duration", "1"]) == 3
     assert "compliant ground" in capsys.readouterr().err
-    assert main(["walk", "rotto", "--push", "1:2", "--duration", "1"]) == 3
+    assert main(["walk", "rotto", "--push", "2:1", "--duration", "1"]) == 3
+    assert "after the walk's end" in capsys.readouterr().err
+    assert main(["walk", "rotto", "--push", "1:x", "--duration", "1"]) == 3
+    assert "T:N:DEG" in capsys.readouterr().err
+    assert main(["walk", "five-mass", "--law", "optimal", "--duration", "1"]) == 3
+    assert "frontal law (3.80)" in capsys.readouterr().err
     assert main(["walk", "five-mass", "--engine", "mujoco", "--duration", "1"]) == 3
     assert "--engine mujoco is for ROTTO" in capsys.readouterr().err
+
+
+def test_walk_rotto_takes_f_from_the_ladders_step(rotto_gait_file, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``--gait`` with ROTTO's 15-DOF ladder step: (4.21)'s ``f`` is that step's."""
+    argv = ["walk", "rotto", "--duration", "2", "--quiet", "--json", "--gait", str(rotto_gait_file)]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "walking"
+    assert out["constraint"].startswith("ROTTO ballistic step rotto15 (15 DOF)")

@@ -95,6 +95,22 @@ def test_gait_of_another_model_is_refused(reduced_gait) -> None:  # type: ignore
         sc.from_gait(replace(reduced_gait, model="rimless_wheel"))
 
 
+def test_rottos_ladder_step_gives_a_constraint(rotto_gait_file, reduced_gait) -> None:  # type: ignore[no-untyped-def]
+    """The DOF ladder's ROTTO step (15 DOF) as ``f`` for the 3-D walk: its legs swap
+    symmetrically (the step ends in the mirror of its start: the inter-leg angle from
+    ``-A`` to ``+A``), the swing leg moves forward all along, and the fit holds."""
+    from ballistic.gait import Gait
+
+    c = sc.rotto_step_constraint(Gait.load(rotto_gait_file))
+    assert c.max_error < FIT_TOL
+    assert c.phi2[0] == pytest.approx(-c.phi2[-1], abs=SYMMETRY_TOL)
+    assert math.radians(2.0) < c.amplitude < math.radians(30.0)
+    assert np.all(np.diff(c.evaluate(np.linspace(c.phi1[0], c.phi1[-1], 41))) > 0)
+    assert "ROTTO ballistic step" in c.source
+    with pytest.raises(sc.ConstraintError, match="not of ROTTO"):
+        sc.rotto_step_constraint(reduced_gait)
+
+
 def test_linear_and_sinusoidal_constraints() -> None:
     lin, sine = sc.linear(A), sc.sinusoidal(A)
     assert lin(A / 4)[0] == pytest.approx(A / 2) and lin(0.1)[1] == pytest.approx(2.0)

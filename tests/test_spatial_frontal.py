@@ -22,6 +22,8 @@ SECOND = 0.05
 #: the vertical momentum at the end over the run's impulse (the rocking's vertical rate
 #: is a few cm/s)
 MOMENTUM = 1e-2
+#: a proportional law's oscillation means, second against last, relative to the set point
+SETTLED = 0.02
 #: a foot is off the ground when its reaction is below this [N]
 OFF = 1.0
 #: the share of a run each foot spends off the ground, at least (measured: 0.29 and 0.23
@@ -75,6 +77,19 @@ def test_the_intuitive_law_settles_below_its_set_point_and_more_energy_rocks_wid
         amplitude.append(np.max(np.abs(run.phi[late])))
         rate.append(np.max(np.abs(run.phi_rate[late])))
     assert amplitude[1] > amplitude[0] and rate[1] > rate[0]
+
+
+def test_the_optimal_law_rocks_rotto_and_settles_below_its_set_point(robot: Rotto3D) -> None:
+    """(3.80)-(3.81) on ROTTO's two-link reduction: from standing it rocks; its lean bound
+    ``alpha*`` shrinks with the energy error, so, like (3.83), it is a proportional law and
+    settles below its set point, reached in about two oscillations (the second's mean
+    within :data:`SETTLED` of the last's). Measured at 1.5 J: means 1.552, 1.394, 1.401 J
+    over the first three oscillations."""
+    run = swing(robot, HS, 4.0, law="optimal")
+    rocks(run, changes=6, robot=robot)
+    _, means = run.cycle_means()
+    assert 0.8 * HS < means[-1] < HS
+    assert abs(means[1] - means[-1]) < SETTLED * HS
 
 
 def test_bad_frontal_inputs_are_refused(robot: Rotto3D) -> None:

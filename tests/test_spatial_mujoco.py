@@ -258,3 +258,21 @@ def test_a_guard_without_reset_ends_the_run(robot: Rotto3D, engine: MujocoRotto)
     assert log.status == "terminated"
     assert [e.guard for e in log.events] == ["timer"]
     assert log.events[0].t == pytest.approx(0.005, abs=engine.timestep)
+
+
+def test_a_push_reaches_mujocos_state(robot: Rotto3D, engine: MujocoRotto) -> None:
+    """A push's guard (walking.spatial.walk.push_guard) sets its velocity change into
+    MuJoCo's state: the centre of mass's velocity jumps by ``P / m`` at the push, once."""
+    from walking.spatial.walk import Push, push_guard
+
+    ref = robot.posture()
+    loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)
+    push = Push(0.02, 2.0, 90.0)
+    log = engine.run(loops, 0.04, guards=(push_guard(robot, push),), dt_log=engine.timestep)
+    assert log.status == "completed", log.message
+    assert [e.guard for e in log.events] == ["push0"]
+    k = int(np.searchsorted(log.t, log.events[0].t))
+    vcom = [np.asarray(robot.body.com(log.q[i], log.v[i])[1]) for i in (k - 2, k + 1)]
+    jump = vcom[1] - vcom[0]
+    # of 92 mm/s, what the ground and gravity add over the steps around it (measured 0.13)
+    np.testing.assert_allclose(jump, push.vector(float(log.q[k, 3])) / robot.mass, atol=5e-4)

@@ -11,17 +11,30 @@ import pytest
 
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
+from walking.setpoints import StepSchedule
 from walking.spatial import Rotto3D
 from walking.spatial.frontal import FALL_TILT
-from walking.spatial.walk import Pacing, StepShape, WalkRun, walk
+from walking.spatial.walk import (
+    Pacing,
+    Push,
+    StepShape,
+    WalkRun,
+    parse_push,
+    pushed,
+    segments,
+    walk,
+)
+from walking.spatial.walk import summary as walk_summary
 
 if os.environ.get("CI"):
     import mujoco  # noqa: F401  (a dev dependency: under CI its absence fails the run)
 else:
     pytest.importorskip("mujoco")
 
-#: the frontal energy set point [J] and the length of the walks [s]
-HS, DURATION = 1.5, 16.0
+#: the frontal energy set point [J] and the length of the walks [s]; the walks start at
+#: LOW and are raised to HS at RAISE [s]
+HS, DURATION = 1.5, 20.0
+LOW, RAISE = 1.3, 11.0
 #: the issue's count of steps
 STEPS = 20
 #: MuJoCo's forward speed within this of rotto's, relative (the issue's 30 %)
@@ -29,6 +42,8 @@ SPEED = 0.30
 #: the reaching law's mean energy over the last 4 s against its set point, relative
 #: (measured: see the closing note)
 ENERGY = 0.05
+#: the push the walk goes through [N s] (forward, at the torso's centre of mass)
+PUSH = 1.0
 #: the swing sole clears the ground by at least this on most steps [m]
 LIFT = 5e-3
 
@@ -40,7 +55,21 @@ def robot() -> Rotto3D:
 
 @pytest.fixture(scope="module")
 def ours(robot: Rotto3D) -> WalkRun:
-    return walk(robot, HS, DURATION)
+    return walk(robot, RAISED, DURATION)
+
+
+#: the set points of the walks
+RAISED = StepSchedule((LOW, HS), (0.0, RAISE))
+
+
+def faster_after_the_raise(run: WalkRun) -> None:
+    """The energy set point raised, the robot walks faster with longer steps (thesis section
+    5.4.2): over each segment's last 3 s (:func:`walking.spatial.walk.segments`)."""
+    before, after = segments(run)
+    assert before["setpoint_J"] == LOW and after["setpoint_J"] == HS
+    assert after["speed_m_s"] > before["speed_m_s"] > 0
+    assert after["step_length_m"] > before["step_length_m"]
+    assert after["mean_energy_J"] > before["mean_energy_J"]
 
 
 def walks(run: WalkRun, robot: Rotto3D) -> None:
@@ -61,6 +90,7 @@ def walks(run: WalkRun, robot: Rotto3D) -> None:
 
 def test_rotto_walks_forward_from_standing(robot: Rotto3D, ours: WalkRun) -> None:
     walks(ours, robot)
+    faster_after_the_raise(ours)
     late = ours.log.t > DURATION - 4.0
     assert abs(ours.H[late].mean() - HS) < ENERGY * HS
     # the support foot carries the robot: the vertical reactions' time-mean is the weight
@@ -73,8 +103,9 @@ def test_mujoco_walks_too_at_a_speed_near_rotto_s(robot: Rotto3D, ours: WalkRun)
     from walking.spatial.mujoco_engine import MujocoRotto
     from walking.spatial.mujoco_engine import walk as walk_mujoco
 
-    theirs = walk_mujoco(MujocoRotto(robot), HS, DURATION)
+    theirs = walk_mujoco(MujocoRotto(robot), RAISED, DURATION)
     walks(theirs, robot)
+    faster_after_the_raise(theirs)
     since = DURATION / 2
     assert theirs.speed(since) == pytest.approx(ours.speed(since), rel=SPEED)
 
@@ -94,3 +125,55 @@ def test_bad_walk_inputs_are_refused(robot: Rotto3D) -> None:
         Pacing(tau_r=0.0)
     with pytest.raises(ControllerError, match="r_min"):
         Pacing(r_min=1.0)
+
+
+def test_a_push_changes_the_momentum_by_its_impulse(robot: Rotto3D) -> None:
+    """The push's velocity change ``M^-1 J^T P``: the robot's linear momentum changes by
+    ``P`` and its angular momentum about the pushed point not at all (impulse-momentum)."""
+    import pinocchio as pin
+
+    body = robot.body
+    rng = np.random.default_rng(15)
+    q = robot.equilibrium(robot.bent())
+    q[robot.legs] += rng.normal(0.0, 0.05, len(robot.legs))
+    v = rng.normal(0.0, 0.2, body.nv)
+    push = Push(1.0, 4.0, 30.0)
+    P = push.vector(float(q[3]))
+    after = pushed(robot, q, v, P)
+    h0 = pin.computeCentroidalMomentum(body.model, body.data, q, v).linear.copy()
+    h1 = pin.computeCentroidalMomentum(body.model, body.data, q, after).linear.copy()
+    np.testing.assert_allclose(h1 - h0, P, atol=1e-9)
+    torso = body.frame_placement(q, "torso")
+    point = torso.act(robot.robot.link_inertias["torso"].lever)
+    L0, L1 = (body.angular_momentum_about(q, w, point) for w in (v, after))
+    np.testing.assert_allclose(L1 - L0, 0.0, atol=1e-9)
+    # 90 deg is to the robot's left
+    np.testing.assert_allclose(Push(1.0, 2.0, 90.0).vector(0.0), [0.0, 2.0, 0.0], atol=1e-12)
+
+
+def test_bad_pushes_are_refused(robot: Rotto3D) -> None:
+    assert parse_push("8:3:90") == Push(8.0, 3.0, 90.0)
+    assert parse_push("8:3") == Push(8.0, 3.0)
+    for bad in ("8", "8:x", "1:2:3:4"):
+        with pytest.raises(ControllerError, match="T:N"):
+            parse_push(bad)
+    with pytest.raises(ControllerError, match="positive"):
+        Push(0.0, 1.0)
+    with pytest.raises(ControllerError, match="finite"):
+        Push(1.0, math.inf)
+    with pytest.raises(ControllerError, match="after the walk's end"):
+        walk(robot, HS, 1.0, pushes=[Push(2.0, 1.0)])
+
+
+def test_rotto_walks_through_a_forward_push(robot: Rotto3D) -> None:
+    """A push of :data:`PUSH` forward at 5 s (its centre of mass sped up by ``P / m``,
+    0.046 m/s, two thirds of the walk's speed): the walk goes on, no fall, stepping
+    forward. Measured on 14 s with the push at 8 s: walked on, 10 forward steps after it;
+    3 N s topples it backwards 1.8 s after (the rebound off its toes), as does 1 N s to
+    the side, 4.3 s after."""
+    run = walk(robot, HS, 11.0, pushes=[Push(5.0, PUSH)])
+    (row,) = walk_summary(run, "rotto", 0.0)["pushes"]
+    assert run.log.status == "completed", run.log.message
+    assert row["outcome"] == "walked on" and row["steps_after"] >= 5
+    assert row["speed_after_m_s"] > 0  # from 8 to 11 s
+    assert any(e.guard == "push0" for e in run.log.events)

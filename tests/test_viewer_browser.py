@@ -220,3 +220,46 @@ def test_rotto_view_prints_its_url_and_stops_cleanly(rotto_gait_file: Path) -> N
     assert f"{frames} frames at 30 fps" in r.stdout
     assert _port_free(int(m.group(2)))
     assert _meshcat_servers() <= before  # its server went with it
+
+
+@pytest.fixture(scope="module")
+def rotto_3d_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 3-D log: ROTTO rocking on its soles for 2 s (walking.spatial.frontal)."""
+    from rotto_dyn.logfile import save_log
+    from walking.spatial import Rotto3D
+    from walking.spatial.frontal import swing
+
+    run = swing(Rotto3D("wood"), 1.5, 2.0, law="intuitive")
+    path = tmp_path_factory.mktemp("rotto3d") / "swing.h5"
+    save_log(path, run.log, name="ROTTO frontal swinging")
+    return path
+
+
+def test_live_viewer_plays_rottos_3d_log(chromium: Any, rotto_3d_log: Path) -> None:
+    """``rotto view`` of a 3-D run: the free-floating robot on its soles, rocking."""
+    motion = load_motion(str(rotto_3d_log))
+    assert motion.compliant
+    with LiveViewer(open_browser=False) as viewer:
+        page, _ = _open(chromium, viewer.url)
+        time.sleep(1.0)
+        viewer.play(motion)
+        time.sleep(1.0)
+        first, second, bg = _robot_and_motion(page)
+        page.close()
+    robot = differing(first, bg)
+    assert robot.mean() > MIN_ROBOT_SHARE
+    # it rocks a few degrees: what moved is on the robot
+    moved = differing(first, second)
+    assert moved.any()
+    assert (moved & ~(robot | differing(second, bg))).mean() < 1e-3
+    r = subprocess.run(
+        [sys.executable, "-m", "walking.cli", "view", str(rotto_3d_log), "--no-open"]
+        + ["--serve", "1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr
+    frames = motion.frame_indices(30.0).size
+    assert f"{frames} frames at 30 fps" in r.stdout

@@ -91,6 +91,11 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
     if args.engine != "rotto":
         raise WalkError("rotto walk five-mass: --engine mujoco is for ROTTO (rotto walk rotto)")
+    if args.law == "optimal":
+        raise WalkError(
+            "rotto walk five-mass: --law optimal is the frontal law (3.80)-(3.81) of ROTTO "
+            "(rotto walk rotto); the sagittal laws are thesis and integral"
+        )
     args.law = args.law or "thesis"
     args.ground = args.ground or "rigid"
     args.energy = 1.0 if args.energy is None else args.energy
@@ -291,11 +296,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     w.add_argument(
         "--law",
-        choices=["thesis", "integral"],
+        choices=["thesis", "optimal", "integral"],
         default=None,
-        help="the thesis's proportional law ((4.20); for rotto the frontal (3.83)), or ours "
-        "with integral action, which reaches its set point (default: thesis for five-mass, "
-        "integral for rotto)",
+        help="the thesis's proportional law ((4.20); for rotto the frontal (3.83)), rotto "
+        "only: the thesis's optimal frontal law (3.80)-(3.81), or ours with integral action, "
+        "which reaches its set point (default: thesis for five-mass, integral for rotto)",
     )
     w.add_argument(
         "--engine",
@@ -344,7 +349,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--push",
         action="append",
         metavar="T:N",
-        help="a horizontal push on the torso of N [N s] at T [s] (repeatable)",
+        help="a horizontal push on the torso of N [N s] at T [s] (repeatable; rotto: "
+        "T:N forward or T:N:DEG, DEG from the heading, 90 to the robot's left)",
     )
     w.add_argument("--plot", type=figure_file, metavar="FILE", help="figure (.png, .svg, .pdf)")
     w.add_argument(

@@ -17,7 +17,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     from rotto_dyn.files import check_output
     from walking.sagittal.walk import WalkError, parse_schedule
     from walking.spatial import Rotto3D
-    from walking.spatial.walk import summary, thesis_rows, walk
+    from walking.spatial.walk import parse_push, summary, thesis_rows, walk
 
     if args.plot:
         check_output(args.plot)
@@ -30,17 +30,19 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
         raise WalkError(
             "rotto walk rotto: ROTTO walks on a compliant ground: --ground wood or carpet"
         )
-    if args.push:
-        raise WalkError("rotto walk rotto: --push is not available for ROTTO yet")
+    pushes = [parse_push(p) for p in args.push or ()]
     unused = [
         f"--{name.replace('_', '-')}"
-        for name in ("gait", "family", "family_plot")
+        for name in ("family", "family_plot")
         if getattr(args, name, None)
     ]
     if unused:
         raise WalkError(f"rotto walk rotto: {', '.join(unused)} are options of the five-mass walk")
-    law = {"thesis": "intuitive", "integral": "reaching", None: "reaching"}[args.law]
+    law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching", None: "reaching"}[
+        args.law
+    ]
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
+    constraint = _constraint(args)
     robot = Rotto3D(args.ground)
     if not (args.json or args.quiet):
         print(
@@ -53,11 +55,14 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
         from walking.spatial.mujoco_engine import MujocoRotto
         from walking.spatial.mujoco_engine import walk as walk_mujoco
 
-        run = walk_mujoco(MujocoRotto(robot), setpoint, args.duration, law=law)
+        run = walk_mujoco(
+            MujocoRotto(robot), setpoint, args.duration, pushes, law=law, constraint=constraint
+        )
     else:
-        run = walk(robot, setpoint, args.duration, law=law)
+        run = walk(robot, setpoint, args.duration, law=law, constraint=constraint, pushes=pushes)
     m = summary(run, args.engine, time.perf_counter() - wall0)
     m["law"] = law
+    m["constraint"] = run.constraint
     m["ground"] = args.ground
     if args.compare:
         m["thesis"] = thesis_rows(m)
@@ -78,6 +83,24 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     return EXIT_OK if m["status"] == "walking" else EXIT_FAILED
 
 
+def _constraint(args: argparse.Namespace) -> Any:
+    """The step constraint ``f`` of (4.21): from ``--gait`` (a ROTTO ladder step, or a
+    planar biped's step), ``--constraint``, or the default (the walk's own)."""
+    from walking.sagittal import constraint as c
+    from walking.spatial.walk import STEP_AMPLITUDE
+
+    if args.gait:
+        from ballistic.gait import Gait
+
+        gait = Gait.load(args.gait, args.group)
+        return c.rotto_step_constraint(gait) if gait.model == "rotto" else c.from_gait(gait)
+    if args.constraint in (None, "reduced"):
+        return None
+    if args.constraint == "compass":
+        return c.compass_constraint(STEP_AMPLITUDE)[0]
+    return c.linear(STEP_AMPLITUDE) if args.constraint == "linear" else c.sinusoidal(STEP_AMPLITUDE)
+
+
 def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
     rows = [
         ("status", f"{m['status']}: {m['message']}"),
@@ -91,6 +114,7 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
             )
             + f"), frontal law {m['law']}",
         ),
+        ("step shape f", m["constraint"]),
         ("steps", f"{m['forward_steps']} forward of {m['support_changes']} support changes"),
         ("distance", f"{m['distance_m']:.3f} m"),
         (
@@ -112,6 +136,30 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
         ("heading", f"{m['yaw_end_deg']:+.2f} deg at the end"),
         ("wall time", f"{m['wall_s']:.1f} s for {m['duration_s']:.1f} s walked"),
     ]
+    for g in m.get("segments", ()):
+        speed = "-" if g["speed_m_s"] is None else f"{g['speed_m_s']:.4f} m/s"
+        step = "-" if g["step_length_m"] is None else f"{100 * g['step_length_m']:.2f} cm"
+        rows.append(
+            (
+                "set point",
+                f"{g['setpoint_J']:g} J from {g['from_s']:g} s: over "
+                f"{g['window_s']:g}-{g['to_s']:g} s speed {speed}, steps {step}",
+            )
+        )
+    for p in m.get("pushes", ()):
+        if p["outcome"] == "fell":
+            detail = f"fell {p['fell_after_s']:.2f} s after it"
+        elif p["outcome"] == "walked on":
+            detail = f"walked on, {p['steps_after']} forward steps after it"
+        else:
+            detail = p["outcome"]
+        rows.append(
+            (
+                "push",
+                f"{p['impulse_N_s']:+g} N s at {p['t_s']:g} s, {p['direction_deg']:g} deg from "
+                f"the heading: {detail}",
+            )
+        )
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")

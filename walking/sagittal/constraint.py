@@ -239,6 +239,43 @@ def from_gait(gait: Any, knots: int = DEFAULT_KNOTS) -> StepConstraint:
     )
 
 
+def rotto_step_constraint(gait: Any, knots: int = DEFAULT_KNOTS) -> StepConstraint:
+    """The constraint of a ROTTO ballistic step (the DOF ladder's 14- or 15-DOF step,
+    :mod:`ballistic.ladder`), in the sagittal plane: ``phi1`` the stance leg's line from its
+    sole to its hip, ``phi2`` that angle less the swing leg's (its hip to its sole), both
+    in the ``x``-``z`` projection of the stance frame, centred on the step's midpoint.
+
+    Centred, because the ladder's step is no symmetric step about the vertical: its support
+    leg leans ahead throughout (from about 6 to 16 deg, the stance knee bent) while the
+    inter-leg angle runs symmetrically from ``-A`` to ``+A``. The walk's support leg
+    sweeps about the vertical (:mod:`walking.spatial.walk`), so it takes the step's shape,
+    ``phi2`` against the support angle's progress, about the midpoint.
+
+    Raises:
+        ConstraintError: a gait of another model, or one whose support angle is not
+            monotonic.
+    """
+    if gait.model != "rotto":
+        raise ConstraintError(f"gait {gait.name!r} is a step of {gait.model!r}, not of ROTTO")
+    st = gait.stance_model()
+    stance = gait.stance_side
+    swing = "right" if stance == "left" else "left"
+
+    def path(frame: str) -> Array:
+        return np.array([st.frame_placement(q, frame).translation for q in gait.q])
+
+    hs, ss = path(f"{stance}_hip_pitch"), path(f"{stance}_sole")
+    hw, sw = path(f"{swing}_hip_pitch"), path(f"{swing}_sole")
+    phi1 = np.arctan2(hs[:, 0] - ss[:, 0], hs[:, 2] - ss[:, 2])
+    phi2 = phi1 - np.arctan2(hw[:, 0] - sw[:, 0], hw[:, 2] - sw[:, 2])
+    mid = 0.5 * (phi1[0] + phi1[-1])
+    src = (
+        f"ROTTO ballistic step {gait.name} ({gait.q.shape[1]} DOF), support angle centred "
+        f"on {math.degrees(mid):.3g} deg"
+    )
+    return fit_constraint(phi1 - mid, phi2, knots, src)
+
+
 def compass_constraint(
     amplitude: float = math.radians(20.0),
     nonlinear: bool = True,

@@ -23,6 +23,9 @@ robot. The laws:
 
 * ``intuitive``, (3.83): ``alpha = -gamma (H_s - H) sign(phi)``, the body leaning by the
   energy deficit towards the side it will fall to;
+* ``optimal``, (3.80)-(3.81): the lean ``|a| <= alpha* = min(alpha_max, gamma |H_s - H|)``
+  that maximizes (a deficit) or minimizes (an excess) ``f(p, a) j1(a)`` on ROTTO reduced to
+  chapter 4's two-link pendulum (:class:`walking.spatial.reduction.EdgeReduction`);
 * ``reaching`` (beyond the thesis, the frontal form of the sagittal issue's law): (3.83) on
   a reference ``R`` in place of ``H_s``, with ``R' = k (H_s - H)``, from ``R = H_s``. (3.83)
   alone settles below its set point, where its injection equals the impacts' loss.
@@ -35,6 +38,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +47,9 @@ from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
 from walking.frontal.controllers import STEP_GAIN
 from walking.spatial.robot import TOL, LegGains, Rotto3D
+
+if TYPE_CHECKING:
+    from walking.spatial.reduction import EdgeReduction
 
 #: gain of (3.83) on ROTTO [rad/J] (assumed: chapter 4's 0.14 rad/J is for a 0.25-0.45 J
 #: rocking; ROTTO's rocks at about 1.5 J)
@@ -54,7 +61,7 @@ ALPHA_MAX = 0.2
 HALF_SWING = 0.5
 #: the reaching law's rate [1/s]: the per-swing gain of :mod:`walking.frontal` over a swing
 REACH_RATE = STEP_GAIN / HALF_SWING
-LAWS = ("intuitive", "reaching")
+LAWS = ("intuitive", "optimal", "reaching")
 #: the lag of the energy the laws see [s] (assumed: a tenth of a half swing)
 TAU_H = 0.05
 #: a fall: the pelvis below this height [m] (it stands at 0.6975 m) ...
@@ -112,7 +119,8 @@ class FrontalLaw:
     Measured on a 3-D walk: the stance foot slipped, ``H`` rose from 1.0 to 1.4 J in 10 ms,
     and the loops then put 1 kW into the sway until ``H`` reached 10.8 J.
 
-    States: ``h`` [J], then ``R`` [J] for the reaching law."""
+    States: ``h`` [J], then ``R`` [J] for the reaching law. The optimal law needs the
+    robot's ``reduction`` (:func:`frontal_law` builds it)."""
 
     H: Callable[[Array, Array], float]
     Hs: Callable[[float], float]
@@ -121,10 +129,13 @@ class FrontalLaw:
     alpha_max: float = ALPHA_MAX
     reach_rate: float = REACH_RATE
     tau_H: float = TAU_H
+    reduction: EdgeReduction | None = None
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
             raise ControllerError(f"unknown frontal law {self.law!r}; choose one of {LAWS}")
+        if self.law == "optimal" and self.reduction is None:
+            raise ControllerError("the optimal law needs the robot's EdgeReduction")
         if not (self.gamma > 0 and 0 < self.alpha_max <= 0.6 and self.reach_rate > 0):
             raise ControllerError(
                 f"frontal law gamma = {self.gamma} > 0, alpha_max = {self.alpha_max} in "
@@ -146,6 +157,12 @@ class FrontalLaw:
         caller keeps the support side itself."""
         ref = float(z[1]) if self.law == "reaching" else self.Hs(t)
         s = side if side is not None else (float(np.sign(frontal_angle(q))) or 1.0)
+        if self.law == "optimal" and self.reduction is not None:
+            dH = ref - float(z[0])
+            if dH == 0.0:
+                return 0.0
+            a_star = min(self.alpha_max, self.gamma * abs(dH))
+            return self.reduction.optimal(q, s, a_star, dH > 0)
         a = -self.gamma * (ref - float(z[0])) * s
         return float(np.clip(a, -self.alpha_max, self.alpha_max))
 
@@ -154,6 +171,23 @@ class FrontalLaw:
         if self.law != "reaching":
             return np.array([dh])
         return np.array([dh, self.reach_rate * (self.Hs(t) - float(z[0]))])
+
+
+def frontal_law(
+    robot: Rotto3D,
+    Hs: Callable[[float], float],
+    law: str = "intuitive",
+    gamma: float = GAMMA,
+    posture: Array | None = None,
+) -> FrontalLaw:
+    """The frontal law ``law`` on ``robot``'s energy, its reduction (for the optimal law)
+    about ``posture`` (default :meth:`Rotto3D.bent`)."""
+    reduction = None
+    if law == "optimal":
+        from walking.spatial.reduction import EdgeReduction
+
+        reduction = EdgeReduction(robot, robot.bent() if posture is None else posture)
+    return FrontalLaw(robot.energy, Hs, law, gamma, reduction=reduction)
 
 
 @dataclass
@@ -288,8 +322,8 @@ def swing(
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
     Hs_fn = setpoint(Hs)
-    flaw = FrontalLaw(robot.energy, Hs_fn, law, gamma)
     posture = robot.bent()
+    flaw = frontal_law(robot, Hs_fn, law, gamma, posture)
     ctrl = SwingController(robot, flaw, posture)
     q = robot.equilibrium(posture) if q0 is None else np.asarray(q0, float)
     v = np.zeros(robot.body.nv) if v0 is None else np.asarray(v0, float)

@@ -72,7 +72,7 @@ from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT
 from walking.spatial.robot import FEET, SIDES, Rotto3D
 
 if TYPE_CHECKING:
-    from walking.spatial.walk import WalkRun
+    from walking.spatial.walk import Push, WalkRun
 
 #: MuJoCo's URDF extension: every link a body of its own, masses and inertias from
 #: ``<inertial>`` alone and unaltered, the visual geometry dropped
@@ -632,16 +632,20 @@ def walk(
     engine: MujocoRotto,
     Hs: float | Callable[[float], float],
     duration: float,
+    pushes: Sequence[Push] = (),
     **options: Any,
 ) -> WalkRun:
     """The 3-D walk of :func:`walking.spatial.walk.walk` on MuJoCo: the same controller
-    (``options`` as there) and latches, MuJoCo's ground; measured with
+    (``options`` as there), latches and pushes (the velocity change computed on rotto's
+    model, set into MuJoCo's state), MuJoCo's ground; measured with
     :func:`walking.spatial.walk.measure` on MuJoCo's own vertical reactions."""
-    from walking.spatial.walk import controller, measure
+    from walking.spatial.walk import check_pushes, controller, measure, push_guard
 
     if not duration > 0:
         raise MujocoEngineError(f"duration {duration} s must be positive")
+    check_pushes(pushes, duration)
     ctrl = controller(engine.robot, Hs, **options)
-    q0, v0 = engine.standing(engine.robot.bent(ctrl.shape.crouch))
-    log = engine.run(ctrl, duration, q0=q0, v0=v0, guards=ctrl.guards())
-    return measure(engine.robot, log, ctrl)
+    q0, v0 = engine.standing(ctrl.shape.posture(engine.robot))
+    kicks = tuple(push_guard(engine.robot, p, k) for k, p in enumerate(pushes))
+    log = engine.run(ctrl, duration, q0=q0, v0=v0, guards=(*ctrl.guards(), *kicks))
+    return measure(engine.robot, log, ctrl, pushes)

@@ -37,12 +37,19 @@ What the thesis leaves open, assumed here (:class:`StepShape`):
 
 Every leg joint follows its set point through the position loop of
 :class:`walking.spatial.robot.LegGains`.
+
+``f`` may also come from ROTTO's own ballistic step, the DOF ladder's 14- or 15-DOF one
+(:func:`walking.sagittal.constraint.rotto_step_constraint`), or from any gait file of a
+planar biped. A walk can be pushed (:class:`Push`): an impulse at the torso's centre of mass
+changes the velocity through the robot's inertia at the push's instant (a time guard's
+reset, so MuJoCo's run gets the same velocity change), and :func:`push_outcomes` says
+whether the walk went on.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -53,6 +60,7 @@ from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, sim
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
+from walking.setpoints import StepSchedule
 from walking.spatial.frontal import (
     GAMMA,
     HALF_SWING,
@@ -62,6 +70,7 @@ from walking.spatial.frontal import (
     default_settings,
     fall_guard,
     frontal_angle,
+    frontal_law,
     frontal_rate,
     setpoint,
 )
@@ -150,6 +159,10 @@ class StepShape:
         if not 0 <= self.crouch < math.radians(30):
             raise ControllerError(f"crouch {self.crouch} rad in [0, 30 deg)")
 
+    def posture(self, robot: Rotto3D) -> Array:
+        """The twelve leg set points the walk starts from: the crouch."""
+        return robot.bent(self.crouch)
+
 
 @dataclass
 class WalkController:
@@ -162,6 +175,8 @@ class WalkController:
     constraint: StepConstraint
     pacing: Pacing = field(default_factory=Pacing)
     shape: StepShape = field(default_factory=StepShape)
+    schedule_times: tuple[float, ...] = (0.0,)
+    """when the energy set point changes [s] (a :class:`walking.setpoints.StepSchedule`'s)"""
 
     def __post_init__(self) -> None:
         self.sway = Sway.of(self.robot)
@@ -277,8 +292,86 @@ def controller(
     along a :data:`RAMP` from 0, or a function of time)."""
     shape = shape or StepShape()
     c = constraint or reduced_constraint(shape.amplitude)
-    law_ = FrontalLaw(robot.energy, setpoint(Hs, RAMP), law, gamma)
-    return WalkController(robot, law_, c, pacing or Pacing(), shape)
+    law_ = frontal_law(robot, setpoint(Hs, RAMP), law, gamma, shape.posture(robot))
+    times = tuple(Hs.times) if isinstance(Hs, StepSchedule) else (0.0,)
+    return WalkController(robot, law_, c, pacing or Pacing(), shape, times)
+
+
+@dataclass(frozen=True)
+class Push:
+    """A horizontal impulse [N s] at the torso's centre of mass at time ``t`` [s], in the
+    direction ``direction`` [deg] from the robot's heading at that instant (0 forward, 90 to
+    its left)."""
+
+    t: float
+    impulse: float
+    direction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.t > 0 and math.isfinite(self.t)):
+            raise ControllerError(f"push at t = {self.t} s: the time must be positive, finite")
+        if not (math.isfinite(self.impulse) and math.isfinite(self.direction)):
+            raise ControllerError(
+                f"push of {self.impulse} N s towards {self.direction} deg: must be finite"
+            )
+
+    def vector(self, yaw: float) -> Array:
+        """The impulse in world axes [N s] for a robot heading ``yaw`` [rad]."""
+        a = yaw + math.radians(self.direction)
+        return self.impulse * np.array([math.cos(a), math.sin(a), 0.0])
+
+
+def parse_push(text: str) -> Push:
+    """``"T:N"`` (forward) or ``"T:N:DEG"``: ``N`` [N s] at ``T`` [s], ``DEG`` from the
+    heading (90 to the robot's left)."""
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        values = [float(x) for x in parts]
+    except ValueError:
+        raise ControllerError(
+            f"push {text!r}: write 'T:N' or 'T:N:DEG' (time [s], impulse [N s], direction "
+            "[deg] from the heading, 90 to the left), e.g. '8:5' or '8:3:90'"
+        ) from None
+    return Push(*values)
+
+
+def pushed(robot: Rotto3D, q: Array, v: Array, impulse: Array) -> Array:
+    """The velocity after an impulse ``impulse`` [N s] (world axes) at the torso's centre
+    of mass, through the robot's inertia: ``v + M^-1 J^T P``, ``J`` the point's linear
+    Jacobian. The ground's reaction over the push's instant is left out (a compliant
+    ground's forces are bounded, so they give no impulse)."""
+    body = robot.body
+    fid = body.frame_id("torso")
+    J = pin.computeFrameJacobian(body.model, body.data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+    R = body.data.oMf[fid].rotation
+    a = R @ robot.robot.link_inertias["torso"].lever
+    J_point = J[:3] - np.cross(a, J[3:].T).T  # v_point = v_frame + w x a
+    return np.asarray(v + np.linalg.solve(body.mass_matrix(q), J_point.T @ impulse))
+
+
+def push_guard(robot: Rotto3D, push: Push, k: int = 0) -> Guard:
+    """A guard at ``push.t`` whose reset is the push (:func:`pushed`), named ``push<k>``; once
+    fired it stays positive (the run restarts at ``push.t``, where ``push.t - t`` would fire
+    again). Build one per run."""
+    fired = [False]
+
+    def fn(t: float, q: Array, v: Array, z: Array) -> float:
+        return 1.0 if fired[0] else push.t - t
+
+    def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+        fired[0] = True
+        return Reset("walk", q, pushed(robot, q, v, push.vector(float(q[3]))), z)
+
+    return Guard(f"push{k}", fn, direction=-1.0, reset=reset)
+
+
+def check_pushes(pushes: Sequence[Push], duration: float) -> None:
+    """Pushes must fall inside the walk."""
+    for p in pushes:
+        if p.t >= duration:
+            raise ControllerError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
 
 
 def walk(
@@ -291,21 +384,28 @@ def walk(
     pacing: Pacing | None = None,
     shape: StepShape | None = None,
     settings: SimulationSettings | None = None,
+    pushes: Sequence[Push] = (),
 ) -> WalkRun:
     """ROTTO walking in 3-D on rotto's ground for ``duration`` [s] from standing still
-    (:func:`controller`)."""
+    (:func:`controller`), pushed by ``pushes``."""
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
+    check_pushes(pushes, duration)
     ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape)
+    kicks = tuple(push_guard(robot, p, k) for k, p in enumerate(pushes))
     mode = Mode(
-        "walk", robot.body, ctrl, (fall_guard(robot), *ctrl.guards()), external=robot.contact
+        "walk",
+        robot.body,
+        ctrl,
+        (fall_guard(robot), *ctrl.guards(), *kicks),
+        external=robot.contact,
     )
-    q = robot.equilibrium(robot.bent(ctrl.shape.crouch))
+    q = robot.equilibrium(ctrl.shape.posture(ctrl.robot))
     s = settings or default_settings()
     log = simulate(
         {"walk": mode}, "walk", q, np.zeros(robot.body.nv), duration, z0=ctrl.start(), settings=s
     )
-    return measure(robot, log, ctrl)
+    return measure(robot, log, ctrl, pushes)
 
 
 @dataclass(frozen=True)
@@ -345,6 +445,11 @@ class WalkRun:
     off the ground or where the forces come from another engine"""
     support_angle: Array
     """the support leg's sagittal angle [rad] per sample"""
+    pushes: tuple[Push, ...] = ()
+    constraint: str = ""
+    """where the step's ``f`` comes from"""
+    schedule_times: tuple[float, ...] = (0.0,)
+    """when the energy set point changes [s]"""
 
     @property
     def forward_steps(self) -> list[Step]:
@@ -362,9 +467,12 @@ class WalkRun:
 FORWARD = 0.01
 
 
-def measure(robot: Rotto3D, log: SimLog, controller: WalkController) -> WalkRun:
-    """The measures of a walk's log; the vertical reactions are the log's own where it has
-    them (``extras["normal"]``, another engine's ground), else rotto's ground's."""
+def measure(
+    robot: Rotto3D, log: SimLog, controller: WalkController, pushes: Sequence[Push] = ()
+) -> WalkRun:
+    """The measures of a walk's log (pushed by ``pushes``); the vertical reactions are the
+    log's own where it has them (``extras["normal"]``, another engine's ground), else rotto's
+    ground's."""
     body = robot.body
     given = log.extras.get("normal")
     n = len(log.t)
@@ -401,7 +509,95 @@ def measure(robot: Rotto3D, log: SimLog, controller: WalkController) -> WalkRun:
         knee = float(log.q[span, knees[new]].max()) if span.any() else 0.0
         steps.append(Step(tc, new, x, x - x_prev, lift, knee))
         start, side, x_prev = tc, new, x
-    return WalkRun(log, steps, controller.law.Hs, H, normal, com, cop, support)
+    return WalkRun(
+        log,
+        steps,
+        controller.law.Hs,
+        H,
+        normal,
+        com,
+        cop,
+        support,
+        tuple(pushes),
+        controller.constraint.source,
+        controller.schedule_times,
+    )
+
+
+#: a push's effect is measured over this long before and after it [s]
+PUSH_WINDOW = 3.0
+
+
+def push_outcomes(run: WalkRun) -> list[dict[str, Any]]:
+    """Per push: its time [s], impulse [N s] and direction [deg]; whether the robot fell
+    after it (and how long after); the forward steps taken after it; the heading at it
+    [deg]; and the forward speed over :data:`PUSH_WINDOW` before it and over the window
+    that starts one window after it [m/s] (None where the run does not cover it)."""
+    rows = []
+    t, log = run.log.t, run.log
+    fell = log.status == "terminated"
+    for p in run.pushes:
+        row: dict[str, Any] = {"t_s": p.t, "impulse_N_s": p.impulse, "direction_deg": p.direction}
+        if t[-1] <= p.t:
+            row.update(outcome="not reached")
+            rows.append(row)
+            continue
+        k = int(np.searchsorted(t, p.t))
+        yaw = float(log.q[k, 3])
+        row["steps_after"] = sum(1 for s in run.forward_steps if s.t > p.t)
+        before = _window_speed(run, p.t - PUSH_WINDOW, p.t)
+        after = _window_speed(run, p.t + PUSH_WINDOW, p.t + 2 * PUSH_WINDOW)
+        row.update(speed_before_m_s=before, speed_after_m_s=after, heading_deg=math.degrees(yaw))
+        if fell:
+            row.update(outcome="fell", fell_after_s=float(t[-1] - p.t))
+        else:
+            row.update(outcome="walked on")
+        rows.append(row)
+    return rows
+
+
+#: a schedule's segment is measured over its last this many seconds [s] (measured at 1.5 J
+#: from standing: the steps reach their length about 6.5 s in, 3.5 s after the first step)
+SEGMENT_WINDOW = 3.0
+
+
+def segments(run: WalkRun) -> list[dict[str, Any]]:
+    """Per energy set point of the schedule (from its time to the next one's, or the run's
+    end): the set point [J], and over the segment's last :data:`SEGMENT_WINDOW` seconds (or
+    its second half, if shorter; the walk has settled there) the forward speed [m/s], the
+    mean energy [J] and the forward steps' mean length [m] (None without steps there)."""
+    t_end = float(run.log.t[-1])
+    edges = [*run.schedule_times, math.inf]
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if a >= t_end:
+            break
+        b = min(b, t_end)
+        mid = max(0.5 * (a + b), b - SEGMENT_WINDOW)
+        k = (run.log.t >= mid) & (run.log.t <= b)
+        lengths = [s.length for s in run.forward_steps if mid <= s.t <= b]
+        rows.append(
+            {
+                "from_s": a,
+                "to_s": b,
+                "window_s": mid,
+                "setpoint_J": run.setpoint(mid),
+                "speed_m_s": _window_speed(run, mid, b),
+                "mean_energy_J": float(run.H[k].mean()) if k.any() else None,
+                "step_length_m": float(np.mean(lengths)) if lengths else None,
+            }
+        )
+    return rows
+
+
+def _window_speed(run: WalkRun, a: float, b: float) -> float | None:
+    """The centre of mass's mean forward speed from ``a`` to ``b`` [m/s] (None outside the
+    run)."""
+    t = run.log.t
+    if a < 0 or b > t[-1]:
+        return None
+    i, j = int(np.searchsorted(t, a)), int(np.searchsorted(t, b))
+    return float((run.com[j, 0] - run.com[i, 0]) / (t[j] - t[i])) if t[j] > t[i] else None
 
 
 #: section 5.4.2's figures of the robot: a 9 cm step, the swing foot 3 cm up, the knee bent
@@ -444,6 +640,10 @@ def summary(run: WalkRun, engine: str, wall_s: float) -> dict[str, Any]:
         "mean_energy_J": float(run.H[k].mean()) if k.any() else math.nan,
         "peak_normal_N": float(run.normal.max()) if len(log.t) else 0.0,
     }
+    if run.pushes:
+        m["pushes"] = push_outcomes(run)
+    if len(run.schedule_times) > 1:
+        m["segments"] = segments(run)
     if late:
         m.update(
             step_length_m=float(np.mean([s.length for s in late])),
