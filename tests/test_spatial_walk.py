@@ -43,7 +43,7 @@ SPEED = 0.30
 #: (measured: see the closing note)
 ENERGY = 0.05
 #: the push the walk goes through [N s] (forward, at the torso's centre of mass)
-PUSH = 1.0
+PUSH = 3.0
 #: the swing sole clears the ground by at least this on most steps [m]
 LIFT = 5e-3
 
@@ -121,6 +121,8 @@ def test_bad_walk_inputs_are_refused(robot: Rotto3D) -> None:
         StepShape(amplitude=0.0)
     with pytest.raises(ControllerError, match="knee"):
         StepShape(knee=-0.1)
+    with pytest.raises(ControllerError, match="pitch damping"):
+        StepShape(pitch_damping=-0.1)
     with pytest.raises(ControllerError, match="pacing"):
         Pacing(tau_r=0.0)
     with pytest.raises(ControllerError, match="r_min"):
@@ -167,10 +169,9 @@ def test_bad_pushes_are_refused(robot: Rotto3D) -> None:
 
 def test_rotto_walks_through_a_forward_push(robot: Rotto3D) -> None:
     """A push of :data:`PUSH` forward at 5 s (its centre of mass sped up by ``P / m``,
-    0.046 m/s, two thirds of the walk's speed): the walk goes on, no fall, stepping
-    forward. Measured on 14 s with the push at 8 s: walked on, 10 forward steps after it;
-    3 N s topples it backwards 1.8 s after (the rebound off its toes), as does 1 N s to
-    the side, 4.3 s after."""
+    0.14 m/s, twice the walk's speed): the walk goes on, no fall, stepping forward. Measured
+    on 14 s with the push at 8 s: walked on, 9 forward steps after it; without the ankle's
+    pitch damping it toppled backwards 1.8 s after (the rebound off its toes)."""
     run = walk(robot, HS, 11.0, pushes=[Push(5.0, PUSH)])
     (row,) = walk_summary(run, "rotto", 0.0)["pushes"]
     assert run.log.status == "completed", run.log.message

@@ -1,22 +1,27 @@
 """3-D motion of ROTTO (thesis section 5.4): the robot's legs on a compliant ground with
-position loops (:mod:`.robot`), its frontal swinging (:mod:`.frontal`), its 3-D walk
-(:mod:`.walk`) and the same controllers on MuJoCo (:mod:`.mujoco_engine`, loaded on first
-use: ``pip install rotto[mujoco]``)."""
+position loops (:mod:`.robot`), its frontal swinging (:mod:`.frontal`; the optimal law on
+its two-link reduction, :mod:`.reduction`), its 3-D walk (:mod:`.walk`) and the same
+controllers on MuJoCo (:mod:`.mujoco_engine`, loaded on first use:
+``pip install rotto[mujoco]``)."""
 
 from typing import Any
 
-from walking.spatial.frontal import FrontalLaw, SwingRun, swing
+from walking.spatial.frontal import FrontalLaw, SwingRun, frontal_law, swing
+from walking.spatial.reduction import EdgeReduction
 from walking.spatial.robot import LegGains, LegLoops, Rotto3D, stand
-from walking.spatial.walk import WalkRun, summary, thesis_rows, walk
+from walking.spatial.walk import Push, WalkRun, summary, thesis_rows, walk
 
 __all__ = [
+    "EdgeReduction",
     "FrontalLaw",
     "LegGains",
     "LegLoops",
     "MujocoRotto",
+    "Push",
     "Rotto3D",
     "SwingRun",
     "WalkRun",
+    "frontal_law",
     "stand",
     "summary",
     "swing",

@@ -33,7 +33,9 @@ What the thesis leaves open, assumed here (:class:`StepShape`):
   rocking on both soles the phase jumps between a stance's start and its end, and so do
   the legs;
 * the swing leg's knee bends by ``knee`` [rad] at mid-stance (:data:`KNEE`), its hip
-  flexing by half of that, its ankle keeping the sole level.
+  flexing by half of that, its ankle keeping the sole level;
+* the support ankle damps the robot's pitch on its compliant soles (beyond the thesis,
+  :data:`PITCH_DAMPING`).
 
 Every leg joint follows its set point through the position loop of
 :class:`walking.spatial.robot.LegGains`.
@@ -139,6 +141,18 @@ class Pacing:
         return min(max(r - self.r_min, 0.0) / (1.0 - self.r_min), self.r_max)
 
 
+#: the support ankle's damping of the robot's pitch [s] (beyond the thesis; the pelvis's
+#: pitch rate is an IMU's reading): the robot on its compliant soles rocks in pitch like an
+#: underdamped spring (wood under one sole against gravity: about 460 N m/rad on the robot's
+#: 8.7 kg m^2 about the ankle, 7 rad/s), and the ankle's set point moved by ``c theta'``
+#: adds ``K_p c`` of damping, half the critical 127 N m s/rad at ``c = 0.04 s``. Measured:
+#: a 3 N s forward push at 8 s, without it, pitches the robot onto its toes and it rebounds
+#: onto its heels and topples backwards 1.8 s later; with it, the walk goes on (9 forward
+#: steps in the 6 s after), and the unpushed 20 s walk is unchanged within 2.3 % in speed
+#: (0.0682 against 0.0698 m/s)
+PITCH_DAMPING = 0.04
+
+
 @dataclass(frozen=True)
 class StepShape:
     """What the step does beyond (4.21) (module docstring)."""
@@ -149,6 +163,9 @@ class StepShape:
     """[rad]"""
     crouch: float = KNEE_BENT
     """both knees' bend beneath the step's [rad] (:meth:`Rotto3D.bent`)"""
+    pitch_damping: float = PITCH_DAMPING
+    """[s] the support ankle's set point moved by this times the pelvis's pitch rate
+    (:data:`PITCH_DAMPING`)"""
 
     def __post_init__(self) -> None:
         if not (0 < self.amplitude < math.radians(40) and 0 <= self.knee < math.radians(60)):
@@ -158,6 +175,8 @@ class StepShape:
             )
         if not 0 <= self.crouch < math.radians(30):
             raise ControllerError(f"crouch {self.crouch} rad in [0, 30 deg)")
+        if not 0 <= self.pitch_damping < 1.0:
+            raise ControllerError(f"pitch damping {self.pitch_damping} s in [0, 1)")
 
     def posture(self, robot: Rotto3D) -> Array:
         """The twelve leg set points the walk starts from: the crouch."""
@@ -212,7 +231,9 @@ class WalkController:
         phi1 = -A / 2 + A * p
         ref[self.ref_index[f"{stance}_hip_pitch"]] = phi1 - k0 / 2
         ref[self.ref_index[f"{stance}_knee_pitch"]] = k0
-        ref[self.ref_index[f"{stance}_ankle_pitch"]] = -phi1 - k0 / 2
+        ref[self.ref_index[f"{stance}_ankle_pitch"]] = (
+            -phi1 - k0 / 2 + self.shape.pitch_damping * float(v[4])
+        )
         # the swing leg: (4.21) on the support angle, its knee bent mid-stance
         k = r_f * self.scale
         phi2 = k * self.constraint(phi1 / k)[0] if k > 0 else 0.0
@@ -289,7 +310,12 @@ def controller(
     shape: StepShape | None = None,
 ) -> WalkController:
     """The walk's controller, the frontal energy set point ``Hs`` [J] (a number, reached
-    along a :data:`RAMP` from 0, or a function of time)."""
+    along a :data:`RAMP` from 0, or a function of time), the frontal ``law`` of
+    :data:`walking.spatial.frontal.LAWS`. The default is the reaching law: measured on the
+    20 s walk at 1.5 J, under the thesis's proportional laws the stepping feeds the rocking
+    faster than their lean, bounded by the energy error, takes it out: the energy climbs to
+    a mean of 1.86 J under (3.83) and 1.99 J under (3.80)-(3.81), and the robot falls
+    sideways at 16.8 s and 16.6 s."""
     shape = shape or StepShape()
     c = constraint or reduced_constraint(shape.amplitude)
     law_ = frontal_law(robot, setpoint(Hs, RAMP), law, gamma, shape.posture(robot))
