@@ -269,7 +269,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--gait",
         metavar="FILE",
         help="a gait file whose step gives the constraint (its stored one, or a fit to its "
-        "samples: a step of compass, five_mass or five_link)",
+        "samples: a step of compass, five_mass or five_link; for rotto also a ROTTO step of "
+        "rotto ballistic ladder, its support angle centred)",
     )
     src.add_argument(
         "--constraint",
