@@ -55,6 +55,8 @@ RTOL_ROCKING = 0.15
 #: the last oscillation's mean energy within this share of the set point: the reaching
 #: law's integral has not quite converged after 6 s (rotto: 0.9 % below)
 RTOL_HS = 0.03
+#: a push's centre-of-mass velocity change in MuJoCo against P / m (round-off) [m/s]
+PUSH_JUMP = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -262,17 +264,26 @@ def test_a_guard_without_reset_ends_the_run(robot: Rotto3D, engine: MujocoRotto)
 
 def test_a_push_reaches_mujocos_state(robot: Rotto3D, engine: MujocoRotto) -> None:
     """A push's guard (walking.spatial.walk.push_guard) sets its velocity change into
-    MuJoCo's state: the centre of mass's velocity jumps by ``P / m`` at the push, once."""
+    MuJoCo's state, once: against the same run unpushed, the centre of mass's velocity is
+    the same up to the push and ``P / m`` faster at its sample (the contact's answer to it
+    comes in the steps after: 0.3 mm/s vertical in the next step, measured)."""
     from walking.spatial.walk import Push, push_guard
 
     ref = robot.posture()
     loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)
     push = Push(0.02, 2.0, 90.0)
-    log = engine.run(loops, 0.04, guards=(push_guard(robot, push),), dt_log=engine.timestep)
-    assert log.status == "completed", log.message
-    assert [e.guard for e in log.events] == ["push0"]
-    k = int(np.searchsorted(log.t, log.events[0].t))
-    vcom = [np.asarray(robot.body.com(log.q[i], log.v[i])[1]) for i in (k - 2, k + 1)]
-    jump = vcom[1] - vcom[0]
-    # of 92 mm/s, what the ground and gravity add over the steps around it (measured 0.13)
-    np.testing.assert_allclose(jump, push.vector(float(log.q[k, 3])) / robot.mass, atol=5e-4)
+    q0 = engine.standing_start()
+    runs = [
+        engine.run(loops, 0.04, q0=q0, guards=guards, dt_log=engine.timestep)
+        for guards in ((push_guard(robot, push),), ())
+    ]
+    assert all(log.status == "completed" for log in runs)
+    assert [e.guard for e in runs[0].events] == ["push0"]
+    assert not runs[1].events
+    t = runs[0].t
+    np.testing.assert_array_equal(t, runs[1].t)
+    k = int(np.argmax(t > push.t - engine.timestep / 2))  # the first sample at the push
+    vcom = [np.array([robot.body.com(log.q[i], log.v[i])[1] for i in range(k + 1)]) for log in runs]
+    change = vcom[0] - vcom[1]
+    np.testing.assert_allclose(change[:k], 0.0, atol=PUSH_JUMP)
+    np.testing.assert_allclose(change[k], push.vector(float(q0[3])) / robot.mass, atol=PUSH_JUMP)

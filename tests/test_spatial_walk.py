@@ -42,8 +42,9 @@ SPEED = 0.30
 #: the reaching law's mean energy over the last 4 s against its set point, relative
 #: (measured: see the closing note)
 ENERGY = 0.05
-#: the push the walk goes through [N s] (forward, at the torso's centre of mass)
-PUSH = 3.0
+#: the push the walk goes through [N s] (forward, at the torso's centre of mass), and when
+#: [s]: its centre of mass sped up by ``P / m``, 0.14 m/s, twice the walk's speed
+PUSH, PUSH_AT = 3.0, 5.0
 #: the swing sole clears the ground by at least this on most steps [m]
 LIFT = 5e-3
 
@@ -55,11 +56,12 @@ def robot() -> Rotto3D:
 
 @pytest.fixture(scope="module")
 def ours(robot: Rotto3D) -> WalkRun:
-    return walk(robot, RAISED, DURATION)
+    return walk(robot, RAISED, DURATION, pushes=PUSHES)
 
 
-#: the set points of the walks
+#: the set points of the walks, and their push
 RAISED = StepSchedule((LOW, HS), (0.0, RAISE))
+PUSHES = (Push(PUSH_AT, PUSH),)
 
 
 def faster_after_the_raise(run: WalkRun) -> None:
@@ -89,6 +91,8 @@ def walks(run: WalkRun, robot: Rotto3D) -> None:
 
 
 def test_rotto_walks_forward_from_standing(robot: Rotto3D, ours: WalkRun) -> None:
+    """From standing, pushed forward on the way (:func:`walked_through`), faster at the
+    raised energy, at its energy, carried by its feet."""
     walks(ours, robot)
     faster_after_the_raise(ours)
     late = ours.log.t > DURATION - 4.0
@@ -103,8 +107,9 @@ def test_mujoco_walks_too_at_a_speed_near_rotto_s(robot: Rotto3D, ours: WalkRun)
     from walking.spatial.mujoco_engine import MujocoRotto
     from walking.spatial.mujoco_engine import walk as walk_mujoco
 
-    theirs = walk_mujoco(MujocoRotto(robot), RAISED, DURATION)
+    theirs = walk_mujoco(MujocoRotto(robot), RAISED, DURATION, pushes=PUSHES)
     walks(theirs, robot)
+    walked_through(theirs)
     faster_after_the_raise(theirs)
     since = DURATION / 2
     assert theirs.speed(since) == pytest.approx(ours.speed(since), rel=SPEED)
@@ -167,14 +172,17 @@ def test_bad_pushes_are_refused(robot: Rotto3D) -> None:
         walk(robot, HS, 1.0, pushes=[Push(2.0, 1.0)])
 
 
-def test_rotto_walks_through_a_forward_push(robot: Rotto3D) -> None:
-    """A push of :data:`PUSH` forward at 5 s (its centre of mass sped up by ``P / m``,
-    0.14 m/s, twice the walk's speed): the walk goes on, no fall, stepping forward. Measured
-    on 14 s with the push at 8 s: walked on, 9 forward steps after it; without the ankle's
-    pitch damping it toppled backwards 1.8 s after (the rebound off its toes)."""
-    run = walk(robot, HS, 11.0, pushes=[Push(5.0, PUSH)])
-    (row,) = walk_summary(run, "rotto", 0.0)["pushes"]
+def walked_through(run: WalkRun) -> None:
+    """The push at :data:`PUSH_AT` is walked through: no fall, stepping forward after it
+    (measured, rotto: 30 forward steps after it; MuJoCo: 32). Without the support ankle's
+    pitch damping a 3 N s push at 8 s toppled the robot backwards 1.8 s after (the rebound
+    off its toes)."""
+    (row,) = walk_summary(run, "run", 0.0)["pushes"]
     assert run.log.status == "completed", run.log.message
     assert row["outcome"] == "walked on" and row["steps_after"] >= 5
     assert row["speed_after_m_s"] > 0  # from 8 to 11 s
-    assert any(e.guard == "push0" for e in run.log.events)
+    assert [e.guard for e in run.log.events].count("push0") == 1
+
+
+def test_rotto_walks_through_a_forward_push(ours: WalkRun) -> None:
+    walked_through(ours)

@@ -46,7 +46,7 @@ from rotto_dyn.hybrid import Guard, Mode, SimLog, SimulationSettings, simulate
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
 from walking.frontal.controllers import STEP_GAIN
-from walking.spatial.robot import TOL, LegGains, Rotto3D
+from walking.spatial.robot import TOL, LegGains, Rotto3D, Sway
 
 if TYPE_CHECKING:
     from walking.spatial.reduction import EdgeReduction
@@ -68,35 +68,6 @@ TAU_H = 0.05
 FALL_HEIGHT = 0.5
 #: ... or tilted more than this from upright [rad]
 FALL_TILT = math.radians(30.0)
-
-
-@dataclass(frozen=True)
-class Sway:
-    """The joints that lean ROTTO's body (module docstring): their indices in ``q`` and in
-    the twelve leg set points."""
-
-    hips: tuple[int, int]
-    ankles: tuple[int, int]
-    ref_hips: tuple[int, int]
-    ref_ankles: tuple[int, int]
-
-    @classmethod
-    def of(cls, robot: Rotto3D) -> Sway:
-        names = robot.leg_names
-        hips = tuple(robot.joint(s, "hip_roll") for s in ("left", "right"))
-        ankles = tuple(robot.joint(s, "ankle_roll") for s in ("left", "right"))
-        return cls(
-            hips,  # type: ignore[arg-type]
-            ankles,  # type: ignore[arg-type]
-            (names.index("left_hip_roll"), names.index("right_hip_roll")),
-            (names.index("left_ankle_roll"), names.index("right_ankle_roll")),
-        )
-
-    def apply(self, ref: Array, alpha: float) -> Array:
-        """Add the lean ``alpha`` [rad] to twelve leg set points (in place; returned)."""
-        ref[list(self.ref_hips)] += alpha
-        ref[list(self.ref_ankles)] -= alpha
-        return ref
 
 
 def frontal_angle(q: Array) -> float:

@@ -37,7 +37,7 @@ from rotto_dyn.contact3d import sole_points
 from rotto_dyn.multibody import Array
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
-from walking.spatial.robot import FEET, SIDES, Rotto3D
+from walking.spatial.robot import FEET, SIDES, Rotto3D, Sway
 
 #: the leans the reduction is tabulated over [rad] (the hip roll's range is 0.6 rad)
 SPAN = 0.4
@@ -77,8 +77,6 @@ class EdgeReduction:
     def __init__(
         self, robot: Rotto3D, posture: Array, span: float = SPAN, n_grid: int = N_GRID
     ) -> None:
-        from walking.spatial.frontal import Sway
-
         if not (0 < span <= 0.6 and n_grid >= 5):
             raise ControllerError(f"reduction span {span} rad in (0, 0.6], n_grid {n_grid} >= 5")
         self.robot, self.posture = robot, np.asarray(posture, float)

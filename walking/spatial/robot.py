@@ -210,6 +210,36 @@ class Rotto3D:
         return self.body.total_energy(q, v) + self.contact.elastic_energy(q) - self._rest
 
 
+@dataclass(frozen=True)
+class Sway:
+    """The joints that lean ROTTO's body (:mod:`walking.spatial.frontal`): both hip rolls at
+    ``alpha`` and both ankle rolls at ``-alpha``; their indices in ``q`` and in the twelve
+    leg set points."""
+
+    hips: tuple[int, int]
+    ankles: tuple[int, int]
+    ref_hips: tuple[int, int]
+    ref_ankles: tuple[int, int]
+
+    @classmethod
+    def of(cls, robot: Rotto3D) -> Sway:
+        names = robot.leg_names
+        hips = tuple(robot.joint(s, "hip_roll") for s in ("left", "right"))
+        ankles = tuple(robot.joint(s, "ankle_roll") for s in ("left", "right"))
+        return cls(
+            hips,  # type: ignore[arg-type]
+            ankles,  # type: ignore[arg-type]
+            (names.index("left_hip_roll"), names.index("right_hip_roll")),
+            (names.index("left_ankle_roll"), names.index("right_ankle_roll")),
+        )
+
+    def apply(self, ref: Array, alpha: float) -> Array:
+        """Add the lean ``alpha`` [rad] to twelve leg set points (in place; returned)."""
+        ref[list(self.ref_hips)] += alpha
+        ref[list(self.ref_ankles)] -= alpha
+        return ref
+
+
 def stand(
     robot: Rotto3D,
     duration: float,

@@ -67,7 +67,6 @@ from walking.spatial.frontal import (
     GAMMA,
     HALF_SWING,
     FrontalLaw,
-    Sway,
     _loop_torques,
     default_settings,
     fall_guard,
@@ -76,7 +75,7 @@ from walking.spatial.frontal import (
     frontal_rate,
     setpoint,
 )
-from walking.spatial.robot import KNEE_BENT, Rotto3D
+from walking.spatial.robot import KNEE_BENT, Rotto3D, Sway
 
 #: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
 #: ``2 asin(0.045 / 0.66)``
