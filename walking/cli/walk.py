@@ -322,7 +322,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="rigid ground (impacts, default), or the compliant wood or carpet of "
         "urdf/parameters.toml (spring-damper feet, no impact map; the stride map is not "
-        "computed there); rotto walks on wood (default) or carpet",
+        "computed there); rotto walks on wood (default) or carpet (on rotto's carpet it "
+        "falls within 3 s: one sole there is softer in pitch, 121 N m/rad, than gravity "
+        "topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction only)",
     )
     w.add_argument(
         "--amplitude",
