@@ -483,9 +483,17 @@ class WalkRun:
 
     def speed(self, since: float = 0.0) -> float:
         """Mean forward speed of the centre of mass from ``since`` to the end [m/s]."""
-        t, x = self.log.t, self.com[:, 0]
-        k = int(np.searchsorted(t, since))
-        return float((x[-1] - x[k]) / (t[-1] - t[k])) if t[-1] > t[k] else 0.0
+        speed = self.window_speed(max(since, 0.0), float(self.log.t[-1]))
+        return 0.0 if speed is None else speed
+
+    def window_speed(self, a: float, b: float) -> float | None:
+        """The centre of mass's mean forward speed from ``a`` to ``b`` [m/s] (None outside
+        the run, or over no time)."""
+        t = self.log.t
+        if a < 0 or b > t[-1] or a > b:
+            return None
+        i, j = int(np.searchsorted(t, a)), int(np.searchsorted(t, b))
+        return float((self.com[j, 0] - self.com[i, 0]) / (t[j] - t[i])) if t[j] > t[i] else None
 
 
 #: a step moves the support foot forward by more than this [m]
@@ -570,8 +578,8 @@ def push_outcomes(run: WalkRun) -> list[dict[str, Any]]:
         k = int(np.searchsorted(t, p.t))
         yaw = float(log.q[k, 3])
         row["steps_after"] = sum(1 for s in run.forward_steps if s.t > p.t)
-        before = _window_speed(run, p.t - PUSH_WINDOW, p.t)
-        after = _window_speed(run, p.t + PUSH_WINDOW, p.t + 2 * PUSH_WINDOW)
+        before = run.window_speed(p.t - PUSH_WINDOW, p.t)
+        after = run.window_speed(p.t + PUSH_WINDOW, p.t + 2 * PUSH_WINDOW)
         row.update(speed_before_m_s=before, speed_after_m_s=after, heading_deg=math.degrees(yaw))
         if fell:
             row.update(outcome="fell", fell_after_s=float(t[-1] - p.t))
@@ -607,22 +615,12 @@ def segments(run: WalkRun) -> list[dict[str, Any]]:
                 "to_s": b,
                 "window_s": mid,
                 "setpoint_J": run.setpoint(mid),
-                "speed_m_s": _window_speed(run, mid, b),
+                "speed_m_s": run.window_speed(mid, b),
                 "mean_energy_J": float(run.H[k].mean()) if k.any() else None,
                 "step_length_m": float(np.mean(lengths)) if lengths else None,
             }
         )
     return rows
-
-
-def _window_speed(run: WalkRun, a: float, b: float) -> float | None:
-    """The centre of mass's mean forward speed from ``a`` to ``b`` [m/s] (None outside the
-    run)."""
-    t = run.log.t
-    if a < 0 or b > t[-1]:
-        return None
-    i, j = int(np.searchsorted(t, a)), int(np.searchsorted(t, b))
-    return float((run.com[j, 0] - run.com[i, 0]) / (t[j] - t[i])) if t[j] > t[i] else None
 
 
 #: section 5.4.2's figures of the robot: a 9 cm step, the swing foot 3 cm up, the knee bent
