@@ -39,6 +39,7 @@ from rotto_dyn.errors import (
     OutputError,
     ParameterError,
     RottoError,
+    SpecError,
     UnknownJointError,
     UnknownModelError,
     URDFError,
@@ -58,8 +59,8 @@ from rotto_dyn.hybrid import (
 )
 from rotto_dyn.impact import ImpactMap, ImpactResult, SwingImpact, impact
 from rotto_dyn.logfile import SavedLog, is_log_file, load_log, save_log
-from rotto_dyn.mirror import leg_swapped, mirror_configuration, mirror_matrix, mirror_name
-from rotto_dyn.model import MODELS, SIDES, ModelSpec, RobotModel, Side, load_model, model_names
+from rotto_dyn.mirror import leg_swapped, mirror_configuration, mirror_matrix
+from rotto_dyn.model import MODELS, SIDES, RobotModel, Side, load_model, load_robot, model_names
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.orbit import (
     Floquet,
@@ -73,6 +74,7 @@ from rotto_dyn.orbit import (
 )
 from rotto_dyn.orbit_file import SavedOrbit, is_orbit_file, load_orbit, save_orbit
 from rotto_dyn.params import gravity, parameters
+from rotto_dyn.spec import Contact, LadderStage, RobotSpec
 from rotto_dyn.stance import StanceModel
 from rotto_dyn.walkers import PassiveWalker, reference_guess
 
@@ -83,6 +85,7 @@ __all__ = [
     "Basin",
     "Bifurcation",
     "Branch",
+    "Contact",
     "CheckResult",
     "CompliantGround",
     "ContactError",
@@ -94,13 +97,13 @@ __all__ = [
     "FootContact",
     "Ground",
     "Guard",
+    "LadderStage",
     "ImpactError",
     "ImpactMap",
     "ImpactResult",
     "LogFileError",
     "MirrorError",
     "Mode",
-    "ModelSpec",
     "MultiBody",
     "Orbit",
     "OrbitError",
@@ -110,6 +113,7 @@ __all__ = [
     "PlanarFloating",
     "Reset",
     "RobotModel",
+    "RobotSpec",
     "RottoError",
     "SavedLog",
     "SavedOrbit",
@@ -118,6 +122,7 @@ __all__ = [
     "SimulationError",
     "SimulationSettings",
     "SoleContact",
+    "SpecError",
     "SpatialFloating",
     "StanceModel",
     "StepError",
@@ -143,10 +148,10 @@ __all__ = [
     "leg_swapped",
     "load_log",
     "load_model",
+    "load_robot",
     "load_orbit",
     "mirror_configuration",
     "mirror_matrix",
-    "mirror_name",
     "model_name",
     "model_names",
     "parameters",

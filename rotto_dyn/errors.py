@@ -52,3 +52,8 @@ class MirrorError(RottoError, ValueError):
 
 class OutputError(RottoError):
     """An output path that cannot be written, or holds a file that must not be replaced."""
+
+
+class SpecError(ParameterError):
+    """A robot description (spec) that is malformed, does not match its URDF, or asks for
+    what the robot cannot have (a wrong foot frame, a mirror map that does not mirror)."""

@@ -99,7 +99,10 @@ class ImpactMap:
         self.stance = stance
         self.ground_tol = ground_tol
         robot = stance.floating
-        self.new_stance = new_stance or robot.stance(stance.swing_side)  # type: ignore[arg-type]
+        self.new_stance = new_stance or robot.stance(
+            stance.swing_side,
+            pivot=stance.pivot_axes if stance.pivot else None,
+        )
         if self.new_stance.floating is not robot:
             raise ImpactError("the new stance model must come from the same robot variant")
         self.model, self.data = robot.model, robot.data
@@ -210,7 +213,10 @@ class SwingImpact:
     def __init__(self, stance: StanceModel, new_stance: StanceModel | None = None) -> None:
         self.stance = stance
         robot = stance.floating
-        self.new_stance = new_stance or robot.stance(stance.swing_side)  # type: ignore[arg-type]
+        self.new_stance = new_stance or robot.stance(
+            stance.swing_side,
+            pivot=stance.pivot_axes if stance.pivot else None,
+        )
         if self.new_stance.floating is not robot:
             raise ImpactError("the new stance model must come from the same robot variant")
         self.robot = robot
@@ -250,7 +256,7 @@ class SwingImpact:
         q_ff, v_ff = st.to_floating(q, v)
         assert v_ff is not None
         q_new, v_new, _ = self(q, v)
-        C, _ = new.from_floating_tangent(q_ff)
+        C = new.from_floating_tangent(q_ff)
         B_new, _ = new.floating_tangent(q_new)
         M_ff = self._mass_ff(q_ff)
         p = M_ff @ v_ff

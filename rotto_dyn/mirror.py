@@ -1,111 +1,64 @@
 """Mirror images: the reflection ``y -> -y`` of the world in the sagittal (x-z) plane.
 
-One set of rules for every user (the viewer's alternating steps, the ballistic step's end
-configuration, the tests):
-
-* names: ``left_x`` <-> ``right_x``; any other name is its own mirror;
-* a joint's mirror joint joins the mirror images of its two links (found from the URDF's
-  parent/child pairs, so a joint that runs from the left leg to the right one, such as the
-  compass's hip, mirrors onto itself reversed);
-* coordinates: the reflection keeps an angle about ``y`` and reverses angles about ``x``
-  and ``z`` (angular velocity is an axial vector); it reverses a slide along ``y`` and keeps
-  slides along ``x`` and ``z``.
+One map for every user (the viewer's alternating steps, the ballistic step's end
+configuration, the tests): the robot spec's mirror map (:attr:`RobotSpec.mirror`), each joint's
+mirror joint and the sign that carries its value over, inferred from the names and the joint
+axes and verified numerically by :func:`rotto_dyn.load_robot` (:mod:`rotto_dyn.infer`), or
+given in the spec and verified the same way. A robot without a map has no mirror image here:
+:class:`~rotto_dyn.errors.MirrorError` says why.
 """
 
 from __future__ import annotations
-
-import re
 
 import numpy as np
 import pinocchio as pin
 
 from rotto_dyn.errors import MirrorError
+from rotto_dyn.infer import REFLECT as MIRROR
+from rotto_dyn.infer import link_partner, require_mirror
 from rotto_dyn.model import RobotModel
-from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
 
-#: reflection of the world in its x-z plane (the sagittal plane through the origin)
-MIRROR = np.diag([1.0, -1.0, 1.0])
-
-_PRINCIPAL = re.compile(r"^JointModel(R|RUB|P)([XYZ])$")
-
-
-def mirror_name(name: str) -> str:
-    """``left_x`` <-> ``right_x``; other names are their own mirror."""
-    if name.startswith("left_"):
-        return "right_" + name[5:]
-    if name.startswith("right_"):
-        return "left_" + name[6:]
-    return name
-
-
-def joint_axis(body: MultiBody, name: str) -> tuple[str, str]:
-    """(kind, axis) of a one-DOF joint about or along a principal axis: kind ``"R"``
-    (revolute, bounded or not) or ``"P"`` (prismatic), axis ``"x"``, ``"y"`` or ``"z"``."""
-    short = body.model.joints[body.joint_id(name)].shortname()
-    match = _PRINCIPAL.match(short)
-    if match is None:
-        raise MirrorError(
-            f"{body.name}: joint {name!r} ({short}) is not about or along a principal axis; "
-            "its mirror image is not defined"
-        )
-    return ("P" if match.group(1) == "P" else "R"), match.group(2).lower()
-
-
-def coordinate_sign(body: MultiBody, name: str) -> float:
-    """+1 if the reflection keeps the joint's coordinate, -1 if it reverses it."""
-    kind, axis = joint_axis(body, name)
-    keeps = axis == "y" if kind == "R" else axis != "y"
-    return 1.0 if keeps else -1.0
-
-
-def mirror_joints(robot: RobotModel) -> dict[str, tuple[str, float]]:
-    """URDF joint -> (its mirror joint, +1 or -1): the mirror joint joins the mirror links;
-    -1 when it joins them the other way round (the compass's hip, from the left leg to the
-    right one, mirrors to itself reversed)."""
-    ends = {j.name: (j.parent, j.child) for j in robot.urdf.robot.joints}
-    by_ends = {v: k for k, v in ends.items()}
-    out = {}
-    for name, (parent, child) in ends.items():
-        mp, mc = mirror_name(parent), mirror_name(child)
-        if (mp, mc) in by_ends:
-            out[name] = (by_ends[(mp, mc)], 1.0)
-        elif (mc, mp) in by_ends:
-            out[name] = (by_ends[(mc, mp)], -1.0)
-        else:
-            raise MirrorError(f"{robot.name}: joint {name!r} has no mirror image")
-    return out
+#: the pivot's coordinates under the mirror: pitch kept, roll and yaw reversed
+PIVOT_SIGNS = {"pitch": 1.0, "roll": -1.0, "yaw": -1.0}
 
 
 def mirror_configuration(robot: RobotModel, q: Array) -> Array:
     """The mirror image of a configuration of ``robot`` (pelvis-rooted, every joint free):
     the free-flyer placement reflected, each joint's value moved to its mirror joint."""
     q = robot.check_q(q)
+    pairs = require_mirror(robot)
     out = np.array(q, dtype=float)
     if robot.spec.base == "free_flyer":
-        H = pin.XYZQUATToSE3(q[:7]).homogeneous
-        Hm = np.eye(4)
-        Hm[:3, :3] = MIRROR @ H[:3, :3] @ MIRROR
-        Hm[:3, 3] = MIRROR @ H[:3, 3]
-        out[:7] = pin.SE3ToXYZQUAT(pin.SE3(Hm))
-    pairs = mirror_joints(robot)
+        H = pin.XYZQUATToSE3(q[:7])
+        out[:7] = pin.SE3ToXYZQUAT(pin.SE3(MIRROR @ H.rotation @ MIRROR, MIRROR @ H.translation))
     for name in robot.actuated_joint_names:
-        other, direction = pairs[name]
+        other, sign = pairs[name]
         if other not in robot.actuated_joint_names:
             raise MirrorError(f"{robot.name}: the mirror joint {other!r} of {name!r} is locked")
-        out[robot.idx_q(other)] = coordinate_sign(robot, name) * direction * q[robot.idx_q(name)]
+        robot.set_joint(out, other, sign * robot.joint_value(q, name))
     return out
 
 
 def mirror_matrix(a: StanceModel, b: StanceModel) -> Array:
     """P with ``v_b = P v_a`` for the mirror image between two stance models of opposite
-    sides, joints paired by name (roll and yaw change sign, pitch does not)."""
+    sides: the mirror map's signs, each model's own joint signs, the pivot's
+    :data:`PIVOT_SIGNS`."""
+    pairs = require_mirror(a.floating)
+    sa, sb = a.joint_map(), b.joint_map()
     P = np.zeros((b.nv, a.nv))
     for name in a.joint_names:
-        other = mirror_name(name)
+        if name == a.pivot:
+            if b.pivot is None or b.pivot_axes != a.pivot_axes:
+                raise MirrorError(f"{b.name} has no pivot like {a.name}'s")
+            for k, axis in enumerate(a.pivot_axes):
+                P[b.idx_v(b.pivot) + k, a.idx_v(name) + k] = PIVOT_SIGNS[axis]
+            continue
+        other, sign = pairs[name]
         if other not in b.joint_names:
             raise MirrorError(f"{b.name} has no mirror joint {other!r} of {name!r}")
-        P[b.idx_v(other), a.idx_v(name)] = coordinate_sign(a, name)
+        P[b.idx_v(other), a.idx_v(name)] = sa[name][1] * sign * sb[other][1]
     return P
 
 
@@ -123,63 +76,52 @@ def leg_swapped(stance: StanceModel, q0: Array) -> Array:
     jmap = stance.joint_map()
     urdf = dict(fl.locked)
     for sj, (target, sign) in jmap.items():
-        urdf[target] = sign * q0[stance.idx_q(sj)]
-    pairs = mirror_joints(fl)
-    qT = np.zeros(stance.nq)
+        urdf[target] = sign * stance.joint_value(q0, sj)
+    pairs = require_mirror(fl)
+    qT = stance.neutral()
     adjust = []
     for sj in stance.joint_names:
         if sj == stance.pivot:
             adjust.append(sj)
             continue
         target, sign = jmap[sj]
-        src, direction = pairs[target]
+        src, mirror_sign = pairs[target]
         if src in fl.locked:
             adjust.append(sj)
             continue
-        qT[stance.idx_q(sj)] = sign * coordinate_sign(stance, sj) * direction * urdf[src]
-    if len(adjust) > 2:
+        stance.set_joint(qT, sj, sign * mirror_sign * urdf[src])
+    idx: list[int] = []
+    for sj in adjust:
+        iq = stance.idx_q(sj)
+        idx += list(range(iq, iq + stance.model.joints[stance.joint_id(sj)].nq))
+    if len(idx) > 3:
         raise MirrorError(f"leg swap: cannot place {adjust} from the mirror image")
-    root = fl.root_link
-    if len(adjust) == 1:
-        # the root link's world pitch at T equals its mirrored pitch at 0 (pitch is kept by
-        # the mirror); planar chains add pitches, so one correction is exact there, a few
-        # Newton steps handle the 3-D stages.
-        j = stance.idx_q(adjust[0])
-        target_pitch = _pitch(stance, q0, mirror_name(root))
-        for _ in range(20):
-            err = target_pitch - _pitch(stance, qT, root)
-            qT[j] += err
-            if abs(err) < 1e-14:
-                break
-    elif adjust:
-        # two (a passive stance ankle in pitch and roll): the root link's pitch is kept by
-        # the mirror and its roll changes sign; Newton's method on both
-        idx = [stance.idx_q(a) for a in adjust]
-        goal = np.array(
-            [_pitch(stance, q0, mirror_name(root)), -_roll(stance, q0, mirror_name(root))]
-        )
-
-        def attitude(q: Array) -> Array:
-            return np.array([_pitch(stance, q, root), _roll(stance, q, root)])
-
+    if idx:
+        # the root link's world attitude at T is its partner's at 0 mirrored: pitch kept,
+        # roll and yaw reversed; as many of them as there are coordinates to place. Planar
+        # chains add pitches, so one Newton step is exact there.
+        root = fl.root_link
+        partner = link_partner(fl, root)
+        n = len(idx)
+        goal = (np.array([1.0, -1.0, -1.0]) * _attitude(stance, q0, partner))[:n]
         for _ in range(30):
-            err = goal - attitude(qT)
+            now = _attitude(stance, qT, root)[:n]
+            err = goal - now
             if np.max(np.abs(err)) < 1e-14:
                 break
-            J = np.empty((2, 2))
+            J = np.empty((n, n))
             for c, k in enumerate(idx):
                 dq = qT.copy()
                 dq[k] += 1e-7
-                J[:, c] = (attitude(dq) - attitude(qT)) / 1e-7
+                J[:, c] = (_attitude(stance, dq, root)[:n] - now) / 1e-7
             qT[idx] += np.linalg.solve(J, err)
     return qT
 
 
-def _roll(stance: StanceModel, q: Array, link: str) -> float:
+def _attitude(stance: StanceModel, q: Array, link: str) -> Array:
+    """(pitch, roll, yaw) [rad] of a link in the world: the angles of its z axis from the
+    vertical in the x-z and y-z planes, and of its x axis about the vertical."""
     R = stance.frame_placement(q, link).rotation
-    return float(np.arctan2(R[2, 1], R[2, 2]))
-
-
-def _pitch(stance: StanceModel, q: Array, link: str) -> float:
-    R = stance.frame_placement(q, link).rotation
-    return float(np.arctan2(R[0, 2], R[2, 2]))
+    return np.array(
+        [np.arctan2(R[0, 2], R[2, 2]), np.arctan2(R[2, 1], R[2, 2]), np.arctan2(R[1, 0], R[0, 0])]
+    )

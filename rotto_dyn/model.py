@@ -1,11 +1,22 @@
-"""Loading robots: bundled models by name, any URDF by path.
+"""Robots on Pinocchio: a :class:`RobotModel` is a robot description made a model.
 
-A :class:`RobotModel` owns the parsed URDF, a ``pinocchio.graph.ModelGraph`` built from it,
-the pelvis-rooted ``pin.Model`` (a free-flyer at the root for bipeds, the root link fixed to
-the world for pendulums), its data and visual geometry, and the joint name <-> index maps.
-Stance models (:meth:`RobotModel.stance`) and locked-joint variants
-(:meth:`RobotModel.locked`) are built from the same graph, so configurations convert
-between all of them.
+A :class:`RobotModel` owns its :class:`~rotto_dyn.spec.RobotSpec`, the URDF text, the parsed
+URDF, a ``pinocchio.graph.ModelGraph`` built from it, the pelvis-rooted ``pin.Model`` (a
+free-flyer at the root for robots that stand, the root link fixed to the world for
+pendulums), its data and visual geometry, and the joint name <-> index maps. Stance models
+(:meth:`RobotModel.stance`) and locked-joint variants (:meth:`RobotModel.locked_variant`) are
+built from the same graph, so configurations convert between all of them.
+
+**The model is Pinocchio's.** The pelvis-rooted model has the joints, their order, names,
+placements, limits and inertias of ``pin.buildModelFromUrdf`` on the same file (followed by
+``pin.buildReducedModel`` for locked joints); every load checks this
+(:func:`_check_against_pinocchio`) and raises :class:`~rotto_dyn.errors.URDFError` if it
+ever were not so. What the spec adds (joint armature, limit overrides, gravity and slope) is
+recorded in the spec, never silent.
+
+:func:`load_robot` turns anything naming a robot (a bundled model, an example-robot-data
+robot, a URDF, a spec file, a :class:`RobotSpec`) into a model, with what the spec leaves out
+inferred and verified (:mod:`rotto_dyn.infer`).
 """
 
 from __future__ import annotations
@@ -14,10 +25,10 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from contextlib import redirect_stderr
-from dataclasses import dataclass
+from dataclasses import replace
 from functools import cached_property
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -26,12 +37,16 @@ import yourdfpy
 from rotto_dyn.errors import (
     ParameterError,
     RottoError,
+    SpecError,
     UnknownJointError,
     UnknownModelError,
     URDFError,
 )
+from rotto_dyn.infer import complete, leg_joints
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
+from rotto_dyn.sources import ERD_PREFIX, erd_names, erd_robot, read_urdf, srdf_posture
+from rotto_dyn.spec import SIDES, Contact, RobotSpec, Side
 from rotto_dyn.stance import StanceModel
 from rotto_dyn.urdf_check import validate_urdf
 from rotto_dyn.urdf_graph import (
@@ -43,102 +58,69 @@ from rotto_dyn.urdf_graph import (
 )
 
 G = pin.graph
-Side = Literal["left", "right"]
-SIDES: tuple[Side, Side] = ("left", "right")
 
+__all__ = ["MODELS", "SIDES", "RobotModel", "Side", "load_model", "load_robot", "model_names"]
 
-@dataclass(frozen=True)
-class ModelSpec:
-    """What the URDF does not say: how the model stands on the world."""
-
-    name: str
-    base: Literal["fixed", "free_flyer"]
-    """``fixed``: the root link is bolted to the world (pendulums); ``free_flyer``: a biped."""
-    feet: Mapping[str, str] | None = None
-    """Side -> the frame that touches the ground (a point foot or the sole centre)."""
-    contact: Literal["point", "flat"] = "point"
-    """``point``: the stance foot is a revolute pivot and impacts are 3-D point contacts;
-    ``flat``: the sole is welded to the ground and impacts are 6-D contacts."""
-    pivot_axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    """Axis of the stance pivot of a point-foot model (world frame)."""
-    summary: str = ""
-
-
-_SAGITTAL = (0.0, 1.0, 0.0)
 _POINT_FEET = {"left": "left_foot", "right": "right_foot"}
+_PITCH = Contact("point", pivot=("pitch",), source="given: a planar (sagittal) model")
 
-#: Bundled models. Their URDFs are generated from ``urdf/parameters.toml``.
-MODELS: dict[str, ModelSpec] = {
-    "rotto": ModelSpec(
-        "rotto",
+
+def _planar(name: str, summary: str, feet: Mapping[str, str] = _POINT_FEET) -> RobotSpec:
+    return RobotSpec(
+        name,
+        f"{name}.urdf",
         "free_flyer",
-        {"left": "left_sole", "right": "right_sole"},
-        "flat",
+        feet=dict(feet),  # type: ignore[arg-type]
+        contacts={"left": _PITCH, "right": _PITCH},
+        summary=summary,
+    )
+
+
+#: Bundled models, by name. Their URDFs are generated from ``urdf/parameters.toml`` and
+#: found in :func:`rotto_dyn.params.urdf_dir`; gravity is the parameter file's.
+MODELS: dict[str, RobotSpec] = {
+    "rotto": RobotSpec(
+        "rotto",
+        "rotto.urdf",
+        "free_flyer",
+        feet={"left": "left_sole", "right": "right_sole"},
         summary="ROTTO humanoid, 24 revolute joints + free flyer",
     ),
-    "vlp": ModelSpec("vlp", "fixed", summary="variable-length pendulum (2.41)"),
-    "vlp_experimental": ModelSpec(
-        "vlp_experimental", "fixed", summary="two-mass experimental pendulum (2.47)"
+    "vlp": RobotSpec("vlp", "vlp.urdf", summary="variable-length pendulum (2.41)"),
+    "vlp_experimental": RobotSpec(
+        "vlp_experimental", "vlp_experimental.urdf", summary="two-mass experimental pendulum (2.47)"
     ),
-    "double_pendulum": ModelSpec("double_pendulum", "fixed", summary="double pendulum (3.17)"),
-    "double_pendulum_experimental": ModelSpec(
-        "double_pendulum_experimental", "fixed", summary="double pendulum (3.31)"
+    "double_pendulum": RobotSpec(
+        "double_pendulum", "double_pendulum.urdf", summary="double pendulum (3.17)"
     ),
-    "frontal": ModelSpec(
+    "double_pendulum_experimental": RobotSpec(
+        "double_pendulum_experimental",
+        "double_pendulum_experimental.urdf",
+        summary="double pendulum (3.31)",
+    ),
+    "frontal": RobotSpec(
         "frontal",
+        "frontal.urdf",
         "free_flyer",
-        _POINT_FEET,
-        "point",
-        (1.0, 0.0, 0.0),
+        feet=dict(_POINT_FEET),  # type: ignore[arg-type]
+        contacts={
+            s: Contact("point", pivot=("roll",), source="given: a frontal-plane model")
+            for s in SIDES
+        },
         summary="frontal two-link mechanism (3.82)",
     ),
-    "five_link": ModelSpec(
-        "five_link",
-        "free_flyer",
-        _POINT_FEET,
-        "point",
-        _SAGITTAL,
-        summary="planar five-link biped (section 5.2.1)",
-    ),
-    "five_mass": ModelSpec(
-        "five_mass",
-        "free_flyer",
-        _POINT_FEET,
-        "point",
-        _SAGITTAL,
-        summary="planar five-mass sagittal biped (section 5.3)",
-    ),
-    "compass": ModelSpec(
-        "compass",
-        "free_flyer",
-        _POINT_FEET,
-        "point",
-        _SAGITTAL,
-        summary="two-mass compass (section 5.2.3)",
-    ),
-    "rimless_wheel": ModelSpec(
+    "five_link": _planar("five_link", "planar five-link biped (section 5.2.1)"),
+    "five_mass": _planar("five_mass", "planar five-mass sagittal biped (section 5.3)"),
+    "compass": _planar("compass", "two-mass compass (section 5.2.3)"),
+    "rimless_wheel": _planar(
         "rimless_wheel",
-        "free_flyer",
+        "rimless wheel, 8 spokes (reference walker)",
         {"left": "spoke_0", "right": "spoke_1"},
-        "point",
-        _SAGITTAL,
-        summary="rimless wheel, 8 spokes (reference walker)",
     ),
-    "compass_gait": ModelSpec(
-        "compass_gait",
-        "free_flyer",
-        _POINT_FEET,
-        "point",
-        _SAGITTAL,
-        summary="point-mass compass gait walker (reference walker)",
-    ),
-    "simplest_walker": ModelSpec(
+    "compass_gait": _planar("compass_gait", "point-mass compass gait walker (reference walker)"),
+    "simplest_walker": _planar(
         "simplest_walker",
-        "free_flyer",
-        _POINT_FEET,
-        "point",
-        _SAGITTAL,
-        summary="simplest walker, hip mass and feet of vanishing mass (reference walker)",
+        "simplest walker, hip mass and feet of vanishing mass (reference walker)",
     ),
 }
 
@@ -147,14 +129,21 @@ def model_names() -> list[str]:
     return list(MODELS)
 
 
-def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
-    """The URDF at ``path``, validated (:func:`~rotto_dyn.urdf_check.validate_urdf`) before
-    yourdfpy parses it, its joint axes normalised; and its text."""
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise URDFError(f"cannot read URDF {path}: {exc}") from None
-    checked = validate_urdf(raw, str(path))
+def bundled_spec(name: str) -> RobotSpec:
+    """The spec of a bundled model, its URDF path and gravity taken from the parameter
+    folder in use."""
+    spec = MODELS[name]
+    path = urdf_dir() / spec.urdf
+    if not path.exists():
+        raise URDFError(f"bundled URDF {path} is missing; regenerate it: rotto urdf")
+    return replace(spec, urdf=str(path), gravity=gravity())
+
+
+def _parse(text: str | bytes, source: str) -> tuple[yourdfpy.URDF, str, tuple[str, ...]]:
+    """The URDF text, validated (:func:`~rotto_dyn.urdf_check.validate_urdf`) before
+    yourdfpy parses it, its joint axes normalised; its decoded text and what validation
+    noted."""
+    checked = validate_urdf(text, source)
     try:
         with redirect_stderr(io.StringIO()):
             urdf = yourdfpy.URDF.load(
@@ -164,58 +153,62 @@ def _parse(path: Path) -> tuple[yourdfpy.URDF, str]:
                 build_collision_scene_graph=False,
             )
     except Exception as exc:  # a gap in validate_urdf: still a URDFError, never a traceback
-        raise URDFError(f"malformed URDF {path}: {exc}") from None
+        raise URDFError(f"malformed URDF {source}: {exc}") from None
     for joint in urdf.robot.joints:
         if joint.name in checked.axes:  # pinocchio.graph takes an axis as given
             joint.axis = np.array(checked.axes[joint.name])
-    return urdf, checked.text
+    return urdf, checked.text, checked.notes
+
+
+#: tolerance of the check that rotto's model is Pinocchio's (placements, inertias, limits)
+EXACT_TOL = 1e-12
 
 
 # ---------------------------------------------------------------------------- model
 class RobotModel(MultiBody):
-    """A robot as described: its URDF, graph, pelvis-rooted model, data and geometry.
+    """A robot as described: its spec, URDF, graph, pelvis-rooted model, data, geometry.
 
     Args:
-        path: URDF file.
-        spec: how the model stands (see :class:`ModelSpec`).
-        locked: joints held fixed, name -> value [rad or m]; ``{}`` for the full model.
-        slope: the ground's inclination [rad], descending along +x (see :meth:`on_slope`).
+        spec: the robot description (:class:`~rotto_dyn.spec.RobotSpec`).
+        text: the URDF's text, if already at hand (a result file embeds it); else it is read
+            from ``spec.urdf``.
+        path: where the URDF lives (for its meshes and messages), if known.
+
+    Attributes:
+        notes: what validation and the model build accepted though unusual (round-off in an
+            inertia, massless links, joints that move no mass), one line each.
     """
 
     def __init__(
         self,
-        path: Path,
-        spec: ModelSpec,
-        locked: Mapping[str, float] | None = None,
-        _parsed: tuple[yourdfpy.URDF, str] | None = None,
-        slope: float = 0.0,
+        spec: RobotSpec,
+        text: str | bytes | None = None,
+        path: Path | None = None,
+        _parsed: tuple[yourdfpy.URDF, str, tuple[str, ...]] | None = None,
     ) -> None:
-        slope = float(slope)
-        if not math.isfinite(slope) or abs(slope) >= math.pi / 2:
-            raise ParameterError(
-                f"slope = {slope!r} rad: a ground's inclination must be finite and within "
-                "(-pi/2, pi/2)"
-            )
-        self.slope = slope
-        """the ground's inclination [rad]; gravity is tilted by it (:meth:`on_slope`)"""
-        self.path = Path(path)
         self.spec = spec
-        self.urdf, self.urdf_text = _parsed or _parse(self.path)
+        if text is None and _parsed is None:
+            path, text = read_urdf(spec.urdf, spec.package_dirs)
+        self.path: Path | None = Path(path) if path is not None else None
+        source = str(self.path or spec.urdf)
+        if _parsed is None:
+            assert text is not None
+            _parsed = _parse(text, source)
+        self._parsed = _parsed
+        self.urdf, self.urdf_text, urdf_notes = _parsed
+        self.slope = spec.slope
+        """the ground's inclination [rad]; gravity is tilted by it (:meth:`on_slope`)"""
         self.root_link = next(
             lk.name
             for lk in self.urdf.robot.links
             if lk.name not in {j.child for j in self.urdf.robot.joints}
         )
-        full = graph_from_urdf(self.urdf, str(self.path))
+        full = graph_from_urdf(self.urdf, source)
         self._full_graph = full
         all_joints = [j.name for j in self.urdf.robot.joints if j.type != "fixed"]
-        self.locked: dict[str, float] = dict(locked or {})
-        for name in self.locked:
-            if name not in all_joints:
-                raise UnknownJointError(
-                    f"cannot lock {name!r}: {spec.name} has no such joint; its joints are "
-                    f"{all_joints}"
-                )
+        self.all_joint_names = all_joints
+        self._check_names(spec, all_joints)
+        self.locked: dict[str, float] = dict(spec.locked)
         if self.locked:
             names = list(self.locked)
             values = [np.array([float(self.locked[n])]) for n in names]
@@ -232,17 +225,40 @@ class RobotModel(MultiBody):
             )
         self.link_inertias = {lk.name: link_inertia(lk) for lk in self.urdf.robot.links}
         rebuild_inertias(model, self.link_inertias)
-        self.limits = urdf_limits(self.urdf)
-        """URDF joint -> (lower, upper) position limits [rad or m]"""
+        _check_against_pinocchio(model, self.urdf_text, spec, source)
+        self.limits = {**urdf_limits(self.urdf), **dict(spec.limits)}
+        """joint -> (lower, upper) position limits [rad or m]: the URDF's, or the spec's"""
         set_limits(model, {n: (lo, hi, 1.0) for n, (lo, hi) in self.limits.items()})
-        g = gravity()
+        g = spec.gravity
         model.gravity = pin.Motion(
-            np.array([g * math.sin(slope), 0.0, -g * math.cos(slope), 0.0, 0.0, 0.0])
+            np.array([g * math.sin(spec.slope), 0.0, -g * math.cos(spec.slope), 0.0, 0.0, 0.0])
         )
+        if spec.armature:
+            armature = model.armature.copy()
+            for name, value in spec.armature.items():
+                if model.existJointName(name):
+                    armature[model.joints[model.getJointId(name)].idx_v] = value
+            model.armature = armature
         model.name = spec.name
         super().__init__(model, spec.name)
-        self.all_joint_names = all_joints
-        self._stance_cache: dict[tuple[str, tuple[tuple[str, float], ...]], StanceModel] = {}
+        self.notes: list[str] = list(urdf_notes) + _massless_joints(model)
+        self._stance_cache: dict[tuple[Any, ...], StanceModel] = {}
+
+    @staticmethod
+    def _check_names(spec: RobotSpec, joints: list[str]) -> None:
+        known = set(joints)
+        for what, names in (
+            ("lock", spec.locked),
+            ("limit", spec.limits),
+            ("give armature to", spec.armature),
+            ("mirror", spec.mirror or {}),
+        ):
+            for name in names:
+                if name not in known:
+                    raise UnknownJointError(
+                        f"{spec.name}: the spec asks to {what} joint {name!r}, which its URDF "
+                        f"does not have; its joints are {joints}"
+                    )
 
     # -------------------------------------------------------------- identity
     @property
@@ -260,8 +276,8 @@ class RobotModel(MultiBody):
     @cached_property
     def visual_model(self) -> pin.GeometryModel:
         """Visual geometry of the URDF (primitives), for the viewer."""
-        ref = pin.buildModelFromUrdf(str(self.path))
-        return pin.buildGeomFromUrdf(ref, str(self.path), pin.GeometryType.VISUAL)
+        ref = pin.buildModelFromXML(self.urdf_text)
+        return pin.buildGeomFromUrdfString(ref, self.urdf_text, pin.GeometryType.VISUAL)
 
     @property
     def actuated_joint_names(self) -> list[str]:
@@ -270,16 +286,27 @@ class RobotModel(MultiBody):
 
     def foot_frame(self, side: str) -> str:
         if not self.spec.feet:
-            raise RottoError(f"{self.name} has no feet: it is a {self.spec.base}-base model")
+            raise SpecError(
+                f"{self.name} has no feet"
+                + (
+                    f" ({self.spec.sources['feet']})"
+                    if "feet" in self.spec.sources
+                    else f": it is a {self.spec.base}-base model"
+                )
+                + "; name them: --foot left=FRAME --foot right=FRAME, or [feet] in a spec file"
+            )
         if side not in self.spec.feet:
             raise RottoError(f"unknown side {side!r}; choose one of {sorted(self.spec.feet)}")
-        return self.spec.feet[side]
+        return self.spec.feet[side]  # type: ignore[index]
 
     # -------------------------------------------------------------- variants
+    def _variant(self, spec: RobotSpec) -> RobotModel:
+        return RobotModel(spec, path=self.path, _parsed=self._parsed)
+
     def locked_variant(self, locked: Mapping[str, float]) -> RobotModel:
         """The same robot with joints held fixed at the given values (name -> rad or m)."""
         merged = {**self.locked, **{k: float(v) for k, v in locked.items()}}
-        return RobotModel(self.path, self.spec, merged, (self.urdf, self.urdf_text), self.slope)
+        return self._variant(self.spec.with_(locked=merged))
 
     def on_slope(self, slope: float) -> RobotModel:
         """The same robot on a ground inclined by ``slope`` [rad], descending along +x.
@@ -293,32 +320,204 @@ class RobotModel(MultiBody):
         Raises:
             ParameterError: a slope that is not finite or not within (-pi/2, pi/2).
         """
-        return RobotModel(self.path, self.spec, self.locked, (self.urdf, self.urdf_text), slope)
+        slope = float(slope)
+        if not math.isfinite(slope) or abs(slope) >= math.pi / 2:
+            raise ParameterError(
+                f"slope = {slope!r} rad: a ground's inclination must be finite and within "
+                "(-pi/2, pi/2)"
+            )
+        return self._variant(self.spec.with_(slope=slope))
 
-    def stance(self, side: Side, lock: Mapping[str, float] | None = None) -> StanceModel:
+    def stance(
+        self,
+        side: Side,
+        lock: Mapping[str, float] | None = None,
+        pivot: Sequence[str] | None = None,
+    ) -> StanceModel:
         """The robot rooted at its ``side`` foot, the foot fixed to the ground.
 
         Args:
             side: ``"left"`` or ``"right"``, the stance foot.
             lock: joints to hold fixed (name -> value [rad or m]), on top of this model's
                 locks (:func:`ballistic.dofsets.stage_stance` locks all but a ladder stage's).
+            pivot: for a point foot, the pivot axes (default: the spec's contact's), a
+                ladder stage may free fewer.
         """
         locks = {k: float(v) for k, v in (lock or {}).items()}
-        key = (side, tuple(sorted(locks.items())))
+        axes = None if pivot is None else tuple(pivot)
+        key = (side, tuple(sorted(locks.items())), axes)
         if key not in self._stance_cache:
             base = self.locked_variant(locks) if locks else self
-            self._stance_cache[key] = StanceModel(base, side)
+            self._stance_cache[key] = StanceModel(base, side, axes)
         return self._stance_cache[key]
 
     def joint_vector(self, values: Mapping[str, float], default: float = 0.0) -> np.ndarray:
         """A configuration from joint values by name (free-flyer at identity)."""
         q = self.neutral()
         for name, val in values.items():
-            q[self.idx_q(name)] = val
+            self.set_joint(q, name, val)
         for name in self.actuated_joint_names:
             if name not in values:
-                q[self.idx_q(name)] = default
+                self.set_joint(q, name, default)
         return q
+
+
+def _massless_joints(model: pin.Model) -> list[str]:
+    """Notes on the joints that move no mass: their column of M(q) is zero, so M is singular
+    and forward dynamics (ABA) undefined until they are locked."""
+    moved = [pin.Inertia.Zero() for _ in range(model.njoints)]
+    for j in range(model.njoints - 1, 0, -1):
+        moved[j] = moved[j] + model.inertias[j]
+        parent = model.parents[j]
+        if parent > 0:
+            moved[parent] = moved[parent] + model.jointPlacements[j].act(moved[j])
+    out = []
+    for j in range(1, model.njoints):
+        Y = moved[j]
+        if model.joints[j].nv and Y.mass == 0.0 and not np.any(Y.inertia):
+            out.append(
+                f"joint {model.names[j]!r} moves no mass: M(q) is singular and forward "
+                "dynamics undefined with it free; lock it (locked in the spec, --lock)"
+            )
+    return out
+
+
+def _check_against_pinocchio(model: pin.Model, text: str, spec: RobotSpec, source: str) -> None:
+    """Raise if ``model`` is not the model Pinocchio's own URDF parser makes of ``text``
+    (joints, order, types, placements, inertias; locked joints reduced as by
+    ``pin.buildReducedModel``)."""
+    root = pin.JointModelFreeFlyer() if spec.base == "free_flyer" else None
+    try:
+        with redirect_stderr(io.StringIO()):
+            ref = (
+                pin.buildModelFromXML(text, root)
+                if root is not None
+                else pin.buildModelFromXML(text)
+            )
+    except Exception as exc:  # Pinocchio refuses what validation let through: say so
+        raise URDFError(f"{source}: Pinocchio's URDF parser refuses the file: {exc}") from None
+    if spec.locked:
+        q = pin.neutral(ref)
+        ids = []
+        for name, value in spec.locked.items():
+            jid = ref.getJointId(name)
+            q[ref.joints[jid].idx_q] = value
+            ids.append(jid)
+        ref = pin.buildReducedModel(ref, ids, q)
+    problems = []
+    if list(ref.names) != list(model.names):
+        problems.append(
+            f"joint order {list(ref.names)[1:6]}... against {list(model.names)[1:6]}..."
+        )
+    else:
+        for j in range(1, ref.njoints):
+            if ref.joints[j].shortname() != model.joints[j].shortname():
+                problems.append(f"joint {ref.names[j]!r} is {model.joints[j].shortname()}")
+            if ref.parents[j] != model.parents[j]:
+                problems.append(f"joint {ref.names[j]!r} has another parent")
+            dM = np.max(
+                np.abs(ref.jointPlacements[j].homogeneous - model.jointPlacements[j].homogeneous)
+            )
+            dI = np.max(
+                np.abs(
+                    ref.inertias[j].toDynamicParameters() - model.inertias[j].toDynamicParameters()
+                )
+            )
+            scale = max(1.0, float(np.max(np.abs(ref.inertias[j].toDynamicParameters()))))
+            if dM > EXACT_TOL or dI > EXACT_TOL * scale:
+                problems.append(
+                    f"joint {ref.names[j]!r}: placement differs by {dM:.2g}, inertia by {dI:.2g}"
+                )
+    if problems:
+        raise URDFError(
+            f"{source}: rotto's model differs from Pinocchio's URDF parser's "
+            f"({'; '.join(problems[:3])}); this is a bug in rotto: please report it with the URDF"
+        )
+
+
+# ---------------------------------------------------------------------------- loading
+def _spec_of(source: str | Path | RobotSpec) -> RobotSpec:
+    """The spec a source names: a :class:`RobotSpec`, a bundled model, an example-robot-data
+    robot (``talos_legs``, ``bolt`` or ``example-robot-data:NAME``), a ``.toml`` spec file, a
+    URDF path or a ``package://`` URL."""
+    if isinstance(source, RobotSpec):
+        return source
+    key = str(source)
+    if key in MODELS:
+        return bundled_spec(key)
+    erd = key[len(ERD_PREFIX) :] if key.startswith(ERD_PREFIX) else key
+    if erd in erd_names() and not Path(key).exists():
+        return erd_spec(erd)
+    path = Path(key)
+    if key.startswith(("package://", "file://")):
+        return RobotSpec(Path(key).stem, key)
+    if path.suffix == ".toml" and path.is_file():
+        return RobotSpec.from_toml(path)
+    if path.is_file():
+        return RobotSpec(path.stem, str(path))
+    if path.is_dir():
+        raise UnknownModelError(f"{key} is a folder; give a URDF or spec file inside it")
+    raise UnknownModelError(
+        f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}), not a robot of "
+        "example-robot-data (e.g. talos_legs, bolt; `rotto robot list` lists them) and not an "
+        "existing URDF or spec file"
+    )
+
+
+def erd_spec(name: str) -> RobotSpec:
+    """The spec of example-robot-data's robot ``name``: its URDF, a free-flyer base where its
+    loader has one; for ``talos_legs``, every joint but the legs' locked at the SRDF's
+    reference posture (example-robot-data's loader drops those links' mass instead; rotto
+    keeps the URDF's whole mass)."""
+    robot = erd_robot(name)
+    spec = RobotSpec(
+        name,
+        str(robot.urdf),
+        "free_flyer" if robot.free_flyer else "fixed",
+        summary=f"example-robot-data's {name} ({robot.urdf.name})",
+    )
+    if not robot.legs_only:
+        return spec
+    model = complete(RobotModel(spec))
+    if model.spec.feet is None:
+        raise SpecError(f"{name}: cannot find the legs: {model.spec.sources.get('feet')}")
+    legs = set(leg_joints(model, model.spec.feet["left"])) | set(
+        leg_joints(model, model.spec.feet["right"])
+    )
+    posture = srdf_posture(robot.srdf, robot.ref_posture) if robot.srdf else {}
+    locked = {j: float(posture.get(j, 0.0)) for j in model.actuated_joint_names if j not in legs}
+    return spec.with_(
+        locked=locked,
+        summary=f"example-robot-data's talos_legs: {robot.urdf.name} with the upper body's "
+        f"{len(locked)} joints locked at the SRDF's {robot.ref_posture} posture",
+        sources={"locked": f"the joints off the legs, at the SRDF's {robot.ref_posture!r} posture"},
+    )
+
+
+def load_robot(source: str | Path | RobotSpec, **changes: Any) -> RobotModel:
+    """A robot from whatever names it, with what its spec leaves out inferred and checked.
+
+    Args:
+        source: a bundled model name, an example-robot-data robot, a URDF path or
+            ``package://`` URL, a ``.toml`` spec file, or a :class:`RobotSpec`.
+        **changes: spec fields to set before inference (``base``, ``feet``, ``slope``,
+            ``locked``, ``package_dirs``, ...).
+
+    Returns:
+        The model; ``robot.spec`` is complete (feet, contacts, mirror map, ladder, each
+        with ``spec.sources`` saying how it was found), ``robot.notes`` lists what was
+        accepted though unusual.
+
+    Raises:
+        UnknownModelError: nothing of that name.
+        URDFError: the URDF is not usable.
+        SpecError: the spec does not match its URDF (a wrong foot frame, a mirror map that
+            does not mirror, a sole that is not under its foot).
+    """
+    spec = _spec_of(source)
+    if changes:
+        spec = spec.with_(**changes)
+    return complete(RobotModel(spec))
 
 
 def load_model(
@@ -327,32 +526,27 @@ def load_model(
     feet: Mapping[str, str] | None = None,
     slope: float = 0.0,
 ) -> RobotModel:
-    """Load a bundled model by name or any URDF by path.
+    """Load a robot by name or path (:func:`load_robot` with the common settings).
 
     Args:
-        name_or_path: one of :func:`model_names`, or a path to a ``.urdf`` file.
-        base: for a path: ``fixed`` (default) or ``free_flyer``.
-        feet: for a path: side -> ground-contact frame, which makes it a biped.
+        name_or_path: a bundled model, an example-robot-data robot, a URDF or spec file.
+        base: ``fixed`` or ``free_flyer`` (a URDF path's default: inferred).
+        feet: side -> ground-contact frame, which makes it a biped.
         slope: the ground's inclination [rad] (:meth:`RobotModel.on_slope`).
 
     Raises:
         UnknownModelError: neither a bundled name nor an existing file.
         URDFError: the file is not a usable URDF.
     """
-    key = str(name_or_path)
-    if key in MODELS:
-        spec = MODELS[key]
-        path = urdf_dir() / f"{key}.urdf"
-        if not path.exists():
-            raise URDFError(f"bundled URDF {path} is missing; regenerate it: rotto urdf")
-        return RobotModel(path, spec, slope=slope)
-    path = Path(key)
-    if not path.exists() or path.is_dir():
-        raise UnknownModelError(
-            f"unknown model {key!r}: not a bundled model ({', '.join(MODELS)}) and not a URDF file"
-        )
-    spec = ModelSpec(path.stem, base or ("free_flyer" if feet else "fixed"), feet)
-    return RobotModel(path, spec, slope=slope)
+    changes: dict[str, Any] = {}
+    if base is not None:
+        changes["base"] = base
+    if feet is not None:
+        changes["feet"] = dict(feet)
+        changes.setdefault("base", "free_flyer")
+    if slope:
+        changes["slope"] = float(slope)
+    return load_robot(name_or_path, **changes)
 
 
 def deg(values: Sequence[float]) -> np.ndarray:

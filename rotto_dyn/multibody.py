@@ -63,6 +63,27 @@ class MultiBody:
     def idx_v(self, name: str) -> int:
         return int(self.model.idx_vs[self.joint_id(name)])
 
+    def set_joint(self, q: Array, name: str, value: float) -> None:
+        """Set a one-DOF joint's value [rad or m] in ``q`` (in place); an unbounded revolute
+        (URDF ``continuous``) joint stores it as ``(cos, sin)``."""
+        jm = self.model.joints[self.joint_id(name)]
+        if jm.nq == 1:
+            q[jm.idx_q] = value
+        elif jm.nq == 2 and jm.nv == 1:
+            q[jm.idx_q : jm.idx_q + 2] = (np.cos(value), np.sin(value))
+        else:
+            raise DimensionError(f"{self.name}: joint {name!r} ({jm.shortname()}) has no one value")
+
+    def joint_value(self, q: Array, name: str) -> float:
+        """A one-DOF joint's value [rad or m] in ``q`` (the angle of an unbounded revolute
+        joint's ``(cos, sin)``, in (-pi, pi])."""
+        jm = self.model.joints[self.joint_id(name)]
+        if jm.nq == 1:
+            return float(q[jm.idx_q])
+        if jm.nq == 2 and jm.nv == 1:
+            return float(np.arctan2(q[jm.idx_q + 1], q[jm.idx_q]))
+        raise DimensionError(f"{self.name}: joint {name!r} ({jm.shortname()}) has no one value")
+
     def frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):
             frames = sorted({f.name for f in self.model.frames})

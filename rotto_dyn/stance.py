@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.spec import PIVOT_AXES
 from rotto_dyn.urdf_graph import rebuild_inertias, set_limits
 
 if TYPE_CHECKING:
@@ -46,24 +47,41 @@ class StanceModel(MultiBody):
         pivot: name of the root pivot joint (point feet) or ``None`` (flat feet).
     """
 
-    def __init__(self, floating: RobotModel, side: str) -> None:
+    def __init__(
+        self, floating: RobotModel, side: str, pivot: tuple[str, ...] | None = None
+    ) -> None:
         if not floating.is_biped or floating.spec.base != "free_flyer":
-            raise RottoError(f"{floating.name} is a fixed-base model; stance models need a biped")
+            raise RottoError(
+                f"{floating.name} is a fixed-base model; stance models need a robot standing on "
+                "two feet (base = 'free_flyer' and its feet)"
+            )
         self.floating = floating
         self.side = side
         self.foot = floating.foot_frame(side)
         sides = sorted(floating.spec.feet or {})
         self.swing_side = next(s for s in sides if s != side)
         self.swing_foot = floating.foot_frame(self.swing_side)
-        self.axis = np.asarray(floating.spec.pivot_axis, dtype=float)
-        if floating.spec.contact == "point":
+        contact = floating.spec.foot_contact(side)
+        self.pivot_axes: tuple[str, ...] = tuple(pivot if pivot is not None else contact.pivot)
+        """the pivot's axes (names of :data:`~rotto_dyn.spec.PIVOT_AXES`), () for a flat foot"""
+        if contact.kind == "flat" and self.pivot_axes:
+            raise RottoError(f"{floating.name}: a flat foot has no pivot axes")
+        if contact.kind == "point" and not self.pivot_axes:
+            raise RottoError(f"{floating.name}: a point foot's stance model needs a pivot axis")
+        self.axes = np.array([PIVOT_AXES[a] for a in self.pivot_axes], dtype=float).reshape(-1, 3)
+        """(k, 3) the pivot's axes in the world frame, in the order of its coordinates"""
+        self.axis = self.axes[0] if len(self.axes) else np.zeros(3)
+        """the first pivot axis (the planar models' one)"""
+        if contact.kind == "point":
             self.pivot: str | None = f"{side}_foot_pivot"
+            if len(self.axes) == 1:
+                root_joint = G.JointRevolute(self.axis)
+            else:
+                root_joint = G.JointComposite(
+                    [G.JointRevolute(a) for a in self.axes], [pin.SE3.Identity()] * len(self.axes)
+                )
             model, info = G.buildModelWithBuildInfo(
-                floating.graph,
-                self.foot,
-                pin.SE3.Identity(),
-                G.JointRevolute(self.axis),
-                self.pivot,
+                floating.graph, self.foot, pin.SE3.Identity(), root_joint, self.pivot
             )
         else:
             self.pivot = None
@@ -92,6 +110,8 @@ class StanceModel(MultiBody):
         self._swing_fid = self.frame_id(self.swing_foot)
         if self.pivot is not None:
             self._pivot_iq, self._pivot_iv = self.idx_q(self.pivot), self.idx_v(self.pivot)
+            self._pivot_q = slice(self._pivot_iq, self._pivot_iq + len(self.axes))
+            self._pivot_v = slice(self._pivot_iv, self._pivot_iv + len(self.axes))
         limits = floating.limits
         set_limits(
             self.model,
@@ -131,7 +151,8 @@ class StanceModel(MultiBody):
 
     @property
     def contact(self) -> str:
-        return self.floating.spec.contact
+        """``flat`` or ``point``: how the stance foot touches the ground."""
+        return self.floating.spec.foot_contact(self.side).kind
 
     # -------------------------------------------------------------- conversion
     def to_floating(self, q: Array, v: Array | None = None) -> tuple[Array, Array | None]:
@@ -181,16 +202,8 @@ class StanceModel(MultiBody):
             pin.forwardKinematics(fl.model, fl.data, q_ff, v_ff)
         foot = pin.updateFramePlacement(fl.model, fl.data, self._foot_fid_ff).copy()
         if self.pivot is not None:
-            rotvec = pin.log3(foot.rotation)
-            angle = float(rotvec @ self.axis)
-            # |rotvec - angle axis|^2 = |rotvec|^2 - angle^2 for a unit axis
-            off_axis = math.sqrt(max(float(rotvec @ rotvec) - angle * angle, 0.0))
-            if off_axis > 1e-7:
-                raise RottoError(
-                    f"{self.foot} is rotated {off_axis:.3g} rad about an axis other than the "
-                    f"pivot axis {self.axis.tolist()}: the state is not planar"
-                )
-            q[self._pivot_iq] = angle
+            angles = self.pivot_angles(foot.rotation)
+            q[self._pivot_q] = angles
         if v_ff is None:
             return q, None, foot
         v = self._from_ff.convertTangentVector(q_ff, v_ff)
@@ -198,8 +211,48 @@ class StanceModel(MultiBody):
             omega = pin.getFrameVelocity(
                 fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             ).angular
-            v[self._pivot_iv] = float(omega @ self.axis)
+            v[self._pivot_v] = np.linalg.lstsq(self.pivot_rates_map(angles), omega, rcond=None)[0]
         return q, v, foot
+
+    def pivot_angles(self, R: Array) -> Array:
+        """The pivot's coordinates [rad] for the stance foot's world rotation ``R``:
+        ``R = R_a1(t1) R_a2(t2) ...`` about the pivot's axes in order.
+
+        Raises:
+            RottoError: ``R`` turns the foot about an axis the pivot does not have (the
+                state leaves the model's plane, for a planar model).
+        """
+        letters = {"pitch": "Y", "roll": "X", "yaw": "Z"}
+        if len(self.axes) == 1:
+            rotvec = pin.log3(R)
+            angle = float(rotvec @ self.axis)
+            # |rotvec - angle axis|^2 = |rotvec|^2 - angle^2 for a unit axis
+            off_axis = math.sqrt(max(float(rotvec @ rotvec) - angle * angle, 0.0))
+            angles = np.array([angle])
+        else:
+            from scipy.spatial.transform import Rotation
+
+            seq = "".join(letters[a] for a in self.pivot_axes)
+            full = seq + "".join(c for c in "YXZ" if c not in seq)
+            euler = Rotation.from_matrix(R).as_euler(full)
+            angles = euler[: len(seq)]
+            off_axis = float(np.max(np.abs(euler[len(seq) :]), initial=0.0))
+        if off_axis > 1e-7:
+            raise RottoError(
+                f"{self.foot} is rotated {off_axis:.3g} rad about an axis other than the "
+                f"pivot's {list(self.pivot_axes)}: the state is not one of this stance model's"
+            )
+        return angles
+
+    def pivot_rates_map(self, angles: Array) -> Array:
+        """``A`` (3 x k) with the foot's world angular velocity ``omega = A(angles) rates``:
+        columns ``a1, R1 a2, R1 R2 a3`` for the pivot's axes ``a_i`` and rotations ``R_i``."""
+        A = np.empty((3, len(self.axes)))
+        R = np.eye(3)
+        for k, (axis, angle) in enumerate(zip(self.axes, angles, strict=True)):
+            A[:, k] = R @ axis
+            R = R @ pin.exp3(axis * float(angle))
+        return A
 
     def floating_tangent(self, q: Array, v: Array | None = None) -> tuple[Array, Array | None]:
         """``B = d v_ff / d v`` at ``q``: the free-flyer velocity this model's velocity
@@ -231,39 +284,26 @@ class StanceModel(MultiBody):
         D[:6] = np.reshape(dq, (6, -1))
         return B, D
 
-    def from_floating_tangent(
-        self, q_ff: Array, v_ff: Array | None = None
-    ) -> tuple[Array, Array | None]:
+    def from_floating_tangent(self, q_ff: Array) -> Array:
         """``C = d v / d v_ff``: this model's velocity from a free-flyer velocity that keeps
         its stance foot on the ground (:meth:`from_floating` is ``v = C(q_ff) v_ff``); it also
-        maps a change of the free-flyer configuration to a change of ``q``. With ``v_ff``,
-        also ``E = d (C(q_ff) v_ff) / d q_ff`` (only the pivot's rate depends on ``q_ff``)."""
+        maps a change of the free-flyer configuration to a change of ``q``."""
         fl = self.floating
         q_ff = fl.check_q(q_ff)
         C = np.zeros((self.nv, fl.nv))
         eye = np.eye(fl.nv)
         for i in range(fl.nv):
             C[:, i] = self._from_ff.convertTangentVector(q_ff, eye[i])
-        E = None if v_ff is None else np.zeros((self.nv, fl.nv))
         if self.pivot is None:
-            return C, E
-        if v_ff is None:
-            pin.computeJointJacobians(fl.model, fl.data, q_ff)
-            pin.updateFramePlacements(fl.model, fl.data)
-            J = pin.getFrameJacobian(
-                fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )
-        else:
-            v_ff = fl.check_v(v_ff)
-            pin.computeForwardKinematicsDerivatives(fl.model, fl.data, q_ff, v_ff, 0.0 * v_ff)
-            pin.updateFramePlacements(fl.model, fl.data)
-            dq, J = pin.getFrameVelocityDerivatives(
-                fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )
-            assert E is not None
-            E[self._pivot_iv] = self.axis @ np.reshape(dq, (6, -1))[3:]
-        C[self._pivot_iv] = self.axis @ np.reshape(J, (6, -1))[3:]
-        return C, E
+            return C
+        pin.computeJointJacobians(fl.model, fl.data, q_ff)
+        foot = pin.updateFramePlacement(fl.model, fl.data, self._foot_fid_ff)
+        J = pin.getFrameJacobian(
+            fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        A = self.pivot_rates_map(self.pivot_angles(foot.rotation))
+        C[self._pivot_v] = np.linalg.pinv(A) @ np.reshape(J, (6, -1))[3:]
+        return C
 
     def swing_foot_placement(self, q: Array) -> pin.SE3:
         """World placement of the swing foot (its height is ``translation[2]``)."""
@@ -272,26 +312,14 @@ class StanceModel(MultiBody):
         return self.data.oMf[self._swing_fid].copy()
 
     def sole_polygon(self) -> Array:
-        """Outline (k x 3) [m] of the stance foot on the ground, in the stance world frame: the
-        sole box of a flat foot (from the URDF's box visual of the foot link), the single
+        """Outline (k x 3) [m] of the stance foot on the ground, in the stance world frame (the
+        foot frame on the ground): the sole of a flat foot (the spec's contact), the single
         point of a point foot."""
-        urdf = self.floating.urdf
-        link: str | None = self.foot
-        parent_of = {j.child: j for j in urdf.robot.joints}
-        while link is not None:
-            for visual in urdf.link_map[link].visuals:
-                if visual.geometry.box is not None:
-                    sx, sy, _ = np.asarray(visual.geometry.box.size, float) / 2
-                    corners = np.array([[sx, sy, 0], [-sx, sy, 0], [-sx, -sy, 0], [sx, -sy, 0]])
-                    origin = np.eye(4) if visual.origin is None else np.asarray(visual.origin)
-                    box = origin[:3, :3] @ corners.T + origin[:3, 3:4]
-                    place = self.frame_placement(self.neutral(), link)
-                    world = place.rotation @ box + place.translation[:, None]
-                    world[2] = 0.0
-                    return np.asarray(world.T)
-            joint = parent_of.get(link)
-            link = joint.parent if joint is not None and joint.type == "fixed" else None
-        return np.zeros((1, 3))
+        contact = self.floating.spec.foot_contact(self.side)
+        if contact.kind != "flat":
+            return np.zeros((1, 3))
+        P = contact.polygon
+        return np.column_stack([P, np.zeros(len(P))])
 
     def posture_problems(self, q: Array, tol: float = CONTACT_TOL) -> list[str]:
         """What makes ``q`` a posture the robot cannot take (empty when it can): joints
@@ -322,21 +350,18 @@ class StanceModel(MultiBody):
     def joint_map(self) -> dict[str, tuple[str, float]]:
         """Stance joint -> (pelvis-rooted joint, sign) for the joints both models share.
 
-        Measured, not assumed: a unit step of each stance coordinate is converted.
+        The two models name a joint alike; the sign is measured, not assumed: a unit rate of
+        each stance joint is converted to the pelvis-rooted model's velocity.
         """
         out: dict[str, tuple[str, float]] = {}
         q0 = self.neutral()
         fl = self.floating
-        base = self._to_ff.convertConfigurationVector(q0)
+        eye = np.eye(self.nv)
         for name in self.joint_names:
             if name == self.pivot:
                 continue
-            dq = q0.copy()
-            dq[self.idx_q(name)] += 1.0
-            diff = self._to_ff.convertConfigurationVector(dq) - base
-            k = int(np.argmax(np.abs(diff[7:]))) + 7
-            target = next(n for n in fl.actuated_joint_names if fl.idx_q(n) == k)
-            out[name] = (target, float(np.sign(diff[k])))
+            v_ff = self._to_ff.convertTangentVector(q0, eye[self.idx_v(name)])
+            out[name] = (name, float(np.sign(v_ff[fl.idx_v(name)])))
         return out
 
 

@@ -24,16 +24,20 @@ mutated copies of the bundled URDFs. The rules, in the order they are checked:
    masses, inertias and geometry are at most :data:`MAX_MAGNITUDE` in magnitude (SI units),
    which keeps every product in the mass matrix finite.
 4. **Mass.** An ``<inertial>`` has a ``<mass value>`` and an ``<inertia>`` with all six
-   entries. No mass is negative. *Massless links*: a link with no ``<inertial>`` or mass 0
-   is accepted only if it is the root or hangs from its parent on a ``fixed`` joint (a
-   frame such as a sole or a point foot); a link moved by any other joint needs a positive
-   mass, however small (the bundled URDFs give the thesis's massless housings and rods
-   ``urdfgen.TINY_MASS``). A point mass (positive mass, zero inertia) is accepted.
-5. **Inertia.** The moments about the axes (``ixx``, ``iyy``, ``izz``) are not negative,
-   exactly (``pin.Inertia`` refuses a negative one). The principal moments
-   ``I1 <= I2 <= I3`` (eigenvalues of the symmetric matrix, so any rotation of the inertial
-   frame) satisfy ``I1 >= 0`` and ``I1 + I2 >= I3`` (no rigid body violates the triangle
-   inequality), each up to :data:`INERTIA_RTOL` times ``I3``.
+   entries. No mass is negative. *Massless links* (no ``<inertial>``, or mass 0) are a
+   convention of real robot files (an intermediate link of a two-axis joint, a finger
+   housing): accepted, with a note (:attr:`CheckedURDF.notes`) when such a link is moved by
+   a joint that is not ``fixed``. Pinocchio keeps such a link's rotational inertia, and so
+   does rotto; whether the joints above it still move some mass (a positive definite mass
+   matrix) is the model's check (:attr:`rotto_dyn.model.RobotModel.notes`). A point mass
+   (positive mass, zero inertia) is accepted.
+5. **Inertia.** The moments about the axes (``ixx``, ``iyy``, ``izz``) and the principal
+   moments ``I1 <= I2 <= I3`` (eigenvalues of the symmetric matrix, so any rotation of the
+   inertial frame) satisfy ``I1 >= 0`` and ``I1 + I2 >= I3`` (no rigid body violates the
+   triangle inequality), each up to a tolerance: :data:`INERTIA_RTOL` times ``I3``, and at
+   least :data:`INERTIA_ATOL` (round-off of a zero, such as ``ixz = 2.4e-35`` beside zero
+   moments, is not a physics error). A violation within the tolerance is noted; beyond it,
+   it is an error.
 6. **Axes.** The axis of a revolute, continuous, prismatic or planar joint is not zero. A
    non-unit axis is accepted: :attr:`CheckedURDF.axes` holds it normalised, and the caller
    must pass those to Pinocchio (whose graph builder takes an axis as given).
@@ -64,6 +68,9 @@ MAX_MAGNITUDE = 1e9
 #: print six significant digits, which move a number by up to 5e-6 of it: a flat body's
 #: moments (a disc, I1 + I2 = I3) so printed miss the equality by up to 1e-5 of I3.
 INERTIA_RTOL = 1e-5
+#: Absolute floor [kg m^2] of the inertia tolerance: the moment of 1 mg at 1 mm is 1e-12, so
+#: a violation below this is round-off of a zero, not a body's inertia.
+INERTIA_ATOL = 1e-12
 #: The joint types of the URDF specification.
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 #: Joint types that move along or about their ``<axis>``.
@@ -132,6 +139,9 @@ class CheckedURDF:
     axes: Mapping[str, tuple[float, float, float]]
     """Joint name -> its unit axis (in the joint frame), for every joint that moves along
     or about one."""
+    notes: tuple[str, ...] = ()
+    """What was accepted though unusual (round-off in an inertia, a massless link moved by a
+    joint), one line each, for the model's report."""
 
 
 def validate_urdf(text: str | bytes, source: str) -> CheckedURDF:
@@ -152,8 +162,9 @@ def validate_urdf(text: str | bytes, source: str) -> CheckedURDF:
             if attr in el.attrib:
                 _numbers(el, attr, f"{source}: {where}", lengths, bounded)
     parent_joint = {_child(j): j for j in joints.values()}
+    notes: list[str] = []
     for name, link in links.items():
-        _check_inertial(link, parent_joint.get(name), f"{source}: link {name!r}")
+        _check_inertial(link, parent_joint.get(name), f"link {name!r}", source, notes)
     axes = {}
     for name, joint in joints.items():
         where = f"{source}: joint {name!r}"
@@ -162,7 +173,7 @@ def validate_urdf(text: str | bytes, source: str) -> CheckedURDF:
             axes[name] = _unit_axis(joint, kind, where)
         _check_limit(joint, kind, where)
     (root_link,) = (n for n in links if n not in parent_joint)
-    return CheckedURDF(decoded, root_link, axes)
+    return CheckedURDF(decoded, root_link, axes, tuple(notes))
 
 
 # ---------------------------------------------------------------------------- text
@@ -353,8 +364,13 @@ def _numbers(
 
 # ---------------------------------------------------------------------------- mass
 def _check_inertial(
-    link: ElementTree.Element, parent: ElementTree.Element | None, where: str
+    link: ElementTree.Element,
+    parent: ElementTree.Element | None,
+    name: str,
+    source: str,
+    notes: list[str],
 ) -> None:
+    where = f"{source}: {name}"
     inertial = link.find("inertial")
     mass = 0.0
     if inertial is not None:
@@ -371,17 +387,16 @@ def _check_inertial(
         if mass < 0.0:
             raise URDFError(f"{where} <mass value='{mass_el.get('value')}'>: mass is negative")
         entries = {k: _numbers(inertia_el, k, where)[0] for k in _INERTIA_KEYS}
-        _check_inertia(entries, f"{where} <inertia>")
+        _check_inertia(entries, where, name, notes)
     if mass > 0.0 or parent is None or parent.get("type") == "fixed":
         return
-    raise URDFError(
-        f"{where} is moved by {parent.get('type')} joint {parent.get('name')!r} but has "
-        f"{'mass 0' if inertial is not None else 'no <inertial>'}; give it a positive mass "
-        "(a massless housing gets a tiny one, e.g. 1e-10 kg) or a fixed joint"
+    notes.append(
+        f"{name} is moved by {parent.get('type')} joint {parent.get('name')!r} and has "
+        f"{'mass 0' if inertial is not None else 'no <inertial>'} (kept as the URDF says)"
     )
 
 
-def _check_inertia(entries: Mapping[str, float], where: str) -> None:
+def _check_inertia(entries: Mapping[str, float], where: str, name: str, notes: list[str]) -> None:
     e = entries
     matrix = np.array(
         [
@@ -391,21 +406,28 @@ def _check_inertia(entries: Mapping[str, float], where: str) -> None:
         ]
     )
     values = ", ".join(f"{k}={e[k]:g}" for k in _INERTIA_KEYS)
-    for k in ("ixx", "iyy", "izz"):
-        if e[k] < 0.0:  # exactly: pin.Inertia refuses any negative one
-            raise URDFError(f"{where} {values}: {k} is negative; a moment of inertia is >= 0")
     scale = float(np.abs(matrix).max())
     if scale == 0.0:  # a point mass
         return
     i1, i2, i3 = scale * np.linalg.eigvalsh(matrix / scale)
-    tol = INERTIA_RTOL * max(abs(i3), abs(i1))
+    tol = max(INERTIA_RTOL * max(abs(i3), abs(i1)), INERTIA_ATOL)
     moments = f"principal moments ({i1:.6g}, {i2:.6g}, {i3:.6g}) kg m^2"
-    if i1 < -tol:
-        raise URDFError(f"{where} {values}: {moments}: a moment is negative")
-    if i1 + i2 < i3 - tol:
-        raise URDFError(
-            f"{where} {values}: {moments}: the largest exceeds the sum of the other two, "
-            "which no rigid body does"
+    key = min(("ixx", "iyy", "izz"), key=lambda k: e[k])
+    problems = []
+    if e[key] < 0.0:
+        problems.append((-e[key], f"{key} is negative; a moment of inertia is >= 0"))
+    if i1 < 0.0:
+        problems.append((-i1, "a principal moment is negative"))
+    if i1 + i2 < i3:
+        problems.append(
+            (i3 - i1 - i2, "the largest exceeds the sum of the other two, which no rigid body does")
+        )
+    for by, what in problems:
+        if by > tol:
+            raise URDFError(f"{where} <inertia> {values}: {moments}: {what}")
+        notes.append(
+            f"{name}: inertia {values}: {what} by {by:.2g} kg m^2, within the round-off "
+            f"tolerance {tol:.2g} (kept as the URDF says)"
         )
 
 

@@ -25,25 +25,32 @@ def _se3(matrix: np.ndarray | None) -> pin.SE3:
 
 
 def link_inertia(link: yourdfpy.Link) -> pin.Inertia:
-    """The link's inertia in the link frame (zero for a link without mass)."""
+    """The link's inertia in the link frame, as Pinocchio's URDF parser makes it: zero for a
+    link without ``<inertial>``; otherwise ``Inertia(m, c, R I R^T)`` whatever the mass (a
+    massless link keeps its rotational inertia) and without clipping (round-off such as a
+    -1e-19 moment of a thin rod turned by rpy stays, as in Pinocchio's model)."""
     inertial = link.inertial
-    if inertial is None or inertial.mass is None or inertial.mass == 0.0:
+    if inertial is None:
         return pin.Inertia.Zero()
     pose = _se3(inertial.origin)
     i_local = np.asarray(inertial.inertia, dtype=float)
-    i_link = pose.rotation @ i_local @ pose.rotation.T
-    # a zero principal moment (a thin rod) turned by rpy comes back as -1e-19, which
-    # pin.Inertia refuses: clip the round-off
-    np.fill_diagonal(i_link, np.maximum(i_link.diagonal(), 0.0))
-    return pin.Inertia(float(inertial.mass), pose.translation, i_link)
+    out = pin.Inertia(float(inertial.mass or 0.0), pose.translation, np.eye(3))
+    # the constructor refuses a negative moment; the attribute takes the matrix as it is
+    out.inertia = pose.rotation @ i_local @ pose.rotation.T
+    return out
 
 
 def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.ModelGraph:
-    """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint."""
+    """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint.
+
+    The edges are added in the order of the joints' names: the graph's builder then visits
+    a link's children in the order Pinocchio's URDF parser does (urdfdom keeps the joints
+    sorted by name), so the model built from the graph has Pinocchio's joint and frame
+    order (:func:`rotto_dyn.model.RobotModel` checks it against the parser's model)."""
     graph = G.ModelGraph()
     for link in urdf.robot.links:
         graph.addBody(link.name, link_inertia(link))
-    for joint in urdf.robot.joints:
+    for joint in sorted(urdf.robot.joints, key=lambda j: j.name):
         axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
         if joint.type == "revolute":
             jt = G.JointRevolute(axis)

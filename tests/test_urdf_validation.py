@@ -9,6 +9,7 @@ finite.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -176,21 +177,15 @@ BAD: list[tuple[str, str | bytes, str]] = [
         arm('<mass value="1"/>', '<mass value="-2"/>'),
         "link 'upper' <mass value='-2'>: mass is negative",
     ),
-    (
-        "massless moving link",
-        arm('<mass value="1"/>', '<mass value="0"/>'),
-        "link 'upper' is moved by revolute joint 'shoulder' but has mass 0",
-    ),
-    (
-        "no inertial",
-        arm(INERTIAL, ""),
-        "link 'upper' is moved by revolute joint 'shoulder' but has no <inertial>",
-    ),
     ("no inertia", arm(f"<inertia {INERTIA}/>", ""), "link 'upper' <inertial> has no <inertia>"),
     ("inertia entry", arm(' iyz="0"', ""), "link 'upper' <inertia> lacks iyz"),
     # 5. inertia
     ("negative moment", arm('ixx="0.01"', 'ixx="-0.01"'), "ixx is negative"),
-    ("tiny negative moment", arm('izz="0.001"', 'izz="-1e-30"'), "izz is negative"),
+    (
+        "small negative moment",
+        arm('izz="0.001"', 'izz="-1e-6"'),
+        "izz is negative",
+    ),
     ("indefinite", arm('ixy="0"', 'ixy="0.02"'), "principal moments (-0.01, 0.001, 0.03)"),
     (
         "triangle",
@@ -306,6 +301,66 @@ def test_legitimate_urdf_loads(case: str, old: str, new: str, tmp_path: Path) ->
         content = content.replace("\n", "\r\n")
     robot = load_model(write(tmp_path, content))
     assert np.isfinite(pin.crba(robot.model, robot.data, robot.neutral())).all()
+
+
+@pytest.mark.parametrize(
+    ("case", "old", "new", "note"),
+    [
+        (
+            "massless moving link",
+            '<mass value="1"/>',
+            '<mass value="0"/>',
+            "link 'upper' is moved by revolute joint 'shoulder' and has mass 0",
+        ),
+        (
+            "no inertial",
+            INERTIAL,
+            "",
+            "link 'upper' is moved by revolute joint 'shoulder' and has no <inertial>",
+        ),
+        # iCub's head: zeros but one product of inertia, 2.4e-35 kg m^2 of round-off
+        (
+            "round-off inertia",
+            INERTIA,
+            'ixx="0" ixy="0" ixz="2.40741e-35" iyy="0" iyz="0" izz="0"',
+            "within the round-off tolerance",
+        ),
+        (
+            "tiny negative moment",
+            'izz="0.001"',
+            'izz="-1e-30"',
+            "izz is negative; a moment of inertia is >= 0 by 1e-30",
+        ),
+    ],
+)
+def test_conventions_load_with_a_note(
+    case: str, old: str, new: str, note: str, tmp_path: Path
+) -> None:
+    """Round-off and massless links are conventions of real robot files, not physics
+    errors: the robot loads, the model keeps what the URDF says (as Pinocchio's parser
+    does), and the robot's notes say what was accepted."""
+    path = write(tmp_path, arm(old, new))
+    robot = load_model(path)
+    assert any(note in n for n in robot.notes), robot.notes
+    ref = pin.buildModelFromUrdf(str(path))
+    for j in range(1, ref.njoints):
+        assert np.allclose(
+            ref.inertias[j].toDynamicParameters(),
+            robot.model.inertias[j].toDynamicParameters(),
+            rtol=0.0,
+            atol=1e-15,
+        )
+
+
+def test_a_joint_that_moves_no_mass_is_named(tmp_path: Path) -> None:
+    """Without the upper arm's inertial the shoulder moves nothing (the tip is massless
+    too): M(q) is singular, and the note names the joint and says to lock it; with it, the
+    shoulder moves mass and no such note is made."""
+    robot = load_model(write(tmp_path, arm(INERTIAL, "")))
+    moved = [n for n in robot.notes if "moves no mass" in n]
+    assert len(moved) == 1 and "'shoulder'" in moved[0] and "lock it" in moved[0]
+    assert pin.crba(robot.model, robot.data, robot.neutral())[0, 0] == 0.0
+    assert not [n for n in load_model(write(tmp_path, ARM)).notes if "moves no mass" in n]
 
 
 def test_non_unit_axis_is_normalised(tmp_path: Path) -> None:
@@ -445,7 +500,7 @@ else:
         bad = tmp_path_factory.mktemp("mutated") / path.name
         bad.write_bytes(ElementTree.tostring(root))
         try:
-            robot = RobotModel(bad, MODELS[path.stem])
+            robot = RobotModel(dataclasses.replace(MODELS[path.stem], urdf=str(bad)))
         except URDFError as exc:
             assert str(exc).startswith(str(bad)), exc  # from validate_urdf, not yourdfpy
             what = str(exc).split(": ", 1)[1].split(";")[0]
