@@ -16,7 +16,7 @@ from ballistic.continuation import (
     Homotopy,
     continue_branch,
 )
-from ballistic.dofsets import LADDER, dof_set, locks_for, stage_stance
+from ballistic.dofsets import dof_set, find_stage, locks_for, stage_dofs, stage_stance, stages
 from ballistic.errors import GaitError, IntegrationError, ProblemError
 from ballistic.feasibility import (
     FeasibilityReport,
@@ -57,7 +57,6 @@ from ballistic.virtual import VirtualConstraints
 from ballistic.virtual import fit as fit_virtual_constraints
 
 __all__ = [
-    "LADDER",
     "RESIDUAL_TOL",
     "STRATEGIES",
     "THESIS_V0",
@@ -94,6 +93,7 @@ __all__ = [
     "compass",
     "continue_branch",
     "dof_set",
+    "find_stage",
     "export_library",
     "feasibility",
     "fit_virtual_constraints",
@@ -102,6 +102,7 @@ __all__ = [
     "library_gait",
     "list_gaits",
     "locks_for",
+    "stage_dofs",
     "parse_grid",
     "query_library",
     "read_library",
@@ -110,6 +111,7 @@ __all__ = [
     "solve_lm",
     "solve_step",
     "stage_stance",
+    "stages",
     "step_features",
     "swing_ankle_lock",
 ]

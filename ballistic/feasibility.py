@@ -12,6 +12,10 @@ step is *feasible* when, over the samples of :class:`~ballistic.gait.Gait`,
 3. the ground can supply the wrench that holds the stance foot: a pushing normal force
    ``f_z > 0``, a friction ratio ``|f_xy| / f_z`` within the friction coefficient and, for
    a flat sole, the centre of pressure inside the sole (else the foot rolls about an edge);
+   for a point foot, no moment at all: a point touching the ground carries none, so the
+   moment the stance model's pivot transmits about the axes it does not turn about (a
+   planar model's hinge holding the robot upright in roll) is reported, and fails the
+   step when it exceeds :attr:`FeasibilitySettings.point_moment_tol`;
 4. the impact at the end lifts the old stance foot, consistently with both unilateral
    conditions (:class:`rotto_dyn.impact.ImpactMap`).
 
@@ -36,6 +40,7 @@ from rotto_dyn.errors import ImpactError
 from rotto_dyn.geometry import polygon_margin
 from rotto_dyn.impact import ImpactMap
 from rotto_dyn.multibody import Array
+from rotto_dyn.spec import PIVOT_AXES
 from rotto_dyn.stance import LIMIT_TOL, StanceModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -48,6 +53,7 @@ CHECKS: tuple[str, ...] = (
     "normal force",
     "friction",
     "centre of pressure",
+    "point-foot moment",
     "impact",
 )
 #: the checks of the motion itself (what the joints and the swing foot do), as opposed to
@@ -87,6 +93,9 @@ class FeasibilitySettings:
     the thesis gives none"""
     min_normal_force: float = 0.0
     """normal force [N] the ground must at least push with (a unilateral contact)"""
+    point_moment_tol: float = 1e-6
+    """largest moment [N m] a point foot may need from the ground: none, up to the round-off
+    of a ballistic state's inverse dynamics (1e-9 N m and below on the bundled models)"""
 
 
 @dataclass(frozen=True)
@@ -218,6 +227,12 @@ class FeasibilityReport:
     cop_time: float | None
     cop: Array | None
     """CoP [m] at :attr:`cop_time` (world frame, ground z = 0)"""
+    point_moment: float | None
+    """point foot: the largest moment [N m] the ground would have to give the foot about the
+    axes its pivot does not turn about (a point carries none); None for a flat foot"""
+    point_moment_time: float | None
+    point_moment_axes: list[str] | None
+    """the axes (of pitch, roll, yaw) the pivot does not turn about"""
     joint_torque_residual: float
     """max over samples of :attr:`ContactWrench.joint_torque_residual` [N m]"""
     old_foot_lifts: bool
@@ -281,9 +296,10 @@ def _at(gait: Gait, i: int) -> str:
 def _position_limits(
     stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: _Failures
 ) -> dict[str, Any]:
-    idx = [stance.idx_q(n) for n in gait.joint_names]
-    lo = stance.model.lowerPositionLimit[idx]
-    hi = stance.model.upperPositionLimit[idx]
+    # a stance model's coordinates are its configuration (one-DOF joints and a pivot's
+    # axes: nq = nv), in the gait's column order
+    lo = stance.model.lowerPositionLimit
+    hi = stance.model.upperPositionLimit
     margin = np.minimum(gait.q - lo, hi - gait.q)  # (N, n); inf for unlimited joints
     for j, name in enumerate(gait.joint_names):
         i = int(np.argmin(margin[:, j]))
@@ -313,7 +329,7 @@ def _velocity_limits(stance: StanceModel, names: list[str]) -> Array:
     """URDF velocity limit [rad/s] of each stance joint (inf where it gives none): read
     from the URDF because locking joints (``pinocchio.graph.lockJoints``) drops them."""
     urdf = {j.name: j.limit for j in stance.floating.urdf.robot.joints}
-    jm = stance.joint_map()
+    jm = stance.joint_map()  # a pivot's coordinates are not in it: no limit
     out = np.full(len(names), math.inf)
     for k, name in enumerate(names):
         lim = urdf.get(jm[name][0]) if name in jm else None
@@ -403,7 +419,7 @@ def _wrench(
 ) -> dict[str, Any]:
     N = len(gait.t)
     fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
-    cop = np.empty((N, 3))
+    cop, moments = np.empty((N, 3)), np.empty((N, 3))
     residual = 0.0
     flat = stance.contact == "flat"
     sole = stance.sole_polygon()
@@ -411,7 +427,7 @@ def _wrench(
     for i, (q, v) in enumerate(zip(gait.q, gait.v, strict=True)):
         # ballistic: the acceleration of zero torque (the solver's own dynamics)
         w = ground_wrench(stance, q, v, stance.aba(q, v, zero))
-        fz[i], ratio[i], cop[i] = w.normal_force, w.friction_ratio, w.cop
+        fz[i], ratio[i], cop[i], moments[i] = w.normal_force, w.friction_ratio, w.cop, w.moment
         residual = max(residual, w.joint_torque_residual)
         if flat:
             margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
@@ -445,7 +461,28 @@ def _wrench(
         "cop_time": None,
         "cop": None,
         "joint_torque_residual": residual,
+        "point_moment": None,
+        "point_moment_time": None,
+        "point_moment_axes": None,
     }
+    if not flat:
+        held = [a for a in PIVOT_AXES if a not in stance.pivot_axes]
+        axes = np.array([PIVOT_AXES[a] for a in held]).reshape(-1, 3)
+        moment = np.linalg.norm(moments @ axes.T, axis=1) if held else np.zeros(N)
+        i_m = int(np.argmax(moment))
+        out |= {
+            "point_moment": float(moment[i_m]),
+            "point_moment_time": float(gait.t[i_m]),
+            "point_moment_axes": held,
+        }
+        if moment[i_m] > s.point_moment_tol:
+            failures.add(
+                "point-foot moment",
+                f"stance foot {stance.foot}: a point foot carries no moment, but this step needs "
+                f"{moment[i_m]:.4g} N m from the ground about {', '.join(held)} at "
+                f"{_at(gait, i_m)} (its pivot turns only about {', '.join(stance.pivot_axes)}: "
+                "free more axes, a later ladder stage)",
+            )
     if flat:
         i_c = int(np.argmin(np.where(pushing, margin, math.inf))) if pushing.any() else i_f
         out |= {"cop_margin": float(margin[i_c]), "cop_time": float(gait.t[i_c]), "cop": cop[i_c]}
@@ -456,7 +493,7 @@ def _wrench(
                 f"{cop[i_c, 1]:.4g}) m is {-margin[i_c]:.3g} m outside the sole (the foot "
                 f"rolls) at {_at(gait, i_c)}",
             )
-    out["samples"] = {"normal_force": fz, "friction_ratio": ratio, "cop": cop}
+    out["samples"] = {"normal_force": fz, "friction_ratio": ratio, "cop": cop, "moment": moments}
     return out
 
 

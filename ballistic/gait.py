@@ -43,6 +43,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 from datetime import UTC, datetime
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal, cast
 
@@ -53,16 +54,19 @@ from scipy.integrate import solve_ivp
 from ballistic.errors import GaitError, IntegrationError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
+from rotto_dyn.errors import RottoError
 from rotto_dyn.files import check_output, package_version, temporary_beside
-from rotto_dyn.model import SIDES, Side, load_model
+from rotto_dyn.model import SIDES, RobotModel, Side, load_model
 from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.spec import RobotSpec
 from rotto_dyn.stance import StanceModel
 
 #: the ``format`` attribute of a gait group, and the layout version this module writes
 #: (2: ``required_torque`` and the replay deviations replace version 1's ``torque``;
-#: 3: ``restarts``, the samples where a segment of a multiple-shooting replay starts)
+#: 3: ``restarts``, the samples where a segment of a multiple-shooting replay starts;
+#: 4: the robot itself, its spec and URDF text, and the stance pivot's axes)
 FORMAT = "rotto.gait"
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 #: integrator of :func:`replay_deviation`, and its ``rtol = atol``: a multistep method
 #: (Adams / BDF), where the solvers use an explicit Runge-Kutta one (DOP853). Measured on
 #: the five-link steps against DOP853 at rtol 2.3e-14: LSODA at 1e-13 agrees to 4e-9 rad
@@ -87,7 +91,9 @@ _DESCRIPTIONS = {
     "required_torque": "RNEA(q, dq/dt, d2q/dt2) at t[1:-1], derivatives by three-point "
     "finite differences of q on t (central differences on an equally spaced t)",
 }
-_JSON = ("locked", "joint_names", "settings", "extras", "restarts")
+_JSON = ("locked", "joint_names", "settings", "extras", "restarts", "robot_spec", "pivot")
+#: the URDF text's dataset: UTF-8 bytes, gzip-compressed (a robot's URDF is 10-200 kB)
+_URDF = "urdf"
 _SCALARS: dict[str, type] = {
     "name": str,
     "model": str,
@@ -166,6 +172,14 @@ class Gait:
     """sample indices where the replay starts: ``[0]`` for one shot from ``v(0)``, else
     ``[0, i_1, ...]`` with ``t[i_k]`` the start of multiple-shooting segment ``k`` (the
     samples there are the node states)"""
+    robot_spec: dict[str, Any] = field(default_factory=dict)
+    """the robot's spec (:meth:`rotto_dyn.spec.RobotSpec.as_dict`, its locks included):
+    with :attr:`urdf_text`, the gait's robot, whatever files exist where it is read"""
+    urdf_text: str = ""
+    """the robot's URDF (empty in files of format 3 and older: their robot is the bundled
+    one of that name)"""
+    pivot: list[str] = field(default_factory=list)
+    """the stance pivot's axes of a point foot (empty for a flat foot)"""
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -332,10 +346,13 @@ class Gait:
         fl = body.floating
         return cls(
             model=fl.name,
+            robot_spec=fl.spec.as_dict(),
+            urdf_text=fl.urdf_text,
+            pivot=list(body.pivot_axes),
             parameters_hash=fl.parameters_hash,
             stance_side=cast(Side, body.side),
             locked=dict(fl.locked),
-            joint_names=list(body.joint_names),
+            joint_names=list(body.coordinate_names),
             T=float(t[-1]),
             t=t,
             q=q,
@@ -439,13 +456,17 @@ class Gait:
         """
         return replace(self, **_measure(self.stance_model(), self.t, self.q, self.v, self.restarts))
 
-    def stance_model(self) -> StanceModel:
-        """The stance model the gait was solved on, rebuilt from the bundled robot.
+    def robot(self) -> RobotModel:
+        """The robot the gait was solved on (its variant with the gait's locks): rebuilt
+        from the spec and URDF the file embeds; a file of format 3 or older names a bundled
+        model, rebuilt if its parameters hash still matches.
 
         Raises:
-            GaitError: the robot's parameters changed since (hash mismatch), or its stance
-                model no longer has the gait's joints.
+            GaitError: an embedded robot that does not load, or an old file's bundled model
+                whose URDF changed since (hash mismatch).
         """
+        if self.urdf_text:
+            return _embedded_robot(json.dumps(self.robot_spec, sort_keys=True), self.urdf_text)
         robot = load_model(self.model)
         if robot.parameters_hash != self.parameters_hash:
             raise GaitError(
@@ -454,11 +475,20 @@ class Gait:
                 f"{robot.parameters_hash}: its URDF changed; solve the gait again (or check out "
                 "the parameters it was solved with)"
             )
-        stance = robot.stance(self.stance_side, lock=self.locked)
-        if stance.joint_names != self.joint_names:
+        return robot.locked_variant(self.locked) if self.locked else robot
+
+    def stance_model(self) -> StanceModel:
+        """The stance model the gait was solved on (:meth:`robot` on the gait's stance foot,
+        with its pivot).
+
+        Raises:
+            GaitError: as :meth:`robot`, or a rebuilt stance model without the gait's joints.
+        """
+        stance = self.robot().stance(self.stance_side, pivot=self.pivot or None)
+        if stance.coordinate_names != self.joint_names:
             raise GaitError(
                 f"gait {self.name!r} has joints {self.joint_names}, but the rebuilt stance "
-                f"model {stance.name} has {stance.joint_names}"
+                f"model {stance.name} has {stance.coordinate_names}"
             )
         return stance
 
@@ -509,6 +539,10 @@ class Gait:
                 raise GaitError(
                     f"gait {self.name!r}: {key} is not JSON-serialisable: {exc}"
                 ) from None
+        if self.urdf_text:
+            raw = np.frombuffer(self.urdf_text.encode(), dtype=np.uint8)
+            u = g.create_dataset(_URDF, data=raw, compression="gzip", compression_opts=9)
+            u.attrs["description"] = "the robot's URDF text, UTF-8 bytes"
         for key, unit in _ARRAYS.items():
             d = g.create_dataset(key, data=getattr(self, key))
             d.attrs["unit"] = unit
@@ -563,6 +597,8 @@ class Gait:
             }
             values |= {k: json.loads(g.attrs[k]) for k in _JSON if k in g.attrs}
             values |= {k: g[k][()] for k in _ARRAYS if k in g}
+            if _URDF in g:
+                values["urdf_text"] = bytes(g[_URDF][()]).decode()
         return _from_version_1(values, f"{path}:{group}") if found == 1 else cls(**values)
 
 
@@ -588,6 +624,16 @@ def _from_version_1(values: dict[str, Any], where: str) -> Gait:
             f"{where} is a version-1 gait, whose checks are computed when it is read, on its "
             f"robot; that failed: {exc}. Re-create the gait with this rotto"
         ) from None
+
+
+@lru_cache(maxsize=16)
+def _embedded_robot(spec_json: str, urdf_text: str) -> RobotModel:
+    """The robot of a gait's embedded spec and URDF (built once per process)."""
+    try:
+        spec = RobotSpec.from_dict(json.loads(spec_json), "the gait's robot spec")
+        return RobotModel(spec, text=urdf_text)
+    except RottoError as exc:
+        raise GaitError(f"the gait's embedded robot does not load: {exc}") from None
 
 
 def required_torque(body: MultiBody, t: Array, q: Array) -> Array:

@@ -46,6 +46,7 @@ stage (the ladder table shows it).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -55,7 +56,7 @@ import numpy as np
 import pinocchio as pin
 
 from ballistic.continuation import Homotopy, continue_branch
-from ballistic.dofsets import stage_stance
+from ballistic.dofsets import locks_for, stage_dofs, stage_stance, stages
 from ballistic.errors import IntegrationError
 from ballistic.feasibility import FeasibilityReport, feasibility
 from ballistic.flow import ZeroTorqueFlow
@@ -92,6 +93,26 @@ class LadderGoals:
     """collocation intervals of stage 1's IPOPT seed"""
     seed_clearance: float = 0.01
     """height [m] of the swing-foot frame IPOPT keeps between 10 % and 90 % of the step"""
+    step_length: float | None = None
+    """another robot's goal step length [m] (:func:`ballistic.posture.boundary_posture`;
+    ROTTO's follows from :attr:`half_angle`); default :data:`STEP_PER_HEIGHT` times the
+    pelvis's standing height"""
+    start_step_length: float | None = None
+    """another robot's first, short step [m]; default :data:`START_PER_HEIGHT` times it"""
+    height: float = 0.95
+    """another robot's pelvis height at the first step's boundaries, as a fraction of its
+    standing height (the knees bend; later steps keep the ankles' lean)"""
+    step_time: float | None = None
+    """another robot's step time [s]; default :data:`TIME_PER_ROOT` ``sqrt(h / g)`` for a
+    pelvis standing ``h`` high (ROTTO's :attr:`T` scaled as a pendulum)"""
+
+
+#: another robot's default step: its length and first length per metre of standing pelvis
+#: height, and its time per ``sqrt(h / g)``; ROTTO's 0.35 s, 10.3 cm step of its 0.62 m
+#: standing pelvis, so scaled, gives the ladder for robots of other sizes
+STEP_PER_HEIGHT = 0.17
+START_PER_HEIGHT = 0.12
+TIME_PER_ROOT = 1.4
 
 
 @dataclass
@@ -176,10 +197,12 @@ def swing_ankle_lock(robot: RobotModel, side: str, shank_tilt: float) -> dict[st
 
 
 def lift(src: StanceModel, dst: StanceModel, x: Array) -> Array:
-    """A vector of ``src``'s joints placed in ``dst`` (joints ``dst`` adds are zero)."""
+    """A vector of ``src``'s joints placed in ``dst`` (joints ``dst`` adds are zero; a pivot
+    with more axes keeps the first ones' values)."""
     out = np.zeros(dst.nv)
     for name in src.joint_names:
-        out[dst.idx_v(name)] = x[src.idx_v(name)]
+        n = src.model.joints[src.joint_id(name)].nv
+        out[dst.idx_v(name) : dst.idx_v(name) + n] = x[src.idx_v(name) : src.idx_v(name) + n]
     return out
 
 
@@ -191,23 +214,79 @@ def _problem(stance: StanceModel, q0: Array, T: float) -> StepProblem:
 #: returns a converged result for exactly that problem, or None to solve it
 Resume = Callable[[str, StepProblem], "BVPResult | None"]
 
-#: the stages in order: (name, DOF)
-STAGES: tuple[tuple[str, int], ...] = (
-    ("2d-step", 5),
-    ("2d-length", 5),
-    ("2d-bending", 5),
-    ("3d-pelvis-roll", 7),
-    ("3d-hip-yaw", 9),
-    ("3d-torso-yaw", 10),
-    ("3d-arms", 14),
-    ("3d-ankle-roll", 15),
-)
+#: the planar sub-stages of a ladder's first stage
+PLANAR: tuple[str, ...] = ("2d-step", "2d-length", "2d-bending")
+
+
+def stage_names(robot: RobotModel) -> list[tuple[str, int]]:
+    """The ladder's stages in order: (name, DOF), the first stage's three planar steps
+    first (``2d-step``, ``2d-length``, ``2d-bending``), then the robot's later stages."""
+    by_dofs = list(stage_dofs(robot).items())
+    first = by_dofs[0][0]
+    return [(name, first) for name in PLANAR] + [(st.name, n) for n, st in by_dofs[1:]]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How a robot's ladder sets its boundaries: the first stage's stance model (swing ankle
+    locked), and its posture for a size (ROTTO: the thigh's half angle [rad]; another robot:
+    the step length [m]) and a bending [rad]; the sizes of the first and goal steps; the
+    step time."""
+
+    stance: StanceModel
+    lock: dict[str, float]
+    posture: Callable[[float, float], Array]
+    start: float
+    goal: float
+    T: float
+    bending: float
+
+
+def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
+    """ROTTO's ladder: the thesis's bent-knee postures (:func:`bent_knee_posture`); another
+    robot's: :func:`ballistic.posture.boundary_posture` on its sagittal joints, the swing
+    ankle locked at the value the first step's posture gives it."""
+    first = stages(robot)[0]
+    if robot.name == "rotto" and first.name == "sagittal":
+        lock = swing_ankle_lock(robot, side, g.shank_tilt)
+        st5 = stage_stance(robot, side, first.name, reference=lock)  # type: ignore[arg-type]
+        return Plan(
+            st5,
+            lock,
+            lambda a, bend: bent_knee_posture(st5, a, g.shank_tilt, bend),
+            g.start_half_angle,
+            g.half_angle,
+            g.T,
+            g.bending,
+        )
+    from ballistic.posture import boundary_posture, last_pitch_joints, standing_height
+
+    free = stage_stance(robot, side, first.name)  # type: ignore[arg-type]
+    h = standing_height(free)
+    L = g.step_length or STEP_PER_HEIGHT * h
+    L0 = g.start_step_length or START_PER_HEIGHT * h
+    T = g.step_time or TIME_PER_ROOT * math.sqrt(h / robot.spec.gravity)
+    lock = {}
+    if free.contact == "flat":  # the swing ankle free for the first posture, then locked
+        ankle = last_pitch_joints(free)[1]
+        locks = locks_for(robot, side, first.name, {})
+        locks.pop(ankle, None)
+        posed = robot.stance(side, lock=locks)  # type: ignore[arg-type]
+        q = boundary_posture(posed, L0, g.height, 0.0)
+        lock = {ankle: posed.joint_map()[ankle][1] * posed.joint_value(q, ankle)}
+    st = stage_stance(robot, side, first.name, reference=lock)  # type: ignore[arg-type]
+    return Plan(
+        st, lock, lambda L_, bend: boundary_posture(st, L_, g.height, bend), L0, L, T, g.bending
+    )
 
 
 def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResult:
     """Stage 1: IPOPT with joint limits and clearance from the straight line, then the
-    multiple-shooting polish of its ``v(0)``; a seed that needs torque is no ballistic
-    step (its message says so)."""
+    multiple-shooting polish of its ``v(0)``. When IPOPT finds no zero-torque step there,
+    the unconstrained strategies of :func:`ballistic.solve.solve_step` (``auto``: IPOPT
+    without bounds, multiple shooting, continuation); whether that step keeps the limits
+    and the clearance, the feasibility report of the stage says. Neither: no ballistic step
+    (the message says why)."""
     seed = solve_ipopt(
         problem,
         IpoptSettings(
@@ -215,14 +294,20 @@ def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResul
         ),
     )
     tau = float(seed.extras["max_abs_tau"])
-    if not seed.extras.get("ipopt_status", "").startswith("Solve") or tau > 1e-6:
-        return _failed(
-            problem,
-            f"IPOPT found no zero-torque step within the joint limits and clearance "
-            f"({seed.extras.get('ipopt_status')}, max |tau| = {tau:.3g} N m)",
-        )
-    res = solve_lm(problem, problem.pack(seed.v0), s)
-    res.extras["seed"] = {"solver": seed.solver, "v0": seed.v0.tolist(), "max_abs_tau": tau}
+    if seed.extras.get("ipopt_status", "").startswith("Solve") and tau <= 1e-6:
+        res = solve_lm(problem, problem.pack(seed.v0), s)
+        res.extras["seed"] = {"solver": seed.solver, "v0": seed.v0.tolist(), "max_abs_tau": tau}
+        return res
+    why = (
+        f"IPOPT found no zero-torque step within the joint limits and clearance "
+        f"({seed.extras.get('ipopt_status')}, max |tau| = {tau:.3g} N m)"
+    )
+    from ballistic.solve import solve_step
+
+    res = solve_step(problem, "auto", segments=s.segments, max_nfev=s.max_nfev)
+    res.extras["seed"] = {"solver": "auto", "ipopt": why}
+    if not res.converged:
+        res.message = f"{why}; without bounds: {res.message}"
     return res
 
 
@@ -237,11 +322,12 @@ def run_ladder(
     leaves the joint limits or the ground clearance (it is returned, with the reason in
     its result's message and its feasibility report). ``resume`` gives stages solved
     before (a rerun after an interruption); their results are used as they are and
-    marked ``resumed``."""
+    marked ``resumed``. The stages are the robot's spec's (:mod:`ballistic.dofsets`)."""
     g = goals or LadderGoals()
     s = ShootingSettings(segments=g.segments)
-    lock = swing_ankle_lock(robot, side, g.shank_tilt)
-    stages: list[Stage] = []
+    p = plan(robot, side, g)
+    names = stage_names(robot)
+    stages_done: list[Stage] = []
 
     def done(stage: Stage) -> bool:
         if stage.converged:
@@ -250,6 +336,7 @@ def run_ladder(
                 stage.result,
                 name=stage.name,
                 extras={"stage": stage.name, "dofs": stage.dofs},
+                replay="auto",
             )
             stage.report = feasibility(stage.gait)
             stage.gait.extras["feasibility"] = stage.report.as_dict()
@@ -258,23 +345,19 @@ def run_ladder(
                     "no feasible ballistic step at this stage on the knee-forward branch: "
                     + "; ".join(stage.report.failures)
                 )
-        stages.append(stage)
+        stages_done.append(stage)
         if progress is not None:
             progress(stage)
         return stage.on_branch
 
-    st5 = stage_stance(robot, side, 5, reference=lock)  # type: ignore[arg-type]
-
-    def posture(a: float, bending: float) -> Array:
-        return bent_knee_posture(st5, a, g.shank_tilt, bending)
-
+    st5, dofs5 = p.stance, names[0][1]
     planar = [
         ("2d-step", "short sagittal step, knee-forward branch (IPOPT with bounds + LM)",
-         _problem(st5, posture(g.start_half_angle, 0.0), g.T)),
+         _problem(st5, p.posture(p.start, 0.0), p.T)),
         ("2d-length", "step length increased stepwise",
-         _problem(st5, posture(g.half_angle, 0.0), g.T)),
+         _problem(st5, p.posture(p.goal, 0.0), p.T)),
         ("2d-bending", "body bending increased stepwise",
-         _problem(st5, posture(g.half_angle, g.bending), g.T)),
+         _problem(st5, p.posture(p.goal, p.bending), p.T)),
     ]  # fmt: skip
     prev: StepProblem | None = None
     v0 = np.zeros(st5.nv)
@@ -282,44 +365,42 @@ def run_ladder(
         t0 = time.perf_counter()
         earlier = resume(name, target) if resume is not None else None
         if earlier is not None:
-            stage = Stage(name, 5, text, target, earlier, time.perf_counter() - t0, resumed=True)
+            stage = Stage(
+                name, dofs5, text, target, earlier, time.perf_counter() - t0, resumed=True
+            )
         elif prev is None:
-            stage = Stage(name, 5, text, target, _seed(target, g, s), time.perf_counter() - t0)
+            stage = Stage(name, dofs5, text, target, _seed(target, g, s), time.perf_counter() - t0)
         else:
             cont = continue_branch(Homotopy(prev, target), v0, s)
             res = cont.final or _failed(target, cont.message)
             stage = Stage(
-                name, 5, text, target, res, time.perf_counter() - t0, cont.turning_points,
+                name, dofs5, text, target, res, time.perf_counter() - t0, cont.turning_points,
                 cont.steps,
             )  # fmt: skip
         if not done(stage):
-            return stages
+            return stages_done
         prev, v0 = target, stage.result.v0
-    # 4-7: the 3-D stages, each seeded by the previous solution
+    # the later stages, each seeded by the previous solution
     assert prev is not None
     prev_st, prev_p = st5, prev
-    for name, dofs, text in (
-        ("3d-pelvis-roll", 7, "+ both hip rolls"),
-        ("3d-hip-yaw", 9, "+ both hip yaws"),
-        ("3d-torso-yaw", 10, "+ torso yaw"),
-        ("3d-arms", 14, "+ shoulder pitch and roll of both arms"),
-        ("3d-ankle-roll", 15, "+ the stance ankle roll, passive like its pitch"),
-    ):
+    by_dofs = stage_dofs(robot)
+    for name, dofs in names[len(PLANAR) :]:
         t0 = time.perf_counter()
-        st = stage_stance(robot, side, dofs, reference=lock)  # type: ignore[arg-type]
-        p = _problem(st, lift(prev_st, st, prev_p.q0), g.T)
-        earlier = resume(name, p) if resume is not None else None
+        st = stage_stance(robot, side, dofs, reference=p.lock)  # type: ignore[arg-type]
+        target = _problem(st, lift(prev_st, st, prev_p.q0), p.T)
+        earlier = resume(name, target) if resume is not None else None
         if earlier is None:
-            res = solve_lm(p, p.pack(lift(prev_st, st, stages[-1].result.v0)), s)
+            res = solve_lm(target, target.pack(lift(prev_st, st, stages_done[-1].result.v0)), s)
         else:
             res = earlier
+        text = by_dofs[dofs].description
         stage = Stage(
-            name, dofs, text, p, res, time.perf_counter() - t0, resumed=earlier is not None
+            name, dofs, text, target, res, time.perf_counter() - t0, resumed=earlier is not None
         )
         if not done(stage):
-            return stages
-        prev_st, prev_p = st, p
-    return stages
+            return stages_done
+        prev_st, prev_p = st, target
+    return stages_done
 
 
 def contact_evidence(stage: Stage, intervals: int = 30, max_iter: int = 300) -> BVPResult:
@@ -362,7 +443,7 @@ def resume_from_gaits(files: Mapping[str, Path], tol: float = RESIDUAL_TOL) -> R
         if not (
             isinstance(body, StanceModel)
             and gait.parameters_hash == body.floating.parameters_hash
-            and list(gait.joint_names) == body.joint_names
+            and list(gait.joint_names) == body.coordinate_names
             and gait.T == problem.T
             and np.allclose(gait.q[0], problem.q0, rtol=0.0, atol=1e-12)
         ):

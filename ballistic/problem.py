@@ -50,6 +50,10 @@ class LinearCondition:
         return self.Cq @ qT + self.Cv @ vT + self.C0 @ v0 - self.d
 
 
+#: a step's swing foot travels at least this far [m]: less is no step
+MIN_STEP_LENGTH = 1e-6
+
+
 @dataclass(frozen=True)
 class StepProblem:
     """Find ``v(0)`` (the ``free`` components; the others are ``v0_fixed``) and optionally
@@ -101,6 +105,16 @@ class StepProblem:
             raise ProblemError(f"v0_fixed = {fixed.tolist()} must be finite")
         if not 0.0 < self.T <= MAX_STEP_TIME:
             raise ProblemError(f"step time T = {self.T} s: must be in (0, {MAX_STEP_TIME:g}] s")
+        if isinstance(self.body, StanceModel):
+            travel = self.step_length
+            if travel < MIN_STEP_LENGTH:
+                raise ProblemError(
+                    f"the step has no length: the swing foot {self.body.swing_foot} ends "
+                    f"{travel:.3g} m from where it starts (q0 and qT are "
+                    f"{float(np.max(np.abs(self.qT - self.q0))):.3g} rad apart); a boundary pair "
+                    "whose end is its start is no step (a mirror map that maps the legs onto "
+                    "themselves gives one: check `rotto robot show`)"
+                )
         if self.check_posture and isinstance(self.body, StanceModel):
             for name in ("q0", "qT"):
                 problems = self.body.posture_problems(getattr(self, name))
@@ -116,6 +130,14 @@ class StepProblem:
     @property
     def n(self) -> int:
         return self.body.nv
+
+    @property
+    def step_length(self) -> float:
+        """How far [m] the swing foot travels between ``q0`` and ``qT`` (a stance model's)."""
+        assert isinstance(self.body, StanceModel)
+        a = self.body.swing_foot_placement(self.q0).translation
+        b = self.body.swing_foot_placement(self.qT).translation
+        return float(np.linalg.norm(b - a))
 
     @property
     def n_unknowns(self) -> int:

@@ -864,7 +864,7 @@ def derive_ladder(robot: RobotModel, spec: RobotSpec) -> tuple[tuple[LadderStage
         pivot = new_pivot
         stages.append(
             LadderStage(
-                {"pitch": "sagittal", "roll": "roll", "yaw": "yaw"}[kind],
+                {"pitch": "sagittal", "roll": "3d-roll", "yaw": "3d-yaw"}[kind],
                 tuple(stance + swing),
                 f"+ the legs' {kind} joints"
                 + ("" if flat else f"; the stance point pivots about {', '.join(axes)}"),

@@ -46,7 +46,7 @@ from rotto_dyn.infer import complete, leg_joints
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
 from rotto_dyn.sources import ERD_PREFIX, erd_names, erd_robot, read_urdf, srdf_posture
-from rotto_dyn.spec import SIDES, Contact, RobotSpec, Side
+from rotto_dyn.spec import SIDES, Contact, LadderStage, RobotSpec, Side
 from rotto_dyn.stance import StanceModel
 from rotto_dyn.urdf_check import validate_urdf
 from rotto_dyn.urdf_graph import (
@@ -76,6 +76,41 @@ def _planar(name: str, summary: str, feet: Mapping[str, str] = _POINT_FEET) -> R
     )
 
 
+#: ROTTO's ladder (the thesis's, section 5.2.2, and the 15-DOF stage beyond it)
+ROTTO_LADDER: tuple[LadderStage, ...] = (
+    LadderStage(
+        "sagittal",
+        (
+            "left_ankle_pitch",
+            "left_knee_pitch",
+            "right_knee_pitch",
+            "left_hip_pitch",
+            "right_hip_pitch",
+        ),
+        "planar: stance ankle pitch pivot, both knees, both hip pitches",
+    ),
+    LadderStage("3d-pelvis-roll", ("left_hip_roll", "right_hip_roll"), "+ both hip rolls"),
+    LadderStage("3d-hip-yaw", ("left_hip_yaw", "right_hip_yaw"), "+ both hip yaws"),
+    LadderStage("3d-torso-yaw", ("torso_yaw",), "+ torso yaw"),
+    LadderStage(
+        "3d-arms",
+        (
+            "left_shoulder_pitch",
+            "left_shoulder_roll",
+            "right_shoulder_pitch",
+            "right_shoulder_roll",
+        ),
+        "+ shoulder pitch and roll on both arms",
+    ),
+    LadderStage(
+        "3d-ankle-roll",
+        ("left_ankle_roll",),
+        "+ the stance ankle roll, passive like its pitch (beyond the thesis's 14 DOF: with it "
+        "locked the centre of pressure leaves the sole)",
+    ),
+)
+
+
 #: Bundled models, by name. Their URDFs are generated from ``urdf/parameters.toml`` and
 #: found in :func:`rotto_dyn.params.urdf_dir`; gravity is the parameter file's.
 MODELS: dict[str, RobotSpec] = {
@@ -84,6 +119,7 @@ MODELS: dict[str, RobotSpec] = {
         "rotto.urdf",
         "free_flyer",
         feet={"left": "left_sole", "right": "right_sole"},
+        ladder=ROTTO_LADDER,
         summary="ROTTO humanoid, 24 revolute joints + free flyer",
     ),
     "vlp": RobotSpec("vlp", "vlp.urdf", summary="variable-length pendulum (2.41)"),
@@ -243,6 +279,7 @@ class RobotModel(MultiBody):
         super().__init__(model, spec.name)
         self.notes: list[str] = list(urdf_notes) + _massless_joints(model)
         self._stance_cache: dict[tuple[Any, ...], StanceModel] = {}
+        self._full: RobotModel | None = None
 
     @staticmethod
     def _check_names(spec: RobotSpec, joints: list[str]) -> None:
@@ -302,6 +339,14 @@ class RobotModel(MultiBody):
     # -------------------------------------------------------------- variants
     def _variant(self, spec: RobotSpec) -> RobotModel:
         return RobotModel(spec, path=self.path, _parsed=self._parsed)
+
+    def full(self) -> RobotModel:
+        """The same robot with no joint locked (itself when none is)."""
+        if not self.locked:
+            return self
+        if self._full is None:
+            self._full = self._variant(self.spec.with_(locked={}))
+        return self._full
 
     def locked_variant(self, locked: Mapping[str, float]) -> RobotModel:
         """The same robot with joints held fixed at the given values (name -> rad or m)."""
@@ -515,6 +560,11 @@ def load_robot(source: str | Path | RobotSpec, **changes: Any) -> RobotModel:
             does not mirror, a sole that is not under its foot).
     """
     spec = _spec_of(source)
+    if "feet" in changes:  # other feet: their contacts and the ladder are found again
+        changes.setdefault("contacts", None)
+        changes.setdefault("ladder", ())
+        sources = {k: v for k, v in spec.sources.items() if k not in ("feet", "contacts", "ladder")}
+        changes.setdefault("sources", sources)
     if changes:
         spec = spec.with_(**changes)
     return complete(RobotModel(spec))

@@ -47,6 +47,19 @@ class MultiBody:
         ]
         self._jid = {n: model.getJointId(n) for n in self.joint_names}
 
+    @property
+    def coordinate_names(self) -> list[str]:
+        """One name per velocity coordinate, in order: a one-DOF joint's name, ``name[k]``
+        for the coordinates of a joint with several (``name[pitch]`` for a pivot's axes)."""
+        out = []
+        for name in self.joint_names:
+            nv = self.model.joints[self._jid[name]].nv
+            out += [name] if nv == 1 else [f"{name}[{a}]" for a in self._axis_labels(name, nv)]
+        return out
+
+    def _axis_labels(self, name: str, nv: int) -> list[str]:
+        return [str(k) for k in range(nv)]
+
     # ------------------------------------------------------------------ names and indices
     def joint_id(self, name: str) -> int:
         """Pinocchio joint index of a joint name."""

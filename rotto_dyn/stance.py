@@ -122,6 +122,9 @@ class StanceModel(MultiBody):
             },
         )
 
+    def _axis_labels(self, name: str, nv: int) -> list[str]:
+        return list(self.pivot_axes) if name == self.pivot else super()._axis_labels(name, nv)
+
     @property
     def moving_mass(self) -> float:
         """Mass [kg] of the links that move (all but the welded stance foot)."""

@@ -1,6 +1,7 @@
 """The ``rotto`` command line: one module per command group.
 
 * :mod:`walking.cli.models`: ``models``, ``check``, ``urdf``, ``reference frontal``;
+* :mod:`walking.cli.robot`: ``robot list|show|init``;
 * :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``, ``gait show``, ``demo``;
 * :mod:`walking.cli.simulate`: ``simulate``, ``log show``;
 * :mod:`walking.cli.orbit`: ``orbit find|continue|basin``;
@@ -19,7 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from rotto_dyn.errors import RottoError
-from walking.cli import ballistic, library, models, orbit, simulate, view, walk
+from walking.cli import ballistic, library, models, orbit, robot, simulate, view, walk
 from walking.cli.options import EXIT_CODES, EXIT_INPUT
 
 
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXIT_CODES,
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (models, ballistic, library, simulate, orbit, walk, view):
+    for group in (models, robot, ballistic, library, simulate, orbit, walk, view):
         group.add_commands(sub)
     _finish(ap)
     return ap

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ballistic.dofsets import LADDER, stage_stance
+from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
 from rotto_dyn.errors import RottoError
 from rotto_dyn.files import check_output
@@ -21,11 +21,12 @@ from walking.cli.options import (
     EXIT_OK,
     add_force,
     add_json,
-    add_model,
     add_output,
+    add_robot,
     add_side,
     figure_file,
     number,
+    robot_from_args,
 )
 
 if TYPE_CHECKING:
@@ -59,13 +60,22 @@ _ABSOLUTE = ["psi", "alpha1", "alpha2", "beta1", "beta2"]
 def _problem(args: argparse.Namespace) -> StepProblem:
     from ballistic.problem import StepProblem
     from rotto_dyn.mirror import leg_swapped
-    from rotto_dyn.model import load_model
 
-    robot = load_model(args.model)
+    robot = robot_from_args(args)
     if not robot.is_biped:
-        raise RottoError(f"{args.model} has no feet; ballistic steps need a biped model")
+        why = robot.spec.sources.get("feet")
+        raise RottoError(
+            f"{args.model} has no feet"
+            + (f" ({why})" if why else "")
+            + "; ballistic steps need a robot on two feet: name them with --foot left=FRAME "
+            "--foot right=FRAME (a floating base)"
+        )
     if args.bent_knee is not None:
         return _bent_knee_problem(args, robot)
+    if args.q0 is None and args.qT is None and not args.absolute:
+        return _posture_problem(args, robot)
+    if args.step_length is not None or args.height is not None:
+        raise RottoError("--step-length and --height set q0 and qT: leave out --q0 and --qT")
     stance = stage_stance(robot, args.side, args.dofs) if args.dofs else robot.stance(args.side)
     n = stance.nv
     to_model = None
@@ -87,7 +97,33 @@ def _problem(args: argparse.Namespace) -> StepProblem:
         qT = None if qT is None else to_model(qT)
     if qT is None:
         qT = leg_swapped(stance, q0)
-    return StepProblem(stance, q0, qT, args.T)
+    return StepProblem(stance, q0, qT, 0.5 if args.T is None else args.T)
+
+
+def _posture_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
+    """No ``--q0``: the ladder's boundary posture of the robot (both feet on the ground
+    ``--step-length`` apart, :func:`ballistic.ladder.plan`) in the stage ``--dofs`` (default
+    the first)."""
+    from ballistic.dofsets import stages
+    from ballistic.ladder import LadderGoals, lift, plan
+    from ballistic.problem import StepProblem
+    from rotto_dyn.mirror import leg_swapped
+
+    goals = LadderGoals(
+        step_length=args.step_length,
+        start_step_length=args.step_length,
+        height=0.95 if args.height is None else args.height,
+        step_time=args.T,
+    )
+    p = plan(robot, args.side, goals)
+    size = p.goal
+    if robot.name == "rotto" and args.step_length is not None:
+        raise RottoError("ROTTO's boundary postures are the thesis's: use --bent-knee HALF TILT")
+    dofs = args.dofs if args.dofs is not None else stages(robot)[0].name
+    stance = stage_stance(robot, args.side, dofs, reference=p.lock)
+    q0 = lift(p.stance, stance, p.posture(size, 0.0))
+    T = p.T if args.T is None else args.T
+    return StepProblem(stance, q0, leg_swapped(stance, q0), T)
 
 
 def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
@@ -97,8 +133,11 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
     from ballistic.problem import StepProblem
     from rotto_dyn.mirror import leg_swapped
 
-    if args.model != "rotto" or args.dofs is None:
-        raise RottoError("--bent-knee builds ROTTO's ladder boundary: use --model rotto --dofs N")
+    if robot.name != "rotto" or args.dofs is None:
+        raise RottoError(
+            "--bent-knee builds ROTTO's ladder boundary: use --model rotto --dofs N (another "
+            "robot's: --step-length and --height)"
+        )
     if args.q0 is not None or args.qT is not None or args.absolute:
         raise RottoError("--bent-knee sets q0 and qT; leave out --q0, --qT and --absolute")
     half, tilt = (math.radians(x) for x in args.bent_knee)
@@ -106,7 +145,7 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
     st5 = stage_stance(robot, args.side, 5, reference=lock)
     stance = stage_stance(robot, args.side, args.dofs, reference=lock)
     q0 = lift(st5, stance, bent_knee_posture(st5, half, tilt, 0.0))
-    return StepProblem(stance, q0, leg_swapped(stance, q0), args.T)
+    return StepProblem(stance, q0, leg_swapped(stance, q0), 0.5 if args.T is None else args.T)
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -247,21 +286,21 @@ LEGEND = (
 
 
 def _run_ladder(
-    out: Path | None, side: str, quiet: bool = False, restart: bool = False
+    out: Path | None, side: str, robot: Any, quiet: bool = False, restart: bool = False
 ) -> tuple[list[Stage], float]:
-    """Run the ladder, one gait file per stage in ``out``. Stages whose files hold a gait
-    that still replays within the residual tolerance are taken as they are, unless
+    """Run the robot's ladder, one gait file per stage in ``out``. Stages whose files hold a
+    gait that still replays within the residual tolerance are taken as they are, unless
     ``restart``."""
-    from ballistic.ladder import STAGES, resume_from_gaits, run_ladder
-    from rotto_dyn.model import load_model
+    from ballistic.ladder import resume_from_gaits, run_ladder, stage_names
 
     t0 = time.perf_counter()
     files = {}
+    names = stage_names(robot)
     if out is not None:
         if out.exists() and not out.is_dir():
             raise RottoError(f"{out} is a file; the ladder writes its gaits into a folder")
         out.mkdir(parents=True, exist_ok=True)
-        files = {name: out / f"{k:02d}_{name}.h5" for k, (name, _) in enumerate(STAGES, 1)}
+        files = {name: out / f"{k:02d}_{name}.h5" for k, (name, _) in enumerate(names, 1)}
         for path in files.values():
             check_output(path, GAIT_FORMAT)
     if not quiet:
@@ -275,21 +314,24 @@ def _run_ladder(
             print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
     resume = resume_from_gaits(files) if files and not restart else None
-    stages = run_ladder(load_model("rotto"), side, progress=progress, resume=resume)
+    stages = run_ladder(robot, side, progress=progress, resume=resume)
     return stages, time.perf_counter() - t0
 
 
 def cmd_ladder(args: argparse.Namespace) -> int:
-    stages, wall = _run_ladder(
-        Path(args.output) if args.output else None, args.side, args.json, args.restart
-    )
-    from ballistic.ladder import STAGES
+    from ballistic.ladder import stage_names
 
-    ok = bool(stages) and stages[-1].name == STAGES[-1][0] and stages[-1].on_branch
+    robot = robot_from_args(args)
+    names = stage_names(robot)
+    stages, wall = _run_ladder(
+        Path(args.output) if args.output else None, args.side, robot, args.json, args.restart
+    )
+    ok = bool(stages) and stages[-1].name == names[-1][0] and stages[-1].on_branch
     if args.json:
         print(
             json.dumps(
                 {
+                    "robot": robot.name,
                     "converged": ok,
                     "wall_s": wall,
                     "stages": [
@@ -312,8 +354,8 @@ def cmd_ladder(args: argparse.Namespace) -> int:
         )
     else:
         print(
-            f"ladder {'reached ' + str(STAGES[-1][1]) + ' DOF' if ok else 'stopped'} in "
-            f"{wall:.1f} s" + (f"; gaits in {args.output}/" if args.output else "")
+            f"{robot.name}: ladder {'reached ' + str(names[-1][1]) + ' DOF' if ok else 'stopped'}"
+            f" in {wall:.1f} s" + (f"; gaits in {args.output}/" if args.output else "")
         )
     return EXIT_OK if ok else EXIT_FAILED
 
@@ -454,7 +496,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print("   the three five-link branches (section 5.2.1) and whether the robot could walk them:")
     for b in branch_feasibility(step):
         print(f"   - {b.name}: the swing knee {b.knees}; {b.report.summary()}")
-    from ballistic.ladder import STAGES, contact_evidence
+    from ballistic.ladder import contact_evidence, stage_names
+    from rotto_dyn.model import load_model
+
+    rotto = load_model("rotto")
+    names = stage_names(rotto)
 
     print(
         "\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF (the thesis's stages), "
@@ -464,8 +510,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         "   (+ the stance ankle roll, passive), on bent-knee, flat-foot boundaries; every "
         "stage's step is checked against what the robot can do"
     )
-    stages, wall = _run_ladder(out / "ladder", "left", restart=args.restart)
-    last_name, last_dofs = STAGES[-1]
+    stages, wall = _run_ladder(out / "ladder", "left", rotto, restart=args.restart)
+    last_name, last_dofs = names[-1]
     ok = bool(stages) and stages[-1].name == last_name and stages[-1].on_branch
     if stages and not stages[-1].on_branch:
         print(f"\nthe ladder stopped at {stages[-1].name}: {stages[-1].result.message}")
@@ -491,7 +537,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             f"constraints ({ev.extras['ipopt_status']}, {ev.wall_s:.0f} s): the least-torque "
             f"step needs max |tau| = {tau:.2f} N m (at {worst}); {verdict}"
         )
-    k = len(STAGES)
+    k = len(names)
     final = out / "ladder" / f"{k:02d}_{last_name}.h5"
     if ok:
         from walking.viz.motion import Motion
@@ -566,22 +612,42 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "it), or with --absolute the thesis's absolute link angles. Exit 1 "
         "if no ballistic motion was found (nothing is written then).",
     )
-    add_model(s)
+    add_robot(s)
     add_side(s)
     s.add_argument(
         "--dofs",
-        type=number(integer=True),
-        choices=list(LADDER),
         default=None,
-        help=f"ROTTO's DOF-ladder stage ({', '.join(map(str, LADDER))}; default: every joint)",
+        metavar="STAGE",
+        help="a DOF-ladder stage of the robot, by DOF count or name (`rotto robot show` lists "
+        "them; ROTTO's: 5, 7, 9, 10, 14, 15); default: every joint with --q0, the first "
+        "stage without",
     )
     s.add_argument(
         "--T",
         type=number(0.0, 10.0, lo_open=True),
-        default=0.5,
-        help="step time [s], in (0, 10] (default 0.5)",
+        default=None,
+        help="step time [s], in (0, 10] (default 0.5 with --q0; without, the ladder's: "
+        "1.4 sqrt(h / g) for a pelvis standing h high)",
     )
-    s.add_argument("--q0", help="start configuration [deg], e.g. '0 -12 12 -12 12'")
+    s.add_argument(
+        "--q0",
+        help="start configuration [deg], e.g. '0 -12 12 -12 12'; without it (and without "
+        "--bent-knee), the ladder's posture: both feet on the ground --step-length apart",
+    )
+    s.add_argument(
+        "--step-length",
+        type=number(0.0, 5.0, lo_open=True),
+        metavar="M",
+        help="without --q0: the distance [m] between the feet at both ends (default: 0.17 "
+        "times the pelvis's standing height)",
+    )
+    s.add_argument(
+        "--height",
+        type=number(0.0, 1.0, lo_open=True),
+        metavar="FRACTION",
+        help="without --q0: the pelvis's height at the ends, a fraction of its standing "
+        "height (default 0.95: the knees bend)",
+    )
     s.add_argument(
         "--bent-knee",
         nargs=2,
@@ -659,13 +725,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     s.set_defaults(func=cmd_solve)
     la = bsub.add_parser(
         "ladder",
-        help="ROTTO's DOF ladder 5 -> 14 (section 5.2.2) -> 15",
-        description="Grow a ballistic step of ROTTO from the 5-DOF planar "
-        "model to the thesis's 14 DOF, then 15 (the stance ankle roll passive), stage by "
-        "stage; each stage's gait is saved with its feasibility report. Exit 1 if a stage "
-        "does not converge or leaves the joint limits or the ground clearance.",
+        help="a robot's DOF ladder (ROTTO's: 5 -> 14, section 5.2.2, -> 15)",
+        description="Grow a ballistic step from a robot's sagittal stage to all its ladder "
+        "stages (ROTTO: the thesis's 5 -> 14 DOF, then 15 with the stance ankle roll passive; "
+        "another robot: its pitch, then roll, then yaw joints, `rotto robot show`), each "
+        "seeded by the one before; each stage's gait is saved with its feasibility report. "
+        "Exit 1 if a stage does not converge or leaves the joint limits or the ground "
+        "clearance.",
     )
     add_output(la, "folder for the stage gaits", default="ladder")
+    add_robot(la, default="rotto")
     add_side(la)
     add_restart(la)
     add_json(la)

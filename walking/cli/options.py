@@ -33,13 +33,67 @@ def add_json(p: Parser) -> None:
     )
 
 
-def add_model(p: Parser, default: str = "five_link", bipeds_only: bool = True) -> None:
-    kind = "biped " if bipeds_only else ""
+ROBOT_HELP = (
+    "the robot: a bundled model ({models}), a robot of example-robot-data (talos_legs, bolt, "
+    "...: `rotto robot list`), a URDF file or a spec file (.toml, `rotto robot init`)"
+)
+
+
+def add_robot(p: Parser, default: str | None = "five_link", required: bool = False) -> None:
+    """``--robot`` (alias ``--model``) and the spec options that go with a URDF path."""
+    tail = f" (default {default})" if default and not required else ""
     p.add_argument(
+        "--robot",
         "--model",
-        default=default,
-        help=f"bundled {kind}model ({', '.join(MODELS)}) or a URDF path (default {default})",
+        dest="model",
+        metavar="ROBOT",
+        default=None if required else default,
+        required=required,
+        help=ROBOT_HELP.format(models=", ".join(MODELS)) + tail,
     )
+    add_spec_options(p)
+
+
+def add_spec_options(p: Parser) -> None:
+    """``--foot`` and ``--package-dir``: what a URDF does not say of a robot."""
+    p.add_argument(
+        "--foot",
+        action="append",
+        metavar="SIDE=FRAME",
+        help="a foot's frame, e.g. --foot left=l_sole --foot right=r_sole (default: inferred, "
+        "`rotto robot show` says how)",
+    )
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        metavar="DIR",
+        help="a folder holding the packages the URDF's package:// file names name (repeatable)",
+    )
+
+
+def robot_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`rotto_dyn.model.RobotModel` that ``--robot``, ``--foot`` and
+    ``--package-dir`` name."""
+    from rotto_dyn.errors import SpecError
+    from rotto_dyn.model import load_robot
+
+    changes: dict[str, Any] = {}
+    feet = getattr(args, "foot", None)
+    if feet:
+        parsed = {}
+        for item in feet:
+            side, sep, frame = item.partition("=")
+            if not sep or side not in ("left", "right") or not frame:
+                raise SpecError(f"--foot {item!r}: write --foot left=FRAME or --foot right=FRAME")
+            parsed[side] = frame
+        if set(parsed) != {"left", "right"}:
+            raise SpecError("--foot: name both feet, --foot left=FRAME --foot right=FRAME")
+        changes["feet"] = parsed
+        changes["base"] = "free_flyer"
+    dirs = getattr(args, "package_dir", None)
+    if dirs:
+        changes["package_dirs"] = tuple(dirs)
+    return load_robot(args.model, **changes)
 
 
 def add_side(p: Parser) -> None:

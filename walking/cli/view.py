@@ -17,7 +17,8 @@ import numpy as np
 
 from rotto_dyn.errors import ViewerError
 from rotto_dyn.files import check_output
-from walking.cli.options import EXIT_OK, add_output, number
+from rotto_dyn.model import RobotModel
+from walking.cli.options import EXIT_OK, add_output, add_spec_options, number, robot_from_args
 from walking.viz.motion import MAX_FRAMES, Motion
 from walking.viz.viewer import DEFAULT_FPS, VIEWS
 
@@ -25,24 +26,28 @@ from walking.viz.viewer import DEFAULT_FPS, VIEWS
 MAX_DURATION_S = 600.0
 
 
-def load_motion(source: str, gait: str | None = None, duration: float | None = None) -> Motion:
-    """A :class:`Motion` from a gait file, a simulation log, or a model (still).
+def load_motion(
+    source: str,
+    gait: str | None = None,
+    duration: float | None = None,
+    args: argparse.Namespace | None = None,
+) -> Motion:
+    """A :class:`Motion` from a gait file, a simulation log, or a robot (still): anything
+    ``--robot`` takes (``args`` holds its ``--foot``/``--package-dir``).
 
     ``duration`` [s]: how long a gait is walked (default 2 s) or a log is cut to (default:
     all of it).
     """
+    from rotto_dyn.files import hdf5_formats
     from rotto_dyn.logfile import is_log_file, load_log
-    from rotto_dyn.model import MODELS
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ViewerError(f"--duration must be positive seconds, not {duration}")
     path = Path(source)
-    if source in MODELS or (path.suffix == ".urdf" and path.is_file()):
-        return still_motion(source)
-    if not path.is_file():
-        raise ViewerError(
-            f"{source}: no such file, and not a bundled model (those are {sorted(MODELS)})"
-        )
+    if not path.is_file() or hdf5_formats(path) is None:
+        spec_args = args or argparse.Namespace()
+        spec_args.model = source
+        return still_motion(robot_from_args(spec_args))
     if is_log_file(path):
         saved = load_log(path)
         log = saved.log
@@ -69,18 +74,18 @@ def load_motion(source: str, gait: str | None = None, duration: float | None = N
     return Motion.from_gait(g, duration=2.0 if duration is None else duration)
 
 
-def still_motion(model: str) -> Motion:
-    """One frame: a walker standing on its left foot, joints at zero; a pendulum at rest."""
+def still_motion(robot: RobotModel) -> Motion:
+    """One frame: a walker standing on its left foot, joints at zero (where it has a
+    contact); otherwise the robot at its neutral configuration."""
     from rotto_dyn.bodies import full_configuration
-    from rotto_dyn.model import load_model
 
-    robot = load_model(model)
-    if robot.is_biped:
+    full = robot.full()
+    if robot.is_biped and robot.spec.contacts is not None:
         st = robot.stance("left")
-        q = full_configuration(robot, st, np.zeros(st.nq))
+        q = full_configuration(full, st, st.neutral())
     else:
-        q = robot.neutral()
-    return Motion(model, np.zeros(1), q[None, :], label=f"{model} at rest")
+        q = full.neutral()
+    return Motion(full, np.zeros(1), q[None, :], label=f"{robot.name} at rest")
 
 
 def _frames(n: int) -> str:
@@ -91,7 +96,7 @@ def cmd_export_html(args: argparse.Namespace) -> int:
     from walking.viz.viewer import export_html
 
     out = check_output(args.output)
-    motion = load_motion(args.file, args.gait, args.duration)
+    motion = load_motion(args.file, args.gait, args.duration, args)
     t0 = time.perf_counter()
     info: dict[str, object] = {}
     size = export_html(motion, out, fps=args.fps, view=args.view, info=info)
@@ -118,7 +123,7 @@ def cmd_export_html(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     from walking.viz.viewer import LiveViewer
 
-    motion = load_motion(args.file, args.gait, args.duration)
+    motion = load_motion(args.file, args.gait, args.duration, args)
     with LiveViewer(open_browser=not args.no_open) as viewer:
         scene = viewer.play(motion, fps=args.fps, view=args.view)
         print(f"Meshcat viewer at {viewer.url}", flush=True)
@@ -150,8 +155,10 @@ def _common(p: argparse.ArgumentParser) -> None:
         "file",
         metavar="FILE",
         help="gait file (.h5 from `rotto ballistic`/`rotto demo`), simulation log (.h5 from "
-        "`rotto simulate NAME --save-log`), or a model name / URDF (shown at rest)",
+        "`rotto simulate NAME --save-log`), or a robot (shown at rest): a bundled model, an "
+        "example-robot-data robot, a URDF or a spec file (as --robot takes)",
     )
+    add_spec_options(p)
     p.add_argument("--gait", help="which gait of a file holding several")
     p.add_argument(
         "--duration",

@@ -57,7 +57,6 @@ import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import mujoco
@@ -154,7 +153,7 @@ def mujoco_model(
         )
     if cone not in CONES:
         raise MujocoEngineError(f"unknown friction cone {cone!r}; choose one of {list(CONES)}")
-    text = Path(robot.robot.path).read_text()
+    text = robot.robot.urdf_text
     for name, value in robot.robot.locked.items():
         if value != 0.0:
             raise MujocoEngineError(f"{name} is locked at {value}, a fixed joint holds it at 0")

@@ -19,11 +19,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rotto_dyn.bodies import full_configuration, model_name, robot_of
+from rotto_dyn.bodies import full_configuration, robot_of
 from rotto_dyn.compliant import PlanarFloating
-from rotto_dyn.errors import RottoError, ViewerError
+from rotto_dyn.errors import ViewerError
 from rotto_dyn.mirror import mirror_configuration
-from rotto_dyn.model import RobotModel, load_model
+from rotto_dyn.model import RobotModel, load_robot
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
@@ -37,8 +37,6 @@ class GaitLike(Protocol):
     @property
     def name(self) -> str: ...
     @property
-    def model(self) -> str: ...
-    @property
     def t(self) -> Array: ...
     @property
     def q(self) -> Array: ...
@@ -47,12 +45,14 @@ class GaitLike(Protocol):
 
 @dataclass
 class Motion:
-    """Samples ``q[i]`` (full model of ``model``, world frame) at times ``t[i]`` [s].
+    """Samples ``q[i]`` (the full model of ``robot``, world frame) at times ``t[i]`` [s].
 
-    ``supports`` lists the times [s] at which the support changed (impacts, step ends).
+    ``robot`` is a :class:`RobotModel` (its full variant, every joint free, is kept) or a
+    name :func:`rotto_dyn.load_robot` knows. ``supports`` lists the times [s] at which the
+    support changed (impacts, step ends).
     """
 
-    model: str
+    robot: RobotModel
     t: Array
     q: Array
     label: str = ""
@@ -67,6 +67,9 @@ class Motion:
     sink into the ground, not a violation"""
 
     def __post_init__(self) -> None:
+        # a name is taken for the robot it names (the tests and notebooks write "rotto")
+        named = isinstance(self.robot, str)
+        self.robot = full_model(str(self.robot)) if named else self.robot.full()
         self.t = np.asarray(self.t, dtype=float)
         self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
         if self.t.ndim != 1 or self.t.size == 0 or self.q.shape[0] != self.t.size:
@@ -80,17 +83,17 @@ class Motion:
             raise ViewerError(f"slope = {self.slope!r} rad: not a ground's inclination")
         if not (np.all(np.isfinite(self.t)) and np.all(np.isfinite(self.q))):
             raise ViewerError("a motion's times and configurations must be finite")
-        robot = self.robot
-        if self.q.shape[1] != robot.nq:
+        if self.q.shape[1] != self.robot.nq:
             raise ViewerError(
-                f"{self.model} has nq = {robot.nq}; the motion's configurations have "
+                f"{self.model} has nq = {self.robot.nq}; the motion's configurations have "
                 f"{self.q.shape[1]} entries"
             )
 
     # ------------------------------------------------------------ basics
     @property
-    def robot(self) -> RobotModel:
-        return full_model(self.model)
+    def model(self) -> str:
+        """The robot's name."""
+        return self.robot.name
 
     @property
     def duration(self) -> float:
@@ -103,7 +106,7 @@ class Motion:
         end = self.t[0] + duration + 1e-9
         keep = self.t <= end
         return Motion(
-            self.model,
+            self.robot,
             self.t[keep],
             self.q[keep],
             self.label,
@@ -172,7 +175,7 @@ class Motion:
         soles = {}
         if robot.spec.base == "free_flyer" and robot.spec.feet and not self.compliant:
             for side, frame in robot.spec.feet.items():
-                stance = robot.stance(side)  # type: ignore[arg-type]
+                stance = robot.stance(side)
                 soles[frame] = stance.sole_polygon().T  # in the foot frame
         limits, ground = [], []
         for q in qs:
@@ -199,7 +202,7 @@ class Motion:
         ``steps`` whole steps). Each new step starts with its stance foot where the last
         step's swing foot ended."""
         stance = gait.stance_model()
-        full = full_model(gait.model)
+        full = stance.floating.full()
         period = float(gait.t[-1] - gait.t[0])
         if period <= 0:
             raise ViewerError(f"gait {gait.name!r} has no duration")
@@ -240,7 +243,7 @@ class Motion:
             t, q = t[keep], q[keep]
             supports = [s for s in supports if s <= duration]
         return cls(
-            gait.model,
+            full,
             t,
             q,
             label=f"gait {gait.name}: {steps} step(s) of {period:.3f} s",
@@ -276,11 +279,12 @@ class Motion:
         unknown = sorted(set(modes) - set(bodies))
         if unknown:
             raise ViewerError(f"no model given for the log's modes {unknown}")
-        names = {_shown_name(b) for b in bodies.values()}
-        if len(names) != 1:
-            raise ViewerError(f"the log's modes use several robots {sorted(names)}")
-        name = names.pop()
-        full = full_model(name)
+        robots = {_shown_robot(b) for b in bodies.values()}
+        if len({(r.name, r.parameters_hash) for r in robots}) != 1:
+            raise ViewerError(
+                f"the log's modes use several robots {sorted(r.name for r in robots)}"
+            )
+        full = robots.pop().full()
         out = np.empty((t.size, full.nq))
         offset = np.zeros(3)
         supports = []
@@ -311,7 +315,7 @@ class Motion:
         from rotto_dyn.contact3d import SpatialFloating
 
         compliant = any(isinstance(b, (PlanarFloating, SpatialFloating)) for b in bodies.values())
-        return cls(name, t, out, label=label, supports=supports, slope=slope, compliant=compliant)
+        return cls(full, t, out, label=label, supports=supports, slope=slope, compliant=compliant)
 
 
 # ---------------------------------------------------------------- helpers
@@ -319,14 +323,14 @@ _FULL: dict[str, RobotModel] = {}
 
 
 def full_model(name: str) -> RobotModel:
-    """The full model of a bundled robot or URDF path, loaded once."""
+    """The full model of a robot by name (:func:`rotto_dyn.load_robot`), loaded once."""
     if name not in _FULL:
-        _FULL[name] = load_model(name)
+        _FULL[name] = load_robot(name).full()
     return _FULL[name]
 
 
-def _shown_name(body: MultiBody) -> str:
-    try:
-        return model_name(body)
-    except RottoError as exc:
-        raise ViewerError(f"cannot show {exc}") from None
+def _shown_robot(body: MultiBody) -> RobotModel:
+    robot = robot_of(body)
+    if not isinstance(robot, RobotModel):
+        raise ViewerError(f"cannot show {body.name}: it is not built from a URDF")
+    return robot
