@@ -466,7 +466,13 @@ class Gait:
                 whose URDF changed since (hash mismatch).
         """
         if self.urdf_text:
-            return _embedded_robot(json.dumps(self.robot_spec, sort_keys=True), self.urdf_text)
+            robot = _embedded_robot(json.dumps(self.robot_spec, sort_keys=True), self.urdf_text)
+            if robot.parameters_hash != self.parameters_hash:
+                raise GaitError(
+                    f"gait {self.name!r} records parameters hash {self.parameters_hash}, but "
+                    f"the robot it embeds has {robot.parameters_hash}: the file was altered"
+                )
+            return robot
         robot = load_model(self.model)
         if robot.parameters_hash != self.parameters_hash:
             raise GaitError(

@@ -105,6 +105,15 @@ class StepProblem:
             raise ProblemError(f"v0_fixed = {fixed.tolist()} must be finite")
         if not 0.0 < self.T <= MAX_STEP_TIME:
             raise ProblemError(f"step time T = {self.T} s: must be in (0, {MAX_STEP_TIME:g}] s")
+        if self.check_posture and isinstance(self.body, StanceModel):
+            for name in ("q0", "qT"):
+                problems = self.body.posture_problems(getattr(self, name))
+                if problems:
+                    raise ProblemError(
+                        f"{name} is not a posture {self.body.floating.name} can take: "
+                        + "; ".join(problems)
+                        + " (StepProblem(check_posture=False) skips this check)"
+                    )
         if isinstance(self.body, StanceModel):
             travel = self.step_length
             if travel < MIN_STEP_LENGTH:
@@ -115,15 +124,6 @@ class StepProblem:
                     "whose end is its start is no step (a mirror map that maps the legs onto "
                     "themselves gives one: check `rotto robot show`)"
                 )
-        if self.check_posture and isinstance(self.body, StanceModel):
-            for name in ("q0", "qT"):
-                problems = self.body.posture_problems(getattr(self, name))
-                if problems:
-                    raise ProblemError(
-                        f"{name} is not a posture {self.body.floating.name} can take: "
-                        + "; ".join(problems)
-                        + " (StepProblem(check_posture=False) skips this check)"
-                    )
         if self.n_unknowns > self.n_residuals:
             raise ProblemError(f"{self.n_unknowns} unknowns but only {self.n_residuals} conditions")
 

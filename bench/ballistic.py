@@ -77,7 +77,7 @@ sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _HERE]
 
 from ballistic.continuation import ContinuationResult, Homotopy, continue_branch  # noqa: E402
 from ballistic.dofsets import stage_stance  # noqa: E402
-from ballistic.ladder import STAGES, Stage, lift, run_ladder, sagittal_posture  # noqa: E402
+from ballistic.ladder import Stage, lift, run_ladder, sagittal_posture, stage_names  # noqa: E402
 from ballistic.linear import LinearisedModel  # noqa: E402
 from ballistic.problem import BVPResult, StepProblem  # noqa: E402
 from ballistic.shooting import (  # noqa: E402
@@ -523,7 +523,7 @@ def run(mode: Mode) -> dict[str, Any]:
                 robot, progress=lambda s: print(f"  {s.name}: {s.wall_s:.2f} s", flush=True)
             )
         )
-        all_ok = len(stages) == len(STAGES) and all(s.converged for s in stages)
+        all_ok = len(stages) == len(stage_names(robot)) and all(s.converged for s in stages)
         print_table(
             "DOF ladder (counts: the stage's final LM solve)",
             LADDER_HEADER,

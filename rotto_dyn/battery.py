@@ -135,6 +135,10 @@ term (the Coriolis forces dropped from ABA, one inertia changed by 1 % on one si
 work of the order of the kinetic energy within the swing."""
 
 RTOL_MUJOCO = 1e-9
+#: rotto's model against Pinocchio's own URDF parser on the same text (and
+#: ``buildReducedModel`` for its locks): the same algorithm on the same numbers, so equal
+#: to rounding; 1e-12 of the largest entry leaves room for the order of a sum only
+RTOL_PLAIN_PINOCCHIO = 1e-12
 """Pinocchio against MuJoCo: two independent implementations of the same rigid-body
 dynamics from the same URDF agree to rounding (``tests/test_urdf_simulators.py`` measures
 1e-14 on the bundled models); 1e-9 leaves room for the tiny masses of
@@ -560,9 +564,11 @@ class _NotComparableError(Exception):
     is its note."""
 
 
-def mujoco_from_urdf(path: str | Path, model: pin.Model) -> tuple[mujoco.MjModel, list[str]]:
-    """MuJoCo's model of the URDF ``path`` that ``model`` was built from, and what the export
-    changed (for the row's note).
+def mujoco_from_urdf(
+    path: str | Path | None, model: pin.Model, text: str | None = None
+) -> tuple[mujoco.MjModel, list[str]]:
+    """MuJoCo's model of the URDF ``path`` (or its ``text``) that ``model`` was built from,
+    and what the export changed (for the row's note).
 
     * ``<visual>`` and ``<collision>`` removed (meshes need not be found; masses and
       inertias come from ``<inertial>`` alone) and :data:`MUJOCO_COMPILER` added;
@@ -578,7 +584,7 @@ def mujoco_from_urdf(path: str | Path, model: pin.Model) -> tuple[mujoco.MjModel
     import mujoco
 
     try:
-        root = ET.parse(str(path)).getroot()
+        root = ET.fromstring(text) if text is not None else ET.parse(str(path)).getroot()
     except (OSError, ET.ParseError) as exc:
         raise URDFError(f"cannot read URDF {path} for MuJoCo: {exc}") from None
     notes = []
@@ -736,7 +742,7 @@ def check_mujoco(
     """Row 6: Pinocchio's ``M(q)`` and RNEA against MuJoCo's (``mj_fullM``, ``mj_inverse``).
 
     MuJoCo's model comes from ``mujoco_model_factory()`` if given, else from the URDF
-    (``urdf``, or the robot's ``path`` when it is a :class:`~rotto_dyn.model.RobotModel`)
+    (``urdf``, or the URDF text of a :class:`~rotto_dyn.model.RobotModel`)
     by :func:`mujoco_from_urdf`. Comparison in Pinocchio's coordinates, the full
     floating-base matrices: ``M = T^T M_mj T`` and ``tau = T^T tau_mj`` with ``qvel = T v``
     (:func:`_to_mujoco`), from the kinetic energy and the power of the joint forces.
@@ -761,10 +767,11 @@ def check_mujoco(
     except ImportError:
         return skipped("mujoco is not installed (pip install mujoco)")
     path = urdf if urdf is not None else getattr(robot, "path", None)
+    text = None if urdf is not None else getattr(robot, "urdf_text", None)
     if mujoco_model_factory is not None:
         m, notes = mujoco_model_factory(), ["MuJoCo model from the caller's factory"]
-    elif path is not None:
-        m, notes = mujoco_from_urdf(path, robot.model)
+    elif path is not None or text:
+        m, notes = mujoco_from_urdf(path, robot.model, text)
     else:
         return skipped(
             "no URDF known for this model: pass urdf= (the file it was built from) "
@@ -812,6 +819,55 @@ def _positive_int(value: object, what: str) -> int:
     return int(value)
 
 
+def check_plain_pinocchio(robot: MultiBody, states: list[State]) -> list[CheckResult]:
+    """Row 0, for a model built from a URDF: ``M(q)`` and RNEA of rotto's model against
+    those of ``pin.buildModelFromXML`` on its URDF text (a free flyer at the root when
+    rotto has one, its locked joints reduced by ``pin.buildReducedModel``), at the same
+    states. rotto's model must be Pinocchio's: nothing altered."""
+    text = getattr(robot, "urdf_text", None)
+    if not text:
+        return [
+            CheckResult(
+                robot.name, "M vs plain Pinocchio", math.nan, None, 0,
+                "skipped: not built from a URDF",
+            )
+        ]  # fmt: skip
+    t0 = time.perf_counter()
+    free = robot.model.njoints > 1 and robot.model.joints[1].shortname() == "JointModelFreeFlyer"
+    ref = (
+        pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+        if free
+        else pin.buildModelFromXML(text)
+    )
+    locked = dict(getattr(robot, "locked", {}) or {})
+    if locked:
+        q_lock = pin.neutral(ref)
+        for name, value in locked.items():
+            jm = ref.joints[ref.getJointId(name)]
+            q_lock[jm.idx_q] = value
+        ref = pin.buildReducedModel(ref, [ref.getJointId(n) for n in locked], q_lock)
+    ref.gravity = robot.model.gravity
+    ref.armature = robot.model.armature.copy()
+    data = ref.createData()
+    M_got, M_want, t_got, t_want = [], [], [], []
+    for st in states:
+        M_got.append(robot.mass_matrix(st.q))
+        upper = np.triu(pin.crba(ref, data, st.q))
+        M_want.append(upper + np.triu(upper, 1).T)
+        t_got.append(robot.rnea(st.q, st.v, st.a))
+        t_want.append(pin.rnea(ref, data, st.q, st.v, st.a))
+    note = "pin.buildModelFromXML on the same URDF text" + (
+        f", {len(locked)} locked joints reduced" if locked else ""
+    )
+    wall = time.perf_counter() - t0
+    return [
+        CheckResult(robot.name, "M vs plain Pinocchio", relative_error(M_got, M_want),
+                    RTOL_PLAIN_PINOCCHIO, len(states), note, wall),
+        CheckResult(robot.name, "RNEA vs plain Pinocchio", relative_error(t_got, t_want),
+                    RTOL_PLAIN_PINOCCHIO, len(states), note, wall),
+    ]  # fmt: skip
+
+
 def run_battery(
     robot: MultiBody,
     states: int = 20,
@@ -854,6 +910,7 @@ def run_battery(
     rng = np.random.default_rng(seed)
     sample = [random_state(robot, rng) for _ in range(max(n, n_swings))]
     groups: list[tuple[str, Callable[[], list[CheckResult]]]] = [
+        ("plain Pinocchio", lambda: check_plain_pinocchio(robot, sample[:n])),
         ("RNEA = M a + h", lambda: [check_rnea_decomposition(robot, sample[:n])]),
         ("ABA inverts RNEA", lambda: [check_aba_inverts_rnea(robot, sample[:n])]),
         ("M positive definite", lambda: [check_mass_matrix_spd(robot, sample[:n])]),

@@ -408,13 +408,14 @@ def find_contact(robot: RobotModel, frame: str) -> Contact:
     skipped = [u for u in used if "skipped" in u]
     note = f" ({'; '.join(skipped)})" if skipped else ""
     if area < MIN_SOLE_AREA:
+        pivot, why = _point_pivot(robot)
         return Contact(
             "point",
-            pivot=("pitch", "roll", "yaw"),
+            pivot=pivot,
             source=(
                 f"inferred from {what}{note}: its lowest points span {area * 1e4:.3g} cm^2, a "
                 f"point foot at {frame}'s origin; the geometry reaches {-z0:.4g} m below it "
-                "(the ground is taken at the feet frames' height)"
+                f"(the ground is taken at the feet frames' height); {why}"
             ),
         )
     tilt = _frame_tilt(robot, frame)
@@ -439,6 +440,16 @@ def find_contact(robot: RobotModel, frame: str) -> Contact:
             f"mm of the lowest, {area * 1e4:.4g} cm^2"
         ),
     )
+
+
+def _point_pivot(robot: RobotModel) -> tuple[tuple[str, ...], str]:
+    """A point foot's pivot axes: a planar robot's (every joint about one world axis) turns
+    about that axis; any other about pitch, roll and yaw."""
+    kinds = {joint_kind(robot, j) for j in robot.actuated_joint_names}
+    if len(kinds) == 1 and kinds <= {"pitch", "roll"}:
+        (kind,) = kinds
+        return (kind,), f"every joint turns about the {kind} axis: a planar model, its pivot too"
+    return ("pitch", "roll", "yaw"), "a 3-D robot: its pivot turns about pitch, roll and yaw"
 
 
 def _frame_tilt(robot: RobotModel, frame: str) -> float:

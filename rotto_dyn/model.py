@@ -26,7 +26,6 @@ import math
 from collections.abc import Mapping, Sequence
 from contextlib import redirect_stderr
 from dataclasses import replace
-from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -309,12 +308,6 @@ class RobotModel(MultiBody):
     @property
     def is_biped(self) -> bool:
         return self.spec.feet is not None
-
-    @cached_property
-    def visual_model(self) -> pin.GeometryModel:
-        """Visual geometry of the URDF (primitives), for the viewer."""
-        ref = pin.buildModelFromXML(self.urdf_text)
-        return pin.buildGeomFromUrdfString(ref, self.urdf_text, pin.GeometryType.VISUAL)
 
     @property
     def actuated_joint_names(self) -> list[str]:

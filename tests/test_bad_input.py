@@ -82,7 +82,7 @@ CLI_CASES: list[tuple[str, int, str]] = [
     ("ballistic solve --q0 'a b c d e'", 3, "numbers in degrees"),
     ("ballistic solve --q0 '0 1 2'", 3, "expected 5 angles"),
     ("ballistic solve --q0 ''", 3, "expected 5 angles"),
-    ("ballistic solve", 3, "--q0 is required"),
+    ("ballistic solve --step-length 4", 3, "no posture with both feet on the ground"),
     ("ballistic solve --q0 '0 0 0 0 0' --segments 0", 2, "outside"),
     ("ballistic solve --q0 '0 0 0 0 0' --segments 100000", 2, "outside"),
     ("ballistic solve --q0 '0 0 0 0 0' --segments -5", 2, "outside"),
@@ -93,7 +93,7 @@ CLI_CASES: list[tuple[str, int, str]] = [
     ("ballistic solve --q0 '0 0 0 0 0' --timeout nan", 2, "finite"),
     ("ballistic solve --model nope --q0 0", 3, "unknown model"),
     ("ballistic solve --model vlp --q0 '0 0'", 3, "no feet"),
-    ("ballistic solve --model rotto --dofs 6 --q0 0", 2, "invalid choice"),
+    ("ballistic solve --model rotto --dofs 6 --q0 0", 3, "has no ladder stage '6'"),
     ("ballistic solve --side middle --q0 '0 0 0 0 0'", 2, "invalid choice"),
     ("ballistic solve --absolute --model compass --q0 '0 0'", 3, "--absolute"),
     # postures the robot cannot take

@@ -238,9 +238,9 @@ def as_version_1(path: Path, group: str) -> None:
     with h5py.File(path, "r+") as f:
         g = f[group]
         g.attrs["format_version"] = 1
-        for key in ("replay_deviation_q", "replay_deviation_v", "restarts"):
+        for key in ("replay_deviation_q", "replay_deviation_v", "restarts", "robot_spec", "pivot"):
             del g.attrs[key]
-        del g["required_torque"]
+        del g["required_torque"], g["urdf"]
         g.create_dataset("torque", data=np.zeros_like(g["q"][()])).attrs["unit"] = "N m"
 
 
@@ -248,7 +248,8 @@ def test_version_1_files_load_with_their_checks_measured(gait: Gait, tmp_path: P
     path = tmp_path / "old.h5"
     group = gait.save(path)
     as_version_1(path, group)
-    assert Gait.load(path) == gait
+    # an old file names its bundled robot instead of embedding it
+    assert Gait.load(path) == replace(gait, robot_spec={}, urdf_text="", pivot=[])
     # a tampered version-1 file: its checks, measured when read, fail
     with h5py.File(path, "r+") as f:
         f[group]["q"][50, 2] += 1e-4
@@ -309,10 +310,37 @@ def test_unconverged_result_is_refused(solved: tuple[StepProblem, BVPResult]) ->
 
 
 def test_changed_parameters_are_detected(gait: Gait) -> None:
+    """A gait's recorded hash must be its embedded robot's (else the file was altered); an
+    old file's, the bundled robot's of that name (else its URDF changed since)."""
     stale = replace(gait, parameters_hash="0123456789abcdef")
-    with pytest.raises(GaitError) as exc:
+    with pytest.raises(GaitError, match="altered") as exc:
         stale.stance_model()
     assert "0123456789abcdef" in str(exc.value) and gait.parameters_hash in str(exc.value)
+    old = replace(stale, robot_spec={}, urdf_text="", pivot=[])
+    with pytest.raises(GaitError, match="its URDF changed") as exc:
+        old.stance_model()
+    assert "0123456789abcdef" in str(exc.value) and gait.parameters_hash in str(exc.value)
+
+
+def test_a_gait_opened_where_its_robot_files_are_not(
+    gait: Gait, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The file embeds the robot: with no URDF readable at all (every read refused), the
+    gait loads, rebuilds its stance model, and its checks are measured the same."""
+    path = tmp_path / "step.h5"
+    gait.save(path)
+    import rotto_dyn.model as model_module
+    from ballistic import gait as gait_module
+
+    def no_files(*_: object, **__: object) -> None:
+        raise AssertionError("a URDF was read from disk")
+
+    monkeypatch.setattr(model_module, "read_urdf", no_files)
+    gait_module._embedded_robot.cache_clear()
+    loaded = Gait.load(path)
+    stance = loaded.stance_model()
+    assert stance.floating.path is None and stance.coordinate_names == gait.joint_names
+    assert loaded.remeasure().max_torque() == pytest.approx(gait.max_torque(), rel=1e-9)
 
 
 def test_plots_draw(gait: Gait, tmp_path: Path) -> None:

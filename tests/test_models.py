@@ -8,7 +8,7 @@ import pytest
 import yourdfpy
 from conftest import model
 
-from ballistic.dofsets import LADDER, dof_set, stage_stance
+from ballistic.dofsets import dof_set, stage_dofs, stage_stance
 from rotto_dyn import urdfgen
 from rotto_dyn.mirror import mirror_matrix
 from rotto_dyn.model import MODELS, load_model
@@ -144,10 +144,10 @@ def test_dof_ladder_sizes() -> None:
     r = model("rotto")
     for side in ("left", "right"):
         prev: set[str] = set()
-        for n in LADDER:
+        for n in stage_dofs(r):
             st = stage_stance(r, side, n)  # type: ignore[arg-type]
             assert st.nv == n
-            assert set(st.joint_names) == set(dof_set(n, side))
+            assert set(st.joint_names) == set(dof_set(r, n, side))
             assert prev <= set(st.joint_names)
             prev = set(st.joint_names)
     five = stage_stance(r, "left", 5)
@@ -242,9 +242,3 @@ def test_rotto_left_and_right_stance_are_mirror_images(rng: np.random.Generator)
 def test_load_by_path_fixed_base() -> None:
     r = load_model(urdf_dir() / "double_pendulum.urdf")
     assert r.nv == 2 and r.spec.base == "fixed"
-
-
-@pytest.mark.parametrize("name", ["rotto", "five_link", "vlp"])
-def test_visual_geometry_loads(name: str) -> None:
-    geom = model(name).visual_model
-    assert geom.ngeoms > 0

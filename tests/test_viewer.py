@@ -298,7 +298,9 @@ def test_cli_exports_a_gait_and_a_simulation_log(rotto_gait_file: Path, tmp_path
 
 def test_cli_reports_bad_files_and_options(tmp_path: Path) -> None:
     r = _rotto("export-html", str(tmp_path / "none.h5"), "-o", str(tmp_path / "x.html"))
-    assert r.returncode == 3 and "no such file" in r.stderr and "bundled model" in r.stderr
+    assert r.returncode == 3 and "no such file" in r.stderr
+    r = _rotto("export-html", "no_such_robot", "-o", str(tmp_path / "x.html"))
+    assert r.returncode == 3 and "unknown model" in r.stderr and "bundled model" in r.stderr
     junk = tmp_path / "junk.h5"
     junk.write_text("not hdf5")
     r = _rotto("export-html", str(junk), "-o", str(tmp_path / "x.html"))

@@ -7,7 +7,7 @@ import json
 import sys
 import time
 
-from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, number
+from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, add_robot, number, robot_from_args
 
 
 def cmd_models(args: argparse.Namespace) -> int:
@@ -52,7 +52,13 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"[{done}/{total}] {what}", file=sys.stderr, flush=True)
 
-    results = run_all(int(args.states) if args.states else N_STATES, progress)
+    if args.model is not None:
+        from rotto_dyn.battery import run_battery
+
+        robot = robot_from_args(args)
+        results = run_battery(robot, int(args.states) if args.states else 20, progress=progress)
+    else:
+        results = run_all(int(args.states) if args.states else N_STATES, progress)
     wall = time.perf_counter() - t0
     asserted = [r for r in results if r.tolerance is not None]
     failed = [r for r in asserted if not r.passed]
@@ -72,12 +78,13 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"{r.model:38s} {r.quantity:36s} {r.error:10.2e} {tol:>8s}  {verdict}")
         if r.tolerance is None and r.note:
             print(f"{'':38s}   info: {r.note}")
-    worst = max(asserted, key=lambda r: r.error)
+    # the row nearest its tolerance (errors of different rows are not on one scale)
+    worst = max(asserted, key=lambda r: r.error / r.tolerance if r.tolerance else 0.0)
     info = len(results) - len(asserted)
     print(
         f"\n{len(asserted) - len(failed)} of {len(asserted)} asserted comparisons hold "
-        f"({wall:.1f} s); largest asserted error {worst.error:.2e} "
-        f"({worst.model}, {worst.quantity})"
+        f"({wall:.1f} s); nearest its tolerance: {worst.model}, {worst.quantity}, "
+        f"{worst.error:.2e} against {worst.tolerance:.0e}"
         + (f"; {info} informational row(s), not asserted" if info else "")
     )
     if failed:
@@ -136,19 +143,24 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     m.set_defaults(func=cmd_models)
     c = sub.add_parser(
         "check",
-        help="compare Pinocchio with the analytic references",
-        description="Compare mass matrix, RNEA, ABA, gravity and energy of every "
-        "thesis model with its analytic Lagrangian model at random states, the "
+        help="compare Pinocchio with the analytic references; --robot: any robot's battery",
+        description="Without --robot: compare mass matrix, RNEA, ABA, gravity and energy of "
+        "every thesis model with its analytic Lagrangian model at random states, the "
         "impact map with the thesis's impact equations, and stance models with "
-        "contact-constrained free-flyer models. Only asserted rows count; an 'info' row "
-        "explains itself. Exit 1 if any asserted comparison fails.",
+        "contact-constrained free-flyer models. With --robot: a battery on that robot "
+        "(RNEA = M a + h with CRBA, ABA inverts RNEA, M symmetric positive definite, the "
+        "analytic derivatives of RNEA and ABA against finite differences, energy conserved "
+        "on an unactuated swing, MuJoCo's independent dynamics where installed), each row "
+        "with its tolerance. Only asserted rows count; an 'info' row explains itself. Exit 1 "
+        "if any asserted comparison fails.",
     )
     add_json(c)
+    add_robot(c, default=None)
     c.add_argument(
         "--states",
         type=number(1, 100_000, integer=True),
         default=None,
-        help="random states per comparison (default 100)",
+        help="random states per comparison (default 100; with --robot 20)",
     )
     c.set_defaults(func=cmd_check)
     u = sub.add_parser(

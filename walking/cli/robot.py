@@ -182,7 +182,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_output(init, "the spec file to write (.toml)", required=True)
     init.add_argument("--force", action="store_true", help="replace an existing spec file")
     init.set_defaults(func=cmd_init)
-    lst = rsub.add_parser("list", help="the robots rotto knows by name")
+    lst = rsub.add_parser(
+        "list",
+        help="the robots rotto knows by name",
+        description="The bundled models and the URDF robots of example-robot-data, by the "
+        "names --robot takes.",
+    )
     add_json(lst)
     lst.set_defaults(func=cmd_list)
 

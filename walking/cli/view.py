@@ -44,10 +44,17 @@ def load_motion(
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ViewerError(f"--duration must be positive seconds, not {duration}")
     path = Path(source)
-    if not path.is_file() or hdf5_formats(path) is None:
+    robot_file = path.suffix.lower() in (".urdf", ".xml", ".toml")
+    if path.suffix.lower() in (".h5", ".hdf5") and not path.is_file():
+        raise ViewerError(f"{source}: no such file")
+    if robot_file or not path.exists():
         spec_args = args or argparse.Namespace()
         spec_args.model = source
         return still_motion(robot_from_args(spec_args))
+    if not path.is_file():
+        raise ViewerError(f"{source} is a folder; give a gait file, a log or a robot")
+    if hdf5_formats(path) is None:
+        raise ViewerError(f"{path} is neither a gait file nor a simulation log (not HDF5)")
     if is_log_file(path):
         saved = load_log(path)
         log = saved.log
@@ -117,6 +124,8 @@ def cmd_export_html(args: argparse.Namespace) -> int:
         f"{motion.duration:.2f} s ({motion.label}) in {time.perf_counter() - t0:.1f} s; "
         "it plays offline in any browser" + (marks if bad else "")
     )
+    for message in info.get("mesh_warnings", []):  # type: ignore[attr-defined]
+        print(f"warning: {message}", file=sys.stderr)
     return EXIT_OK
 
 

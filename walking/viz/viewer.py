@@ -443,6 +443,7 @@ def build_scene(
             "view": view,
         }
     )
+    scene.info["mesh_warnings"] = list(geo.warnings)
     scene.add(set_property("/Grid", "visible", False))
     scene.add(set_property("/Axes", "visible", False))
     pts = np.array([H[:3, 3] for f in frames for H in f])
