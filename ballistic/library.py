@@ -137,12 +137,25 @@ def parse_grid(text: str, allowed: Mapping[str, str]) -> list[Axis]:
 
 
 # ---------------------------------------------------------------------- families
+@dataclass(frozen=True)
+class FamilyRef:
+    """What names a family anywhere, a Dask worker on another machine included: a bundled
+    family by its name, any other robot's by its spec and URDF text (a worker need not have
+    the robot's files)."""
+
+    name: str
+    spec_json: str = ""
+    """the robot's spec (:meth:`RobotSpec.as_dict`, as JSON), empty for a bundled family"""
+    urdf_text: str = ""
+
+
 class Family:
     """Grid point -> step problem, for one model. Subclasses set the attributes and
     :meth:`problem`."""
 
     name: str = ""
     model: str = ""
+    ref: FamilyRef = FamilyRef("")
     parameters: dict[str, str] = {}
     """parameter -> unit"""
     defaults: dict[str, float] = {}
@@ -242,18 +255,100 @@ class RottoSagittalFamily(Family):
         return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), p["T"])
 
 
-#: the families a library can be built of, by name
+class RobotFamily(Family):
+    """Any other robot: steps of one stage of its DOF ladder (by default the first), both
+    feet on the ground ``step_length`` apart at the boundaries
+    (:func:`ballistic.ladder.plan`, :func:`ballistic.posture.boundary_posture`: the roll and
+    yaw joints at zero, the swing ankle of a flat foot locked where the ladder's first step
+    puts it), the pelvis pitched by ``bending``. Its defaults are the ladder's goal step and
+    step time."""
+
+    parameters = {"step_length": "m", "T": "s", "bending": "rad"}
+
+    def __init__(self, robot: Any, stage: str | None = None) -> None:
+        from ballistic.dofsets import stage_stance, stages
+        from ballistic.ladder import LadderGoals, lift, plan
+
+        p = plan(robot, "left", LadderGoals())
+        first = stages(robot)[0].name
+        self.stage = stage or first
+        self.name = self.model = robot.name if self.stage == first else f"{robot.name}:{self.stage}"
+        st = stage_stance(robot, "left", self.stage, reference=p.lock)
+        self.stance = st
+        self._posture = lambda L, bend: lift(p.stance, st, p.posture(L, bend))
+        self.defaults = {"step_length": p.goal, "T": p.T, "bending": 0.0}
+        self.ref = FamilyRef(
+            self.name, json.dumps(robot.spec.as_dict(), sort_keys=True), robot.urdf_text
+        )
+
+    def problem(self, point: Mapping[str, float]) -> StepProblem:
+        from ballistic.posture import PostureError
+        from rotto_dyn.mirror import leg_swapped
+
+        p = self.full_point(point)
+        try:
+            q0 = self._posture(p["step_length"], p["bending"])
+        except PostureError as exc:
+            raise LibraryError(f"{self.name}: grid point {p}: {exc}") from None
+        return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), p["T"])
+
+
+#: the bundled families, by name (any other robot's family is :class:`RobotFamily`)
 FAMILIES: tuple[str, ...] = ("five_link", "five_mass", "rotto")
 
 
+def family(ref: str | FamilyRef) -> Family:
+    """The family of a robot: a bundled family by name, else the robot's
+    :class:`RobotFamily` (a name :func:`rotto_dyn.load_robot` knows, or a
+    :class:`FamilyRef` carrying its spec and URDF). Built once per process."""
+    return _family(ref if isinstance(ref, FamilyRef) else FamilyRef(str(ref)))
+
+
+def family_of(robot: Any, stage: str | None = None) -> Family:
+    """The family of a loaded robot: a bundled family for a bundled robot (``stage`` None),
+    else its :class:`RobotFamily` of ladder stage ``stage`` (default the first), which carries
+    the robot to the workers."""
+    from rotto_dyn.model import bundled_spec
+
+    if stage is None and robot.name in FAMILIES and robot.spec == bundled_spec(robot.name):
+        return family(robot.name)
+    if stage is not None:
+        from ballistic.dofsets import find_stage
+
+        stage = find_stage(robot, stage).name
+        if stage == robot.spec.ladder[0].name:
+            stage = None
+    name = robot.name if stage is None else f"{robot.name}:{stage}"
+    spec = json.dumps(robot.spec.as_dict(), sort_keys=True)
+    return family(FamilyRef(name, spec, robot.urdf_text))
+
+
 @cache
-def family(name: str) -> Family:
-    """The family of a bundled model (built once per process)."""
-    if name in ("five_link", "five_mass"):
-        return PlanarLegFamily(name)
-    if name == "rotto":
-        return RottoSagittalFamily()
-    raise LibraryError(f"no gait family for {name!r}; libraries are built for {list(FAMILIES)}")
+def _family(ref: FamilyRef) -> Family:
+    fam: Family
+    if not ref.spec_json and ref.name in ("five_link", "five_mass"):
+        fam = PlanarLegFamily(ref.name)
+    elif not ref.spec_json and ref.name == "rotto":
+        fam = RottoSagittalFamily()
+    else:
+        from rotto_dyn.model import RobotModel, load_robot
+        from rotto_dyn.spec import RobotSpec
+
+        if ref.spec_json:
+            spec = RobotSpec.from_dict(json.loads(ref.spec_json), f"{ref.name}'s spec")
+            robot = RobotModel(spec, text=ref.urdf_text)
+        else:
+            robot = load_robot(ref.name)
+        if not robot.is_biped or not robot.spec.ladder:
+            raise LibraryError(
+                f"no gait family for {ref.name!r}: a library needs a robot on two feet with a "
+                f"DOF ladder (`rotto robot show {ref.name}`); the bundled families are "
+                f"{list(FAMILIES)}"
+            )
+        _, _, stage = ref.name.partition(":")
+        return RobotFamily(robot, stage or None)
+    fam.ref = FamilyRef(ref.name)
+    return fam
 
 
 # ---------------------------------------------------------------------- solving
@@ -417,7 +512,7 @@ def _warm_lm(
 
 
 def solve_point(
-    family_name: str,
+    family_name: str | FamilyRef,
     point: dict[str, float],
     settings: BuildSettings,
     seed: Array | None = None,
@@ -448,7 +543,7 @@ def solve_point(
 
 
 def _solve_point(
-    family_name: str,
+    family_name: str | FamilyRef,
     point: dict[str, float],
     settings: BuildSettings,
     seed: Array | None,
@@ -640,6 +735,8 @@ class LibraryInfo:
     package_version: str
     rows: list[dict[str, Any]]
     """one per stored point: ``key``, the grid parameters, then :data:`INDEX_FIELDS`"""
+    ref: FamilyRef = FamilyRef("")
+    """the family, with the robot the file embeds (a robot that is not bundled)"""
 
     def grid_values(self, name: str) -> list[float]:
         return sorted({float(r[name]) for r in self.rows})
@@ -675,6 +772,8 @@ def read_library(path: str | Path) -> LibraryInfo:
     with f:
         _check_library(f, path)
         rows = json.loads(f["index"][()]) if "index" in f else []
+        spec_json = str(f.attrs.get("robot_spec", ""))
+        urdf = bytes(f["urdf"][()]).decode() if "urdf" in f else ""
         return LibraryInfo(
             family=str(f.attrs["family"]),
             model=str(f.attrs["model"]),
@@ -683,6 +782,7 @@ def read_library(path: str | Path) -> LibraryInfo:
             settings=json.loads(f.attrs["settings"]),
             package_version=str(f.attrs["package_version"]),
             rows=rows,
+            ref=FamilyRef(str(f.attrs["family"]), spec_json, urdf),
         )
 
 
@@ -779,6 +879,10 @@ def merge(path: Path, fam: Family, settings: BuildSettings) -> int:
                     "index_columns": json.dumps(INDEX_FIELDS),
                 }
             )
+            if fam.ref.spec_json:  # the robot itself: the library opens anywhere
+                dst.attrs["robot_spec"] = fam.ref.spec_json
+                raw = np.frombuffer(fam.ref.urdf_text.encode(), dtype=np.uint8)
+                dst.create_dataset("urdf", data=raw, compression="gzip", compression_opts=9)
             if path.exists():
                 with h5py.File(path, "r") as src:
                     for name in src:
@@ -852,7 +956,7 @@ def chains(axes: Sequence[Axis]) -> tuple[str, list[list[dict[str, float]]]]:
 
 
 def build(
-    family_name: str,
+    family_name: str | FamilyRef,
     axes: Sequence[Axis],
     path: str | Path,
     settings: BuildSettings | None = None,
@@ -952,7 +1056,7 @@ def _run(
             _, p = chain[cursor[c]]
             seed, seed_point = seeds[c]
             fut = client.submit(
-                solve_point, fam.name, p, settings, seed, seed_point, pure=False, retries=2
+                solve_point, fam.ref, p, settings, seed, seed_point, pure=False, retries=2
             )
             chain_of[fut.key] = c
             return fut
@@ -1019,7 +1123,7 @@ class Library:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.info = info = read_library(self.path)
-        self.family = fam = family(info.family)
+        self.family = fam = family(info.ref)
         self.settings = BuildSettings(**info.settings)
         self.names = list(fam.parameters)
         self.rows = [r for r in info.rows if r["status"] == "converged"]

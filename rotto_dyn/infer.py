@@ -48,6 +48,9 @@ if TYPE_CHECKING:
     from rotto_dyn.multibody import MultiBody
     from rotto_dyn.stance import StanceModel
 
+#: a spec's ``sources["base"]`` while the base is still to be inferred (a URDF alone): a
+#: floating base when two feet are found, else the root link fixed to the world
+BASE_TO_INFER = "to infer"
 #: points of the foot's geometry this close [m] to its lowest point make the sole
 SOLE_BAND = 2e-3
 #: a hull of the sole's points smaller than this [m^2] is a point foot (1 cm^2)
@@ -137,8 +140,13 @@ def complete(robot: RobotModel) -> RobotModel:
         feet, why = find_feet(robot)
         if feet is None:
             sources.setdefault("feet", f"none found: {why}")
+            if sources.get("base") == BASE_TO_INFER:
+                sources["base"] = "inferred: no two feet found, the root link fixed to the world"
+                return robot._variant(spec.with_(base="fixed", sources=sources))
             return robot._variant(spec.with_(sources=sources))
         sources["feet"] = f"inferred: {why}"
+        if sources.get("base") == BASE_TO_INFER:
+            sources["base"] = "inferred: two feet found, a floating base"
         spec = spec.with_(feet=feet)
     else:
         check_feet(robot)
@@ -168,13 +176,15 @@ def complete(robot: RobotModel) -> RobotModel:
         spec = spec.with_(mirror=mirror)
     else:
         sources.setdefault("mirror", "given; " + verify_mirror(full, spec, dict(spec.mirror)))
-    if not spec.ladder and spec.contacts is not None:
+    if spec.ladder:
+        _check_ladder(full, spec)
+        sources.setdefault("ladder", "given")
+    elif spec.contacts is not None:
         ladder, why = derive_ladder(full, spec)
         spec = spec.with_(ladder=ladder)
         sources["ladder"] = why
     else:
-        _check_ladder(full, spec)
-        sources.setdefault("ladder", "given")
+        sources["ladder"] = "none: the feet's contacts are not known"
     return robot._variant(spec.with_(sources=sources))
 
 
@@ -228,7 +238,9 @@ def find_feet(robot: RobotModel) -> tuple[dict[Side, str] | None, str]:
     for i, a in enumerate(ends):
         for b in ends[i + 1 :]:
             pa, pb = place[a], place[b]
-            if abs(pa.translation[1]) > FOOT_PAIR_TOL and _mirrored(pa, pb) < FOOT_PAIR_TOL:
+            if _mirrored(pa, pb) >= FOOT_PAIR_TOL:
+                continue
+            if abs(pa.translation[1]) > FOOT_PAIR_TOL or _named_pair(a, b) is not None:
                 pairs.append((a, b))
     if not pairs:
         return None, (
@@ -250,12 +262,25 @@ def find_feet(robot: RobotModel) -> tuple[dict[Side, str] | None, str]:
             "(--foot left=FRAME --foot right=FRAME)"
         )
     a, b = tied[0]
-    left, right = (a, b) if place[a].translation[1] > 0 else (b, a)
+    if abs(place[a].translation[1]) > FOOT_PAIR_TOL:
+        left, right = (a, b) if place[a].translation[1] > 0 else (b, a)
+    else:  # a planar robot's feet coincide at rest: their names tell the sides
+        left, right = _named_pair(a, b) or (a, b)
     return (
         {"left": left, "right": right},
         f"the lowest pair of end links mirrored about the sagittal plane, {lowest:.4g} m "
         f"below the root link at the neutral configuration (left: +y)",
     )
+
+
+def _named_pair(a: str, b: str) -> tuple[str, str] | None:
+    """(left, right) when a naming rule makes ``a`` and ``b`` a left/right pair."""
+    for rule in _rules():
+        if rule.left.search(a) and rule.other(a) == b:
+            return a, b
+        if rule.left.search(b) and rule.other(b) == a:
+            return b, a
+    return None
 
 
 def check_feet(robot: RobotModel) -> None:

@@ -41,7 +41,7 @@ from rotto_dyn.errors import (
     UnknownModelError,
     URDFError,
 )
-from rotto_dyn.infer import complete, leg_joints
+from rotto_dyn.infer import BASE_TO_INFER, complete, leg_joints
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
 from rotto_dyn.sources import ERD_PREFIX, erd_names, erd_robot, read_urdf, srdf_posture
@@ -487,12 +487,14 @@ def _spec_of(source: str | Path | RobotSpec) -> RobotSpec:
     if erd in erd_names() and not Path(key).exists():
         return erd_spec(erd)
     path = Path(key)
+    # a URDF alone: a floating base if two feet are found, else the root fixed (complete())
+    guess = {"sources": {"base": BASE_TO_INFER}, "base": "free_flyer"}
     if key.startswith(("package://", "file://")):
-        return RobotSpec(Path(key).stem, key)
+        return RobotSpec(Path(key).stem, key, **guess)  # type: ignore[arg-type]
     if path.suffix == ".toml" and path.is_file():
         return RobotSpec.from_toml(path)
     if path.is_file():
-        return RobotSpec(path.stem, str(path))
+        return RobotSpec(path.stem, str(path), **guess)  # type: ignore[arg-type]
     if path.is_dir():
         raise UnknownModelError(f"{key} is a folder; give a URDF or spec file inside it")
     raise UnknownModelError(
@@ -553,6 +555,8 @@ def load_robot(source: str | Path | RobotSpec, **changes: Any) -> RobotModel:
             does not mirror, a sole that is not under its foot).
     """
     spec = _spec_of(source)
+    if "base" in changes and spec.sources.get("base") == BASE_TO_INFER:
+        changes.setdefault("sources", {k: v for k, v in spec.sources.items() if k != "base"})
     if "feet" in changes:  # other feet: their contacts and the ladder are found again
         changes.setdefault("contacts", None)
         changes.setdefault("ladder", ())

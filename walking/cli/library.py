@@ -16,15 +16,17 @@ from walking.cli.options import (
     EXIT_OK,
     add_json,
     add_output,
+    add_spec_options,
     figure_file,
     number,
+    robot_from_args,
 )
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    from ballistic.library import BuildSettings, RunSettings, build, family, parse_grid
+    from ballistic.library import BuildSettings, RunSettings, build, family_of, parse_grid
 
-    fam = family(args.model)
+    fam = family_of(robot_from_args(args), args.stage)
     axes = parse_grid(args.grid, fam.parameters)
     total = math.prod(a.size for a in axes)
     if not args.json:
@@ -35,7 +37,7 @@ def cmd_build(args: argparse.Namespace) -> int:
             + (f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers")
         )
     report = build(
-        fam.name,
+        fam.ref,
         axes,
         args.output,
         BuildSettings(timeout_s=args.timeout),
@@ -264,7 +266,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "at once; a rerun after a crash or kill computes only what is missing. Exit 1 if a "
         "point ends without any record.",
     )
-    b.add_argument("model", choices=FAMILIES, help="the family: " + ", ".join(FAMILIES))
+    b.add_argument(
+        "model",
+        metavar="ROBOT",
+        help="the robot whose steps the library holds: a bundled family ("
+        + ", ".join(FAMILIES)
+        + ") or any robot --robot takes (a library of its DOF ladder's first stage)",
+    )
+    add_spec_options(b)
+    b.add_argument(
+        "--stage",
+        metavar="STAGE",
+        help="the ladder stage of the robot's steps, by DOF count or name (`rotto robot "
+        "show`; default the first, the sagittal one); not for the bundled families",
+    )
     b.add_argument(
         "--grid",
         required=True,
