@@ -145,7 +145,8 @@ def biped(tmp_path: Path, foot: str, fx: float = 0.03, fz: float = -0.0, names: 
     ``left``/``right`` (``names="lr"``) or ``l``/``r`` (``"l_"``)."""
     sides = {"lr": ("left", "right"), "l_": ("l", "r")}[names]
     legs = "".join(
-        LEG.format(side=s, y=y, foot=foot, fx=fx, fz=fz) for s, y in zip(sides, (0.1, -0.1), strict=True)
+        LEG.format(side=s, y=y, foot=foot, fx=fx, fz=fz)
+        for s, y in zip(sides, (0.1, -0.1), strict=True)
     )
     text = (
         '<?xml version="1.0"?>\n<robot name="test_biped">\n  <link name="pelvis">\n'
@@ -342,7 +343,9 @@ def test_point_foot_moment_is_the_rate_of_angular_momentum(bolt_ladder: list) ->
     stage = bolt_ladder[0]
     gait, report = stage.gait, stage.report
     st = gait.stance_model()
-    L = np.array([st.angular_momentum_about(q, v, np.zeros(3)) for q, v in zip(gait.q, gait.v, strict=True)])
+    L = np.array(
+        [st.angular_momentum_about(q, v, np.zeros(3)) for q, v in zip(gait.q, gait.v, strict=True)]
+    )
     h = float(gait.t[1] - gait.t[0])
     dL = (L[2:] - L[:-2]) / (2 * h)
     g = st.model.gravity.linear
