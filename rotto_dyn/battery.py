@@ -827,11 +827,9 @@ def check_plain_pinocchio(robot: MultiBody, states: list[State]) -> list[CheckRe
     text = getattr(robot, "urdf_text", None)
     if not text:
         return [
-            CheckResult(
-                robot.name, "M vs plain Pinocchio", math.nan, None, 0,
-                "skipped: not built from a URDF",
-            )
-        ]  # fmt: skip
+            CheckResult(robot.name, qty, math.nan, None, 0, "skipped: not built from a URDF")
+            for qty in ("M vs plain Pinocchio", "RNEA vs plain Pinocchio")
+        ]
     t0 = time.perf_counter()
     free = robot.model.njoints > 1 and robot.model.joints[1].shortname() == "JointModelFreeFlyer"
     ref = (

@@ -61,8 +61,6 @@ from rotto_dyn.check import SEED
 from rotto_dyn.errors import (
     DimensionError,
     ParameterError,
-    UnknownModelError,
-    URDFError,
 )
 from rotto_dyn.multibody import Array, MultiBody
 
@@ -81,24 +79,16 @@ UserFunction = Any
 
 # ============================================================================ the robot
 def robot_from_urdf(path: str | Path) -> MultiBody:
-    """The single place a URDF path becomes a model here: Pinocchio's URDF parser, fixed
-    base, wrapped in a :class:`MultiBody` named after the file.
+    """A robot by name or URDF path (:func:`rotto_dyn.load_robot`), its root link fixed to
+    the world: an analytic model is of the joints, the base held.
 
     Raises:
-        UnknownModelError: no such file.
-        URDFError: Pinocchio cannot parse it.
+        UnknownModelError: neither a robot rotto knows nor a URDF file.
+        URDFError: the URDF is not usable.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise UnknownModelError(
-            f"robot {str(path)!r} is not a URDF file: give a rotto model "
-            "(rotto_dyn.load_model(name)) or the path of a .urdf file"
-        )
-    try:
-        model = pin.buildModelFromUrdf(str(p))
-    except (ValueError, RuntimeError) as exc:
-        raise URDFError(f"Pinocchio cannot parse {p}: {exc}") from None
-    return MultiBody(model, p.stem)
+    from rotto_dyn.model import load_robot
+
+    return load_robot(path, base="fixed")
 
 
 def as_robot(robot: MultiBody | str | Path) -> MultiBody:

@@ -18,7 +18,7 @@ from rotto_dyn import battery
 from rotto_dyn.battery import random_configuration, run_battery
 from rotto_dyn.check import SEED, CheckResult
 from rotto_dyn.errors import ParameterError, URDFError
-from rotto_dyn.model import load_model
+from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import Array, MultiBody
 
 BIPED = Path(__file__).parent / "fixtures" / "continuous_biped.urdf"
@@ -27,6 +27,8 @@ BIPED = Path(__file__).parent / "fixtures" / "continuous_biped.urdf"
 N_STATES = 4
 #: the rows of the battery, in order
 QUANTITIES = [
+    "M vs plain Pinocchio",
+    "RNEA vs plain Pinocchio",
     "RNEA = M a + h",
     "ABA(RNEA(a)) = a",
     "M positive definite: cond(M)",
@@ -107,10 +109,30 @@ def test_every_row_holds(key: str) -> None:
     failed = [r.message for r in results if not r.passed]
     assert not failed, failed
     assert all(r.model == robot.name and r.n >= 1 for r in results if r.tolerance is not None)
+    plain_rows = results[:2]
+    if isinstance(robot, RobotModel):  # built from a URDF: compared with Pinocchio's parser
+        assert all(r.tolerance is not None for r in plain_rows)
+    else:
+        assert all("skipped" in r.note for r in plain_rows)
     if HAVE_MUJOCO:  # compared, not skipped
-        assert all(r.tolerance is not None for r in results)
+        assert all(r.tolerance is not None for r in results[2:])
     else:
         assert all("skipped" in r.note for r in results[-2:])
+
+
+def test_plain_pinocchio_row_fails_on_an_altered_model() -> None:
+    """A model whose thigh is 1 % heavier than its URDF says (altered after the load, as an
+    inertia rewritten by a consumer would be) fails the rows against Pinocchio's parser."""
+    from rotto_dyn.model import load_robot
+
+    robot = load_robot("five_link")
+    j = robot.model.getJointId("left_hip_pitch")
+    Y = robot.model.inertias[j]
+    robot.model.inertias[j] = pin.Inertia(1.01 * Y.mass, Y.lever, Y.inertia)
+    results = run_battery(robot, N_STATES)
+    rows = {r.quantity: r for r in results}
+    assert not rows["M vs plain Pinocchio"].passed and not rows["RNEA vs plain Pinocchio"].passed
+    assert rows["RNEA = M a + h"].passed  # the model is consistent, only not Pinocchio's
 
 
 def test_every_row_holds_on_an_ill_conditioned_robot() -> None:
@@ -165,7 +187,7 @@ def test_same_seed_same_rows_and_progress_reported() -> None:
     first = run_battery(robot, 2, seed=7, urdf=BIPED, progress=lambda *c: calls.append(c))
     second = run_battery(robot, 2, seed=7, urdf=BIPED)
     assert [r.error for r in first] == [r.error for r in second]
-    assert [c[:2] for c in calls] == [(k, 6) for k in range(1, 7)]
+    assert [c[:2] for c in calls] == [(k, 7) for k in range(1, 8)]
     assert all(c[2].startswith("continuous_biped: ") for c in calls)
 
 

@@ -283,7 +283,7 @@ def test_bad_input_says_what_to_do(tmp_path: Path) -> None:
         compare_dynamics(body, M=f["M"], states=0)
     with pytest.raises(ParameterError, match="rtol"):
         compare_dynamics(body, M=f["M"], rtol=-1.0)
-    with pytest.raises(UnknownModelError, match="not a URDF file"):
+    with pytest.raises(UnknownModelError, match="not an existing URDF or spec file"):
         compare_dynamics(tmp_path / "missing.urdf", M=f["M"])
 
 
