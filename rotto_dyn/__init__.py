@@ -19,7 +19,7 @@ from rotto_dyn.bifurcation import (
     continue_orbits,
     period_two_branch,
 )
-from rotto_dyn.bodies import full_configuration, model_name, robot_of
+from rotto_dyn.bodies import full_configuration, robot_of
 from rotto_dyn.check import CheckResult
 from rotto_dyn.check import run_all as run_checks
 from rotto_dyn.compliant import CompliantGround, Ground, PlanarFloating, planar_floating
@@ -152,7 +152,6 @@ __all__ = [
     "load_orbit",
     "mirror_configuration",
     "mirror_matrix",
-    "model_name",
     "model_names",
     "parameters",
     "period_two_branch",

@@ -12,7 +12,7 @@ import pinocchio as pin
 
 from rotto_dyn.compliant import PlanarFloating
 from rotto_dyn.errors import RottoError
-from rotto_dyn.model import MODELS, RobotModel
+from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
 
@@ -28,18 +28,6 @@ def robot_of(body: MultiBody) -> MultiBody:
     if isinstance(body, SpatialFloating):
         return body.robot
     return body
-
-
-def model_name(body: MultiBody) -> str:
-    """The name :func:`~rotto_dyn.model.load_model` rebuilds ``body``'s robot from: the
-    bundled model's name, or the URDF's path."""
-    robot = robot_of(body)
-    if not isinstance(robot, RobotModel):
-        raise RottoError(
-            f"{body.name} is not built from a URDF (a RobotModel, one of its stance models or "
-            "its planar-floating models is needed)"
-        )
-    return robot.spec.name if robot.spec.name in MODELS else str(robot.path)
 
 
 def full_configuration(full: RobotModel, body: MultiBody, q: Array) -> Array:

@@ -1,10 +1,12 @@
 """Simulation logs on disk (HDF5), so a run can be shown, exported or analysed later.
 
 One file holds one :class:`~rotto_dyn.hybrid.SimLog` with what is needed to rebuild its
-models: for each mode the robot (a bundled name or a URDF path), the stance side (empty for
-a fixed-base model) and the locked joints. Like a gait file it records the parameters'
-hash, the package version and when it was written; it is written atomically (a temporary
-file renamed into place), so a failed write leaves nothing behind.
+models: the robots themselves (each one's spec and URDF text, in the group ``robots``, so a
+log opened where the robot's files are not still shows and plays), and for each mode which
+robot, the stance side (empty for a fixed-base model) and the pivot's axes. Like a gait file
+it records the parameters' hash, the package version and when it was written; it is written
+atomically (a temporary file renamed into place), so a failed write leaves nothing behind.
+Files of format 1 name a bundled robot instead; they still load.
 """
 
 from __future__ import annotations
@@ -19,17 +21,19 @@ from typing import Any
 import h5py
 import numpy as np
 
-from rotto_dyn.bodies import model_name, robot_of
+from rotto_dyn.bodies import robot_of
 from rotto_dyn.compliant import PlanarFloating, planar_floating
-from rotto_dyn.errors import LogFileError
+from rotto_dyn.errors import LogFileError, RottoError
 from rotto_dyn.files import atomic, check_output, package_version
 from rotto_dyn.hybrid import Event, SimLog
 from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import MultiBody
+from rotto_dyn.spec import RobotSpec
 from rotto_dyn.stance import StanceModel
 
 FORMAT = "rotto.simlog"
-FORMAT_VERSION = 1
+#: 1: each mode's robot by name; 2: the robots embedded
+FORMAT_VERSION = 2
 _ARRAYS = {
     "t": "s",
     "q": "rad or m",
@@ -54,9 +58,13 @@ class ModeBody:
     (:func:`rotto_dyn.contact3d.spatial_floating`)"""
     slope: float = 0.0
     """the ground's inclination [rad] (:meth:`RobotModel.on_slope`)"""
+    robot: str = ""
+    """the key of the mode's robot in the file's ``robots`` group (empty in format 1)"""
+    pivot: tuple[str, ...] | list[str] = ()
+    """the stance pivot's axes of a point foot"""
 
     @classmethod
-    def of(cls, body: MultiBody) -> ModeBody:
+    def of(cls, body: MultiBody, key: str = "") -> ModeBody:
         robot = robot_of(body)
         if not isinstance(robot, RobotModel):
             raise LogFileError(
@@ -65,19 +73,25 @@ class ModeBody:
                 "rebuilt "
                 "from a file"
             )
-        name = model_name(body)
+        name = robot.name
         side = body.side if isinstance(body, StanceModel) else ""
+        pivot = list(body.pivot_axes) if isinstance(body, StanceModel) else []
         base = f"planar_{body.plane}" if isinstance(body, PlanarFloating) else ""
         from rotto_dyn.contact3d import SpatialFloating
 
         if isinstance(body, SpatialFloating):
             base = "spatial"
-        return cls(name, side, dict(robot.locked), base, robot.slope)
+        return cls(name, side, dict(robot.locked), base, robot.slope, key, pivot)
 
-    def build(self) -> MultiBody:
-        robot = load_model(self.model, slope=self.slope)
-        if self.locked:
-            robot = robot.locked_variant(self.locked)
+    def build(self, robots: Mapping[str, RobotModel] | None = None) -> MultiBody:
+        if self.robot:
+            if robots is None or self.robot not in robots:
+                raise LogFileError(f"the log has no robot {self.robot!r} for its mode")
+            robot = robots[self.robot]
+        else:  # format 1: a bundled robot by name
+            robot = load_model(self.model, slope=self.slope)
+            if self.locked:
+                robot = robot.locked_variant(self.locked)
         if self.base == "spatial":
             from rotto_dyn.contact3d import spatial_floating
 
@@ -87,7 +101,9 @@ class ModeBody:
             if plane not in ("frontal", "sagittal"):
                 raise LogFileError(f"unknown base {self.base!r} in a log file")
             return planar_floating(robot, plane)  # type: ignore[arg-type]
-        return robot.stance(self.side) if self.side else robot  # type: ignore[arg-type]
+        if not self.side:
+            return robot
+        return robot.stance(self.side, pivot=tuple(self.pivot) or None)  # type: ignore[arg-type]
 
 
 @dataclass
@@ -128,7 +144,14 @@ def save_log(
     if missing:
         raise LogFileError(f"no model given for the log's modes {missing}")
     bodies = {m: bodies[m] for m in dict.fromkeys(log.mode)}
-    modes = {m: ModeBody.of(b).__dict__ for m, b in bodies.items()}
+    robots: dict[str, RobotModel] = {}
+    keys = {}
+    for m, b in bodies.items():
+        robot = _robot(b)
+        key = next((k for k, r in robots.items() if r is robot), f"robot_{len(robots)}")
+        robots[key] = robot
+        keys[m] = key
+    modes = {m: ModeBody.of(b, keys[m]).__dict__ for m, b in bodies.items()}
     hashes = {m: _robot(b).parameters_hash for m, b in bodies.items()}
     mode_names = sorted(set(log.mode))
     index = np.array([mode_names.index(m) for m in log.mode], dtype=np.int32)
@@ -153,6 +176,12 @@ def save_log(
             f.create_dataset(key, data=np.asarray(getattr(log, key)), compression="gzip")
             f[key].attrs["unit"] = unit
         f.create_dataset("mode", data=index)
+        group = f.create_group("robots")
+        for key, robot in robots.items():
+            r = group.create_group(key)
+            r.attrs["spec"] = json.dumps(robot.spec.as_dict(), sort_keys=True)
+            raw = np.frombuffer(robot.urdf_text.encode(), dtype=np.uint8)
+            r.create_dataset("urdf", data=raw, compression="gzip", compression_opts=9)
         if extra is not None:
             extra(f)
     return path
@@ -201,6 +230,17 @@ def load_log(path: str | Path) -> SavedLog:
         meta = {k: f.attrs[k] for k in f.attrs}
         arrays = {k: f[k][()] for k in _ARRAYS}
         index = f["mode"][()]
+        embedded = {
+            key: (str(g.attrs["spec"]), bytes(g["urdf"][()]).decode())
+            for key, g in (f["robots"].items() if "robots" in f else [])
+        }
+    robots = {}
+    for key, (spec_json, text) in embedded.items():
+        try:
+            spec = RobotSpec.from_dict(json.loads(spec_json), f"{path}: robot {key}")
+            robots[key] = RobotModel(spec, text=text)
+        except RottoError as exc:
+            raise LogFileError(f"{path}: its robot {key!r} does not load: {exc}") from None
     if "extras" not in meta:  # files written before 0.2 call it "info"
         meta["extras"] = meta.pop("info", "{}")
     for key in ("modes", "mode_names", "parameters_hash", "events", "metrics", "extras"):
@@ -214,13 +254,16 @@ def load_log(path: str | Path) -> SavedLog:
             spec["locked"],
             spec.get("base", ""),
             float(spec.get("slope", 0.0)),
-        ).build()
+            spec.get("robot", ""),
+            tuple(spec.get("pivot", ())),
+        ).build(robots)
         robot = _robot(body)
         if robot.parameters_hash != meta["parameters_hash"][m]:
+            why = "the file was altered" if spec.get("robot") else "its URDF changed since"
             raise LogFileError(
                 f"{path}: mode {m!r} was simulated on {spec['model']} with parameters hash "
-                f"{meta['parameters_hash'][m]}, but the current model has "
-                f"{robot.parameters_hash}: its URDF changed since"
+                f"{meta['parameters_hash'][m]}, but the model rebuilt has "
+                f"{robot.parameters_hash}: {why}"
             )
         bodies[m] = body
     log = SimLog(

@@ -241,8 +241,14 @@ def test_simulation_log_round_trips_with_its_models(frontal_log: object, tmp_pat
         "locked": {},
         "base": "",
         "slope": 0.0,
+        "robot": "robot_0",
+        "pivot": ["roll"],
     }
     assert saved.meta["package_version"]
+    # the robot itself is in the file: rebuilt from its URDF text, not from a bundled file
+    right = saved.bodies["right"]
+    assert right.floating.path is None  # type: ignore[attr-defined]
+    assert right.floating.urdf_text == frontal_log.bodies["right"].floating.urdf_text  # type: ignore[attr-defined]
     # the rebuilt stance models are the same models: same energies
     for m, body in saved.bodies.items():
         orig = frontal_log.bodies[m]  # type: ignore[attr-defined]
@@ -259,7 +265,7 @@ def test_log_files_refuse_what_they_cannot_rebuild(frontal_log: object, tmp_path
         hashes = json.loads(f.attrs["parameters_hash"])
         hashes["left"] = "0" * len(hashes["left"])
         f.attrs["parameters_hash"] = json.dumps(hashes)
-    with pytest.raises(LogFileError, match="URDF changed"):
+    with pytest.raises(LogFileError, match="the file was altered"):
         load_log(path)
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as f:
