@@ -260,7 +260,7 @@ def _stage_line(stage: Stage) -> str:
         f"{stage.name:16s} {stage.dofs:4d} {_yes(r.converged):>9s} "
         f"{r.residual_norm:10.1e} {stage.energy if r.converged else float('nan'):10.3f} "
         f"{stage.wall_s:8.1f} "
-        f"{_yes(None if rep is None else 'position limits' not in rep.failed_checks):>7s} "
+        f"{_yes(None if rep is None else not set(rep.failed_checks) & _LIMITS):>7s} "
         f"{_yes(None if rep is None else 'clearance' not in rep.failed_checks):>6s} "
         f"{_yes(None if rep is None else not set(rep.failed_checks) & _WRENCH):>6s} "
         f"{_yes(None if rep is None else rep.feasible):>8s}"
@@ -272,16 +272,17 @@ def _stage_line(stage: Stage) -> str:
     return line
 
 
-_WRENCH = {"normal force", "friction", "centre of pressure"}
+_LIMITS = {"position limits", "rate limits"}
+_WRENCH = {"normal force", "friction", "centre of pressure", "point-foot moment"}
 
 HEADER = (
     f"{'stage':16s} {'DOF':>4s} {'converged':>9s} {'residual':>10s} {'energy/J':>10s} "
     f"{'time/s':>8s} {'limits':>7s} {'clear':>6s} {'ground':>6s} {'feasible':>8s}"
 )
 LEGEND = (
-    "limits: joints within their URDF limits; clear: swing foot above the ground; ground: "
-    "normal force > 0, friction ratio <= 0.8 and CoP inside the sole; feasible: all of "
-    "them and a consistent impact"
+    "limits: joints within their URDF position and rate limits; clear: swing foot above the "
+    "ground; ground: normal force > 0, friction ratio <= 0.8 and CoP inside the sole (a point "
+    "foot: no moment from the ground); feasible: all of them and a consistent impact"
 )
 
 
@@ -447,12 +448,48 @@ def add_restart(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _robot_demo(args: argparse.Namespace, out: Path) -> int:
+    """``rotto demo --robot ROBOT``: the thesis's method on another robot: its DOF ladder,
+    each stage's feasibility, and an HTML animation of the last step it reached."""
+    from ballistic.ladder import stage_names
+
+    robot = robot_from_args(args)
+    names = stage_names(robot)
+    print(
+        f"rotto demo on {robot.name}: its DOF ladder, {' -> '.join(str(n) for _, n in names[2:])}"
+    )
+    print(f"   {robot.spec.sources.get('ladder', '')}")
+    stages, wall = _run_ladder(out / "ladder", args.side, robot, restart=args.restart)
+    ok = bool(stages) and stages[-1].name == names[-1][0] and stages[-1].on_branch
+    if stages and not stages[-1].on_branch:
+        print(f"\nthe ladder stopped at {stages[-1].name}: {stages[-1].result.message}")
+    shown = next((s for s in reversed(stages) if s.gait is not None), None)
+    if shown is not None:
+        from walking.viz.motion import Motion
+        from walking.viz.viewer import export_html
+
+        assert shown.gait is not None
+        html = out / f"{robot.name}_gait.html"
+        size = export_html(Motion.from_gait(shown.gait, duration=2.0), html)
+        print(
+            f"\nthe {shown.name} step ({shown.dofs} DOF) walked for 2 s: {html} "
+            f"({size / 1e6:.1f} MB)"
+        )
+    print(
+        f"\nladder {'reached ' + str(names[-1][1]) + ' DOF' if ok else 'stopped'} in {wall:.1f} s;"
+        f" gaits in {out / 'ladder'}/"
+    )
+    return EXIT_OK if ok else EXIT_FAILED
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from ballistic.fivelink import THESIS_HALF_ANGLE, THESIS_T, THESIS_V0, FiveLinkStep
     from ballistic.solve import solve_step
 
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
+    if args.model is not None and args.model != "rotto":
+        return _robot_demo(args, out)
     print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
     print(
         f"1. five-link biped (section 5.2.1): T = {THESIS_T} s, half inter-leg angle "
@@ -759,7 +796,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     gs.set_defaults(func=cmd_gait_show)
     d = sub.add_parser(
         "demo",
-        help="the main job: five-link step and the ladder to 14 and 15 DOF, with feasibility",
+        help="the main job: five-link step and the ladder to 14 and 15 DOF, with feasibility "
+        "(--robot: another robot's ladder)",
         description="Solve the thesis's five-link step (12 deg, 0.5 s) and check its "
         "three branches; run ROTTO's DOF ladder to the thesis's 14 DOF and on to 15 (the "
         "stance ankle roll passive); print a summary table with each step's feasibility "
@@ -767,5 +805,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "animation of the last step. Exit 1 if the ladder stops.",
     )
     add_output(d, "folder for the gait files and the HTML animation", default="rotto-demo")
+    add_robot(d, default=None)
+    d.set_defaults(side="left")
     add_restart(d)
     d.set_defaults(func=cmd_demo)

@@ -16,17 +16,22 @@ from walking.cli.options import (
     EXIT_OK,
     add_json,
     add_output,
+    add_spec_options,
     figure_file,
     number,
+    robot_from_args,
 )
 
 
-def _walker_map(model: str, slope_deg: float, period: int) -> Any:
-    from rotto_dyn.model import load_model
+def _walker_map(args: argparse.Namespace, slope_deg: float, period: int) -> Any:
+    """The step map of the passive walker ``args.target`` names (any robot ``--robot``
+    takes, with ``--foot``/``--package-dir``) on a ``slope_deg`` slope."""
     from rotto_dyn.walkers import PassiveWalker
 
-    walker = PassiveWalker(load_model(model, slope=math.radians(slope_deg)))
-    return walker.step_map(returns=period)
+    spec_args = argparse.Namespace(**vars(args))
+    spec_args.model = args.target
+    robot = robot_from_args(spec_args).on_slope(math.radians(slope_deg))
+    return PassiveWalker(robot).step_map(returns=period)
 
 
 def _guess(args: argparse.Namespace, size: int) -> np.ndarray:
@@ -124,15 +129,15 @@ def _rimless_check(args: argparse.Namespace, orbit: Any) -> dict[str, Any] | Non
 
 def cmd_find(args: argparse.Namespace) -> int:
     from rotto_dyn.files import check_output
-    from rotto_dyn.model import MODELS
+    from walking.registry import all_scenarios
 
     if args.output:
         check_output(args.output, "rotto.simlog", ("rotto.orbit",))
-    if args.target not in MODELS:
+    if args.target in all_scenarios():
         return _find_scenario(args)
     from rotto_dyn.orbit import find_orbit
 
-    smap = _walker_map(args.target, args.slope, args.period)
+    smap = _walker_map(args, args.slope, args.period)
     guess = _guess(args, smap.size)
     orbit = find_orbit(smap, guess, monodromy="fd" if args.fd else "exact")
     closed = _rimless_check(args, orbit)
@@ -210,14 +215,14 @@ def cmd_continue(args: argparse.Namespace) -> int:
             f"{args.target}: continuation in slope is for a bundled walker ({', '.join(MODELS)})"
         )
     start = args.slope
-    smap0 = _walker_map(args.target, start, 1)
+    smap0 = _walker_map(args, start, 1)
     guess = _guess(args, smap0.size)
 
     def family(s: float) -> Any:
         from rotto_dyn.model import load_model
         from rotto_dyn.walkers import PassiveWalker
 
-        return PassiveWalker(load_model(args.target, slope=s)).step_map()
+        return PassiveWalker(load_model(args.target, slope=s)).step_map()  # bundled walkers
 
     settings = ContinuationSettings(
         ds=args.ds, ds_max=max(args.ds, 5 * args.ds), max_points=args.max_points
@@ -322,7 +327,7 @@ def cmd_basin(args: argparse.Namespace) -> int:
         raise ParameterError(
             f"{args.target}: basins are for a bundled walker ({', '.join(MODELS)})"
         )
-    smap = _walker_map(args.target, args.slope, 1)
+    smap = _walker_map(args, args.slope, 1)
     orbit = find_orbit(smap, _guess(args, smap.size))
     if not orbit.converged:
         print(f"no orbit to perturb: {orbit.message}", file=sys.stderr)
@@ -425,7 +430,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         f"{walkers}) or a scenario of rotto simulate that ends on a cycle: the fixed point, "
         "period, Floquet multipliers and stability. Exit 1 if Newton does not converge.",
     )
-    f.add_argument("target", help="a bundled walker model or a scenario name")
+    f.add_argument(
+        "target",
+        help="a scenario name (rotto simulate --list), or a passive walker: a bundled one "
+        "(compass_gait, rimless_wheel, simplest_walker) or any robot with point feet that "
+        "--robot takes (a URDF, a spec file; give --guess)",
+    )
+    add_spec_options(f)
     common(f)
     f.add_argument(
         "--period",
