@@ -11,6 +11,7 @@ Nothing here imports :mod:`ballistic` or :mod:`walking`.
 """
 
 from rotto_dyn import analytic, check
+from rotto_dyn.battery import run_battery
 from rotto_dyn.basin import Basin, basin
 from rotto_dyn.bifurcation import (
     Bifurcation,
@@ -158,6 +159,7 @@ __all__ = [
     "planar_floating",
     "reference_guess",
     "robot_of",
+    "run_battery",
     "run_checks",
     "save_log",
     "save_orbit",

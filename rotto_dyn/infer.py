@@ -163,7 +163,7 @@ def complete(robot: RobotModel) -> RobotModel:
             sources["contacts"] = f"none: {exc}"
         else:
             spec = spec.with_(contacts=contacts)
-            sources["contacts"] = "inferred: " + contacts["left"].source
+            sources["contacts"] = contacts["left"].source
     else:
         for side in SIDES:
             assert spec.feet is not None and spec.contacts is not None

@@ -12,7 +12,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PUBLIC = ("rotto_dyn", "ballistic", "walking", "walking.sagittal", "walking.spatial", "walking.viz")
+PUBLIC = (
+    "rotto_dyn",
+    "rotto_dyn.testing",
+    "ballistic",
+    "walking",
+    "walking.sagittal",
+    "walking.spatial",
+    "walking.viz",
+)
 
 
 def readme_python() -> str:
