@@ -11,8 +11,8 @@ Nothing here imports :mod:`ballistic` or :mod:`walking`.
 """
 
 from rotto_dyn import analytic, check
-from rotto_dyn.battery import run_battery
 from rotto_dyn.basin import Basin, basin
+from rotto_dyn.battery import run_battery
 from rotto_dyn.bifurcation import (
     Bifurcation,
     Branch,
