@@ -227,3 +227,20 @@ def test_rotto_walks_in_3d_from_outside(installed: Path, tmp_path: Path) -> None
     summary = json.loads(r.stdout)
     assert summary["status"] == "walking" and summary["duration_s"] == 1.0
     assert summary["support_changes"] > 0
+
+
+def test_a_bolt_step_and_its_robot_from_outside(installed: Path, tmp_path: Path) -> None:
+    """Another robot with only the wheel installed: example-robot-data's Bolt found by name,
+    its step solved (non-zero length) and written with the robot embedded; `robot show`
+    says what was inferred."""
+    r = _run(installed, "robot", "show", "bolt", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["feet"] == {"left": "FL_FOOT", "right": "FR_FOOT"} and doc["mirror"]
+    r = _run(installed, "ballistic", "solve", "--robot", "bolt", "-o", "bolt.h5", "--json",
+             cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["converged"] and (tmp_path / "bolt.h5").is_file()
+    r = _run(installed, "gait", "show", "bolt.h5", cwd=tmp_path)
+    assert r.returncode == 0 and "bolt left stance" in r.stdout, r.stdout + r.stderr

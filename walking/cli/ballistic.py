@@ -16,6 +16,7 @@ from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
 from rotto_dyn.errors import RottoError
 from rotto_dyn.files import check_output
+from rotto_dyn.stance import StanceModel
 from walking.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
@@ -167,7 +168,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if not args.json:
         print(
             f"solving {problem.body.name}: T = {problem.T} s, strategy {args.solver}, "
-            f"joints {problem.body.joint_names}",
+            f"coordinates {problem.body.coordinate_names}",
             file=sys.stderr,
         )
     res = solve_step(
@@ -183,15 +184,16 @@ def cmd_solve(args: argparse.Namespace) -> int:
     )
     report = None
     if res.converged:
-        gait = Gait.from_solution(problem, res, name="step")
+        gait = Gait.from_solution(problem, res, name="step", replay="auto")
         report = feasibility(gait)
         gait.extras["feasibility"] = report.as_dict()
     summary = {
         "converged": res.converged,
         "feasible": None if report is None else report.feasible,
         "residual_norm": res.residual_norm,
-        "v0_rad_s": dict(zip(problem.body.joint_names, res.v0.tolist(), strict=True)),
+        "v0_rad_s": dict(zip(problem.body.coordinate_names, res.v0.tolist(), strict=True)),
         "T_s": res.T,
+        "step_length_m": problem.step_length if isinstance(problem.body, StanceModel) else None,
         "wall_s": res.wall_s,
         "nfev": res.nfev,
         "njev": res.njev,
@@ -225,8 +227,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         )
         print(
             "v(0), joint rates of the stance model:",
-            _vector(res.v0, problem.body.joint_names, "rad/s"),
+            _vector(res.v0, problem.body.coordinate_names, "rad/s"),
         )
+        if summary["step_length_m"] is not None:
+            print(f"step length (the swing foot's travel): {summary['step_length_m']:.4f} m")
         if "v0_absolute_rad_s" in summary:
             absolute = np.array(list(summary["v0_absolute_rad_s"].values()))
             print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
