@@ -399,3 +399,27 @@ def test_talos_step_is_judged_on_its_real_sole() -> None:
     report = feasibility(Gait.from_solution(problem, res, replay="auto"))
     assert report.cop_margin is not None and report.cop is not None
     assert report.cop_margin == pytest.approx(polygon_margin(sole, report.cop), abs=1e-12)
+
+
+def test_continuous_joints_load_check_and_show_and_a_step_says_why_not(tmp_path: Path) -> None:
+    """A biped with continuous hips (nq != nv): loaded as Pinocchio's model, its battery
+    holds, it is drawn (its links' equivalent boxes: it has no visuals); a ballistic step
+    on it is refused with the joints named (its boundary conditions are angles)."""
+    import warnings
+
+    from rotto_dyn import Contact, run_battery
+    from walking.viz import Motion, export_html
+
+    fixture = Path(__file__).parent / "fixtures" / "continuous_biped.urdf"
+    point = Contact("point", pivot=("pitch", "roll", "yaw"))
+    feet = {"left": "left_foot", "right": "right_foot"}
+    robot = load_robot(fixture, feet=feet, contacts={"left": point, "right": point})
+    assert robot.nq == robot.nv + 3  # the free flyer's quaternion, two continuous hips
+    assert all(r.passed for r in run_battery(robot, 3))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        size = export_html(Motion(robot, np.zeros(1), robot.neutral()[None]), tmp_path / "cb.html")
+    assert size > 500_000 and any("equivalent boxes" in str(w.message) for w in caught)
+    st = robot.stance("left")
+    with pytest.raises(ProblemError, match=r"continuous joints \['left_hip', 'right_hip'\]"):
+        StepProblem(st, st.neutral(), st.neutral(), 0.3)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 import sys
 import time
 from pathlib import Path
@@ -20,7 +21,7 @@ from rotto_dyn.files import check_output
 from rotto_dyn.model import RobotModel
 from walking.cli.options import EXIT_OK, add_output, add_spec_options, number, robot_from_args
 from walking.viz.motion import MAX_FRAMES, Motion
-from walking.viz.viewer import DEFAULT_FPS, VIEWS
+from walking.viz.viewer import DEFAULT_FPS, VIEWS, MeshWarning
 
 #: longest motion the commands sample [s] (a gait is walked for at most this long)
 MAX_DURATION_S = 600.0
@@ -104,6 +105,8 @@ def cmd_export_html(args: argparse.Namespace) -> int:
 
     out = check_output(args.output)
     motion = load_motion(args.file, args.gait, args.duration, args)
+    # the meshes drawn as boxes are printed below, once each, not as Python warnings
+    warnings.simplefilter("ignore", MeshWarning)
     t0 = time.perf_counter()
     info: dict[str, object] = {}
     size = export_html(motion, out, fps=args.fps, view=args.view, info=info)

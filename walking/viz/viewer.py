@@ -281,6 +281,8 @@ class RobotGeometry:
         self.robot = robot
         self.warnings: list[str] = []
         text, meshes = _split_meshes(robot.urdf_text)
+        if "<visual" not in text:
+            text = self._boxes_for(text)
         if robot.spec.base == "free_flyer":
             self.ref = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
         else:
@@ -314,6 +316,39 @@ class RobotGeometry:
             self.parts.append(
                 _Part(obj.name, index, _mesh(shape, colour, float(rgba[3])), intrinsic, radius)
             )
+
+    def _boxes_for(self, text: str) -> str:
+        """A URDF without any ``<visual>``: each link with mass gets its equivalent box as
+        its visual (and a warning says so), so that the robot can be seen at all."""
+        from xml.etree import ElementTree
+
+        root = ElementTree.fromstring(text)
+        drawn = []
+        for link in root.findall("link"):
+            box = equivalent_box(
+                self.robot.link_inertias.get(link.get("name", ""), pin.Inertia.Zero())
+            )
+            if box is None:
+                continue
+            sides, H = box
+            rpy = pin.rpy.matrixToRpy(H[:3, :3])
+            visual = ElementTree.SubElement(link, "visual")
+            ElementTree.SubElement(
+                visual,
+                "origin",
+                xyz=" ".join(repr(float(x)) for x in H[:3, 3]),
+                rpy=" ".join(repr(float(x)) for x in rpy),
+            )
+            geometry = ElementTree.SubElement(visual, "geometry")
+            ElementTree.SubElement(geometry, "box", size=" ".join(repr(float(x)) for x in sides))
+            drawn.append(link.get("name", ""))
+        message = (
+            f"{self.robot.name}: the URDF has no visual geometry; its {len(drawn)} links with "
+            "mass are drawn as their equivalent boxes (mass and inertia)"
+        )
+        self.warnings.append(message)
+        warnings.warn(message, MeshWarning, stacklevel=3)
+        return ElementTree.tostring(root, encoding="unicode")
 
     def _mesh(
         self,
