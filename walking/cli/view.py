@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import warnings
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np

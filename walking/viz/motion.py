@@ -173,8 +173,9 @@ class Motion:
             j for j in range(1, m.njoints) if m.joints[j].nq == 1 and np.isfinite(lo[m.idx_qs[j]])
         ]
         soles = {}
-        if robot.spec.base == "free_flyer" and robot.spec.contacts and not self.compliant:
-            for side, frame in robot.spec.feet.items():
+        feet = robot.spec.feet if robot.spec.contacts else None
+        if robot.spec.base == "free_flyer" and feet and not self.compliant:
+            for side, frame in feet.items():
                 stance = robot.stance(side)
                 soles[frame] = stance.sole_polygon().T  # in the foot frame
         limits, ground = [], []
