@@ -101,7 +101,8 @@ class LadderGoals:
     """another robot's first, short step [m]; default :data:`START_PER_HEIGHT` times it"""
     height: float = 0.95
     """another robot's pelvis height at the first step's boundaries, as a fraction of its
-    standing height (the knees bend; later steps keep the ankles' lean)"""
+    standing height (the knees bend; later steps keep the ankles' lean); nearer 1 where that
+    posture leaves the joint limits (:func:`plan`)"""
     step_time: float | None = None
     """another robot's step time [s]; default :data:`TIME_PER_ROOT` ``sqrt(h / g)`` for a
     pelvis standing ``h`` high (ROTTO's :attr:`T` scaled as a pendulum)"""
@@ -267,17 +268,41 @@ def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
     L0 = g.start_step_length or START_PER_HEIGHT * h
     T = g.step_time or TIME_PER_ROOT * math.sqrt(h / robot.spec.gravity)
     lock = {}
+    height = g.height if free.contact == "flat" else _feasible_height(free, L0, g.height)
     if free.contact == "flat":  # the swing ankle free for the first posture, then locked
         ankle = last_pitch_joints(free)[1]
         locks = locks_for(robot, side, first.name, {})
         locks.pop(ankle, None)
         posed = robot.stance(side, lock=locks)  # type: ignore[arg-type]
-        q = boundary_posture(posed, L0, g.height, 0.0)
+        height = _feasible_height(posed, L0, g.height)
+        q = boundary_posture(posed, L0, height, 0.0)
         lock = {ankle: posed.joint_map()[ankle][1] * posed.joint_value(q, ankle)}
     st = stage_stance(robot, side, first.name, reference=lock)  # type: ignore[arg-type]
     return Plan(
-        st, lock, lambda L_, bend: boundary_posture(st, L_, g.height, bend), L0, L, T, g.bending
+        st, lock, lambda L_, bend: boundary_posture(st, L_, height, bend), L0, L, T, g.bending
     )
+
+
+#: how many times :func:`plan` halves the knees' bend when a posture leaves the joint limits
+HEIGHT_HALVINGS = 3
+
+
+def _feasible_height(stance: StanceModel, step_length: float, height: float) -> float:
+    """``height``, or nearer 1 (the knees bent less, halving ``1 - height`` up to
+    :data:`HEIGHT_HALVINGS` times) when that posture leaves the joint limits; the last
+    one's error when none is within them."""
+    from ballistic.posture import PostureError, boundary_posture
+
+    for k in range(HEIGHT_HALVINGS + 1):
+        h = 1.0 - (1.0 - height) / 2**k
+        try:
+            boundary_posture(stance, step_length, h, 0.0)
+        except PostureError:
+            if k == HEIGHT_HALVINGS:
+                raise
+            continue
+        return h
+    return height
 
 
 def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResult:

@@ -10,7 +10,8 @@ yaw joints at zero. The posture:
   :func:`rotto_dyn.mirror.leg_swapped`), flat when the foot is flat;
 * holds the root link (pelvis) at ``height`` times its height standing straight (unless the
   swing ankle is locked: below), pitched forward by ``bending``;
-* gives the two legs' last pitch joints the same value: both ankles of flat feet (both
+* gives the two legs' last pitch joints the same lean (the same value, or its mirror image's
+  with the mirror map's sign): both ankles of flat feet (both
   shanks lean alike, so the swing ankle, locked during the step, holds the swing sole flat
   at both ends), both knees of point feet (the knees bend the same way, not one forward and
   one back). When the swing ankle is locked (a ladder stage's model, its value found by the
@@ -69,7 +70,11 @@ def _conditions(
         other = jm[b][1] * stance.joint_value(q, b)
     else:  # the swing ankle locked: the stance ankle takes its value, the height follows
         other = stance.floating.locked[b]
-    r.append(jm[a][1] * stance.joint_value(q, a) - other)
+    # the same lean on both legs: the mirror image's value (a robot whose right joints turn
+    # the other way round, as Romeo's, has the mirror sign -1)
+    mirror = stance.floating.spec.mirror or {}
+    sign = mirror[a][1] if a in mirror and mirror[a][0] == b else 1.0
+    r.append(jm[a][1] * stance.joint_value(q, a) - sign * other)
     r.append(_pitch(root.rotation) - bending)
     if b in jm:
         r.append(root.translation[2] - height)

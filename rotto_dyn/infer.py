@@ -61,9 +61,10 @@ SOLE_PLANE_TOL = 2e-3
 SOLE_OUTSIDE_TOL = 0.01
 #: how far [m, rad] two feet may differ from mirror images and still pair
 FOOT_PAIR_TOL = 1e-6
-#: mirror images must agree this well [m, and rotation-matrix entries]: URDF files print
-#: about six decimals, so a symmetric robot's numbers can miss by a micron
-MIRROR_TOL = 1e-6
+#: mirror images must agree this well [m, and rotation-matrix entries]: URDF files print five
+#: or six decimals, so a symmetric robot's numbers can miss by 10 microns (Unitree's G1 does);
+#: a wrong pair or sign moves a link by centimetres
+MIRROR_TOL = 1e-4
 #: mirrored joint axes must agree to this (|cos| of the angle between them, from 1)
 AXIS_MIRROR_TOL = 1e-9
 #: a joint axis within this angle [rad] of a principal axis is a pitch, roll or yaw joint
@@ -158,12 +159,11 @@ def complete(robot: RobotModel) -> RobotModel:
     if spec.contacts is None:
         assert spec.feet is not None
         try:
-            contacts = {side: find_contact(full, spec.feet[side]) for side in SIDES}
+            spec, full, how = _infer_contacts(robot, spec, full)
         except SpecError as exc:  # said when a command needs the contacts
             sources["contacts"] = f"none: {exc}"
         else:
-            spec = spec.with_(contacts=contacts)
-            sources["contacts"] = contacts["left"].source
+            sources["contacts"] = how
     else:
         for side in SIDES:
             assert spec.feet is not None and spec.contacts is not None
@@ -366,6 +366,8 @@ def foot_points(robot: RobotModel, frame: str) -> tuple[np.ndarray, list[str]]:
         raise SpecError(f"{robot.name}: no frame {frame!r}")
     foot = place[frame]
     link = frame if frame in robot.urdf.link_map else None
+    if frame in robot.spec.frames:  # a frame the spec adds: the link it is fixed to
+        link = robot.spec.frames[frame][0]
     if link is None:  # a joint frame: the link it moves with
         fid = robot.model.getFrameId(frame)
         parent_frame = robot.model.frames[robot.model.frames[fid].parentFrame].name
@@ -450,14 +452,8 @@ def find_contact(robot: RobotModel, frame: str) -> Contact:
             "neutral configuration; a flat foot's frame has its z axis normal to the sole. Name "
             "a frame on the sole, or give the contact in the spec"
         )
-    if abs(z0) > SOLE_PLANE_TOL:
-        raise SpecError(
-            f"{robot.name}: the sole of foot {frame!r} ({what}) is {-z0:.4g} m below the "
-            f"frame, not in its z = 0 plane (tolerance {SOLE_PLANE_TOL} m); name the frame on "
-            "the sole (a sole link), or give the contact in the spec"
-        )
     sole = tuple((float(x), float(y)) for x, y in hull)
-    return Contact(
+    contact = Contact(
         "flat",
         sole=sole,
         source=(
@@ -465,6 +461,24 @@ def find_contact(robot: RobotModel, frame: str) -> Contact:
             f"mm of the lowest, {area * 1e4:.4g} cm^2"
         ),
     )
+    if abs(z0) > SOLE_PLANE_TOL:
+        raise SoleBelowFrameError(
+            f"{robot.name}: the sole of foot {frame!r} ({what}) is {-z0:.4g} m below the "
+            f"frame, not in its z = 0 plane (tolerance {SOLE_PLANE_TOL} m); name the frame on "
+            "the sole (a sole link), or give the contact in the spec",
+            contact,
+            -z0,
+        )
+    return contact
+
+
+class SoleBelowFrameError(SpecError):
+    """A foot's sole found, but below its frame's z = 0 plane by :attr:`depth` [m]."""
+
+    def __init__(self, message: str, contact: Contact, depth: float) -> None:
+        super().__init__(message)
+        self.contact = contact
+        self.depth = depth
 
 
 def _point_pivot(robot: RobotModel) -> tuple[tuple[str, ...], str]:
@@ -515,6 +529,39 @@ def check_contact(robot: RobotModel, frame: str, contact: Contact) -> None:
                 f"{frame!r} is {-margin:.3g} m outside the foot's geometry seen from above; a "
                 "sole is under its foot (corners in the foot frame, metres)"
             )
+
+
+def _infer_contacts(
+    robot: RobotModel, spec: RobotSpec, full: RobotModel
+) -> tuple[RobotSpec, RobotModel, str]:
+    """Both feet's contacts (:func:`find_contact`); a sole found below a foot link's frame
+    gets a frame of its own there (``<link>_sole``, :attr:`RobotSpec.frames`), which becomes
+    the foot. Returns the spec, its all-free model and how the contacts were found."""
+    assert spec.feet is not None
+    contacts: dict[Side, Contact] = {}
+    frames = dict(spec.frames)
+    feet = dict(spec.feet)
+    added = []
+    for side in SIDES:
+        frame = feet[side]
+        try:
+            contacts[side] = find_contact(full, frame)
+        except SoleBelowFrameError as exc:
+            if frame not in full.urdf.link_map:
+                raise
+            name = f"{frame}_sole"
+            frames[name] = (frame, (0.0, 0.0, -exc.depth))
+            feet[side] = name
+            contacts[side] = exc.contact
+            added.append(f"{name} {exc.depth:.4g} m below {frame}")
+    how = contacts["left"].source
+    if added:
+        how += f"; the soles lie below the feet's frames: frames added on them ({', '.join(added)})"
+        spec = spec.with_(frames=frames, feet=feet, contacts=contacts)
+        full = robot._variant(spec.with_(locked={}))
+    else:
+        spec = spec.with_(contacts=contacts)
+    return spec, full, how
 
 
 # ---------------------------------------------------------------------------- mirror

@@ -239,6 +239,21 @@ class RobotModel(MultiBody):
             if lk.name not in {j.child for j in self.urdf.robot.joints}
         )
         full = graph_from_urdf(self.urdf, source)
+        links = {lk.name for lk in self.urdf.robot.links}
+        for name, (parent, xyz) in spec.frames.items():
+            if parent not in links:
+                raise SpecError(
+                    f"{spec.name}: frame {name!r} is fixed to {parent!r}, which is not a link "
+                    "of the URDF"
+                )
+            if name in links:
+                raise SpecError(f"{spec.name}: frame {name!r} is a link of the URDF already")
+            full.addBody(name, pin.Inertia.Zero())
+            full.edgeBuilder().withName(f"{name}_fixed").withJointType(
+                G.JointFixed()
+            ).withSourceVertex(parent).withSourcePose(
+                pin.SE3(np.eye(3), np.array(xyz, float))
+            ).withTargetVertex(name).withTargetPose(pin.SE3.Identity()).build()
         self._full_graph = full
         all_joints = [j.name for j in self.urdf.robot.joints if j.type != "fixed"]
         self.all_joint_names = all_joints

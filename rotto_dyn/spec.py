@@ -158,6 +158,9 @@ class RobotSpec:
     armature: Mapping[str, float] = field(default_factory=dict)
     """joint -> rotor inertia seen at the joint [kg m^2], added to M's diagonal"""
     ladder: tuple[LadderStage, ...] = ()
+    frames: Mapping[str, tuple[str, tuple[float, float, float]]] = field(default_factory=dict)
+    """frames the URDF lacks: name -> (the link it is fixed to, its position [m] in that
+    link's frame); a sole frame under a foot link whose frame is not on its sole"""
     summary: str = ""
     sources: Mapping[str, str] = field(default_factory=dict)
     """field -> how it was found (``given``, or what it was inferred from); filled by
@@ -206,6 +209,11 @@ class RobotSpec:
                     f"armature of {joint!r} = {value!r} kg m^2: a rotor inertia is finite and "
                     "not negative"
                 )
+        for name, (parent, xyz) in self.frames.items():
+            if not name or not parent:
+                raise SpecError(f"an added frame needs a name and a parent link: {name!r}")
+            if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz):
+                raise SpecError(f"frame {name!r}: its position {xyz!r} is three finite numbers")
         for joint, (other, sign) in (self.mirror or {}).items():
             if sign not in (1.0, -1.0):
                 raise SpecError(f"mirror sign of {joint!r} -> {other!r} is {sign!r}: +1 or -1")
@@ -288,6 +296,11 @@ class RobotSpec:
             table = getattr(self, key)
             if table:
                 out[key] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in table.items()}
+        if self.frames:
+            out["frames"] = {
+                name: {"parent": parent, "xyz": list(xyz)}
+                for name, (parent, xyz) in self.frames.items()
+            }
         if self.ladder:
             out["ladder"] = [
                 {
@@ -319,7 +332,7 @@ class RobotSpec:
         known = {
             "format", "version", "name", "urdf", "base", "gravity", "slope", "summary",
             "package_dirs", "feet", "mirror", "limits", "locked", "armature", "ladder",
-            "sources",
+            "frames", "sources",
         }  # fmt: skip
         unknown = sorted(set(data) - known)
         if unknown:
@@ -358,6 +371,10 @@ class RobotSpec:
                     for k, v in _table(data, "armature", where).items()
                 },
                 ladder=tuple(_stage(s, where) for s in _list(data, "ladder", where)),
+                frames={
+                    str(k): _frame(v, f"{where}: frames.{k}")
+                    for k, v in _table(data, "frames", where).items()
+                },
                 summary=str(data.get("summary", "")),
                 sources={str(k): str(v) for k, v in _table(data, "sources", where).items()},
             )
@@ -473,6 +490,16 @@ def _mirror_from(raw: Any, where: str) -> dict[str, tuple[str, float]] | None:
                 raise SpecError(f"{where}: joint {x!r} is paired twice in the mirror map")
             out[x] = (y, s)
     return out
+
+
+def _frame(raw: Any, where: str) -> tuple[str, tuple[float, float, float]]:
+    if not isinstance(raw, Mapping) or "parent" not in raw:
+        raise SpecError(f"{where} must be a table {{parent = LINK, xyz = [x, y, z]}}")
+    xyz = raw.get("xyz", [0.0, 0.0, 0.0])
+    if not isinstance(xyz, list) or len(xyz) != 3:
+        raise SpecError(f"{where}: xyz must be [x, y, z] [m]")
+    x, y, z = (_float(v, f"{where}: xyz") for v in xyz)
+    return str(raw["parent"]), (x, y, z)
 
 
 def _stage(raw: Any, where: str) -> LadderStage:
