@@ -186,14 +186,20 @@ def test_a_disc_foot_and_a_ball_foot(tmp_path: Path) -> None:
     assert contact.kind == "point" and contact.pivot == ("pitch", "roll", "yaw")
 
 
-def test_a_sole_below_its_frame_is_said(tmp_path: Path) -> None:
-    """The box's bottom 2 cm under the frame: no contact, and the reason names the gap; a
-    command that needs the contact raises with it."""
-    robot = load_robot(biped(tmp_path, '<box size="0.2 0.1 0.04"/>', fz=0.0))
-    assert robot.spec.contacts is None
-    assert "0.02 m below the frame" in robot.spec.sources["contacts"]
-    with pytest.raises(SpecError, match="0.02 m below the frame"):
-        robot.stance("left")
+def test_a_sole_below_its_frame_gets_a_frame_of_its_own(tmp_path: Path) -> None:
+    """The box's bottom 2 cm under the foot link's frame: a frame is added on the sole
+    (``left_foot_sole``, 2 cm below), the foot is that frame, and the stance model stands on
+    it: the foot link 2 cm above the ground; Pinocchio's joints unchanged."""
+    path = biped(tmp_path, '<box size="0.2 0.1 0.04"/>', fz=0.0)
+    robot = load_robot(path)
+    assert robot.spec.feet == {"left": "left_foot_sole", "right": "right_foot_sole"}
+    parent, xyz = robot.spec.frames["left_foot_sole"]
+    assert parent == "left_foot" and np.allclose(xyz, (0.0, 0.0, -0.02), rtol=0, atol=1e-15)
+    assert "frames added on them" in robot.spec.sources["contacts"]
+    st = robot.stance("left")
+    assert st.frame_placement(st.neutral(), "left_foot").translation[2] == pytest.approx(0.02)
+    ref = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    assert list(robot.model.names) == list(ref.names)
 
 
 def test_a_given_sole_must_be_convex_and_under_its_foot(tmp_path: Path) -> None:
