@@ -260,8 +260,9 @@ def _check_tree(
     for link, over in parents.items():
         if len(over) > 1:
             raise URDFError(
-                f"{source}: link {link!r} has {len(over)} parent joints {over}; a URDF is a "
-                "tree, each link has at most one"
+                f"{source}: link {link!r} has {len(over)} parent joints {over}: a closed "
+                "kinematic loop, which rotto does not support (a URDF is a tree, each link has "
+                "at most one parent; cut the loop and lock or drop one of its joints)"
             )
     parent_link = {_child(j): _end(j, "parent") for j in joints.values()}
     for start in links:
@@ -271,8 +272,8 @@ def _check_tree(
             if chain[-1] in chain[:-1]:
                 loop = chain[chain.index(chain[-1]) :]
                 raise URDFError(
-                    f"{source}: the joints close a cycle of links {' -> '.join(loop[::-1])}; "
-                    "a URDF is a tree"
+                    f"{source}: the joints close a cycle of links {' -> '.join(loop[::-1])}: a "
+                    "closed kinematic loop, which rotto does not support (a URDF is a tree)"
                 )
     roots = [n for n in links if n not in parent_link]
     if len(roots) != 1:

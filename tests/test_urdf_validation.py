@@ -114,7 +114,12 @@ BAD: list[tuple[str, str | bytes, str]] = [
         "2 links are named 'tip'",
     ),
     ("duplicate joint", arm('name="wrist"', 'name="shoulder"'), "2 joints are named 'shoulder'"),
-    ("two parents", extra_joint("clamp", "base", "tip"), "link 'tip' has 2 parent joints"),
+    (
+        "two parents",
+        extra_joint("clamp", "base", "tip"),
+        "link 'tip' has 2 parent joints ['wrist', 'clamp']: a closed kinematic loop, which rotto "
+        "does not support",
+    ),
     ("cycle", extra_joint("loop", "tip", "base"), "cycle of links base -> upper -> tip -> base"),
     (
         "self loop",
