@@ -310,7 +310,8 @@ def family_of(robot: Any, stage: str | None = None) -> Family:
     the robot to the workers."""
     from rotto_dyn.model import bundled_spec
 
-    if stage is None and robot.name in FAMILIES and robot.spec == bundled_spec(robot.name):
+    bundled = robot.name in FAMILIES and robot.spec.urdf == bundled_spec(robot.name).urdf
+    if stage is None and bundled and not robot.locked and robot.slope == 0.0:
         return family(robot.name)
     if stage is not None:
         from ballistic.dofsets import find_stage
