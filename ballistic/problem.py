@@ -84,15 +84,6 @@ class StepProblem:
     check_posture: bool = True
 
     def __post_init__(self) -> None:
-        if self.body.nq != self.body.nv:
-            model = self.body.model
-            two = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 2]
-            raise ProblemError(
-                f"{self.body.name} has {self.body.nq} configuration coordinates for "
-                f"{self.body.nv} velocities: its continuous joints {two} are (cos, sin) pairs, "
-                "and a ballistic step's boundary conditions are angles, one per joint; lock "
-                "them (locked = {...} in the spec), or make them revolute with limits"
-            )
         n = self.body.nv
         for name in ("q0", "qT"):
             val = np.asarray(getattr(self, name), dtype=float)

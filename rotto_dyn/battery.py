@@ -842,7 +842,9 @@ def check_plain_pinocchio(robot: MultiBody, states: list[State]) -> list[CheckRe
         q_lock = pin.neutral(ref)
         for name, value in locked.items():
             jm = ref.joints[ref.getJointId(name)]
-            q_lock[jm.idx_q] = value
+            q_lock[jm.idx_q : jm.idx_q + jm.nq] = (
+                [math.cos(value), math.sin(value)] if jm.nq == 2 else [value]
+            )
         ref = pin.buildReducedModel(ref, [ref.getJointId(n) for n in locked], q_lock)
     ref.gravity = robot.model.gravity
     ref.armature = robot.model.armature.copy()

@@ -44,7 +44,7 @@ def full_configuration(full: RobotModel, body: MultiBody, q: Array) -> Array:
         qv = variant.neutral()
         qv[:7] = pin.SE3ToXYZQUAT(body.root_placement(q))
         for name in variant.actuated_joint_names:
-            qv[variant.idx_q(name)] = q[body.idx_q(name)]
+            variant.set_joint(qv, name, body.joint_value(q, name))
     elif isinstance(body, RobotModel):
         variant, qv = body, np.asarray(q, float)
     else:
@@ -54,7 +54,7 @@ def full_configuration(full: RobotModel, body: MultiBody, q: Array) -> Array:
         out[:7] = qv[:7]
     for name in full.actuated_joint_names:
         if name in variant.locked:
-            out[full.idx_q(name)] = variant.locked[name]
+            full.set_joint(out, name, variant.locked[name])
         else:
-            out[full.idx_q(name)] = qv[variant.idx_q(name)]
+            full.set_joint(out, name, variant.joint_value(qv, name))
     return out

@@ -238,41 +238,14 @@ class RobotModel(MultiBody):
             for lk in self.urdf.robot.links
             if lk.name not in {j.child for j in self.urdf.robot.joints}
         )
-        full = graph_from_urdf(self.urdf, source)
-        links = {lk.name for lk in self.urdf.robot.links}
-        for name, (parent, xyz) in spec.frames.items():
-            if parent not in links:
-                raise SpecError(
-                    f"{spec.name}: frame {name!r} is fixed to {parent!r}, which is not a link "
-                    "of the URDF"
-                )
-            if name in links:
-                raise SpecError(f"{spec.name}: frame {name!r} is a link of the URDF already")
-            full.addBody(name, pin.Inertia.Zero())
-            full.edgeBuilder().withName(f"{name}_fixed").withJointType(
-                G.JointFixed()
-            ).withSourceVertex(parent).withSourcePose(
-                pin.SE3(np.eye(3), np.array(xyz, float))
-            ).withTargetVertex(name).withTargetPose(pin.SE3.Identity()).build()
-        self._full_graph = full
+        self._source = source
         all_joints = [j.name for j in self.urdf.robot.joints if j.type != "fixed"]
         self.all_joint_names = all_joints
         self._check_names(spec, all_joints)
         self.locked: dict[str, float] = dict(spec.locked)
-        if self.locked:
-            names = list(self.locked)
-            values = [np.array([float(self.locked[n])]) for n in names]
-            self.graph = G.lockJoints(full, names, values)
-        else:
-            self.graph = full
-        if spec.base == "free_flyer":
-            model, self.build_info = G.buildModelWithBuildInfo(
-                self.graph, self.root_link, pin.SE3.Identity(), G.JointFreeFlyer(), "root_joint"
-            )
-        else:
-            model, self.build_info = G.buildModelWithBuildInfo(
-                self.graph, self.root_link, pin.SE3.Identity()
-            )
+        self._continuous = [j.name for j in self.urdf.robot.joints if j.type == "continuous"]
+        self.graph = self._graph(chart=False)
+        model, self.build_info = self._build(self.graph)
         self.link_inertias = {lk.name: link_inertia(lk) for lk in self.urdf.robot.links}
         rebuild_inertias(model, self.link_inertias)
         _check_against_pinocchio(model, self.urdf_text, spec, source)
@@ -294,6 +267,92 @@ class RobotModel(MultiBody):
         self.notes: list[str] = list(urdf_notes) + _massless_joints(model)
         self._stance_cache: dict[tuple[Any, ...], StanceModel] = {}
         self._full: RobotModel | None = None
+        self._chart: tuple[pin.graph.ModelGraph, pin.Model, Any] | None = None
+
+    def _graph(self, chart: bool) -> pin.graph.ModelGraph:
+        """The robot's graph: every link a vertex, every joint an edge, the spec's frames
+        added, its locked joints locked. ``chart``: continuous joints as revolute joints
+        without limits (one angle, not (cos, sin)), for :meth:`chart`."""
+        spec = self.spec
+        full = graph_from_urdf(self.urdf, self._source, continuous_as_revolute=chart)
+        links = {lk.name for lk in self.urdf.robot.links}
+        for name, (parent, xyz) in spec.frames.items():
+            if parent not in links:
+                raise SpecError(
+                    f"{spec.name}: frame {name!r} is fixed to {parent!r}, which is not a link "
+                    "of the URDF"
+                )
+            if name in links:
+                raise SpecError(f"{spec.name}: frame {name!r} is a link of the URDF already")
+            full.addBody(name, pin.Inertia.Zero())
+            full.edgeBuilder().withName(f"{name}_fixed").withJointType(
+                G.JointFixed()
+            ).withSourceVertex(parent).withSourcePose(
+                pin.SE3(np.eye(3), np.array(xyz, float))
+            ).withTargetVertex(name).withTargetPose(pin.SE3.Identity()).build()
+        if not self.locked:
+            return full
+        names = list(self.locked)
+        values = []
+        for n in names:
+            angle = float(self.locked[n])
+            unbounded = n in self._continuous and not chart
+            values.append(np.array([math.cos(angle), math.sin(angle)] if unbounded else [angle]))
+        return G.lockJoints(full, names, values)
+
+    def _build(self, graph: pin.graph.ModelGraph) -> tuple[pin.Model, Any]:
+        """The pelvis-rooted model of ``graph`` and its build info (a free flyer at the root
+        link for a robot that stands, else the root link fixed)."""
+        if self.spec.base == "free_flyer":
+            return G.buildModelWithBuildInfo(
+                graph, self.root_link, pin.SE3.Identity(), G.JointFreeFlyer(), "root_joint"
+            )
+        return G.buildModelWithBuildInfo(graph, self.root_link, pin.SE3.Identity())
+
+    def chart(self) -> tuple[pin.graph.ModelGraph, pin.Model, Any]:
+        """The graph, pelvis-rooted model and build info in which every joint has one
+        coordinate per degree of freedom: the robot's own when it has no continuous joint,
+        else with them revolute (no limit; the same dynamics, an angle instead of (cos, sin)).
+        Stance models are built on it; :meth:`to_chart` and :meth:`from_chart` convert."""
+        if not self._continuous:
+            return self.graph, self.model, self.build_info
+        if self._chart is None:
+            graph = self._graph(chart=True)
+            model, info = self._build(graph)
+            rebuild_inertias(model, self.link_inertias)
+            model.gravity = self.model.gravity
+            model.armature = self.model.armature.copy()
+            set_limits(model, {n: (lo, hi, 1.0) for n, (lo, hi) in self.limits.items()})
+            self._chart = (graph, model, info)
+        return self._chart
+
+    def to_chart(self, q: np.ndarray) -> np.ndarray:
+        """A configuration of :attr:`model` in :meth:`chart`'s coordinates."""
+        if not self._continuous:
+            return q
+        chart = self.chart()[1]
+        out = pin.neutral(chart)
+        for j in range(1, self.model.njoints):
+            a, b = self.model.joints[j], chart.joints[j]
+            if a.nq == b.nq:
+                out[b.idx_q : b.idx_q + b.nq] = q[a.idx_q : a.idx_q + a.nq]
+            else:  # (cos, sin) -> angle
+                out[b.idx_q] = math.atan2(q[a.idx_q + 1], q[a.idx_q])
+        return out
+
+    def from_chart(self, q: np.ndarray) -> np.ndarray:
+        """A configuration in :meth:`chart`'s coordinates as one of :attr:`model`."""
+        if not self._continuous:
+            return q
+        chart = self.chart()[1]
+        out = pin.neutral(self.model)
+        for j in range(1, self.model.njoints):
+            a, b = self.model.joints[j], chart.joints[j]
+            if a.nq == b.nq:
+                out[a.idx_q : a.idx_q + a.nq] = q[b.idx_q : b.idx_q + b.nq]
+            else:  # angle -> (cos, sin)
+                out[a.idx_q : a.idx_q + 2] = (math.cos(q[b.idx_q]), math.sin(q[b.idx_q]))
+        return out
 
     @staticmethod
     def _check_names(spec: RobotSpec, joints: list[str]) -> None:
@@ -454,7 +513,10 @@ def _check_against_pinocchio(model: pin.Model, text: str, spec: RobotSpec, sourc
         ids = []
         for name, value in spec.locked.items():
             jid = ref.getJointId(name)
-            q[ref.joints[jid].idx_q] = value
+            jm = ref.joints[jid]
+            q[jm.idx_q : jm.idx_q + jm.nq] = (
+                [math.cos(value), math.sin(value)] if jm.nq == 2 else [value]
+            )
             ids.append(jid)
         ref = pin.buildReducedModel(ref, ids, q)
     problems = []

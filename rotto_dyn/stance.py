@@ -72,6 +72,8 @@ class StanceModel(MultiBody):
         """(k, 3) the pivot's axes in the world frame, in the order of its coordinates"""
         self.axis = self.axes[0] if len(self.axes) else np.zeros(3)
         """the first pivot axis (the planar models' one)"""
+        # continuous joints as angles (RobotModel.chart): one coordinate per DOF
+        chart_graph, chart_ff, chart_info = floating.chart()
         if contact.kind == "point":
             self.pivot: str | None = f"{side}_foot_pivot"
             if len(self.axes) == 1:
@@ -81,11 +83,11 @@ class StanceModel(MultiBody):
                     [G.JointRevolute(a) for a in self.axes], [pin.SE3.Identity()] * len(self.axes)
                 )
             model, info = G.buildModelWithBuildInfo(
-                floating.graph, self.foot, pin.SE3.Identity(), root_joint, self.pivot
+                chart_graph, self.foot, pin.SE3.Identity(), root_joint, self.pivot
             )
         else:
             self.pivot = None
-            model, info = G.buildModelWithBuildInfo(floating.graph, self.foot, pin.SE3.Identity())
+            model, info = G.buildModelWithBuildInfo(chart_graph, self.foot, pin.SE3.Identity())
         rebuild_inertias(model, floating.link_inertias)
         model.gravity = floating.model.gravity
         model.name = f"{floating.name}/{side}_stance"
@@ -103,8 +105,8 @@ class StanceModel(MultiBody):
         self.fixed_mass = float(fixed.mass)
         self.fixed_com = np.array(fixed.lever)
         self._fixed_potential = -self.fixed_mass * float(model.gravity.linear @ self.fixed_com)
-        self._to_ff = G.createConverter(model, floating.model, info, floating.build_info)
-        self._from_ff = G.createConverter(floating.model, model, floating.build_info, info)
+        self._to_ff = G.createConverter(model, chart_ff, info, chart_info)
+        self._from_ff = G.createConverter(chart_ff, model, chart_info, info)
         self._root_fid = self.frame_id(floating.root_link)
         self._foot_fid_ff = floating.frame_id(self.foot)
         self._swing_fid = self.frame_id(self.swing_foot)
@@ -165,10 +167,11 @@ class StanceModel(MultiBody):
         origin); its velocity is the root link's twist in the root link's frame.
         """
         q = self.check_q(q)
-        q_ff = self._to_ff.convertConfigurationVector(q)
+        q_ff = self._to_ff.convertConfigurationVector(q)  # in the chart's coordinates
         pin.forwardKinematics(self.model, self.data, q, *(() if v is None else (v,)))
         pin.updateFramePlacements(self.model, self.data)
         q_ff[:7] = pin.SE3ToXYZQUAT(self.data.oMf[self._root_fid])
+        q_ff = self.floating.from_chart(q_ff)
         if v is None:
             return q_ff, None
         v = self.check_v(v)
@@ -198,7 +201,7 @@ class StanceModel(MultiBody):
     ) -> tuple[Array, Array | None, pin.SE3]:
         """:meth:`from_floating` without the size checks (inputs already checked)."""
         fl = self.floating
-        q = self._from_ff.convertConfigurationVector(q_ff)
+        q = self._from_ff.convertConfigurationVector(fl.to_chart(q_ff))
         if v_ff is None:
             pin.forwardKinematics(fl.model, fl.data, q_ff)
         else:
@@ -209,7 +212,7 @@ class StanceModel(MultiBody):
             q[self._pivot_q] = angles
         if v_ff is None:
             return q, None, foot
-        v = self._from_ff.convertTangentVector(q_ff, v_ff)
+        v = self._from_ff.convertTangentVector(fl.to_chart(q_ff), v_ff)
         if self.pivot is not None:
             omega = pin.getFrameVelocity(
                 fl.model, fl.data, self._foot_fid_ff, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -296,7 +299,7 @@ class StanceModel(MultiBody):
         C = np.zeros((self.nv, fl.nv))
         eye = np.eye(fl.nv)
         for i in range(fl.nv):
-            C[:, i] = self._from_ff.convertTangentVector(q_ff, eye[i])
+            C[:, i] = self._from_ff.convertTangentVector(fl.to_chart(q_ff), eye[i])
         if self.pivot is None:
             return C
         pin.computeJointJacobians(fl.model, fl.data, q_ff)

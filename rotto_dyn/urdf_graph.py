@@ -40,13 +40,17 @@ def link_inertia(link: yourdfpy.Link) -> pin.Inertia:
     return out
 
 
-def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.ModelGraph:
+def graph_from_urdf(
+    urdf: yourdfpy.URDF, source: str = "URDF", continuous_as_revolute: bool = False
+) -> pin.graph.ModelGraph:
     """A ``pinocchio.graph.ModelGraph`` with one vertex per link, one edge per joint.
 
     The edges are added in the order of the joints' names: the graph's builder then visits
     a link's children in the order Pinocchio's URDF parser does (urdfdom keeps the joints
     sorted by name), so the model built from the graph has Pinocchio's joint and frame
-    order (:func:`rotto_dyn.model.RobotModel` checks it against the parser's model)."""
+    order (:func:`rotto_dyn.model.RobotModel` checks it against the parser's model).
+    ``continuous_as_revolute``: a continuous joint becomes a revolute joint without limits
+    (one coordinate, the angle; the same dynamics), for :meth:`RobotModel.chart`."""
     graph = G.ModelGraph()
     for link in urdf.robot.links:
         graph.addBody(link.name, link_inertia(link))
@@ -55,7 +59,7 @@ def graph_from_urdf(urdf: yourdfpy.URDF, source: str = "URDF") -> pin.graph.Mode
         if joint.type == "revolute":
             jt = G.JointRevolute(axis)
         elif joint.type == "continuous":
-            jt = G.JointRevoluteUnbounded(axis)
+            jt = G.JointRevolute(axis) if continuous_as_revolute else G.JointRevoluteUnbounded(axis)
         elif joint.type == "prismatic":
             jt = G.JointPrismatic(axis)
         elif joint.type == "fixed":

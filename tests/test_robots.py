@@ -407,25 +407,47 @@ def test_talos_step_is_judged_on_its_real_sole() -> None:
     assert report.cop_margin == pytest.approx(polygon_margin(sole, report.cop), abs=1e-12)
 
 
-def test_continuous_joints_load_check_and_show_and_a_step_says_why_not(tmp_path: Path) -> None:
-    """A biped with continuous hips (nq != nv): loaded as Pinocchio's model, its battery
-    holds, it is drawn (its links' equivalent boxes: it has no visuals); a ballistic step
-    on it is refused with the joints named (its boundary conditions are angles)."""
+def test_continuous_joints_through_every_layer(tmp_path: Path) -> None:
+    """A biped whose hips are continuous (nq != nv): its model is Pinocchio's, its battery
+    holds, its stance models have one angle per joint (the chart), a mirrored ballistic step
+    of non-zero length is solved on them, saved with the robot, judged and shown."""
     import warnings
 
-    from rotto_dyn import Contact, run_battery
+    from ballistic.solve import solve_step
+    from rotto_dyn import run_battery
     from walking.viz import Motion, export_html
 
-    fixture = Path(__file__).parent / "fixtures" / "continuous_biped.urdf"
-    point = Contact("point", pivot=("pitch", "roll", "yaw"))
-    feet = {"left": "left_foot", "right": "right_foot"}
-    robot = load_robot(fixture, feet=feet, contacts={"left": point, "right": point})
-    assert robot.nq == robot.nv + 3  # the free flyer's quaternion, two continuous hips
+    text = biped(tmp_path, '<sphere radius="0.02"/>', fx=0.0).read_text()
+    text = text.replace(
+        '<joint name="left_hip" type="revolute">', '<joint name="left_hip" type="continuous">'
+    )
+    text = text.replace(
+        '<joint name="right_hip" type="revolute">', '<joint name="right_hip" type="continuous">'
+    )
+    path = tmp_path / "continuous.urdf"
+    path.write_text(text)
+    robot = load_robot(path)
+    assert robot.nq == robot.nv + 3  # the free flyer's quaternion, two (cos, sin) hips
+    assert list(robot.model.names) == list(
+        pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer()).names
+    )
     assert all(r.passed for r in run_battery(robot, 3))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        size = export_html(Motion(robot, np.zeros(1), robot.neutral()[None]), tmp_path / "cb.html")
-    assert size > 500_000 and any("equivalent boxes" in str(w.message) for w in caught)
-    st = robot.stance("left")
-    with pytest.raises(ProblemError, match=r"continuous joints \['left_hip', 'right_hip'\]"):
-        StepProblem(st, st.neutral(), st.neutral(), 0.3)
+    assert robot.spec.mirror is not None and robot.spec.mirror["left_hip"] == ("right_hip", 1.0)
+    st = robot.stance("left", lock={"left_hip_roll": 0.0, "right_hip_roll": 0.0}, pivot=("pitch",))
+    assert st.nq == st.nv
+    q0 = st.neutral()
+    for name, value in (("left_ankle", 0.15), ("left_hip", -0.15), ("right_hip", 0.15),
+                        ("right_ankle", -0.15)):  # fmt: skip
+        st.set_joint(q0, name, st.joint_map()[name][1] * value)
+    problem = StepProblem(st, q0, leg_swapped(st, q0), 0.4, check_posture=False)
+    assert problem.step_length > 0.1
+    res = solve_step(problem, "ms")
+    assert res.converged
+    gait = Gait.from_solution(problem, res, replay="auto")
+    gait.save(tmp_path / "step.h5")
+    loaded = Gait.load(tmp_path / "step.h5")
+    assert loaded.stance_model().nq == st.nq
+    assert feasibility(loaded).joint_torque_residual < 1e-6
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert export_html(Motion.from_gait(loaded, duration=0.8), tmp_path / "c.html") > 500_000
