@@ -451,3 +451,41 @@ def test_continuous_joints_through_every_layer(tmp_path: Path) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert export_html(Motion.from_gait(loaded, duration=0.8), tmp_path / "c.html") > 500_000
+
+
+# ---------------------------------------------------------------------- hostile specs
+def _hypothesis():  # type: ignore[no-untyped-def]
+    hypothesis = pytest.importorskip("hypothesis")
+    return hypothesis, hypothesis.strategies
+
+
+_hyp, _st = _hypothesis()
+_scalars = _st.one_of(
+    _st.none(), _st.booleans(), _st.integers(-3, 3), _st.floats(allow_nan=True),
+    _st.text(max_size=12), _st.sampled_from(["left", "right", "flat", "point", "pitch", "FL_FOOT"]),
+)  # fmt: skip
+_values = _st.recursive(
+    _scalars,
+    lambda inner: (
+        _st.lists(inner, max_size=4) | _st.dictionaries(_st.text(max_size=8), inner, max_size=4)
+    ),
+    max_leaves=12,
+)
+_KEYS = ["name", "urdf", "base", "gravity", "slope", "feet", "mirror", "limits", "locked",
+         "armature", "ladder", "frames", "package_dirs", "sources", "format", "version"]  # fmt: skip
+
+
+@_hyp.settings(max_examples=150, deadline=None)
+@_hyp.given(
+    changes=_st.dictionaries(_st.sampled_from(_KEYS), _values, max_size=4),
+)
+def test_a_hostile_spec_is_a_spec_error_or_a_spec(changes: dict[str, object]) -> None:
+    """Any plain data, in place of any of a valid spec's entries: a SpecError naming the
+    problem, or a spec that writes itself back equal; never another exception."""
+    base = load_robot("bolt").spec.as_dict()
+    data = {**base, **changes}
+    try:
+        spec = RobotSpec.from_dict(data, "fuzzed")
+    except SpecError:
+        return
+    assert RobotSpec.from_dict(spec.as_dict(), "again") == spec
