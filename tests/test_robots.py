@@ -466,13 +466,13 @@ _scalars = _st.one_of(
 )  # fmt: skip
 _values = _st.recursive(
     _scalars,
-    lambda inner: (
-        _st.lists(inner, max_size=4) | _st.dictionaries(_st.text(max_size=8), inner, max_size=4)
-    ),
+    lambda inner: _st.lists(inner, max_size=4) | _st.dictionaries(_st.text(max_size=8), inner),
     max_leaves=12,
 )
-_KEYS = ["name", "urdf", "base", "gravity", "slope", "feet", "mirror", "limits", "locked",
-         "armature", "ladder", "frames", "package_dirs", "sources", "format", "version"]  # fmt: skip
+_KEYS = [
+    *("name", "urdf", "base", "gravity", "slope", "feet", "mirror", "limits", "locked"),
+    *("armature", "ladder", "frames", "package_dirs", "sources", "format", "version"),
+]
 
 
 @_hyp.settings(max_examples=150, deadline=None)
