@@ -17,10 +17,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from rotto_dyn.errors import RottoError, UnknownJointError
-from rotto_dyn.infer import require_mirror
 from rotto_dyn.model import RobotModel, Side
 from rotto_dyn.spec import LadderStage
 from rotto_dyn.stance import StanceModel
+from rotto_dyn.symmetry import require_mirror
 
 
 def stages(robot: RobotModel) -> tuple[LadderStage, ...]:

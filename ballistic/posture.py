@@ -83,7 +83,7 @@ def _conditions(
 
 def last_pitch_joints(stance: StanceModel) -> tuple[str, str]:
     """The free pitch joints nearest each foot: (stance leg's, swing leg's)."""
-    from rotto_dyn.infer import joint_kind, leg_joints
+    from rotto_dyn.joints import joint_kind, leg_joints
 
     robot = stance.floating
     out = []

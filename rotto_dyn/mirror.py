@@ -3,7 +3,7 @@
 One map for every user (the viewer's alternating steps, the ballistic step's end
 configuration, the tests): the robot spec's mirror map (:attr:`RobotSpec.mirror`), each joint's
 mirror joint and the sign that carries its value over, inferred from the names and the joint
-axes and verified numerically by :func:`rotto_dyn.load_robot` (:mod:`rotto_dyn.infer`), or
+axes and verified numerically by :func:`rotto_dyn.load_robot` (:mod:`rotto_dyn.symmetry`), or
 given in the spec and verified the same way. A robot without a map has no mirror image here:
 :class:`~rotto_dyn.errors.MirrorError` says why.
 """
@@ -14,11 +14,11 @@ import numpy as np
 import pinocchio as pin
 
 from rotto_dyn.errors import MirrorError
-from rotto_dyn.infer import REFLECT as MIRROR
-from rotto_dyn.infer import link_partner, require_mirror
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array
 from rotto_dyn.stance import StanceModel
+from rotto_dyn.symmetry import REFLECT as MIRROR
+from rotto_dyn.symmetry import link_partner, require_mirror
 
 #: the pivot's coordinates under the mirror: pitch kept, roll and yaw reversed
 PIVOT_SIGNS = {"pitch": 1.0, "roll": -1.0, "yaw": -1.0}

@@ -41,7 +41,8 @@ from rotto_dyn.errors import (
     UnknownModelError,
     URDFError,
 )
-from rotto_dyn.infer import BASE_TO_INFER, complete, leg_joints
+from rotto_dyn.infer import BASE_TO_INFER, complete
+from rotto_dyn.joints import leg_joints
 from rotto_dyn.multibody import MultiBody
 from rotto_dyn.params import gravity, parameters_hash, urdf_dir
 from rotto_dyn.sources import ERD_PREFIX, erd_names, erd_robot, read_urdf, srdf_posture

@@ -33,10 +33,10 @@ from ballistic.errors import ProblemError
 from ballistic.ladder import run_ladder
 from rotto_dyn import RobotSpec, SpecError, load_robot, mirror_configuration
 from rotto_dyn.errors import UnknownJointError, URDFError
-from rotto_dyn.infer import pair_names
 from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.model import RobotModel
 from rotto_dyn.sources import erd_robot
+from rotto_dyn.symmetry import pair_names
 from walking.cli import main
 
 #: rotto's model against Pinocchio's parser on the same file: the same numbers
