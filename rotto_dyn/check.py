@@ -9,6 +9,7 @@ The tests in ``tests/`` call the same functions with the same tolerances.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -72,6 +73,29 @@ def relative_error(got: ArrayLike, want: ArrayLike) -> float:
     got, want = np.asarray(got, float), np.asarray(want, float)
     scale = max(float(np.max(np.abs(want))), 1e-300)
     return float(np.max(np.abs(got - want))) / scale
+
+
+def compared(
+    robot: MultiBody,
+    quantity: str,
+    got: list[Array],
+    want: list[Array],
+    tolerance: float,
+    note: str,
+    t0: float,
+) -> CheckResult:
+    """A row comparing ``got`` with the reference ``want`` over all states, relative to the
+    reference's largest magnitude (a non-finite value anywhere is an infinite error);
+    ``t0``, :func:`time.perf_counter` when the comparison started."""
+    g = np.concatenate([np.ravel(x) for x in got])
+    w = np.concatenate([np.ravel(x) for x in want])
+    finite = bool(np.all(np.isfinite(g)) and np.all(np.isfinite(w)))
+    err = relative_error(g, w) if finite else math.inf
+    if not finite:
+        note = f"{note}; non-finite values" if note else "non-finite values"
+    return CheckResult(
+        robot.name, quantity, err, tolerance, len(got), note, time.perf_counter() - t0
+    )
 
 
 @dataclass

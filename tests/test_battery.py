@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rotto_dyn import battery
+from rotto_dyn import battery, mujoco_check
 from rotto_dyn.battery import random_configuration, run_battery
 from rotto_dyn.check import SEED, CheckResult
 from rotto_dyn.errors import ParameterError, URDFError
@@ -377,11 +377,11 @@ def test_mujoco_rows_compare_a_locked_joint_and_fail_at_the_wrong_value() -> Non
         locked = {"right_knee": 0.3}
 
     robot = Locked(reduced, "locked knee")
-    results = battery.check_mujoco(robot, sample(robot), BIPED)
+    results = mujoco_check.check_mujoco(robot, sample(robot), BIPED)
     assert all(r.passed and r.tolerance is not None for r in results), results
     assert "1 locked joints held in MuJoCo" in results[0].note
     Locked.locked = {"right_knee": 0.0}
-    assert failing(battery.check_mujoco(robot, sample(robot), BIPED)) == {
+    assert failing(mujoco_check.check_mujoco(robot, sample(robot), BIPED)) == {
         "M vs MuJoCo",
         "RNEA vs MuJoCo",
     }
@@ -399,11 +399,11 @@ def test_mujoco_export_says_what_it_changed(tmp_path: Path) -> None:
     path = tmp_path / "massless_shank.urdf"
     path.write_text(text[:start] + '<link name="left_shank">' + text[end:])
     robot = from_urdf(path, "massless shank")
-    results = battery.check_mujoco(robot, sample(robot), path)
+    results = mujoco_check.check_mujoco(robot, sample(robot), path)
     assert all(r.passed for r in results), results
     assert "massless moving links given 1e-12 kg: left_shank" in results[0].note
     talos, urdf = robot_and_urdf("talos")
-    note = battery.check_mujoco(talos, sample(talos)[:1], urdf)[0].note
+    note = mujoco_check.check_mujoco(talos, sample(talos)[:1], urdf)[0].note
     assert "damping of 20 MuJoCo joints zeroed" in note
     assert "friction loss of 20 MuJoCo joints zeroed" in note
 
@@ -415,28 +415,28 @@ def test_a_callers_mujoco_factory_is_used_and_checked() -> None:
     robot = biped()
 
     def exact() -> object:
-        return battery.mujoco_from_urdf(BIPED, robot.model)[0]
+        return mujoco_check.mujoco_from_urdf(BIPED, robot.model)[0]
 
     def heavy() -> object:
-        m = battery.mujoco_from_urdf(BIPED, robot.model)[0]
+        m = mujoco_check.mujoco_from_urdf(BIPED, robot.model)[0]
         m.body_mass[m.body("left_thigh").id] *= 1.01
         return m
 
-    good = battery.check_mujoco(robot, sample(robot), mujoco_model_factory=exact)
+    good = mujoco_check.check_mujoco(robot, sample(robot), mujoco_model_factory=exact)
     assert all(r.passed and r.tolerance is not None for r in good)
     assert "from the caller's factory" in good[0].note
-    bad = battery.check_mujoco(robot, sample(robot), mujoco_model_factory=heavy)
+    bad = mujoco_check.check_mujoco(robot, sample(robot), mujoco_model_factory=heavy)
     assert failing(bad) == {"M vs MuJoCo", "RNEA vs MuJoCo"}
 
 
 def test_mujoco_rows_skip_without_mujoco_or_urdf(monkeypatch: pytest.MonkeyPatch) -> None:
     """Skipped (informational, passing, with a note saying why), never failed."""
     robot = biped()
-    no_urdf = battery.check_mujoco(robot, sample(robot))
+    no_urdf = mujoco_check.check_mujoco(robot, sample(robot))
     assert all(r.tolerance is None and r.passed for r in no_urdf)
     assert "pass urdf=" in no_urdf[0].note
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
-    absent = battery.check_mujoco(robot, sample(robot), BIPED)
+    absent = mujoco_check.check_mujoco(robot, sample(robot), BIPED)
     assert all(r.tolerance is None and r.passed for r in absent)
     assert "mujoco is not installed" in absent[0].note
 
@@ -445,7 +445,7 @@ def test_mujoco_export_refuses_a_file_it_cannot_read(tmp_path: Path) -> None:
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'>")
     with pytest.raises(URDFError, match="cannot read URDF"):
-        battery.mujoco_from_urdf(bad, biped().model)
+        mujoco_check.mujoco_from_urdf(bad, biped().model)
 
 
 def sample(robot: MultiBody, n: int = 3) -> list[battery.State]:

@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from rotto_dyn import urdfgen
+from rotto_dyn import battery, mujoco_check, urdfgen
 from rotto_dyn.errors import URDFError
 from rotto_dyn.model import load_model
 from rotto_dyn.params import urdf_dir
@@ -27,8 +27,8 @@ else:
     mujoco = pytest.importorskip("mujoco")
 
 #: two implementations of the same rigid-body dynamics from the same URDF: equal up to
-#: rounding, relative to the norm of ours
-RTOL_MUJOCO = 1e-9
+#: rounding (the battery's tolerance)
+RTOL_MUJOCO = mujoco_check.RTOL_MUJOCO
 #: total masses add the same few numbers
 RTOL_MASS = 1e-12
 #: random states per model
@@ -47,10 +47,6 @@ FREE_JOINT = "root_joint"
 
 URDFS = sorted(urdf_dir().glob("*.urdf"))
 ROTTO = urdf_dir() / "rotto.urdf"
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
 def mujoco_model(path: Path, free_joint: bool = False) -> mujoco.MjModel:
@@ -85,36 +81,6 @@ def sample_state(
             mid, half = (lo + hi) / 2, RANGE_FRACTION * (hi - lo) / 2
             q[iq : iq + nq] = rng.uniform(mid - half, mid + half)
     return q, rng.normal(size=model.nv), rng.normal(size=model.nv)
-
-
-def to_mujoco(
-    model: pin.Model, m: mujoco.MjModel, q: np.ndarray, v: np.ndarray, a: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """MuJoCo's (qpos, qvel, qacc) of our (q, v, a), and T with qvel = T v.
-
-    Joints are matched by name. Pinocchio's free-flyer velocity is the root's spatial velocity
-    in its own frame, [v_local, w_local]; MuJoCo's free joint has [R v_local, w_local] and
-    the quaternion (w, x, y, z). So qacc = T a + dT/dt v, whose linear part is
-    R (a_linear + w x v_local); from the kinetic energy and the power of the joint forces,
-    M_ours = T^T M_mujoco T and tau_ours = T^T tau_mujoco.
-    """
-    qpos, qacc_extra = np.zeros(m.nq), np.zeros(m.nv)
-    T = np.zeros((m.nv, model.nv))
-    for j in range(1, model.njoints):
-        iq, iv, nv = model.idx_qs[j], model.idx_vs[j], model.nvs[j]
-        jm = m.joint(model.names[j])
-        pq, pv = int(jm.qposadr[0]), int(jm.dofadr[0])
-        if model.names[j] == FREE_JOINT:
-            x, y, z, w = q[iq + 3 : iq + 7]
-            qpos[pq : pq + 7] = [*q[iq : iq + 3], w, x, y, z]
-            R = pin.Quaternion(q[iq + 3 : iq + 7]).matrix()
-            T[pv : pv + 3, iv : iv + 3] = R
-            T[pv + 3 : pv + 6, iv + 3 : iv + 6] = np.eye(3)
-            qacc_extra[pv : pv + 3] = R @ np.cross(v[iv + 3 : iv + 6], v[iv : iv + 3])
-        else:
-            qpos[pq] = q[iq]
-            T[pv : pv + nv, iv : iv + nv] = np.eye(nv)
-    return qpos, T @ v, T @ a + qacc_extra, T
 
 
 # ------------------------------------------------------------------ every bundled URDF
@@ -173,23 +139,14 @@ JOINTLESS = {"rimless_wheel"}
 def test_mass_matrix_and_inverse_dynamics_equal_mujoco(
     path: Path, base: Literal["fixed", "free_flyer"], rng: np.random.Generator
 ) -> None:
+    """The battery's MuJoCo rows (:func:`rotto_dyn.mujoco_check.check_mujoco`): the full
+    floating-base M and RNEA in Pinocchio's coordinates, MuJoCo's free-joint velocity
+    mapped, at seeded random states."""
     robot = load_model(path, base=base)
-    model, data = robot.model, robot.model.createData()
-    m = mujoco_model(path, free_joint=base == "free_flyer")
-    m.opt.gravity[:] = model.gravity.linear
-    d = mujoco.MjData(m)
-    M_mj = np.zeros((m.nv, m.nv))
-    for _ in range(N_STATES):
-        q, v, a = sample_state(model, rng)
-        d.qpos[:], d.qvel[:], qacc, T = to_mujoco(model, m, q, v, a)
-        mujoco.mj_forward(m, d)  # its forward dynamics overwrite qacc
-        mujoco.mj_fullM(m, d, M_mj)
-        d.qacc[:] = qacc
-        mujoco.mj_inverse(m, d)
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        assert rel(T.T @ M_mj @ T, M) < RTOL_MUJOCO
-        assert rel(T.T @ d.qfrc_inverse, pin.rnea(model, data, q, v, a)) < RTOL_MUJOCO
+    states = [battery.random_state(robot, rng) for _ in range(N_STATES)]
+    rows = mujoco_check.check_mujoco(robot, states, path)
+    assert [r.quantity for r in rows] == ["M vs MuJoCo", "RNEA vs MuJoCo"]
+    assert all(r.tolerance == RTOL_MUJOCO and r.passed for r in rows), [r.message for r in rows]
 
 
 def test_tiny_links_change_rotto_as_documented(rng: np.random.Generator) -> None:
