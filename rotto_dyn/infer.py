@@ -71,12 +71,12 @@ def complete(robot: RobotModel) -> RobotModel:
         sources.setdefault("feet", "given")
     if spec.base != "free_flyer":
         spec = spec.with_(base="free_flyer")
-    full = robot if not spec.locked and spec.feet == robot.spec.feet else None
-    full = full or robot._variant(spec.with_(locked={}))
+    # inference reads the robot with every joint free, as its spec stands so far
+    full = robot._variant(spec.with_(locked={}))
     if spec.contacts is None:
         assert spec.feet is not None
         try:
-            spec, full, how = _infer_contacts(robot, spec, full)
+            spec, how = _infer_contacts(spec, full)
         except SpecError as exc:  # said when a command needs the contacts
             sources["contacts"] = f"none: {exc}"
         else:
@@ -86,7 +86,7 @@ def complete(robot: RobotModel) -> RobotModel:
             assert spec.feet is not None and spec.contacts is not None
             check_contact(full, spec.feet[side], spec.contacts[side])
         sources.setdefault("contacts", "given")
-    full = robot._variant(spec.with_(locked={}))
+    full = robot._variant(spec.with_(locked={}))  # with its contacts: the stance models
     if spec.mirror is None:
         mirror, why = find_mirror(full, spec)
         sources["mirror"] = ("inferred: " if mirror is not None else "none: ") + why
@@ -193,12 +193,11 @@ def check_feet(robot: RobotModel) -> None:
             raise SpecError(f"{robot.name}: the {side} foot {name!r} is the root link")
 
 
-def _infer_contacts(
-    robot: RobotModel, spec: RobotSpec, full: RobotModel
-) -> tuple[RobotSpec, RobotModel, str]:
-    """Both feet's contacts (:func:`find_contact`); a sole found below a foot link's frame
-    gets a frame of its own there (``<link>_sole``, :attr:`RobotSpec.frames`), which becomes
-    the foot. Returns the spec, its all-free model and how the contacts were found."""
+def _infer_contacts(spec: RobotSpec, full: RobotModel) -> tuple[RobotSpec, str]:
+    """Both feet's contacts (:func:`find_contact` on ``full``, the robot with every joint
+    free); a sole found below a foot link's frame gets a frame of its own there
+    (``<link>_sole``, :attr:`RobotSpec.frames`), which becomes the foot. Returns the spec
+    and how the contacts were found."""
     assert spec.feet is not None
     contacts: dict[Side, Contact] = {}
     frames = dict(spec.frames)
@@ -219,11 +218,7 @@ def _infer_contacts(
     how = contacts["left"].source
     if added:
         how += f"; the soles lie below the feet's frames: frames added on them ({', '.join(added)})"
-        spec = spec.with_(frames=frames, feet=feet, contacts=contacts)
-        full = robot._variant(spec.with_(locked={}))
-    else:
-        spec = spec.with_(contacts=contacts)
-    return spec, full, how
+    return spec.with_(frames=frames, feet=feet, contacts=contacts), how
 
 
 # ---------------------------------------------------------------------------- ladder
