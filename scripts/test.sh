@@ -23,12 +23,13 @@ if [[ $# -eq 0 ]]; then
     .venv/bin/mypy -p rotto_dyn -p ballistic -p walking
 fi
 
-# Two worker processes (pytest-xdist; PYTEST_WORKERS to change), each test file in one of
-# them so that a file's cached runs are computed once: on the 2-core CI machine the
-# suite takes about 60 % of its serial time.
+# Two worker processes (pytest-xdist; PYTEST_WORKERS to change). --dist=loadgroup: each test
+# file is one xdist group (tests/conftest.py), run by one worker so that its cached runs are
+# computed once, as under --dist=loadfile; files that share a session fixture name one group
+# (tests/conftest.py's ROTTO_ROCKING).
 rc=0
 .venv/bin/python -m pytest -q --timeout=600 --durations=30 \
-    --numprocesses="${PYTEST_WORKERS:-2}" --dist=loadfile "$@" || rc=$?
+    --numprocesses="${PYTEST_WORKERS:-2}" --dist=loadgroup "$@" || rc=$?
 
 if [[ $rc -eq 5 ]]; then
     echo "test.sh: pytest collected no tests (exit 5); treating this as a failure" >&2

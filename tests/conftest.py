@@ -17,6 +17,15 @@ def model(name: str) -> RobotModel:
     return load_model(name)
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under ``--dist=loadgroup`` (scripts/test.sh) a test file is one xdist group, as under
+    ``--dist=loadfile``, so that its module fixtures run once; a test or a file that names its
+    own ``xdist_group`` goes there instead (files sharing a session fixture)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
@@ -60,6 +69,25 @@ def rotto_gait_file(ladder_stages: list, tmp_path_factory: pytest.TempPathFactor
     path = tmp_path_factory.mktemp("gait") / "rotto15.h5"
     Gait.from_solution(last.problem, last.result, name="rotto15").save(path)
     return path
+
+
+#: the xdist group of the files that share :func:`rotto_rocking`
+ROTTO_ROCKING = "rotto-rocking"
+#: its energy set point [J] and length [s]
+ROCKING_HS, ROCKING_S = 1.5, 6.0
+
+
+@pytest.fixture(scope="session")
+def rotto_rocking() -> object:
+    """ROTTO rocking from standing under the reaching law at :data:`ROCKING_HS` for
+    :data:`ROCKING_S` on wood (:func:`walking.spatial.frontal.swing`), run once per session:
+    tests/test_spatial_frontal.py checks it, tests/test_spatial_mujoco.py sets MuJoCo's
+    rocking beside it (both files in the xdist group :data:`ROTTO_ROCKING`, so one worker
+    runs it)."""
+    from walking.spatial import Rotto3D
+    from walking.spatial.frontal import swing
+
+    return swing(Rotto3D("wood"), ROCKING_HS, ROCKING_S, law="reaching")
 
 
 @pytest.fixture(scope="session")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ROCKING_HS, ROCKING_S, ROTTO_ROCKING
 
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
@@ -11,7 +12,10 @@ from walking.spatial import Rotto3D
 from walking.spatial.frontal import FrontalLaw, SwingRun, swing
 
 #: the energy set point of the runs [J] (about 3.5 deg of rocking, the thesis's 3 deg)
-HS = 1.5
+HS = ROCKING_HS
+#: the reaching law's run (:func:`conftest.rotto_rocking`) is shared with
+#: tests/test_spatial_mujoco.py, in the same xdist group
+pytestmark = pytest.mark.xdist_group(ROTTO_ROCKING)
 #: the reaching law's mean energy over its last oscillation, relative to the set point
 #: (measured 1.1 % after 6 s)
 REACHED = 0.02
@@ -52,8 +56,11 @@ def robot() -> Rotto3D:
     return Rotto3D("wood")
 
 
-def test_the_reaching_law_rocks_rotto_to_its_energy_from_standing(robot: Rotto3D) -> None:
-    run = swing(robot, HS, 6.0, law="reaching")
+def test_the_reaching_law_rocks_rotto_to_its_energy_from_standing(
+    robot: Rotto3D, rotto_rocking: SwingRun
+) -> None:
+    run = rotto_rocking
+    assert run.t[-1] == pytest.approx(ROCKING_S)
     rocks(run, changes=10, robot=robot)
     _, means = run.cycle_means()
     assert abs(means[1] - HS) < SECOND * HS
@@ -84,8 +91,9 @@ def test_the_optimal_law_rocks_rotto_and_settles_below_its_set_point(robot: Rott
     ``alpha*`` shrinks with the energy error, so, like (3.83), it is a proportional law and
     settles below its set point, reached in about two oscillations (the second's mean
     within :data:`SETTLED` of the last's). Measured at 1.5 J: means 1.552, 1.394, 1.401 J
-    over the first three oscillations."""
-    run = swing(robot, HS, 4.0, law="optimal")
+    over the first three oscillations (the three a 3.5 s run completes, the same as in 4 s:
+    the fourth would end at 4.4 s)."""
+    run = swing(robot, HS, 3.5, law="optimal")
     rocks(run, changes=6, robot=robot)
     _, means = run.cycle_means()
     assert 0.8 * HS < means[-1] < HS

@@ -10,11 +10,12 @@ import os
 
 import numpy as np
 import pytest
+from conftest import ROCKING_HS, ROCKING_S, ROTTO_ROCKING
 
 from rotto_dyn.hybrid import Guard
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
-from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun, swing
+from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun
 from walking.spatial.robot import LegLoops, Rotto3D
 
 if os.environ.get("CI"):
@@ -45,10 +46,12 @@ SHARE = 0.03
 LIFT_FORCE = 1.0
 #: rocking: each foot off the ground at least this share of the run
 LIFT_SHARE = 0.15
-#: rocking: at least this many support changes in RUN_S seconds
+#: rocking: at least this many support changes in RUN_S seconds, at HS: the length and set
+#: point of rotto's rocking it is set beside (:func:`conftest.rotto_rocking`, shared with
+#: tests/test_spatial_frontal.py in one xdist group)
 CROSSINGS = 8
-RUN_S = 6.0
-HS = 1.5
+RUN_S, HS = ROCKING_S, ROCKING_HS
+pytestmark = pytest.mark.xdist_group(ROTTO_ROCKING)
 #: MuJoCo's ground is not rotto's (soles sinking 3.7/1.6 mm at heel/toe against 3.0/1.3 mm):
 #: the rocking's period and amplitude may differ by this share from rotto's
 RTOL_ROCKING = 0.15
@@ -61,7 +64,7 @@ PUSH_JUMP = 1e-9
 
 @pytest.fixture(scope="module")
 def robot() -> Rotto3D:
-    return Rotto3D()
+    return Rotto3D("wood")  # the ground of :func:`conftest.rotto_rocking`
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +170,9 @@ def test_standing_holds_still_on_both_soles(robot: Rotto3D, engine: MujocoRotto)
 
 
 # ------------------------------------------------------------------ frontal rocking
-def test_frontal_rocking_in_mujoco(robot: Rotto3D, engine: MujocoRotto) -> None:
+def test_frontal_rocking_in_mujoco(
+    robot: Rotto3D, engine: MujocoRotto, rotto_rocking: SwingRun
+) -> None:
     def Hs(t: float) -> float:
         return HS
 
@@ -195,7 +200,7 @@ def test_frontal_rocking_in_mujoco(robot: Rotto3D, engine: MujocoRotto) -> None:
     assert means[-1] == pytest.approx(HS, rel=RTOL_HS)
     assert not robot.outside_limits(log.q)
     # rotto's own rocking: the same law and set point on its compliant wood
-    ours = swing(robot, HS, RUN_S, law="reaching")
+    ours = rotto_rocking
     ours_late = ours.t > ours.t[-1] - 2.0
     ours_periods = np.diff(ours.crossings()[::2])
     ours_amplitude = math.degrees(float(np.abs(ours.phi[ours_late]).max()))
