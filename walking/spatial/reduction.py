@@ -82,6 +82,10 @@ class EdgeReduction:
         self.robot, self.posture = robot, np.asarray(posture, float)
         self.sway = Sway.of(robot)
         self.mass = robot.mass
+        #: |g| [m/s^2], read once: :func:`rotto_dyn.params.gravity` parses the parameter
+        #: file's sets on each call, and :meth:`moment` runs at every right-hand side of a
+        #: run under the optimal law (measured: 40 % of such a run's time)
+        self.g = gravity()
         alpha = np.linspace(-span, span, n_grid)
         self.tables = {side: self._table(side, alpha) for side in SIDES}
 
@@ -152,7 +156,7 @@ class EdgeReduction:
         ``alpha``, (3.76)."""
         _, _, cy, cz = self.tables[side].at(np.asarray(alpha, float))
         ph = np.asarray(phi, float)
-        return -self.mass * gravity() * (cy * np.cos(ph) - cz * np.sin(ph))
+        return -self.mass * self.g * (cy * np.cos(ph) - cz * np.sin(ph))
 
     def gain(self, side: str, p: float, alpha: Array) -> Array:
         """``f(p, alpha) j1(alpha)`` of (3.78)-(3.80) in the thesis's sign (module
