@@ -128,7 +128,8 @@ class CompliantGround:
                 fn = max(0.0, -g.stiffness * p[2] - g.damping * vel[2])
                 ft = -g.tangential_damping * vel[self.h]
                 cap = g.friction * fn
-                f[2], f[self.h] = fn, float(np.clip(ft, -cap, cap))
+                # np.clip, without its overhead on a number
+                f[2], f[self.h] = fn, float(min(max(ft, -cap), cap))
             out.append(f)
         return out
 

@@ -193,7 +193,8 @@ def joint_torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:
     if mode.controller is not None:
         tau = tau + mode.controller.torque(t, q, v, z)
     friction = mode.friction
-    if not (isinstance(friction, float) and friction == 0.0) and np.any(friction):
+    # a number is tested as one (np.any on a float costs as much as the friction term)
+    if friction != 0.0 if isinstance(friction, float) else np.any(friction):
         tau = tau - np.asarray(friction) * v
     if mode.external is not None:
         tau = tau + mode.external(t, q, v)

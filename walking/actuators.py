@@ -33,6 +33,12 @@ def _require(ok: bool, what: str) -> None:
         raise ControllerError(what)
 
 
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``float(np.clip(x, lo, hi))`` of one number, without NumPy's overhead on a scalar
+    (these run at every right-hand side: a tenth of a frontal run's time went to it)."""
+    return float(min(max(float(x), lo), hi))
+
+
 @dataclass(frozen=True)
 class TorqueLoop:
     """Second-order lag from the commanded to the applied torque (section 4.4)."""
@@ -51,12 +57,12 @@ class TorqueLoop:
 
     def dz(self, z: Array, command: float) -> Array:
         """``d/dt (M, dM/dt)`` for the (saturated) command [N m]."""
-        u = float(np.clip(command, -self.M_max, self.M_max))
+        u = _clip(command, -self.M_max, self.M_max)
         return np.array([z[1], (u - z[0] - 2.0 * self.xi * self.T * z[1]) / self.T**2])
 
     def applied(self, z: Array) -> float:
         """The torque acting on the joint [N m]."""
-        return float(np.clip(z[0], -self.M_max, self.M_max))
+        return _clip(z[0], -self.M_max, self.M_max)
 
     def step_response(self, t: Array, step: float = 1.0) -> Array:
         """Closed-form response to an unsaturated step from rest (``xi < 1``) [N m]."""
@@ -94,7 +100,7 @@ class PositionLoop:
 
     def command(self, alpha_s: float, alpha: float, dalpha: float) -> float:
         """Commanded torque [N m] (3.74), before the torque saturation (3.75)."""
-        a = float(np.clip(alpha_s, -self.alpha_max, self.alpha_max))
+        a = _clip(alpha_s, -self.alpha_max, self.alpha_max)
         return self.K_p * (a - alpha) - self.K_D * dalpha
 
 
