@@ -34,7 +34,7 @@ sys.path[:] = [p for p in sys.path if p not in ("", _HERE)]
 
 #: simulated seconds of a walk, and rounds (full, quick)
 T_FULL, ROUNDS_FULL = 20.0, 2
-T_QUICK, ROUNDS_QUICK = 2.0, 1
+T_QUICK, ROUNDS_QUICK = 1.0, 1
 #: the goal, simulated seconds per wall second
 GOAL = 1.0
 

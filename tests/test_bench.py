@@ -81,7 +81,7 @@ def test_vlp_feedback_baseline_switches_when_rotto_does() -> None:
 
 
 def test_walk3d_benchmark_quick(tmp_path: Path) -> None:
-    """Both engines walk the same 2 s and the table says how fast, against real time."""
+    """Both engines walk the same 1 s and the table says how fast, against real time."""
     stdout, data = run_bench("walk3d.py", tmp_path / "walk3d.json")
     rows = {r["engine"]: r for r in data["rows"]}  # type: ignore[index]
     assert set(rows) == {"rotto", "mujoco"}
