@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 from functools import cache
 
 import numpy as np
@@ -34,7 +35,6 @@ def rng() -> np.random.Generator:
 def run_bench(script: str, out: object) -> tuple[str, object]:
     """Run ``bench/<script> --quick --json <out>``; return its stdout and the JSON it wrote."""
     import json
-    import subprocess
     import sys
     from pathlib import Path
 
@@ -49,6 +49,24 @@ def run_bench(script: str, out: object) -> tuple[str, object]:
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout, json.loads(Path(str(out)).read_text())
+
+
+def rotto_here(*args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m walking.cli ARGS`` run in this process (:func:`walking.cli.main`, its
+    output captured, argparse's exit caught): the same command, without an interpreter's
+    start-up (about 2 s each)."""
+    import contextlib
+    import io
+
+    from walking.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # --help, or options argparse refuses
+            code = 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 1
+    return subprocess.CompletedProcess(["rotto", *args], code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture(scope="session")

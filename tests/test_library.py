@@ -11,8 +11,6 @@ a clean build of the same grid for the killed one.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import signal
 import subprocess
@@ -23,6 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import rotto_here
 
 from ballistic.library import (
     BuildSettings,
@@ -39,7 +38,6 @@ from ballistic.library import (
     stored_rows,
 )
 from rotto_dyn.mirror import leg_swapped
-from walking.cli import main
 
 GRID = "step_length=0.1:0.3:4, T=0.35:0.5:5"
 #: boundary residual of a stored gait [rad] (the solver's tolerance)
@@ -49,6 +47,8 @@ REPLAY_TOL_Q = 3e-8
 
 
 def _rotto(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    """The command in its own process: the builds, which the tests kill or lock (the
+    commands that read, export, query or refuse run in this one: :func:`conftest.rotto_here`)."""
     return subprocess.run(
         [sys.executable, "-m", "walking.cli", *args],
         capture_output=True,
@@ -56,17 +56,6 @@ def _rotto(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]
         timeout=timeout,
         check=False,
     )
-
-
-def _rotto_here(*args: str) -> subprocess.CompletedProcess[str]:
-    """:func:`_rotto` in this process (:func:`walking.cli.main`, what ``python -m
-    walking.cli`` runs), for the commands that read, export, query or refuse: without an
-    interpreter's start-up each (2 s). Builds, which a test kills or locks, run in their own
-    process."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(list(args))
-    return subprocess.CompletedProcess(["rotto", *args], code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture(scope="module")
@@ -177,21 +166,21 @@ def test_a_second_build_is_refused_while_one_runs(tmp_path: Path) -> None:
 def test_bad_files_and_foreign_libraries_are_refused(library: Path, tmp_path: Path) -> None:
     junk = tmp_path / "junk.h5"
     junk.write_text("not HDF5")
-    r = _rotto_here("library", "info", str(junk))
+    r = rotto_here("library", "info", str(junk))
     assert r.returncode == 3 and "cannot read" in r.stderr
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as f:
         f.attrs["format"] = "rotto.gait"
-    r = _rotto_here("library", "info", str(other))
+    r = rotto_here("library", "info", str(other))
     assert r.returncode == 3 and "not a rotto gait library" in r.stderr
-    r = _rotto_here("library", "build", "five_link", "--grid", "T=0.4", "-o", str(other))
+    r = rotto_here("library", "build", "five_link", "--grid", "T=0.4", "-o", str(other))
     assert r.returncode == 3 and "not a rotto gait library" in r.stderr
-    r = _rotto_here("library", "build", "five_mass", "--grid", "T=0.4", "-o", str(library))
+    r = rotto_here("library", "build", "five_mass", "--grid", "T=0.4", "-o", str(library))
     assert r.returncode == 3 and "cannot take gaits of five_mass" in r.stderr
     new = str(tmp_path / "new.h5")
-    r = _rotto_here("library", "build", "five_link", "--grid", "step_length=2.0", "-o", new)
+    r = rotto_here("library", "build", "five_link", "--grid", "step_length=2.0", "-o", new)
     assert r.returncode == 3 and "twice the leg" in r.stderr
-    r = _rotto_here("library", "info", str(library), "--plot", str(tmp_path / "map.png"))
+    r = rotto_here("library", "info", str(library), "--plot", str(tmp_path / "map.png"))
     assert r.returncode == 0 and (tmp_path / "map.png").stat().st_size > 0
     assert "20 converged" in r.stdout
 
@@ -201,7 +190,7 @@ def test_a_query_polishes_the_nearest_gait_at_the_exact_point(
     library: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "gait.h5"
-    r = _rotto_here(
+    r = rotto_here(
         "library", "get", str(library), "--step-length", "0.23", "--T", "0.41", "-o", str(out),
         "--json",
     )  # fmt: skip
@@ -221,7 +210,7 @@ def test_a_query_polishes_the_nearest_gait_at_the_exact_point(
         (("--step-length", "0.5", "--T", "0.4"), "outside the library's grid"),
         (("--step-length", "0.2"), "give T"),
     ]:
-        r = _rotto_here("library", "get", str(library), *args)
+        r = rotto_here("library", "get", str(library), *args)
         assert r.returncode == 3 and needle in r.stderr, r.stderr
 
 
@@ -234,7 +223,7 @@ def test_exports_hold_the_index_and_the_gaits(library: Path, tmp_path: Path) -> 
     info = read_library(library)
     rows = {r["key"]: r for r in info.rows}
     for ext in ("csv", "npz", "mat"):
-        r = _rotto_here("library", "export", str(library), "-o", str(tmp_path / f"lib.{ext}"))
+        r = rotto_here("library", "export", str(library), "-o", str(tmp_path / f"lib.{ext}"))
         assert r.returncode == 0, r.stderr
     with (tmp_path / "lib.csv").open() as f:
         table = list(csv.DictReader(f))
@@ -247,7 +236,7 @@ def test_exports_hold_the_index_and_the_gaits(library: Path, tmp_path: Path) -> 
         g = load_gait(library, key)
         np.testing.assert_array_equal(z[f"g_{key}_q"], g.q)
         np.testing.assert_array_equal(m[f"g_{key}"]["q"][0, 0], g.q)
-    r = _rotto_here("library", "export", str(library), "-o", str(tmp_path / "lib.xlsx"))
+    r = rotto_here("library", "export", str(library), "-o", str(tmp_path / "lib.xlsx"))
     assert r.returncode == 3 and "unknown export format" in r.stderr
     # every gait carries its virtual constraints, and the index their fit error
     g = load_gait(library, next(iter(rows)))
@@ -360,7 +349,7 @@ def test_lookup_and_interpolation_in_a_grid_cell(library: Path) -> None:
     at = lib.query({k: row[k] for k in ("step_length", "T")}, interpolate=True)
     assert at.entry.gait is not None
     np.testing.assert_allclose(at.entry.gait.q, load_gait(library, row["key"]).q, atol=1e-12)
-    r = _rotto_here(
+    r = rotto_here(
         "library", "get", str(library), "--step-length", "0.23", "--T", "0.41", "--interpolate",
         "--json",
     )  # fmt: skip

@@ -4,8 +4,6 @@ test_viewer_browser.py)."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
@@ -13,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from conftest import rotto_here
 
 from rotto_dyn.errors import LogFileError, OutputError, RottoError, ViewerError
 from rotto_dyn.logfile import load_log, save_log
@@ -271,42 +270,32 @@ def test_log_files_refuse_what_they_cannot_rebuild(frontal_log: object, tmp_path
 
 
 # ---------------------------------------------------------------- command line
-def _rotto(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "walking.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-
-
 def test_cli_exports_a_gait_and_a_simulation_log(rotto_gait_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "gait.html"
-    r = _rotto("export-html", str(rotto_gait_file), "-o", str(out), "--fps", "24")
+    r = rotto_here("export-html", str(rotto_gait_file), "-o", str(out), "--fps", "24")
     assert r.returncode == 0, r.stderr
     frames = frames_in(load_motion(str(rotto_gait_file)), 24)
     assert f"{frames} frames at 24 fps" in r.stdout and out.stat().st_size < HTML_LIMIT
     assert "no joint beyond its limits, no sole under the ground" in r.stdout
     log = tmp_path / "run.h5"
-    r = _rotto("simulate", "vlp-swing", "--short", "--save-log", str(log))
+    r = rotto_here("simulate", "vlp-swing", "--short", "--save-log", str(log))
     assert r.returncode == 0, r.stderr
-    r = _rotto("export-html", str(log), "-o", str(tmp_path / "run.html"), "--duration", "1")
+    r = rotto_here("export-html", str(log), "-o", str(tmp_path / "run.html"), "--duration", "1")
     assert r.returncode == 0, r.stderr
     assert "frames at 30 fps of 1.00 s" in r.stdout  # 30 or 31: the log's own samples
 
 
 def test_cli_reports_bad_files_and_options(tmp_path: Path) -> None:
-    r = _rotto("export-html", str(tmp_path / "none.h5"), "-o", str(tmp_path / "x.html"))
+    r = rotto_here("export-html", str(tmp_path / "none.h5"), "-o", str(tmp_path / "x.html"))
     assert r.returncode == 3 and "no such file" in r.stderr and "bundled model" in r.stderr
     junk = tmp_path / "junk.h5"
     junk.write_text("not hdf5")
-    r = _rotto("export-html", str(junk), "-o", str(tmp_path / "x.html"))
+    r = rotto_here("export-html", str(junk), "-o", str(tmp_path / "x.html"))
     assert r.returncode == 3 and "neither a gait file nor a simulation log" in r.stderr
-    r = _rotto("export-html", "rotto", "-o", str(tmp_path / "x.html"), "--duration", "-1")
+    r = rotto_here("export-html", "rotto", "-o", str(tmp_path / "x.html"), "--duration", "-1")
     assert r.returncode == 2 and "--duration" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.h5"]
-    r = _rotto("export-html", "--help")
+    r = rotto_here("export-html", "--help")
     assert r.returncode == 0 and "offline" in r.stdout and "--fps" in r.stdout
 
 
