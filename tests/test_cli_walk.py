@@ -75,22 +75,23 @@ def test_walk_on_wood_reports_the_ground_and_plays(tmp_path, capsys) -> None:  #
 
 
 def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
-    """`rotto walk rotto`: ROTTO rocks and starts stepping in 4 s; the report, the thesis's
-    table, the figure, and a log that `rotto export-html` plays."""
+    """`rotto walk rotto`: ROTTO rocks and starts stepping in 3 s (measured: 10 support
+    changes, the first forward step), pushed sideways half a second before the end; the
+    report, the thesis's table, the figure, and a log that `rotto export-html` plays."""
     png, h5, html = tmp_path / "w.png", tmp_path / "w.h5", tmp_path / "w.html"
-    argv = ["walk", "rotto", "--duration", "4", "--quiet", "--compare", "--json"]
-    assert main([*argv, "--plot", str(png), "--save-log", str(h5), "--push", "3.5:1:90"]) == 0
+    argv = ["walk", "rotto", "--duration", "3", "--quiet", "--compare", "--json"]
+    assert main([*argv, "--plot", str(png), "--save-log", str(h5), "--push", "2.5:1:90"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["pushes"][0]["outcome"] == "walked on"
     assert out["pushes"][0]["direction_deg"] == 90.0
     assert out["status"] == "walking" and out["engine"] == "rotto" and out["law"] == "reaching"
-    assert out["support_changes"] >= 4 and out["duration_s"] == pytest.approx(4.0)
+    assert out["support_changes"] >= 4 and out["duration_s"] == pytest.approx(3.0)
     assert [r["quantity"] for r in out["thesis"]][0] == "step_length_m"
     assert png.stat().st_size > 10_000
     assert main(["export-html", str(h5), "-o", str(html)]) == 0
     assert html.stat().st_size > 10_000
     motion = load_motion(h5)
-    assert motion.compliant and motion.t[-1] > 3.9
+    assert motion.compliant and motion.t[-1] > 2.9
 
 
 def test_walk_rotto_bad_inputs(capsys) -> None:  # type: ignore[no-untyped-def]
