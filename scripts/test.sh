@@ -26,7 +26,7 @@ fi
 # Two worker processes (pytest-xdist; PYTEST_WORKERS to change). --dist=loadgroup: each test
 # file is one xdist group (tests/conftest.py), run by one worker so that its cached runs are
 # computed once, as under --dist=loadfile; files that share a session fixture name one group
-# (tests/conftest.py's ROTTO_ROCKING).
+# (tests/conftest.py: ROTTO_ROCKING, FRONTAL_RUNS).
 rc=0
 .venv/bin/python -m pytest -q --timeout=600 --durations=30 \
     --numprocesses="${PYTEST_WORKERS:-2}" --dist=loadgroup "$@" || rc=$?

@@ -108,9 +108,14 @@ def rotto_rocking() -> object:
     return swing(Rotto3D("wood"), ROCKING_HS, ROCKING_S, law="reaching")
 
 
+#: the xdist group of the files that share :func:`blocked` and :func:`pd`
+FRONTAL_RUNS = "frontal-runs"
+
+
 @pytest.fixture(scope="session")
 def blocked() -> object:
-    """``frontal-blocked`` (short), run once per session."""
+    """``frontal-blocked`` (short), run once per session (tests/test_frontal_scenarios.py and
+    tests/test_frontal_reference.py, both in the xdist group :data:`FRONTAL_RUNS`)."""
     import walking.frontal.scenarios  # noqa: F401  (registers the scenarios)
     from walking import run_scenario
 
@@ -119,7 +124,7 @@ def blocked() -> object:
 
 @pytest.fixture(scope="session")
 def pd() -> object:
-    """``frontal-pd`` (short), run once per session."""
+    """``frontal-pd`` (short), run once per session (as :func:`blocked`)."""
     import walking.frontal.scenarios  # noqa: F401
     from walking import run_scenario
 

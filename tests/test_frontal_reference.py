@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import FRONTAL_RUNS
 
 import walking.frontal.scenarios as fs
 from rotto_dyn.analytic import frontal as fr
@@ -45,6 +46,8 @@ POWER_ATOL = 5e-4
 CONSERVATION_RTOL = 1e-9
 
 A = "A_exact_mirror"
+#: the session's blocked and PD runs are shared with tests/test_frontal_scenarios.py
+pytestmark = pytest.mark.xdist_group(FRONTAL_RUNS)
 
 
 # --------------------------------------------------------------------------- fixtures

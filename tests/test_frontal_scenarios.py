@@ -7,6 +7,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from conftest import FRONTAL_RUNS
 from scipy.integrate import quad, solve_ivp
 
 from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
@@ -24,6 +25,8 @@ from walking.setpoints import StepSchedule
 STEP_TOL = 1e-6  # [N m] lag step response vs closed form
 IMPACT_RTOL = 1e-6  # blocked impact energy ratio vs the rigid-body closed form
 OVERSHOOT_XI_0707 = 0.0432  # exp(-pi 0.707 / sqrt(1 - 0.707^2))
+#: the session's blocked and PD runs are shared with tests/test_frontal_reference.py
+pytestmark = pytest.mark.xdist_group(FRONTAL_RUNS)
 
 
 # --------------------------------------------------------------------------- actuators
