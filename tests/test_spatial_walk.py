@@ -32,18 +32,19 @@ else:
     pytest.importorskip("mujoco")
 
 #: the frontal energy set point [J] and the length of the walks [s]; the walks start at
-#: LOW and are raised to HS at RAISE [s]. The shortest walk that shows all of it (measured,
-#: rotto and MuJoCo: the first forward step at 3.6 and 4.4 s, H 1.24 and 1.22 J over the 3 s
-#: before the raise, 1.49 J over the last 3 s; 22 and 21 forward steps in 14 s): the 20 s
-#: walk of the issue, raised at 11 s, had the same speeds within 5 % and 34 forward steps
-HS, DURATION = 1.5, 14.0
+#: LOW and are raised to HS at RAISE [s]. A short walk that shows all of it (measured, rotto
+#: and MuJoCo: the first forward step at 3.6 and 4.4 s, H 1.24 and 1.22 J over the 3 s
+#: before the raise, 1.49 and 1.50 J over the last 3 s; 24 and 23 forward steps in 15 s, 22
+#: and 21 in 14 s): the 20 s walk of the issue, raised at 11 s, had the same speeds within
+#: 5 % and 34 forward steps
+HS, DURATION = 1.5, 15.0
 LOW, RAISE = 1.3, 8.0
 #: the issue's count of steps
 STEPS = 20
 #: MuJoCo's forward speed within this of rotto's, relative (the issue's 30 %)
 SPEED = 0.30
 #: the reaching law's mean energy over the last 4 s against its set point, relative
-#: (measured: 1.3 % below, 2 s after the raise to 6 s after it)
+#: (measured: 0.7 % below, 3 s after the raise to 7 s after it)
 ENERGY = 0.05
 #: the push the walk goes through [N s] (forward, at the torso's centre of mass), and when
 #: [s]: its centre of mass sped up by ``P / m``, 0.14 m/s, twice the walk's speed
@@ -177,7 +178,7 @@ def test_bad_pushes_are_refused(robot: Rotto3D) -> None:
 
 def walked_through(run: WalkRun) -> None:
     """The push at :data:`PUSH_AT` is walked through: no fall, stepping forward after it
-    (measured, rotto: 18 forward steps after it; MuJoCo: 19). Without the support ankle's
+    (measured, rotto: 20 forward steps after it; MuJoCo: 21). Without the support ankle's
     pitch damping a 3 N s push at 8 s toppled the robot backwards 1.8 s after (the rebound
     off its toes)."""
     (row,) = walk_summary(run, "run", 0.0)["pushes"]
