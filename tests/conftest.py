@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 from functools import cache
 
 import numpy as np
@@ -17,6 +18,15 @@ def model(name: str) -> RobotModel:
     return load_model(name)
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under ``--dist=loadgroup`` (scripts/test.sh) a test file is one xdist group, as under
+    ``--dist=loadfile``, so that its module fixtures run once; a test or a file that names its
+    own ``xdist_group`` goes there instead (files sharing a session fixture)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
@@ -25,7 +35,6 @@ def rng() -> np.random.Generator:
 def run_bench(script: str, out: object) -> tuple[str, object]:
     """Run ``bench/<script> --quick --json <out>``; return its stdout and the JSON it wrote."""
     import json
-    import subprocess
     import sys
     from pathlib import Path
 
@@ -40,6 +49,24 @@ def run_bench(script: str, out: object) -> tuple[str, object]:
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout, json.loads(Path(str(out)).read_text())
+
+
+def rotto_here(*args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m walking.cli ARGS`` run in this process (:func:`walking.cli.main`, its
+    output captured, argparse's exit caught): the same command, without an interpreter's
+    start-up (about 2 s each)."""
+    import contextlib
+    import io
+
+    from walking.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # --help, or options argparse refuses
+            code = 0 if exc.code is None else exc.code if isinstance(exc.code, int) else 1
+    return subprocess.CompletedProcess(["rotto", *args], code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture(scope="session")
@@ -62,9 +89,33 @@ def rotto_gait_file(ladder_stages: list, tmp_path_factory: pytest.TempPathFactor
     return path
 
 
+#: the xdist group of the files that share :func:`rotto_rocking`
+ROTTO_ROCKING = "rotto-rocking"
+#: its energy set point [J] and length [s]
+ROCKING_HS, ROCKING_S = 1.5, 6.0
+
+
+@pytest.fixture(scope="session")
+def rotto_rocking() -> object:
+    """ROTTO rocking from standing under the reaching law at :data:`ROCKING_HS` for
+    :data:`ROCKING_S` on wood (:func:`walking.spatial.frontal.swing`), run once per session:
+    tests/test_spatial_frontal.py checks it, tests/test_spatial_mujoco.py sets MuJoCo's
+    rocking beside it (both files in the xdist group :data:`ROTTO_ROCKING`, so one worker
+    runs it)."""
+    from walking.spatial import Rotto3D
+    from walking.spatial.frontal import swing
+
+    return swing(Rotto3D("wood"), ROCKING_HS, ROCKING_S, law="reaching")
+
+
+#: the xdist group of the files that share :func:`blocked` and :func:`pd`
+FRONTAL_RUNS = "frontal-runs"
+
+
 @pytest.fixture(scope="session")
 def blocked() -> object:
-    """``frontal-blocked`` (short), run once per session."""
+    """``frontal-blocked`` (short), run once per session (tests/test_frontal_scenarios.py and
+    tests/test_frontal_reference.py, both in the xdist group :data:`FRONTAL_RUNS`)."""
     import walking.frontal.scenarios  # noqa: F401  (registers the scenarios)
     from walking import run_scenario
 
@@ -73,7 +124,7 @@ def blocked() -> object:
 
 @pytest.fixture(scope="session")
 def pd() -> object:
-    """``frontal-pd`` (short), run once per session."""
+    """``frontal-pd`` (short), run once per session (as :func:`blocked`)."""
     import walking.frontal.scenarios  # noqa: F401
     from walking import run_scenario
 
