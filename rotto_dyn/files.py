@@ -95,3 +95,93 @@ def check_output(path: str | Path, fmt: str | None = None, also: Collection[str]
                     f"{fmt} file (choose another name)"
                 )
     return p
+
+
+# ---------------------------------------------------------------------------- the output rule
+#: the kinds of file rotto writes, by what their content is: HDF5 files by their ``format``
+#: attribute, the others by their first bytes (and a figure by its extension too)
+HDF5_KINDS = ("rotto.gait", "rotto.simlog", "rotto.library")
+TEXT_KINDS = ("html", "figure", "toml", "csv", "mat", "npz")
+#: first bytes of each kind of file that is not HDF5
+_MAGIC: dict[str, tuple[bytes, ...]] = {
+    "html": (b"<!DOCTYPE html", b"<!doctype html", b"<html"),
+    "figure": (b"\x89PNG", b"%PDF", b"<?xml", b"<svg"),
+    "mat": (b"MATLAB 5.0",),
+    "npz": (b"PK\x03\x04",),
+}
+_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+
+
+def file_kind(path: Path) -> str:
+    """What an existing file is: one of :data:`HDF5_KINDS` (an orbit file is a
+    ``rotto.simlog``), ``hdf5`` for another HDF5 file, one of :data:`TEXT_KINDS`, or
+    ``unknown``."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return "unknown"
+    if head.startswith(_HDF5_MAGIC):
+        import h5py
+
+        try:  # the file's own format first: a library also holds rotto.gait groups
+            with h5py.File(path, "r") as f:
+                own = str(f.attrs.get("format", ""))
+        except (OSError, ValueError):
+            own = ""
+        if own in HDF5_KINDS:
+            return own
+        found = hdf5_formats(path) or set()
+        return next((k for k in HDF5_KINDS if k in found), "hdf5")
+    stripped = head.lstrip()
+    for kind, starts in _MAGIC.items():
+        if any(stripped.startswith(s) for s in starts):
+            return kind
+    text = head.decode("utf-8", "replace")
+    if 'format = "rotto.robot"' in text:
+        return "toml"
+    first = text.splitlines()[0] if text.strip() else ""
+    if path.suffix.lower() == ".csv" and "," in first:
+        return "csv"
+    return "unknown"
+
+
+def claim_output(
+    path: str | Path,
+    kind: str,
+    *,
+    inputs: Collection[str | Path] = (),
+    force: bool = False,
+    adds_to: bool = False,
+) -> Path:
+    """The one rule of every writer, checked before any work: ``path`` may receive a file of
+    ``kind`` (:data:`HDF5_KINDS`, :data:`TEXT_KINDS`).
+
+    Refused (an :class:`~rotto_dyn.errors.OutputError` naming the path and what to do): a
+    folder; a folder that does not exist or cannot be written; one of the command's
+    ``inputs``; an existing file of another kind (never replaced, whatever the options); an
+    existing file of the same kind unless ``force`` (or ``adds_to``: the writer adds to such
+    a file, as a gait file takes more groups and a library build completes a library).
+    Writers then write to a temporary file beside ``path`` and rename it into place
+    (:func:`atomic`), so an interrupted command leaves the old file or none.
+    """
+    from rotto_dyn.errors import OutputError
+
+    p = check_output(path)
+    target = p.resolve()
+    for source in inputs:
+        s = Path(source)
+        if s.exists() and (s.resolve() == target or (p.exists() and os.path.samefile(s, p))):
+            raise OutputError(f"{p} is this command's input; write the output to another file")
+    if not p.exists():
+        return p
+    found = file_kind(p)
+    if found != kind:
+        what = "a file rotto does not know" if found == "unknown" else f"a {found} file"
+        raise OutputError(
+            f"{p} exists and is {what}; refusing to replace it with a {kind} file (choose "
+            "another name)"
+        )
+    if not (force or adds_to):
+        raise OutputError(f"{p} exists; pass --force to replace it")
+    return p

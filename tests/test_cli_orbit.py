@@ -55,9 +55,14 @@ def test_find_writes_an_orbit_file_that_walks_down_the_slope(tmp_path: Path, cap
     foot = robot.frame_placement(motion.q[-1], "left_foot").translation
     other = robot.frame_placement(motion.q[-1], "right_foot").translation
     assert min(foot[0], other[0]) == pytest.approx(2 * stride, abs=1e-6)
-    # a second write replaces it; a simulation log written there would not clobber it
-    assert main(["orbit", "find", "compass_gait", "-o", str(path), "--json"]) == 0
+    # a second write is refused before any work unless --force, which replaces it
+    before = path.read_bytes()
+    assert main(["orbit", "find", "compass_gait", "-o", str(path), "--json"]) == 3
+    assert "pass --force" in capsys.readouterr().err and path.read_bytes() == before
+    again = ["orbit", "find", "compass_gait", "--slope", "3.5", "-o", str(path), "--force"]
+    assert main([*again, "--json"]) == 0
     capsys.readouterr()
+    assert load_orbit(path).meta["slope"] == pytest.approx(math.radians(3.5))
 
 
 def test_continue_finds_the_period_doubling_and_draws_the_diagram(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]

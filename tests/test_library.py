@@ -174,7 +174,7 @@ def test_bad_files_and_foreign_libraries_are_refused(library: Path, tmp_path: Pa
     r = rotto_here("library", "info", str(other))
     assert r.returncode == 3 and "not a rotto gait library" in r.stderr
     r = rotto_here("library", "build", "five_link", "--grid", "T=0.4", "-o", str(other))
-    assert r.returncode == 3 and "not a rotto gait library" in r.stderr
+    assert r.returncode == 3 and "is a rotto.gait file" in r.stderr
     r = rotto_here("library", "build", "five_mass", "--grid", "T=0.4", "-o", str(library))
     assert r.returncode == 3 and "cannot take gaits of five_mass" in r.stderr
     new = str(tmp_path / "new.h5")

@@ -27,6 +27,8 @@ from walking.cli.options import (
     add_side,
     figure_file,
     number,
+    output,
+    output_gait,
     robot_from_args,
 )
 
@@ -154,8 +156,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
-    if args.output:
-        check_output(args.output, GAIT_FORMAT)
+    output_gait(args, args.output, "step")
     if args.contact and not args.feasible:
         raise RottoError("--contact adds constraints to --feasible; pass both")
     if args.feasible and args.solver not in ("auto", "ipopt"):
@@ -163,8 +164,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
             f"--feasible uses the IPOPT route; it cannot go with --solver {args.solver}"
         )
     problem = _problem(args)
-    if args.output:
-        _check_group(Path(args.output), "step", args.force)
     if not args.json:
         print(
             f"solving {problem.body.name}: T = {problem.T} s, strategy {args.solver}, "
@@ -241,17 +240,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
         elif args.output:
             print(f"gait written to {args.output} (group {summary['group']})")
     return EXIT_OK if res.converged else EXIT_FAILED
-
-
-def _check_group(path: Path, group: str, force: bool) -> None:
-    """Refuse, before the work, to replace a gait already in ``path`` without ``force``."""
-    from ballistic.gait import list_gaits
-
-    if path.exists() and group in list_gaits(path) and not force:
-        raise RottoError(
-            f"{path} already holds a gait {group!r}; pass --force to replace it or choose "
-            "another file"
-        )
 
 
 def _yes(flag: bool | None) -> str:
@@ -380,8 +368,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
     if args.group and args.group not in found:
         raise RottoError(f"{args.file} has no gait {args.group!r}; its gaits are {found}")
     groups = [args.group] if args.group else found
-    if args.plot:
-        check_output(args.plot)
+    output(args, args.plot, "figure", inputs=[args.file])
     rows: list[dict[str, Any]] = []
     summaries: list[str] = []
     for group in groups:
@@ -797,6 +784,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="figure (.png, .svg or .pdf): joint angles, stick figures, CoM, phase plots",
     )
     add_json(gs)
+    add_force(gs)
     gs.set_defaults(func=cmd_gait_show)
     d = sub.add_parser(
         "demo",

@@ -14,11 +14,14 @@ import numpy as np
 from walking.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
+    add_force,
     add_json,
     add_output,
     add_spec_options,
     figure_file,
     number,
+    output,
+    output_gait,
     robot_from_args,
 )
 
@@ -26,6 +29,7 @@ from walking.cli.options import (
 def cmd_build(args: argparse.Namespace) -> int:
     from ballistic.library import BuildSettings, RunSettings, build, family_of, parse_grid
 
+    output(args, args.output, "rotto.library", adds_to=True)  # a build completes a library
     fam = family_of(robot_from_args(args), args.stage)
     axes = parse_grid(args.grid, fam.parameters)
     total = math.prod(a.size for a in axes)
@@ -90,6 +94,7 @@ _MARK = {
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    output(args, args.plot, "figure", inputs=[args.file])
     from ballistic.library import read_library
     from ballistic.problem import RESIDUAL_TOL
 
@@ -178,9 +183,8 @@ def _heat_map(info: Any, varying: list[str], path: str, quantity: str) -> None:
 
 def cmd_get(args: argparse.Namespace) -> int:
     from ballistic.library import query
-    from rotto_dyn.files import check_output
 
-    out = check_output(args.output) if args.output else None
+    out = output_gait(args, args.output, "gait", inputs=[args.file])
     point = {
         k: v
         for k, v in (("step_length", args.step_length), ("T", args.T), ("bending", args.bending))
@@ -236,9 +240,9 @@ def cmd_get(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     from ballistic.library import export
-    from rotto_dyn.files import check_output
 
-    out = check_output(args.output)
+    kind = (args.format or Path(args.output).suffix.lstrip(".")).lower()
+    out = output(args, args.output, kind, inputs=[args.file])
     gaits = export(args.file, out, args.format)
     print(
         f"wrote {out}: the index"
@@ -340,6 +344,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="what the heat map shows (default energy)",
     )
     add_json(i)
+    add_force(i)
     i.set_defaults(func=cmd_info)
     g = lsub.add_parser(
         "get",
@@ -372,6 +377,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
     add_json(g)
+    add_force(g)
     g.set_defaults(func=cmd_get)
     x = lsub.add_parser(
         "export",
@@ -385,4 +391,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     x.add_argument(
         "--format", choices=EXPORT_FORMATS, help="the format, if the extension does not say it"
     )
+    add_force(x)
     x.set_defaults(func=cmd_export)

@@ -116,8 +116,35 @@ def add_force(p: Parser) -> None:
     p.add_argument(
         "--force",
         action="store_true",
-        help="replace a gait of the same name already in the output file",
+        help="replace an output file that exists (of the same kind: a file of another kind, "
+        "or the command's input, is never replaced), or a gait of the same name in a gait file",
     )
+
+
+def output(args: argparse.Namespace, path: str | None, kind: str, **rule: Any) -> Any:
+    """:func:`rotto_dyn.files.claim_output` for an option's ``path`` (None: no output),
+    with the command's ``--force``."""
+    if path is None:
+        return None
+    from rotto_dyn.files import claim_output
+
+    return claim_output(path, kind, force=bool(getattr(args, "force", False)), **rule)
+
+
+def output_gait(args: argparse.Namespace, path: str | None, group: str, **rule: Any) -> Any:
+    """:func:`output` for a gait file, which takes more gaits: refused only when it holds a
+    gait ``group`` already and ``--force`` is not given."""
+    out = output(args, path, "rotto.gait", adds_to=True, **rule)
+    if out is not None and out.exists() and not getattr(args, "force", False):
+        from ballistic.gait import list_gaits
+        from rotto_dyn.errors import OutputError
+
+        if group in list_gaits(out):
+            raise OutputError(
+                f"{out} already holds a gait {group!r}; pass --force to replace it or choose "
+                "another file"
+            )
+    return out
 
 
 def number(

@@ -14,11 +14,13 @@ import numpy as np
 from walking.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
+    add_force,
     add_json,
     add_output,
     add_spec_options,
     figure_file,
     number,
+    output,
     robot_from_args,
 )
 
@@ -128,11 +130,9 @@ def _rimless_check(args: argparse.Namespace, orbit: Any) -> dict[str, Any] | Non
 
 
 def cmd_find(args: argparse.Namespace) -> int:
-    from rotto_dyn.files import check_output
     from walking.registry import all_scenarios
 
-    if args.output:
-        check_output(args.output, "rotto.simlog", ("rotto.orbit",))
+    output(args, args.output, "rotto.simlog")
     if args.target in all_scenarios():
         return _find_scenario(args)
     from rotto_dyn.orbit import find_orbit
@@ -206,6 +206,7 @@ def _progress(total: int, quiet: bool, unit: str) -> Any:
 
 
 def cmd_continue(args: argparse.Namespace) -> int:
+    output(args, args.plot, "figure")
     from rotto_dyn.bifurcation import ContinuationSettings, continue_orbits, period_two_branch
     from rotto_dyn.errors import ParameterError
     from rotto_dyn.model import MODELS
@@ -318,6 +319,7 @@ def _coords(text: str, names: list[str]) -> tuple[int, int]:
 
 
 def cmd_basin(args: argparse.Namespace) -> int:
+    output(args, args.plot, "figure")
     from rotto_dyn.basin import basin
     from rotto_dyn.errors import ParameterError
     from rotto_dyn.model import MODELS
@@ -458,6 +460,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_output(f, "orbit file (HDF5; rotto export-html shows it)")
     add_json(f)
+    add_force(f)
     f.set_defaults(func=cmd_find)
 
     c = osub.add_parser(
@@ -492,6 +495,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     c.add_argument("--plot", type=figure_file, help="bifurcation diagram (.png/.svg/.pdf)")
     add_json(c)
+    add_force(c)
     c.set_defaults(func=cmd_continue)
 
     b = osub.add_parser(
@@ -528,4 +532,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     b.add_argument("--plot", type=figure_file, help="the basin on the two coordinates")
     add_json(b)
+    add_force(b)
     b.set_defaults(func=cmd_basin)

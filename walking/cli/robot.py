@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from rotto_dyn.errors import OutputError
-from rotto_dyn.files import atomic, check_output
+from rotto_dyn.files import atomic, claim_output
 from walking.cli.options import (
     EXIT_OK,
     add_json,
@@ -126,9 +126,7 @@ def cmd_init(args: argparse.Namespace) -> int:
     path = Path(args.output)
     if path.suffix != ".toml":
         raise OutputError(f"{path}: a robot spec file ends in .toml")
-    check_output(path)
-    if path.exists() and not args.force:
-        raise OutputError(f"{path} exists; pass --force to replace it")
+    claim_output(path, "toml", force=args.force)
     args.model = args.robot_name
     robot = robot_from_args(args)
     text = robot.spec.to_toml()

@@ -10,10 +10,9 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from rotto_dyn.files import check_output
 from rotto_dyn.hybrid import SimLog
 from rotto_dyn.logfile import FORMAT as LOG_FORMAT
-from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file
+from walking.cli.options import EXIT_FAILED, EXIT_OK, add_force, add_json, figure_file, output
 from walking.registry import all_scenarios, get_scenario
 from walking.scenarios import ScenarioResult
 
@@ -142,10 +141,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         n: _per_scenario(Path(args.save_log), n, several, ".h5") for n in names if args.save_log
     }
     for n in names:  # every output is checked before the first run
-        if args.plot:
-            check_output(plots[n])
-        if args.save_log:
-            check_output(logs[n], LOG_FORMAT)
+        output(args, str(plots[n]) if args.plot else None, "figure")
+        output(args, str(logs[n]) if args.save_log else None, LOG_FORMAT)
     out = []
     results: dict[str, ScenarioResult] = {}
     for k, name in enumerate(names, 1):
@@ -197,6 +194,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_log_show(args: argparse.Namespace) -> int:
     from rotto_dyn.logfile import load_log
 
+    output(args, args.plot, "figure", inputs=[args.file])
     saved = load_log(args.file)
     log = saved.log
     meta = saved.meta
@@ -217,7 +215,7 @@ def cmd_log_show(args: argparse.Namespace) -> int:
         "package_version": meta.get("package_version"),
     }
     if args.plot:
-        path = check_output(args.plot)
+        path = Path(args.plot)
         body = saved.bodies[log.mode[0]]
         names = [n for n in body.joint_names if n != "root_joint"]
         if len(names) != log.q.shape[1]:
@@ -276,6 +274,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "with --all one file per scenario (the name gets _SCENARIO); never replaces a gait file",
     )
     add_json(s)
+    add_force(s)
     s.set_defaults(func=cmd_simulate)
     lg = sub.add_parser(
         "log", help="simulation-log files: show", description="Inspect simulation-log files."
@@ -292,4 +291,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--plot", type=figure_file, metavar="FILE", help="figure file (.png, .svg or .pdf)"
     )
     add_json(ls)
+    add_force(ls)
     ls.set_defaults(func=cmd_log_show)

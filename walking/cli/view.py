@@ -17,9 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from rotto_dyn.errors import ViewerError
-from rotto_dyn.files import check_output
 from rotto_dyn.model import RobotModel
-from walking.cli.options import EXIT_OK, add_output, add_spec_options, number, robot_from_args
+from walking.cli.options import (
+    EXIT_OK,
+    add_force,
+    add_output,
+    add_spec_options,
+    number,
+    output,
+    robot_from_args,
+)
 from walking.viz.motion import MAX_FRAMES, Motion
 from walking.viz.viewer import DEFAULT_FPS, VIEWS, MeshWarning
 
@@ -103,7 +110,7 @@ def _frames(n: int) -> str:
 def cmd_export_html(args: argparse.Namespace) -> int:
     from walking.viz.viewer import export_html
 
-    out = check_output(args.output)
+    out = output(args, args.output, "html", inputs=[args.file])
     motion = load_motion(args.file, args.gait, args.duration, args)
     # the meshes drawn as boxes are printed below, once each, not as Python warnings
     warnings.simplefilter("ignore", MeshWarning)
@@ -220,4 +227,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     _common(e)
     add_output(e, "HTML file to write", required=True)
+    add_force(e)
     e.set_defaults(func=cmd_export_html)

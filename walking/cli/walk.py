@@ -9,7 +9,16 @@ import math
 import sys
 from typing import Any
 
-from walking.cli.options import EXIT_FAILED, EXIT_OK, add_json, figure_file, jsonable, number
+from walking.cli.options import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_force,
+    add_json,
+    figure_file,
+    jsonable,
+    number,
+    output,
+)
 
 ROBOTS = ("five-mass", "rotto")
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
@@ -100,16 +109,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
     args.ground = args.ground or "rigid"
     args.energy = 1.0 if args.energy is None else args.energy
     args.duration = 30.0 if args.duration is None else args.duration
-    from rotto_dyn.files import check_output
     from walking.sagittal.controller import WalkParameters
     from walking.sagittal.walk import Walker, parse_push, parse_schedule, walk_cycle
 
-    if args.save_log:
-        check_output(args.save_log, "rotto.simlog")
-    if args.plot:
-        check_output(args.plot)
-    if args.family_plot:
-        check_output(args.family_plot)
+    output(args, args.save_log, "rotto.simlog")
+    output(args, args.plot, "figure")
+    output(args, args.family_plot, "figure")
     if args.family:
         from walking.sagittal.walk import parse_family
 
@@ -381,4 +386,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--family-plot", type=figure_file, metavar="FILE", help="figure of the family")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     add_json(w)
+    add_force(w)
     w.set_defaults(func=cmd_walk)

@@ -8,21 +8,18 @@ import json
 import sys
 from typing import Any
 
-from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable
+from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
 
 
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
-    from rotto_dyn.files import check_output
     from walking.sagittal.walk import WalkError, parse_schedule
     from walking.spatial import Rotto3D
     from walking.spatial.walk import parse_push, summary, thesis_rows, walk
 
-    if args.plot:
-        check_output(args.plot)
-    if args.save_log:
-        check_output(args.save_log, "rotto.simlog")
+    output(args, args.plot, "figure")
+    output(args, args.save_log, "rotto.simlog")
     args.ground = args.ground or "wood"
     args.energy = 1.5 if args.energy is None else args.energy
     args.duration = 20.0 if args.duration is None else args.duration

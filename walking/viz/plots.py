@@ -41,7 +41,8 @@ from cycler import cycler
 from matplotlib.figure import Figure, FigureBase
 from matplotlib.lines import Line2D
 
-from rotto_dyn.errors import DimensionError, ParameterError
+from rotto_dyn.errors import DimensionError, OutputError, ParameterError
+from rotto_dyn.files import atomic
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.stance import StanceModel
@@ -996,7 +997,11 @@ def save(fig: Figure, path: str | Path, dpi: float | None = None) -> Path:
         raise ParameterError(f"cannot write a figure as {p.name}: use one of {', '.join(FORMATS)}")
     if not p.parent.is_dir():
         raise ParameterError(f"cannot write {p}: folder {p.parent} does not exist")
-    fig.savefig(p, format=fmt, dpi=dpi or STYLE["savefig.dpi"])
+    try:
+        with atomic(p) as tmp:  # an interrupted write leaves the old figure or none
+            fig.savefig(tmp, format=fmt, dpi=dpi or STYLE["savefig.dpi"])
+    except OSError as exc:
+        raise OutputError(f"cannot write {p}: {exc.strerror or exc}") from None
     return p
 
 
