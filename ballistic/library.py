@@ -39,6 +39,7 @@ query solves the step at the exact point from the blended gaits of the grid cell
 
 from __future__ import annotations
 
+import asyncio
 import fcntl
 import hashlib
 import itertools
@@ -46,9 +47,13 @@ import json
 import logging
 import math
 import os
+import signal
+import socket
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from functools import cache
 from pathlib import Path
@@ -73,6 +78,12 @@ LIBRARY_VERSION = 1
 
 class LibraryError(RottoError):
     """A library that cannot be built, read or queried as asked."""
+
+
+#: the most grid points a library takes (and a grid axis holds): each is a solve of about a
+#: second on a worker and some 50 kB of file, so this is a day's build on a small cluster
+#: and a file of gigabytes; a larger family is several libraries
+MAX_GRID_POINTS = 100_000
 
 
 # ---------------------------------------------------------------------- grids
@@ -119,6 +130,12 @@ def parse_grid(text: str, allowed: Mapping[str, str]) -> list[Axis]:
                 lo, hi, n = float(fields[0]), float(fields[1]), int(fields[2])
                 if n < 1:
                     raise LibraryError(f"grid axis {name}: n = {n}; give at least 1 value")
+                if n > MAX_GRID_POINTS:
+                    raise LibraryError(
+                        f"grid axis {name}: n = {n} is more than a library takes "
+                        f"({MAX_GRID_POINTS} grid points); split the range into several "
+                        "libraries"
+                    )
                 if lo > hi:
                     raise LibraryError(f"grid axis {name}: lo {lo:g} > hi {hi:g}")
                 values = tuple(float(x) for x in np.linspace(lo, hi, n))
@@ -131,6 +148,13 @@ def parse_grid(text: str, allowed: Mapping[str, str]) -> list[Axis]:
         if not all(math.isfinite(v) for v in values):
             raise LibraryError(f"grid axis {name}: values must be finite, not {spec!r}")
         axes.append(Axis(name, values))
+        total = math.prod(a.size for a in axes)
+        if total > MAX_GRID_POINTS:
+            raise LibraryError(
+                f"grid of {' x '.join(str(a.size) for a in axes)} = {total} points: more than "
+                f"a library takes ({MAX_GRID_POINTS} grid points); split it into several "
+                "libraries"
+            )
     if not axes:
         raise LibraryError("empty grid: give at least one axis, e.g. 'step_length=0.1:0.4:16'")
     return axes
@@ -704,24 +728,80 @@ def journal_dir(path: Path) -> Path:
     return path.with_name(f".{path.name}.journal")
 
 
+def lock_path(path: Path) -> Path:
+    """The lock file of a library's build, beside it."""
+    return path.with_name(path.name + ".lock")
+
+
 @contextmanager
 def build_lock(path: Path) -> Iterator[None]:
-    """Hold ``<library>.lock`` for a build; refuse when another build holds it."""
-    lock = path.with_name(path.name + ".lock")
-    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-    try:
+    """Hold ``<library>.lock`` for a build; refuse when another build holds it.
+
+    The lock is ``fcntl.flock`` on that file, which the operating system releases when its
+    holder ends, however it ends (``kill -9`` included): a lock file that a dead build left
+    is stale, taken over by the next build and removed when that one ends. The file names
+    its holder (process, host, start time) for the message of a refused build. It is removed
+    while still locked, and a build that locked a file since removed (a race with the
+    holder's end) locks the new one instead.
+
+    Raises:
+        LibraryError: another live process holds the lock.
+    """
+    lock = lock_path(path)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            holder = _lock_holder(fd)
+            os.close(fd)
             raise LibraryError(
-                f"{path} is being built by another process (it holds {lock}); wait for it or "
-                "build into another file"
+                f"{path} is being built by {holder} (it holds {lock}); wait for it to finish "
+                "or build into another file"
             ) from None
+        try:
+            mine = os.path.samestat(os.fstat(fd), os.stat(lock))
+        except FileNotFoundError:
+            mine = False
+        if mine:
+            break
+        os.close(fd)
+    try:
+        since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime())
+        me = {"pid": os.getpid(), "host": socket.gethostname(), "since": since}
         os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        os.write(fd, json.dumps(me).encode())
         yield
     finally:
+        lock.unlink(missing_ok=True)
         os.close(fd)
+
+
+def _lock_holder(fd: int) -> str:
+    """Who holds a lock file, as its holder wrote it. A holder that has just taken over a
+    stale lock may not have written itself yet (the file names a process of this host that
+    has ended, or none): read again for a moment."""
+    for _ in range(20):
+        try:
+            os.lseek(fd, 0, os.SEEK_SET)
+            h = json.loads(os.read(fd, 4096).decode())
+            pid, host, since = int(h["pid"]), str(h["host"]), str(h["since"])
+        except (OSError, ValueError, KeyError, TypeError):  # just created, not yet written
+            pid, host, since = 0, "", ""
+        if pid and (host != socket.gethostname() or _alive(pid)):
+            return f"process {pid} on {host} since {since}"
+        time.sleep(0.05)
+    return "another process"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        return True
+    return True
 
 
 @dataclass
@@ -757,13 +837,68 @@ def _check_library(f: h5py.File, path: Path) -> None:
         )
 
 
+#: the attribute that holds the SHA-256 of the library's root (its attributes, index and
+#: URDF) and of each gait group (:func:`_digest`): HDF5 checks none of the bytes a gait's
+#: numbers and JSON attributes are made of, so a damaged file would read back wrong numbers
+DIGEST = "sha256"
+#: what to do with a damaged library
+_DAMAGED = "restore a copy, or build the library again into another file"
+#: what reading a damaged HDF5 file raises (h5py's errors for damaged structures, JSON's for
+#: damaged text)
+_READ_ERRORS = (OSError, RuntimeError, KeyError, ValueError, TypeError)
+
+
+def _as_bytes(value: Any) -> bytes:
+    """An attribute's or a dataset's value as bytes, with its type and shape."""
+    if isinstance(value, bytes):
+        return value
+    if isinstance(value, str):
+        return value.encode()
+    a = np.asarray(value)
+    if a.dtype.kind == "O":
+        return repr(a.tolist()).encode()
+    return f"{a.dtype.str}{a.shape}".encode() + a.tobytes()
+
+
+def _digest(group: h5py.Group, members: bool = True) -> str:
+    """SHA-256 of a group's attributes (but :data:`DIGEST`), of its datasets with theirs,
+    and (``members``) of its subgroups; without ``members``, the root of a library, whose
+    gait groups carry digests of their own."""
+    h = hashlib.sha256()
+
+    def attrs(obj: h5py.HLObject) -> None:
+        for k in sorted(obj.attrs):
+            if k != DIGEST:
+                h.update(k.encode() + b"=" + _as_bytes(obj.attrs[k]))
+
+    attrs(group)
+    for name in sorted(group):
+        obj = group[name]
+        if isinstance(obj, h5py.Dataset):
+            h.update(name.encode() + b":" + _as_bytes(obj[()]))
+            attrs(obj)
+        elif members and isinstance(obj, h5py.Group):
+            h.update(name.encode() + b"/" + _digest(obj).encode())
+    return h.hexdigest()
+
+
+def _check_digest(group: h5py.Group, what: str, path: Path, members: bool = True) -> None:
+    """Refuse a group whose content no longer matches its digest (a library written before
+    digests has none: nothing to check)."""
+    if DIGEST in group.attrs and _digest(group, members) != str(group.attrs[DIGEST]):
+        raise LibraryError(f"{path} is damaged: {what} does not match its checksum; {_DAMAGED}")
+
+
 def read_library(path: str | Path) -> LibraryInfo:
-    """The metadata and index of a library file, without its trajectories.
+    """The metadata and index of a library file, without its trajectories; its checksum
+    (:data:`DIGEST`) checked.
 
     Raises:
-        LibraryError: no such file, not HDF5, or not a library.
+        LibraryError: no such file, a folder, not HDF5, not a library, or damaged.
     """
     path = Path(path)
+    if path.is_dir():
+        raise LibraryError(f"{path} is a folder, not a library file; give the library's file")
     if not path.is_file():
         raise LibraryError(f"{path}: no such library file")
     try:
@@ -771,32 +906,91 @@ def read_library(path: str | Path) -> LibraryInfo:
     except OSError as exc:
         raise LibraryError(f"cannot read {path} as an HDF5 library: {exc}") from None
     with f:
-        _check_library(f, path)
-        rows = json.loads(f["index"][()]) if "index" in f else []
-        spec_json = str(f.attrs.get("robot_spec", ""))
-        urdf = bytes(f["urdf"][()]).decode() if "urdf" in f else ""
-        return LibraryInfo(
-            family=str(f.attrs["family"]),
-            model=str(f.attrs["model"]),
-            parameters_hash=str(f.attrs["parameters_hash"]),
-            parameters=json.loads(f.attrs["parameters"]),
-            settings=json.loads(f.attrs["settings"]),
-            package_version=str(f.attrs["package_version"]),
-            rows=rows,
-            ref=FamilyRef(str(f.attrs["family"]), spec_json, urdf),
-        )
+        try:
+            _check_library(f, path)
+            _check_digest(f, "its index", path, members=False)
+            rows = json.loads(f["index"][()]) if "index" in f else []
+            spec_json = str(f.attrs.get("robot_spec", ""))
+            urdf = bytes(f["urdf"][()]).decode() if "urdf" in f else ""
+            return LibraryInfo(
+                family=str(f.attrs["family"]),
+                model=str(f.attrs["model"]),
+                parameters_hash=str(f.attrs["parameters_hash"]),
+                parameters=json.loads(f.attrs["parameters"]),
+                settings=json.loads(f.attrs["settings"]),
+                package_version=str(f.attrs["package_version"]),
+                rows=[dict(r) for r in rows],
+                ref=FamilyRef(str(f.attrs["family"]), spec_json, urdf),
+            )
+        except _READ_ERRORS as exc:
+            raise LibraryError(
+                f"{path} is damaged: its index does not read back ({type(exc).__name__}: "
+                f"{exc}); {_DAMAGED}"
+            ) from None
+
+
+def _stored_gait(path: Path, key: str) -> Gait:
+    """The gait group ``gait_<key>`` of a library file, its checksum checked.
+
+    Raises:
+        LibraryError: the group is damaged; GaitError: there is no such group.
+    """
+    name = f"gait_{key}"
+    try:
+        with h5py.File(path, "r") as f:
+            g = f.get(name)
+            if isinstance(g, h5py.Group):
+                _check_digest(g, f"its gait {key}", path)
+        return Gait.load(path, name)
+    except _READ_ERRORS as exc:
+        raise LibraryError(
+            f"{path} is damaged: its gait {key} does not read back ({type(exc).__name__}: "
+            f"{exc}); {_DAMAGED}"
+        ) from None
+
+
+def verify_library(path: str | Path) -> LibraryInfo:
+    """:func:`read_library`, and every converged gait the index lists read back in full and
+    checked against its checksum.
+
+    Raises:
+        LibraryError: as :func:`read_library`, or a gait missing or damaged (the first
+            found named).
+    """
+    path = Path(path)
+    info = read_library(path)
+    key = ""
+    try:
+        with h5py.File(path, "r") as f:
+            for row in info.rows:
+                if row.get("status") != "converged":
+                    continue
+                key = str(row["key"])
+                g = f.get(f"gait_{key}")
+                if not isinstance(g, h5py.Group):
+                    raise LibraryError(
+                        f"{path} is damaged: its index lists the gait {key}, which the file "
+                        f"lacks; {_DAMAGED}"
+                    )
+                _check_digest(g, f"its gait {key}", path)
+    except _READ_ERRORS as exc:
+        raise LibraryError(
+            f"{path} is damaged: its gait {key} does not read back ({type(exc).__name__}: "
+            f"{exc}); {_DAMAGED}"
+        ) from None
+    return info
 
 
 def load_gait(path: str | Path, key: str) -> Gait:
     """The gait stored under ``key``.
 
     Raises:
-        LibraryError: not a library, or no converged gait under that key.
+        LibraryError: not a library, no converged gait under that key, or that gait damaged.
     """
     info = read_library(path)
     if not any(r["key"] == key and r["status"] == "converged" for r in info.rows):
         raise LibraryError(f"{path} holds no converged gait {key!r}")
-    return Gait.load(path, f"gait_{key}")
+    return _stored_gait(Path(path), key)
 
 
 def _journal(path: Path, clean: bool = False) -> tuple[dict[str, dict[str, Any]], list[Path]]:
@@ -894,8 +1088,13 @@ def merge(path: Path, fam: Family, settings: BuildSettings) -> int:
                     with h5py.File(p, "r") as src:
                         for name in src:
                             src.copy(src[name], dst, name=name)
+            for name in dst:
+                g = dst[name]
+                if name.startswith("gait_") and DIGEST not in g.attrs:
+                    g.attrs[DIGEST] = _digest(g)
             ordered = sorted(index.values(), key=lambda r: [r[k] for k in fam.parameters])
             dst.create_dataset("index", data=json.dumps(ordered))
+            dst.attrs[DIGEST] = _digest(dst, members=False)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -942,6 +1141,21 @@ class BuildReport:
     statuses: dict[str, int] = field(default_factory=dict)
     """status -> points, over the whole grid"""
 
+    @property
+    def stored(self) -> int:
+        """grid points with a record in the library (converged or failed)"""
+        return self.total - self.statuses.get("missing", 0)
+
+
+class BuildInterrupted(KeyboardInterrupt):
+    """A build stopped by an interrupt (Ctrl-C, or a signal its caller turns into one) once
+    the points it had committed were merged into the library, which is complete and valid:
+    :attr:`report` says what it holds, and the same build again computes only the rest."""
+
+    def __init__(self, report: BuildReport) -> None:
+        super().__init__(f"{report.stored} of {report.total} grid points stored")
+        self.report = report
+
 
 def chains(axes: Sequence[Axis]) -> tuple[str, list[list[dict[str, float]]]]:
     """The grid cut into chains along the step-time axis (``T`` if present, else the
@@ -965,43 +1179,184 @@ def build(
     on_entry: Callable[[Entry], None] | None = None,
 ) -> BuildReport:
     """Build (or complete) the library ``path`` of ``family_name`` over ``axes`` (module
-    docstring). ``on_entry`` is called with each point as it is committed."""
+    docstring). ``on_entry`` is called with each point as it is committed.
+
+    Raises:
+        LibraryError: a grid point without a problem, a library of another family or other
+            settings at ``path``, another build holding its lock, a scheduler address that
+            is malformed or does not answer (:func:`check_scheduler`).
+        BuildInterrupted: a KeyboardInterrupt during the build, once what was committed is
+            in the library (nothing is written when nothing was).
+    """
     from rotto_dyn.files import check_output
 
     settings = settings or BuildSettings()
     run = run or RunSettings()
     fam = family(family_name)
     path = check_output(path)  # an existing file must be a library: _check_compatible
+    if run.scheduler:
+        check_scheduler(run.scheduler)
     t0 = time.perf_counter()
     with build_lock(path):
         _check_compatible(path, fam, settings)
-        for chain in chains(axes)[1]:  # every point must make a problem before any work
-            for point in chain:
-                fam.problem(point)
-        done = stored_rows(path, clean=True)
-        along, grid = chains(axes)
-        total = sum(len(c) for c in grid)
+        grid = chains(axes)[1]
         keyed = [[(gait_key(fam, p, settings), p) for p in c] for c in grid]
-        already = sum(1 for c in keyed for k, _ in c if k in done)
-        todo = total - already
-        report = BuildReport(path, total, already, 0, 0, 0, 0.0)
-        if todo:
-            _run(fam, keyed, done, path, settings, run, report, on_entry)
+        report = BuildReport(path, sum(len(c) for c in grid), 0, 0, 0, 0, 0.0)
+        try:
+            for chain in grid:  # every point must make a problem before any work
+                for point in chain:
+                    fam.problem(point)
+            done = stored_rows(path, clean=True)
+            report.already = sum(1 for c in keyed for k, _ in c if k in done)
+            if report.already < report.total:
+                _run(fam, keyed, done, path, settings, run, report, on_entry)
+        except KeyboardInterrupt:
+            if _journal(path)[1]:
+                merge(path, fam, settings)
+            _tally(report, keyed, t0)
+            raise BuildInterrupted(report) from None
         merge(path, fam, settings)
-        final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
-        for c in keyed:
-            for k, _ in c:
-                st = final.get(k, {}).get("status", "missing")
-                report.statuses[st] = report.statuses.get(st, 0) + 1
-        report.wall_s = time.perf_counter() - t0
+        _tally(report, keyed, t0)
         return report
+
+
+def _tally(report: BuildReport, keyed: list[list[tuple[str, dict[str, float]]]], t0: float) -> None:
+    """The statuses of the grid's points as the library holds them, and the wall time."""
+    path = report.path
+    final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
+    for c in keyed:
+        for k, _ in c:
+            st = final.get(k, {}).get("status", "missing")
+            report.statuses[st] = report.statuses.get(st, 0) + 1
+    report.wall_s = time.perf_counter() - t0
+
+
+#: how long a build waits for a Dask scheduler given by address to answer [s]
+SCHEDULER_TIMEOUT_S = 5.0
+#: protocols of a scheduler address (all over TCP)
+_SCHEDULER_PROTOCOLS = ("tcp", "tls", "ws", "wss")
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse a Dask scheduler address (``tcp://host:port``, or ``host:port``) that is
+    malformed, where nothing listens, or where what listens does not answer Dask's handshake,
+    each within :data:`SCHEDULER_TIMEOUT_S` (Dask's own connect waits for that answer without
+    a limit, and retries a refused connection for 30 s).
+
+    Raises:
+        LibraryError: saying which.
+    """
+    from distributed.comm import connect
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    usage = "write tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+    try:
+        protocol, location = parse_address(address)
+        if protocol not in _SCHEDULER_PROTOCOLS:
+            raise ValueError(f"protocol {protocol!r} is not one of {list(_SCHEDULER_PROTOCOLS)}")
+        host, port = parse_host_port(location)
+        if not host or not 0 < int(port) < 65536:
+            raise ValueError(f"no host, or port {port} outside 1..65535")
+    except (ValueError, TypeError) as exc:
+        raise LibraryError(f"scheduler address {address!r}: {exc}; {usage}") from None
+    try:
+        socket.create_connection((host, int(port)), timeout=SCHEDULER_TIMEOUT_S).close()
+    except OSError as exc:
+        raise LibraryError(
+            f"no Dask scheduler reachable at {address} within {SCHEDULER_TIMEOUT_S:g} s "
+            f"({exc}); start one (`dask scheduler`) or leave out the address for a local "
+            "cluster"
+        ) from None
+
+    async def handshake() -> None:
+        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S)
+        await comm.close()
+
+    async def bounded() -> None:
+        await asyncio.wait_for(handshake(), SCHEDULER_TIMEOUT_S)
+
+    # in a thread of its own: the caller may be running an event loop (a notebook)
+    with ThreadPoolExecutor(1) as pool:
+        try:
+            pool.submit(asyncio.run, bounded()).result()
+        # anything: what a peer that is not Dask makes Dask raise is not documented (an
+        # OSError, a MemoryError for a garbage message length, ...)
+        except Exception as exc:  # noqa: BLE001
+            what = (
+                f"no answer within {SCHEDULER_TIMEOUT_S:g} s"
+                if isinstance(exc, TimeoutError)
+                else f"{type(exc).__name__}: {exc}"
+            )
+            raise LibraryError(
+                f"{address} does not answer as a Dask scheduler ({what}); check the address"
+            ) from None
+
+
+def _connect(address: str) -> Any:
+    """A Dask client of the scheduler at ``address`` (:func:`check_scheduler` first).
+
+    Raises:
+        LibraryError: as :func:`check_scheduler`, or the client cannot start there.
+    """
+    from distributed import Client
+
+    check_scheduler(address)
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT_S)
+    except Exception as exc:  # noqa: BLE001  (as in check_scheduler)
+        raise LibraryError(
+            f"{address} does not answer as a Dask scheduler within {SCHEDULER_TIMEOUT_S:g} s "
+            f"({type(exc).__name__}: {exc}); check the address"
+        ) from None
+
+
+def _local_cluster(workers: int) -> Any:
+    """A ``LocalCluster`` of ``workers`` processes that ignore SIGINT.
+
+    A Ctrl-C at the terminal reaches the whole process group: workers that took it would
+    die printing tracebacks, while the client stops them anyway. So they are started with
+    SIGINT ignored (a disposition a spawned process keeps; a Ctrl-C in that second is not
+    seen), and a worker plugin ignores it in any worker a nanny starts again later. The
+    scheduler's HTTP server (health checks) listens on a free port: on its default, 8787,
+    it warns when another build or cluster has it.
+    """
+    from distributed import LocalCluster
+
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+            silence_logs=logging.CRITICAL,  # (a closing cluster logs heartbeat errors)
+        )
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old if old is not None else signal.default_int_handler)
+
+
+def _ignoring_sigint() -> Any:
+    """A worker plugin: the worker ignores SIGINT (:func:`_local_cluster`)."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreSigint(WorkerPlugin):
+        name = "rotto-ignore-sigint"
+
+        def setup(self, worker: Any) -> None:
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreSigint()
 
 
 def _seed_from(path: Path, key: str, segments: int) -> Array | None:
     """The node states of a stored converged point (journal first, then the library)."""
     j = journal_dir(path) / f"{key}.h5"
     try:
-        gait = Gait.load(j) if j.exists() else Gait.load(path, f"gait_{key}")
+        gait = Gait.load(j) if j.exists() else _stored_gait(path, key)
     except RottoError:
         return None
     return node_states(gait, segments)
@@ -1017,25 +1372,21 @@ def _run(
     report: BuildReport,
     on_entry: Callable[[Entry], None] | None,
 ) -> None:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
     from tqdm import tqdm
 
-    if run.scheduler:
-        cluster = None
-        client = Client(run.scheduler)
-    else:
-        cluster = LocalCluster(
-            n_workers=run.workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,  # (a closing cluster logs heartbeat errors)
+    with ExitStack() as closing:  # on the way out: the bar, the client, the cluster
+        if run.scheduler:
+            client = closing.enter_context(_connect(run.scheduler))
+        else:
+            cluster = closing.enter_context(_local_cluster(run.workers))
+            client = closing.enter_context(Client(cluster))
+            client.register_plugin(_ignoring_sigint())
+        todo = sum(1 for c in keyed for k, _ in c if k not in done)
+        bar = closing.enter_context(
+            tqdm(total=todo, unit="gait", disable=not run.progress, dynamic_ncols=True)
         )
-        client = Client(cluster)
-    todo = sum(1 for c in keyed for k, _ in c if k not in done)
-    bar = tqdm(total=todo, unit="gait", disable=not run.progress, dynamic_ncols=True)
-    last_merge = time.perf_counter()
-    try:
+        last_merge = time.perf_counter()
         cursor = [0] * len(keyed)  # next point of each chain
         chain_of: dict[Any, int] = {}
         seeds: list[tuple[Array | None, dict[str, float] | None]] = [(None, None)] * len(keyed)
@@ -1087,11 +1438,6 @@ def _run(
             if time.perf_counter() - last_merge > run.checkpoint_s:
                 merge(path, fam, settings)
                 last_merge = time.perf_counter()
-    finally:
-        bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 # ---------------------------------------------------------------------- queries
@@ -1203,7 +1549,7 @@ class Library:
 
     def gait(self, key: str) -> Gait:
         """The stored gait under ``key``."""
-        return Gait.load(self.path, f"gait_{key}")
+        return _stored_gait(self.path, key)
 
     def blend(
         self,
@@ -1322,7 +1668,8 @@ def export(path: str | Path, out: str | Path, fmt: str | None = None) -> int:
     format is taken from ``out``'s extension unless given. The file is written atomically.
 
     Raises:
-        LibraryError: an unknown format, or not a library.
+        LibraryError: an unknown format, not a library, or a damaged one
+            (:func:`verify_library`: nothing is exported from it).
     """
     import csv
 
@@ -1330,7 +1677,7 @@ def export(path: str | Path, out: str | Path, fmt: str | None = None) -> int:
     fmt = (fmt or out.suffix.lstrip(".")).lower()
     if fmt not in EXPORT_FORMATS:
         raise LibraryError(f"unknown export format {fmt!r}; use one of {list(EXPORT_FORMATS)}")
-    info = read_library(path)
+    info = verify_library(path)
     columns = ["key", *info.parameters, *INDEX_FIELDS]
     rows = info.rows
     if fmt == "csv":
@@ -1352,7 +1699,7 @@ def export(path: str | Path, out: str | Path, fmt: str | None = None) -> int:
     for r in rows:
         if r["status"] != "converged":
             continue
-        g = Gait.load(path, f"gait_{r['key']}")
+        g = _stored_gait(Path(path), r["key"])
         fields = {
             "t": np.asarray(g.t),
             "q": np.asarray(g.q),

@@ -12,6 +12,7 @@ a clean build of the same grid for the killed one.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -155,11 +156,15 @@ def test_a_killed_build_resumes_without_recomputing(library: Path, tmp_path: Pat
 
 
 def test_a_second_build_is_refused_while_one_runs(tmp_path: Path) -> None:
+    """Mutations caught: a refused build that removes the lock of the build it was refused by,
+    or a build that leaves its lock file behind."""
     path = tmp_path / "busy.h5"
+    lock = tmp_path / "busy.h5.lock"
     with build_lock(path):
         r = _rotto("library", "build", "five_link", "--grid", "T=0.4", "-o", str(path))
-    assert r.returncode == 3 and "being built by another process" in r.stderr, r.stderr
-    assert not path.exists()
+        assert lock.exists()  # the holder's, left alone by the refused build
+    assert r.returncode == 3 and f"being built by process {os.getpid()}" in r.stderr, r.stderr
+    assert not path.exists() and not lock.exists()
 
 
 @pytest.mark.slow

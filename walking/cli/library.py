@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
+import signal
+import sys
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +33,14 @@ from walking.cli.options import (
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    from ballistic.library import BuildSettings, RunSettings, build, family_of, parse_grid
+    from ballistic.library import (
+        BuildInterrupted,
+        BuildSettings,
+        RunSettings,
+        build,
+        family_of,
+        parse_grid,
+    )
 
     output(args, args.output, "rotto.library", adds_to=True)  # a build completes a library
     fam = family_of(robot_from_args(args), args.stage)
@@ -38,20 +51,43 @@ def cmd_build(args: argparse.Namespace) -> int:
             f"library of {fam.name}: {total} grid points ("
             + " x ".join(f"{a.name} {a.size}" for a in axes)
             + f") into {args.output}, "
-            + (f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers")
+            + (
+                f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers"
+            ),
+            flush=True,
         )
-    report = build(
-        fam.ref,
-        axes,
-        args.output,
-        BuildSettings(timeout_s=args.timeout),
-        RunSettings(
-            workers=args.workers,
-            scheduler=args.scheduler,
-            checkpoint_s=args.checkpoint,
-            progress=not args.json and not args.quiet,
-        ),
-    )
+    with _terminate_as_interrupt() as received:
+        try:
+            report = build(
+                fam.ref,
+                axes,
+                args.output,
+                BuildSettings(timeout_s=args.timeout),
+                RunSettings(
+                    workers=args.workers,
+                    scheduler=args.scheduler,
+                    checkpoint_s=args.checkpoint,
+                    progress=not args.json and not args.quiet,
+                ),
+            )
+        except BuildInterrupted as stop:
+            r = stop.report
+            signum = received[0] if received else signal.SIGINT
+            print(
+                f"rotto: interrupted ({signal.Signals(signum).name}): {r.stored} of {r.total} "
+                f"grid points stored in {r.path} (computed {r.computed} new, reused "
+                f"{r.already}); resume with: {_resume_command(args)}",
+                file=sys.stderr,
+            )
+            return 128 + int(signum)
+        except KeyboardInterrupt:  # before the build started, or in its clean-up
+            signum = received[0] if received else signal.SIGINT
+            print(
+                f"rotto: interrupted ({signal.Signals(signum).name}); resume with: "
+                f"{_resume_command(args)}",
+                file=sys.stderr,
+            )
+            return 128 + int(signum)
     summary = {
         "library": str(report.path),
         "grid_points": report.total,
@@ -66,12 +102,64 @@ def cmd_build(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(
-            f"{report.total} points: {report.already} already stored, {report.computed} "
-            f"computed ({report.converged} converged, {report.failed} failed) in "
+            f"{report.total} points: computed {report.computed} new ({report.converged} "
+            f"converged, {report.failed} failed), reused {report.already} stored, in "
             f"{report.wall_s:.1f} s; the library now holds "
             + ", ".join(f"{n} {s}" for s, n in sorted(report.statuses.items()))
         )
     return EXIT_OK if report.statuses.get("missing", 0) == 0 else EXIT_FAILED
+
+
+@contextmanager
+def _terminate_as_interrupt() -> Iterator[list[int]]:
+    """SIGTERM raises KeyboardInterrupt, as SIGINT does, so that a build stopped either way
+    takes the same clean path; yields the list the handler records the signal in (empty for
+    SIGINT). Only in the main thread (signals are delivered there alone)."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _resume_command(args: argparse.Namespace) -> str:
+    """The command that completes this build: the same robot, grid, output and solver
+    settings (they are part of each stored gait's key), and the same run options."""
+    cmd = ["rotto", "library", "build", args.model, "--grid", args.grid, "-o", args.output]
+    for side_frame in args.foot or ():
+        cmd += ["--foot", side_frame]
+    for folder in args.package_dir or ():
+        cmd += ["--package-dir", folder]
+    if args.stage is not None:
+        cmd += ["--stage", args.stage]
+    if args.scheduler:
+        cmd += ["--scheduler", args.scheduler]
+    elif args.workers != DEFAULT_WORKERS:
+        cmd += ["--workers", f"{args.workers}"]
+    for flag, default, _ in BUILD_SECONDS:
+        value = getattr(args, flag[2:])
+        if value != default:
+            cmd += [flag, repr(value)]
+    cmd += [flag for flag in ("--quiet", "--json") if getattr(args, flag[2:])]
+    return shlex.join(cmd)
+
+
+#: local Dask workers of a build by default
+DEFAULT_WORKERS = 2
+#: a build's options in seconds: flag, default, what it is
+BUILD_SECONDS = (
+    ("--timeout", 120.0, "wall-clock budget of one point's solve"),
+    ("--checkpoint", 30.0, "merge the committed points into the library file this often"),
+)
 
 
 def _coverage(rows: list[dict[str, Any]], x: str, y: str) -> tuple[list[float], list[float], Any]:
@@ -95,16 +183,22 @@ _MARK = {
 
 def cmd_info(args: argparse.Namespace) -> int:
     output(args, args.plot, "figure", inputs=[args.file])
-    from ballistic.library import read_library
+    from ballistic.library import verify_library
     from ballistic.problem import RESIDUAL_TOL
 
-    info = read_library(args.file)
+    info = verify_library(args.file)
     rows = info.rows
     counts: dict[str, int] = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     feasible = sum(1 for r in rows if r.get("feasible") == 1)
     varying = [p for p in info.parameters if len({r[p] for r in rows}) > 1]
+    if args.plot and len(varying) < 2:
+        from rotto_dyn.errors import RottoError
+
+        raise RottoError(
+            f"a map needs two grid axes that vary; this library varies {varying or 'none'}"
+        )
     if args.json:
         print(
             json.dumps(
@@ -168,13 +262,8 @@ def _mark(row: dict[str, Any] | None) -> str:
 
 
 def _heat_map(info: Any, varying: list[str], path: str, quantity: str) -> None:
-    from rotto_dyn.errors import RottoError
     from walking.viz.plots import library_map
 
-    if len(varying) < 2:
-        raise RottoError(
-            f"a map needs two grid axes that vary; this library varies {varying or 'none'}"
-        )
     fig = library_map(info.rows, varying[0], varying[1], quantity, title=info.family)
     from walking.viz.plots import save
 
@@ -294,18 +383,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     b.add_argument(
         "--workers",
         type=number(1, 256, integer=True),
-        default=2,
-        help="local Dask workers, one process each (default 2; ignored with --scheduler)",
+        default=DEFAULT_WORKERS,
+        help=f"local Dask workers, one process each (default {DEFAULT_WORKERS}; ignored with "
+        "--scheduler)",
     )
     b.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="a running Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)",
     )
-    for flag, default, what in (
-        ("--timeout", 120.0, "wall-clock budget of one point's solve"),
-        ("--checkpoint", 30.0, "merge the committed points into the library file this often"),
-    ):
+    for flag, default, what in BUILD_SECONDS:
         b.add_argument(
             flag,
             type=number(0.0, 86400.0, lo_open=True),
@@ -321,7 +408,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="what a library holds: coverage map, statuses, an optional heat map",
         description="Print a library's family, settings and coverage (a mark per grid point: "
         "o converged, x not converged, F fold, B blow-up, u unstable, E error; upper case "
-        "when feasible).",
+        "when feasible). Every stored gait is read back against its checksum first: a "
+        "damaged library is refused with the gait that is damaged.",
     )
     i.add_argument("file", help="library file")
     i.add_argument(
