@@ -114,7 +114,11 @@ CLI_CASES: list[tuple[str, int, str]] = [
     ),
     (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/folder", 3, "is a folder"),
     (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/log.h5", 3, "rotto.simlog"),
-    (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/junk.h5", 3, "a file rotto does not know"),
+    (
+        f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/junk.h5",
+        3,
+        "a file rotto does not know",
+    ),
     (f"ballistic solve --absolute --q0 '{FIVE_LINK_Q0}' -o {{d}}/gait.h5", 3, "--force"),
     ("ballistic ladder -o {d}/gait.h5", 3, "is a file"),
     # files to read

@@ -95,16 +95,46 @@ def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type:
 
 
 def test_walk_rotto_bad_inputs(capsys) -> None:  # type: ignore[no-untyped-def]
-    assert main(["walk", "rotto", "--ground", "rigid", "--duration", "1"]) == 3
-    assert "compliant ground" in capsys.readouterr().err
     assert main(["walk", "rotto", "--push", "2:1", "--duration", "1"]) == 3
     assert "after the walk's end" in capsys.readouterr().err
     assert main(["walk", "rotto", "--push", "1:x", "--duration", "1"]) == 3
     assert "T:N:DEG" in capsys.readouterr().err
-    assert main(["walk", "five-mass", "--law", "optimal", "--duration", "1"]) == 3
-    assert "frontal law (3.80)" in capsys.readouterr().err
-    assert main(["walk", "five-mass", "--engine", "mujoco", "--duration", "1"]) == 3
-    assert "--engine mujoco is for ROTTO" in capsys.readouterr().err
+    # what a walker does not have is a usage error of its own parser (exit 2)
+    for argv, needle in (
+        (["walk", "rotto", "--ground", "rigid"], "invalid choice: 'rigid'"),
+        (["walk", "five-mass", "--law", "optimal"], "invalid choice: 'optimal'"),
+        (["walk", "five-mass", "--engine", "mujoco"], "an option of rotto walk rotto"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main([*argv, "--duration", "1"])
+        assert exc.value.code == 2
+        assert needle in capsys.readouterr().err
+
+
+#: relative difference of the steady speed and step of two walks with the energy law
+#: saturated [-] (measured 6e-6; within reach, 1 J to 3 J changes the speed by 40 %)
+SATURATED = 1e-4
+
+
+def test_a_set_point_out_of_reach_is_not_walking(capsys) -> None:  # type: ignore[no-untyped-def]
+    """--energy 30 J, far beyond what the five-mass walker holds: the energy law (4.20)
+    leans fully forward throughout and the walk is the same whatever the set point above
+    reach (30 J and 60 J give the same steady walk to 1e-4: the law is saturated), so
+    the walk ends "out of reach" with exit 1, not "walking" with exit 0."""
+    runs = []
+    for hs in ("30", "60"):
+        argv = ["walk", "five-mass", "--energy", hs, "--duration", "9", "--no-orbit", "--json"]
+        assert main([*argv, "--quiet"]) == 1
+        m = json.loads(capsys.readouterr().out)
+        assert m["status"] == "out of reach" and "leans fully forward" in m["message"]
+        assert m["energy"]["mean_J"] < float(hs) - 1.0
+        runs.append(m)
+    # the same walk but where omega1 crosses zero, inside the smoothed sign(omega1)'s width
+    last = [r["step_length_m"][-1] for r in runs]
+    assert last[0] == pytest.approx(last[1], rel=SATURATED)
+    assert runs[0]["steady"]["speed_m_s"] == pytest.approx(
+        runs[1]["steady"]["speed_m_s"], rel=SATURATED
+    )
 
 
 def test_walk_rotto_takes_f_from_the_ladders_step(rotto_gait_file, capsys) -> None:  # type: ignore[no-untyped-def]

@@ -40,17 +40,43 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _finish(p: argparse.ArgumentParser) -> None:
-    """Every help page ends with the exit codes; every command group names its commands."""
+    """Every help page ends with the exit codes; every command group names its commands;
+    every command knows its own parser (:func:`_unknown`)."""
     p.epilog = p.epilog or EXIT_CODES
-    for action in p._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            action.help = action.help or f"one of: {', '.join(action.choices)}"
-            for child in action.choices.values():
-                _finish(child)
+    groups = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+    for action in groups:
+        action.help = action.help or f"one of: {', '.join(action.choices)}"
+        for child in action.choices.values():
+            _finish(child)
+    if not groups:
+        p.set_defaults(_parser=p)
+
+
+def leaves(p: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """Every command's parser under ``p`` (the ones that run something)."""
+    groups = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+    if not groups:
+        return [p]
+    return [leaf for g in groups for child in g.choices.values() for leaf in leaves(child)]
+
+
+def _unknown(root: argparse.ArgumentParser, leaf: argparse.ArgumentParser, extra: list[str]):  # type: ignore[no-untyped-def]
+    """A usage error for options the command does not take, naming the commands that do."""
+    flags = [a.split("=", 1)[0] for a in extra if a.startswith("--")]
+    takers = [
+        other.prog
+        for other in leaves(root)
+        if other is not leaf and any(f in other._option_string_actions for f in flags)
+    ]
+    hint = f" ({', '.join(flags)}: an option of {', '.join(takers)})" if takers and flags else ""
+    leaf.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    root = build_parser()
+    args, extra = root.parse_known_args(argv)
+    if extra:
+        _unknown(root, args._parser, extra)
     try:
         code = int(args.func(args))
         sys.stdout.flush()  # inside the try: a reader that left shows here at the latest

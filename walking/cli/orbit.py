@@ -423,7 +423,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
             help="comma-separated start [q, v] right after an impact, rad and rad/s (default "
             "the walker's reference guess)",
         )
-        p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     f = osub.add_parser(
         "find",
@@ -471,8 +470,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--period-two follows the period-2 family born at the first doubling.",
     )
     c.add_argument("target", help="a bundled walker model")
-    c.add_argument("--param", choices=["slope"], default="slope", help="the parameter (slope)")
     common(c)
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument(
         "--to", type=number(-60.0, 60.0), required=True, metavar="DEG", help="end slope [deg]"
     )
@@ -506,6 +505,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     b.add_argument("target", help="a bundled walker model")
     common(b)
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.add_argument(
         "--coords", help="two state coordinates by name or index (default the two first rates)"
     )

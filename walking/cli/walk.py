@@ -20,7 +20,6 @@ from walking.cli.options import (
     output,
 )
 
-ROBOTS = ("five-mass", "rotto")
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
 
 
@@ -92,23 +91,7 @@ def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
-    if args.robot == "rotto":
-        from walking.cli.walk3d import cmd_walk_rotto
-
-        return cmd_walk_rotto(args)
-    from walking.sagittal.walk import WalkError
-
-    if args.engine != "rotto":
-        raise WalkError("rotto walk five-mass: --engine mujoco is for ROTTO (rotto walk rotto)")
-    if args.law == "optimal":
-        raise WalkError(
-            "rotto walk five-mass: --law optimal is the frontal law (3.80)-(3.81) of ROTTO "
-            "(rotto walk rotto); the sagittal laws are thesis and integral"
-        )
-    args.law = args.law or "thesis"
-    args.ground = args.ground or "rigid"
-    args.energy = 1.0 if args.energy is None else args.energy
-    args.duration = 30.0 if args.duration is None else args.duration
+    energy = 1.0 if args.energy is None else args.energy
     from walking.sagittal.controller import WalkParameters
     from walking.sagittal.walk import Walker, parse_push, parse_schedule, walk_cycle
 
@@ -126,7 +109,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         direction=args.direction,
         knee_max=math.radians(args.knee_max),
     )
-    setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
+    setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
     pushes = [parse_push(p) for p in args.push or ()]
     constraint = _constraint(args, amplitude)
     ground: Any = None
@@ -253,30 +236,158 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "walk",
         help="sagittal walking of the five-mass biped (section 5.3), 3-D walking of ROTTO "
         "(section 5.4.2)",
+        description="Walk a biped from standing under an energy law. `rotto walk five-mass`: "
+        "the sagittal walk of section 5.3; `rotto walk rotto`: ROTTO in 3-D (section 5.4.2). "
+        "Each takes only the options it uses (`rotto walk five-mass --help`, `rotto walk "
+        "rotto --help`). Exit 1 when the robot falls or the set point is out of its reach.",
+    )
+    walkers = w.add_subparsers(dest="robot", required=True, metavar="ROBOT")
+    five = walkers.add_parser(
+        "five-mass",
+        help="the five-mass biped of section 5.3, sagittal",
         description="Walk the five-mass biped of section 5.3 from standing: position loops "
         "on every joint but the passive support, the knee function (4.16), the step "
         "constraint f_sri (4.17) from a ballistic step, the body set point (4.18) and an "
         "energy law (4.20). Reports step time, step length, speed, energy tracking, "
         "torques, cost of transport, a fall if there is one, and the stride map's fixed "
-        "point and Floquet multipliers at the last set point. `rotto walk rotto` walks ROTTO in "
-        "3-D: it rocks on its soles under a frontal energy law and the sagittal step follows "
-        "the rocking, (4.21)-(4.22); it reports steps, step length, foot lift, knee bend, "
-        "support-leg angle, speed and energy, on rotto's ground or MuJoCo's (--engine). Exit "
-        "1 when the robot falls.",
+        "point and Floquet multipliers at the last set point. Exit 1 when the robot falls, "
+        "or when the energy stays beyond the law's full lean below the set point (a set "
+        "point out of the walker's reach: status 'out of reach').",
     )
-    w.add_argument(
-        "robot",
-        choices=ROBOTS,
-        help="the walker (five-mass: section 5.3; rotto: section 5.4.2, on --ground wood)",
+    _step_source(
+        five,
+        "a gait file whose step gives the constraint (its stored one, or a fit to its samples: "
+        "a step of compass, five_mass or five_link)",
     )
-    src = w.add_mutually_exclusive_group()
-    src.add_argument(
-        "--gait",
-        metavar="FILE",
-        help="a gait file whose step gives the constraint (its stored one, or a fit to its "
-        "samples: a step of compass, five_mass or five_link; for rotto also a ROTTO step of "
-        "rotto ballistic ladder, its support angle centred)",
+    _energy(five, "1")
+    five.add_argument(
+        "--law",
+        choices=["thesis", "integral"],
+        default="thesis",
+        help="the thesis's proportional law (4.20), or ours with integral action, which "
+        "reaches its set point (default thesis)",
     )
+    five.add_argument(
+        "--direction",
+        choices=["forward", "backward"],
+        default="forward",
+        help="walk forward (knee factor 1.1 in (4.17)) or backward (0.9) (default forward)",
+    )
+    five.add_argument(
+        "--ground",
+        choices=["rigid", "wood", "carpet"],
+        default="rigid",
+        help="rigid ground (impacts, default), or the compliant wood or carpet of "
+        "urdf/parameters.toml (spring-damper feet, no impact map; the stride map is not "
+        "computed there)",
+    )
+    five.add_argument(
+        "--amplitude",
+        type=number(0.0, 60.0, lo_open=True),
+        default=20.0,
+        metavar="DEG",
+        help="inter-leg amplitude phi_2max [deg] (section 5.3: 20)",
+    )
+    five.add_argument(
+        "--knee-max",
+        type=number(0.0, 90.0, lo_open=True),
+        default=40.0,
+        metavar="DEG",
+        help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40; not given by "
+        "the thesis)",
+    )
+    _duration(five, 30.0)
+    five.add_argument(
+        "--push",
+        action="append",
+        metavar="T:N",
+        help="a horizontal push on the torso of N [N s] at T [s] (repeatable)",
+    )
+    _outputs(five)
+    five.add_argument(
+        "--no-orbit", action="store_true", help="skip the stride map's fixed point (minutes)"
+    )
+    five.add_argument(
+        "--compare",
+        action="store_true",
+        help="the thesis's step times and speeds (section 5.3) beside the walk's: its first "
+        "set point against the thesis's first regime, its second against the one after "
+        "the increase (use --schedule for both)",
+    )
+    five.add_argument(
+        "--family",
+        metavar="A:B:STEP",
+        help="after the walk, follow its gait to the set points A, A+STEP, ..., B [J] "
+        "(down and up from the walk's own; the stride map's fixed point and multipliers at "
+        "each, 8 s of walking between them; rigid ground only)",
+    )
+    five.add_argument(
+        "--family-plot", type=figure_file, metavar="FILE", help="figure of the family"
+    )
+    _common(five)
+    five.set_defaults(func=cmd_walk)
+
+    from walking.cli.walk3d import cmd_walk_rotto
+
+    rotto = walkers.add_parser(
+        "rotto",
+        help="ROTTO in 3-D (section 5.4.2), on rotto's ground or MuJoCo's",
+        description="Walk ROTTO in 3-D from standing: it rocks on its soles under a frontal "
+        "energy law and the sagittal step follows the rocking, (4.21)-(4.22). Reports "
+        "steps, step length, foot lift, knee bend, support-leg angle, speed and energy, on "
+        "rotto's ground or MuJoCo's (--engine). Exit 1 when the robot falls.",
+    )
+    _step_source(
+        rotto,
+        "a gait file whose step gives the constraint: a ROTTO step of rotto ballistic ladder "
+        "(its support angle centred), or a planar biped's step (compass, five_mass, "
+        "five_link)",
+    )
+    _energy(rotto, "1.5, reached along a 3 s ramp")
+    rotto.add_argument(
+        "--law",
+        choices=["thesis", "optimal", "integral"],
+        default="integral",
+        help="the thesis's frontal law (3.83), its optimal frontal law (3.80)-(3.81), or ours "
+        "with integral action, which reaches its set point (default integral)",
+    )
+    rotto.add_argument(
+        "--engine",
+        choices=["rotto", "mujoco"],
+        default="rotto",
+        help="rotto's simulator and ground, or MuJoCo's (the independent cross-check, "
+        "`pip install rotto[mujoco]`) (default rotto)",
+    )
+    rotto.add_argument(
+        "--ground",
+        choices=["wood", "carpet"],
+        default="wood",
+        help="the compliant wood (default) or carpet of urdf/parameters.toml (on rotto's "
+        "carpet it falls within 3 s: one sole there is softer in pitch, 121 N m/rad, than "
+        "gravity topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction "
+        "only)",
+    )
+    _duration(rotto, 20.0)
+    rotto.add_argument(
+        "--push",
+        action="append",
+        metavar="T:N[:DEG]",
+        help="a horizontal push on the torso of N [N s] at T [s], forward or DEG from the "
+        "heading, 90 to the robot's left (repeatable)",
+    )
+    _outputs(rotto)
+    rotto.add_argument(
+        "--compare",
+        action="store_true",
+        help="the thesis's figures of section 5.4.2 beside the walk's",
+    )
+    _common(rotto)
+    rotto.set_defaults(func=cmd_walk_rotto)
+
+
+def _step_source(p: argparse.ArgumentParser, gait_help: str) -> None:
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--gait", metavar="FILE", help=gait_help)
     src.add_argument(
         "--constraint",
         choices=CONSTRAINTS,
@@ -285,106 +396,45 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "biped (Fig. 5.14 b, default), the compass's of section 5.2.3, or a plain linear "
         "or sinusoidal one of the same amplitude",
     )
-    w.add_argument("--group", help="the gait's group in --gait FILE (when it holds several)")
-    energy = w.add_mutually_exclusive_group()
+    p.add_argument("--group", help="the gait's group in --gait FILE (when it holds several)")
+
+
+def _energy(p: argparse.ArgumentParser, default: str) -> None:
+    energy = p.add_mutually_exclusive_group()
     energy.add_argument(
         "--energy",
-        type=number(0.0),
+        type=number(0.0, lo_open=True),
         default=None,
         metavar="J",
-        help="energy set point H_s [J], counted from standing still (default 1; rotto: 1.5, "
-        "reached along a 3 s ramp)",
+        help=f"energy set point H_s [J], counted from standing still (default {default})",
     )
     energy.add_argument(
         "--schedule",
         metavar="T:J,...",
         help="set points from times on, e.g. '0:1,12:1.5,20:0.5' [s:J]",
     )
-    w.add_argument(
-        "--law",
-        choices=["thesis", "optimal", "integral"],
-        default=None,
-        help="the thesis's proportional law ((4.20); for rotto the frontal (3.83)), rotto "
-        "only: the thesis's optimal frontal law (3.80)-(3.81), or ours with integral action, "
-        "which reaches its set point (default: thesis for five-mass, integral for rotto)",
-    )
-    w.add_argument(
-        "--engine",
-        choices=["rotto", "mujoco"],
-        default="rotto",
-        help="rotto walk rotto only: rotto's simulator and ground, or MuJoCo's (the "
-        "independent cross-check, `pip install rotto[mujoco]`) (default rotto)",
-    )
-    w.add_argument(
-        "--direction",
-        choices=["forward", "backward"],
-        default="forward",
-        help="walk forward (knee factor 1.1 in (4.17)) or backward (0.9) (default forward)",
-    )
-    w.add_argument(
-        "--ground",
-        choices=["rigid", "wood", "carpet"],
-        default=None,
-        help="rigid ground (impacts, default), or the compliant wood or carpet of "
-        "urdf/parameters.toml (spring-damper feet, no impact map; the stride map is not "
-        "computed there); rotto walks on wood (default) or carpet (on rotto's carpet it "
-        "falls within 3 s: one sole there is softer in pitch, 121 N m/rad, than gravity "
-        "topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction only)",
-    )
-    w.add_argument(
-        "--amplitude",
-        type=number(0.0, 60.0, lo_open=True),
-        default=20.0,
-        metavar="DEG",
-        help="inter-leg amplitude phi_2max [deg] (section 5.3: 20)",
-    )
-    w.add_argument(
-        "--knee-max",
-        type=number(0.0, 90.0, lo_open=True),
-        default=40.0,
-        metavar="DEG",
-        help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40; not given by "
-        "the thesis)",
-    )
-    w.add_argument(
+
+
+def _duration(p: argparse.ArgumentParser, default: float) -> None:
+    p.add_argument(
         "--duration",
         type=number(0.0, 3600.0, lo_open=True),
-        default=None,
+        default=default,
         metavar="S",
-        help="how long to walk [s] (default 30; rotto: 20)",
+        help=f"how long to walk [s] (default {default:g})",
     )
-    w.add_argument(
-        "--push",
-        action="append",
-        metavar="T:N",
-        help="a horizontal push on the torso of N [N s] at T [s] (repeatable; rotto: "
-        "T:N forward or T:N:DEG, DEG from the heading, 90 to the robot's left)",
-    )
-    w.add_argument("--plot", type=figure_file, metavar="FILE", help="figure (.png, .svg, .pdf)")
-    w.add_argument(
+
+
+def _outputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plot", type=figure_file, metavar="FILE", help="figure (.png, .svg, .pdf)")
+    p.add_argument(
         "--save-log",
         metavar="H5",
         help="write the walk (HDF5) for `rotto export-html` / `rotto view` / `rotto log show`",
     )
-    w.add_argument(
-        "--no-orbit", action="store_true", help="skip the stride map's fixed point (minutes)"
-    )
-    w.add_argument(
-        "--compare",
-        action="store_true",
-        help="the thesis's step times and speeds (section 5.3) beside the walk's: its first "
-        "set point against the thesis's first regime, its second against the one after "
-        "the increase (use --schedule for both)",
-    )
-    w.add_argument(
-        "--family",
-        metavar="A:B:STEP",
-        help="after the walk, follow its gait to the set points A, A+STEP, ..., B [J] "
-        "(down and up from the walk's own; the stride map's fixed point and multipliers at "
-        "each, 8 s of walking between them; rigid ground only)",
-    )
-    w.add_argument("--family-plot", type=figure_file, metavar="FILE", help="figure of the family")
-    w.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_json(w)
-    add_force(w)
-    w.set_defaults(func=cmd_walk)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json(p)
+    add_force(p)

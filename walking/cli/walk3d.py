@@ -14,31 +14,16 @@ from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
-    from walking.sagittal.walk import WalkError, parse_schedule
+    from walking.sagittal.walk import parse_schedule
     from walking.spatial import Rotto3D
     from walking.spatial.walk import parse_push, summary, thesis_rows, walk
 
     output(args, args.plot, "figure")
     output(args, args.save_log, "rotto.simlog")
-    args.ground = args.ground or "wood"
-    args.energy = 1.5 if args.energy is None else args.energy
-    args.duration = 20.0 if args.duration is None else args.duration
-    if args.ground == "rigid":
-        raise WalkError(
-            "rotto walk rotto: ROTTO walks on a compliant ground: --ground wood or carpet"
-        )
     pushes = [parse_push(p) for p in args.push or ()]
-    unused = [
-        f"--{name.replace('_', '-')}"
-        for name in ("family", "family_plot")
-        if getattr(args, name, None)
-    ]
-    if unused:
-        raise WalkError(f"rotto walk rotto: {', '.join(unused)} are options of the five-mass walk")
-    law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching", None: "reaching"}[
-        args.law
-    ]
-    setpoint: Any = parse_schedule(args.schedule) if args.schedule else args.energy
+    law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}[args.law]
+    energy = 1.5 if args.energy is None else args.energy
+    setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
     constraint = _constraint(args)
     robot = Rotto3D(args.ground)
     if not (args.json or args.quiet):

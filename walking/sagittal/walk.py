@@ -592,6 +592,10 @@ class WalkResult:
             schedule_values=tuple(walker.schedule.values),
         )
         res.metrics = walk_metrics(res, walker)
+        short = _out_of_reach(res, walker) if status == "walking" else None
+        if short is not None:
+            res.status, res.message = "out of reach", short
+            res.metrics.update(status=res.status, message=short)
         return res
 
     @property
@@ -667,6 +671,30 @@ def _ground_violation(
                 ),
             )
     return None
+
+
+def _out_of_reach(res: WalkResult, walker: Walker) -> str | None:
+    """Why the set point is out of the walker's reach, or None: over the whole steady window
+    (the last :data:`STEADY_STEPS` steps after the last set-point change or push) the energy
+    stayed more than ``1 / gamma`` below the set point, the band beyond which (4.20) asks
+    for its full lean ``Delta_max``: the energy law gave all it has and the energy did not
+    come up. A walk that ends so is not one at its set point."""
+    steady, energy = res.metrics.get("steady"), res.metrics.get("energy")
+    gamma = walker.controller.params.gamma
+    if not steady or not energy or gamma <= 0:
+        return None
+    t_a = steady["from_s"]
+    late = res.log.t >= t_a
+    gap = res.Hs[late] - res.H[late]
+    if gap.size == 0 or float(np.min(gap)) <= 1.0 / gamma:
+        return None
+    return (
+        f"over the last {steady['steps']} steps the energy stayed {float(np.min(gap)):.3g} J "
+        f"or more below the set point {energy['setpoint_J']:.4g} J (mean "
+        f"{energy['mean_J']:.4g} J), beyond the 1/gamma = {1.0 / gamma:.3g} J at which the "
+        "energy law (4.20) leans fully forward: it gave all it has and the energy did not "
+        "come up"
+    )
 
 
 def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
