@@ -18,6 +18,7 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from rotto_dyn.errors import RottoError
 from walking.cli import ballistic, library, models, orbit, robot, simulate, view, walk
@@ -60,7 +61,9 @@ def leaves(p: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
     return [leaf for g in groups for child in g.choices.values() for leaf in leaves(child)]
 
 
-def _unknown(root: argparse.ArgumentParser, leaf: argparse.ArgumentParser, extra: list[str]):  # type: ignore[no-untyped-def]
+def _unknown(
+    root: argparse.ArgumentParser, leaf: argparse.ArgumentParser, extra: list[str]
+) -> NoReturn:
     """A usage error for options the command does not take, naming the commands that do."""
     flags = [a.split("=", 1)[0] for a in extra if a.startswith("--")]
     takers = [
@@ -69,7 +72,7 @@ def _unknown(root: argparse.ArgumentParser, leaf: argparse.ArgumentParser, extra
         if other is not leaf and any(f in other._option_string_actions for f in flags)
     ]
     hint = f" ({', '.join(flags)}: an option of {', '.join(takers)})" if takers and flags else ""
-    leaf.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
+    leaf.error(f"unrecognized arguments: {' '.join(extra)}{hint}")  # exits 2
 
 
 def main(argv: Sequence[str] | None = None) -> int:
