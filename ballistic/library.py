@@ -31,6 +31,12 @@ its key (:func:`gait_key`: the model's parameter hash, the family, the grid poin
 solver settings) and seeds each chain from its last stored point. A lock file
 (``<name>.lock``, ``fcntl.flock``) refuses a second build into the same library while one
 runs; the operating system releases it when its holder dies, even by ``kill -9``.
+An interrupt (Ctrl-C, or a SIGTERM the caller turns into one) merges what was committed and
+raises :class:`BuildInterrupted` with the count; the workers never take the Ctrl-C
+(:func:`_stop_signals_held`). The root and every gait group carry a SHA-256 of their
+content (:data:`DIGEST`), checked on reading: a damaged file is refused, never read as
+other numbers. A grid is bounded (:data:`MAX_GRID_POINTS`) before any value is made, and a
+scheduler given by address must answer within :data:`SCHEDULER_TIMEOUT_S`.
 
 **Queries** (:class:`Library`): the index is read once, so a lookup is an array search; a
 query solves the step at the exact point from the blended gaits of the grid cell around it
@@ -69,7 +75,7 @@ from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import ShootingSettings, solve_lm
 from ballistic.virtual import fit as fit_virtual
 from rotto_dyn.errors import RottoError
-from rotto_dyn.files import atomic, package_version, temporary_beside
+from rotto_dyn.files import atomic, check_input, package_version, temporary_beside
 from rotto_dyn.multibody import Array
 
 LIBRARY_FORMAT = "rotto.library"
@@ -745,11 +751,17 @@ def build_lock(path: Path) -> Iterator[None]:
     holder's end) locks the new one instead.
 
     Raises:
-        LibraryError: another live process holds the lock.
+        LibraryError: another live process holds the lock, or it cannot be created there.
     """
     lock = lock_path(path)
     while True:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise LibraryError(
+                f"cannot create the lock file {lock} of a build into {path} ({exc.strerror}); "
+                "build into a folder you can write"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -896,11 +908,7 @@ def read_library(path: str | Path) -> LibraryInfo:
     Raises:
         LibraryError: no such file, a folder, not HDF5, not a library, or damaged.
     """
-    path = Path(path)
-    if path.is_dir():
-        raise LibraryError(f"{path} is a folder, not a library file; give the library's file")
-    if not path.is_file():
-        raise LibraryError(f"{path}: no such library file")
+    path = check_input(path, "library file", LibraryError)
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
@@ -1197,33 +1205,39 @@ def build(
     if run.scheduler:
         check_scheduler(run.scheduler)
     t0 = time.perf_counter()
-    with build_lock(path):
-        _check_compatible(path, fam, settings)
-        grid = chains(axes)[1]
-        keyed = [[(gait_key(fam, p, settings), p) for p in c] for c in grid]
-        report = BuildReport(path, sum(len(c) for c in grid), 0, 0, 0, 0, 0.0)
-        try:
+    grid = chains(axes)[1]
+    keyed = [[(gait_key(fam, p, settings), p) for p in c] for c in grid]
+    report = BuildReport(path, sum(len(c) for c in grid), 0, 0, 0, 0, 0.0)
+    try:
+        with build_lock(path):
+            _check_compatible(path, fam, settings)
             for chain in grid:  # every point must make a problem before any work
                 for point in chain:
                     fam.problem(point)
             done = stored_rows(path, clean=True)
             report.already = sum(1 for c in keyed for k, _ in c if k in done)
-            if report.already < report.total:
-                _run(fam, keyed, done, path, settings, run, report, on_entry)
-        except KeyboardInterrupt:
-            if _journal(path)[1]:
-                merge(path, fam, settings)
-            _tally(report, keyed, t0)
-            raise BuildInterrupted(report) from None
-        merge(path, fam, settings)
+            try:
+                if report.already < report.total:
+                    _run(fam, keyed, done, path, settings, run, report, on_entry)
+            except KeyboardInterrupt:  # what was committed goes into the library
+                if _journal(path)[1]:
+                    merge(path, fam, settings)
+                raise
+            merge(path, fam, settings)
+    except KeyboardInterrupt:
         _tally(report, keyed, t0)
-        return report
+        raise BuildInterrupted(report) from None
+    _tally(report, keyed, t0)
+    return report
 
 
 def _tally(report: BuildReport, keyed: list[list[tuple[str, dict[str, float]]]], t0: float) -> None:
     """The statuses of the grid's points as the library holds them, and the wall time."""
     path = report.path
-    final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
+    try:
+        final = {r["key"]: r for r in read_library(path).rows} if path.exists() else {}
+    except LibraryError:  # not a library (an interrupt before that was checked): none stored
+        final = {}
     for c in keyed:
         for k, _ in c:
             st = final.get(k, {}).get("status", "missing")
@@ -1231,23 +1245,28 @@ def _tally(report: BuildReport, keyed: list[list[tuple[str, dict[str, float]]]],
     report.wall_s = time.perf_counter() - t0
 
 
-#: how long a build waits for a Dask scheduler given by address to answer [s]
-SCHEDULER_TIMEOUT_S = 5.0
+#: how long a build waits for a Dask scheduler given by address to accept the connection
+#: and answer Dask's handshake, both together [s] (a scheduler answers in milliseconds, on
+#: another continent in well under a second)
+SCHEDULER_TIMEOUT_S = 2.0
+#: how long the client then takes to start on a scheduler that answered [s]
+CLIENT_TIMEOUT_S = 30.0
 #: protocols of a scheduler address (all over TCP)
 _SCHEDULER_PROTOCOLS = ("tcp", "tls", "ws", "wss")
 
 
 def check_scheduler(address: str) -> None:
     """Refuse a Dask scheduler address (``tcp://host:port``, or ``host:port``) that is
-    malformed, where nothing listens, or where what listens does not answer Dask's handshake,
-    each within :data:`SCHEDULER_TIMEOUT_S` (Dask's own connect waits for that answer without
-    a limit, and retries a refused connection for 30 s).
+    malformed, where nothing listens, or where what listens does not answer Dask's handshake
+    within :data:`SCHEDULER_TIMEOUT_S` in all (Dask's own connect retries a refused
+    connection for 30 s, and waits for a silent peer's answer without a limit).
 
     Raises:
         LibraryError: saying which.
     """
     from distributed.comm import connect
     from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.security import Security
 
     usage = "write tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"
     try:
@@ -1259,21 +1278,25 @@ def check_scheduler(address: str) -> None:
             raise ValueError(f"no host, or port {port} outside 1..65535")
     except (ValueError, TypeError) as exc:
         raise LibraryError(f"scheduler address {address!r}: {exc}; {usage}") from None
+    deadline = time.monotonic() + SCHEDULER_TIMEOUT_S
     try:
         socket.create_connection((host, int(port)), timeout=SCHEDULER_TIMEOUT_S).close()
     except OSError as exc:
         raise LibraryError(
             f"no Dask scheduler reachable at {address} within {SCHEDULER_TIMEOUT_S:g} s "
-            f"({exc}); start one (`dask scheduler`) or leave out the address for a local "
-            "cluster"
+            f"({exc.strerror or type(exc).__name__}); start one (`dask scheduler`) or leave "
+            "out --scheduler for a local cluster"
         ) from None
+    left = max(deadline - time.monotonic(), 0.1)
+    # the client's connection arguments: a tls:// scheduler's certificates from Dask's config
+    connection_args = Security().get_connection_args("client")
 
     async def handshake() -> None:
-        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S)
+        comm = await connect(address, timeout=left, **connection_args)
         await comm.close()
 
     async def bounded() -> None:
-        await asyncio.wait_for(handshake(), SCHEDULER_TIMEOUT_S)
+        await asyncio.wait_for(handshake(), left)
 
     # in a thread of its own: the caller may be running an event loop (a notebook)
     with ThreadPoolExecutor(1) as pool:
@@ -1283,63 +1306,87 @@ def check_scheduler(address: str) -> None:
         # OSError, a MemoryError for a garbage message length, ...)
         except Exception as exc:  # noqa: BLE001
             what = (
-                f"no answer within {SCHEDULER_TIMEOUT_S:g} s"
+                f"it accepts connections but gives no answer within {SCHEDULER_TIMEOUT_S:g} s"
                 if isinstance(exc, TimeoutError)
-                else f"{type(exc).__name__}: {exc}"
+                else f"what listens there does not speak Dask's protocol ({type(exc).__name__})"
             )
             raise LibraryError(
-                f"{address} does not answer as a Dask scheduler ({what}); check the address"
+                f"{address} is not a Dask scheduler: {what}; check the address and port"
             ) from None
 
 
 def _connect(address: str) -> Any:
-    """A Dask client of the scheduler at ``address`` (:func:`check_scheduler` first).
+    """A Dask client of the scheduler at ``address``, which answered
+    :func:`check_scheduler`.
 
     Raises:
-        LibraryError: as :func:`check_scheduler`, or the client cannot start there.
+        LibraryError: the client cannot start there.
     """
     from distributed import Client
 
-    check_scheduler(address)
     try:
-        return Client(address, timeout=SCHEDULER_TIMEOUT_S)
+        return Client(address, timeout=CLIENT_TIMEOUT_S)
     except Exception as exc:  # noqa: BLE001  (as in check_scheduler)
         raise LibraryError(
-            f"{address} does not answer as a Dask scheduler within {SCHEDULER_TIMEOUT_S:g} s "
-            f"({type(exc).__name__}: {exc}); check the address"
+            f"a Dask client does not start on the scheduler at {address} within "
+            f"{CLIENT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc}); check the scheduler"
         ) from None
 
 
 def _local_cluster(workers: int) -> Any:
-    """A ``LocalCluster`` of ``workers`` processes that ignore SIGINT.
-
-    A Ctrl-C at the terminal reaches the whole process group: workers that took it would
-    die printing tracebacks, while the client stops them anyway. So they are started with
-    SIGINT ignored (a disposition a spawned process keeps; a Ctrl-C in that second is not
-    seen), and a worker plugin ignores it in any worker a nanny starts again later. The
-    scheduler's HTTP server (health checks) listens on a free port: on its default, 8787,
-    it warns when another build or cluster has it.
-    """
+    """A ``LocalCluster`` of ``workers`` processes, one thread each (started inside
+    :func:`_stop_signals_held`: its workers never take a Ctrl-C). The scheduler's
+    HTTP server (health checks) listens on a free port: on its default, 8787, it warns when
+    another build or cluster has it."""
     from distributed import LocalCluster
 
-    main = threading.current_thread() is threading.main_thread()
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        silence_logs=logging.CRITICAL,  # (a closing cluster logs heartbeat errors)
+    )
+
+
+@contextmanager
+def _stop_signals_held() -> Iterator[None]:
+    """Hold off SIGINT and SIGTERM while a cluster and its client start, and start the
+    workers ignoring SIGINT; a signal that came meanwhile is taken when the hold ends (a
+    KeyboardInterrupt there, with the cluster whole and closed on the way out).
+
+    A Ctrl-C at a terminal reaches the whole process group: workers that took it would die
+    printing tracebacks, while the client stops them anyway. A spawned process (Dask's way
+    of starting workers) keeps an ignored signal ignored, so SIGINT is ignored while the
+    workers start, and blocked in this thread's mask, which the threads started meanwhile
+    inherit: Linux keeps a blocked signal pending even while it is ignored, and this thread
+    takes it, with its old handler, when the hold ends. (A thread that a numerical library
+    started before, which does not block it, may take it instead, and then it is dropped:
+    a second Ctrl-C stops the build.) A worker that a nanny starts again later is born
+    taking SIGINT: :func:`_ignoring_sigint` makes it ignore it. SIGTERM's handler only notes
+    it meanwhile, in whatever thread it lands, and it is raised again once the old handler
+    is back. Only in the main thread (signals are handled there alone).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+    old_term = signal.signal(signal.SIGTERM, lambda signum, frame: noted.append(signum))
+    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        return LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-            silence_logs=logging.CRITICAL,  # (a closing cluster logs heartbeat errors)
-        )
+        yield
     finally:
-        if main:
-            signal.signal(signal.SIGINT, old if old is not None else signal.default_int_handler)
+        signal.signal(signal.SIGINT, old_int)
+        signal.signal(signal.SIGTERM, old_term)
+        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a Ctrl-C meanwhile: here
+        if noted:
+            signal.raise_signal(signal.SIGTERM)
 
 
 def _ignoring_sigint() -> Any:
-    """A worker plugin: the worker ignores SIGINT (:func:`_local_cluster`)."""
+    """A worker plugin: the worker ignores SIGINT (:func:`_stop_signals_held`)."""
     from distributed.diagnostics.plugin import WorkerPlugin
 
     class IgnoreSigint(WorkerPlugin):
@@ -1376,12 +1423,13 @@ def _run(
     from tqdm import tqdm
 
     with ExitStack() as closing:  # on the way out: the bar, the client, the cluster
-        if run.scheduler:
-            client = closing.enter_context(_connect(run.scheduler))
-        else:
-            cluster = closing.enter_context(_local_cluster(run.workers))
-            client = closing.enter_context(Client(cluster))
-            client.register_plugin(_ignoring_sigint())
+        with _stop_signals_held():
+            if run.scheduler:
+                client = closing.enter_context(_connect(run.scheduler))
+            else:
+                cluster = closing.enter_context(_local_cluster(run.workers))
+                client = closing.enter_context(Client(cluster))
+                client.register_plugin(_ignoring_sigint())
         todo = sum(1 for c in keyed for k, _ in c if k not in done)
         bar = closing.enter_context(
             tqdm(total=todo, unit="gait", disable=not run.progress, dynamic_ncols=True)

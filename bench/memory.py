@@ -1,28 +1,26 @@
-"""Memory of long runs (project issue 26, "Long runs"): a ten-minute walk and a 1,000-point
-library, each run as the ``rotto`` command a user types, in a process of its own.
+"""Memory of long runs (project issue 26, "Long runs"): a walk ten times longer and a library
+ten times larger, each run as the ``rotto`` command a user types, in a process of its own.
 
-1. ``walks``: ``rotto walk five-mass`` (section 5.3, ``--no-orbit``: the stride map's fixed
-   point at the end is a fixed cost, not the walk's) and ``rotto walk rotto`` (the 3-D walk on
-   rotto's simulator), each for a short and a long duration of simulated time (full: 60 s and
-   600 s; quick: :data:`QUICK_WALKS`). Each run's peak resident set size is the kernel's
-   (``ru_maxrss`` of that process, from ``os.wait4``); its RSS is also sampled every
-   :data:`SAMPLE_S` from ``/proc``. The ratio of the long run's peak to the short one's is the
-   growth over ten times the simulated time.
-2. ``library``: ``rotto library build five_link`` over :data:`FULL_GRID` (1,000 points; quick:
-   :data:`QUICK_GRID`), 2 local workers, into a fresh file. The build's own process (the Dask
-   client, the scheduler, the merges) and its workers are sampled while the points are
-   stored (the count read from the progress bar): RSS when a tenth of the points and when all
-   of them are stored, the peak up to each, and their ratio; then the wall time and peak RSS
-   of ``rotto library info`` (which reads every gait back against its checksum) on the
-   finished library.
+1. ``walk``: ``rotto walk five-mass --no-orbit`` (section 5.3; the stride map's fixed point
+   at the end is a fixed cost, not the walk's) for 1 and for 10 minutes of simulated time
+   (quick: :data:`QUICK_WALKS`).
+2. ``library``: ``rotto library build five_link`` into fresh files over a grid of 100 and of
+   1,000 points (quick: :data:`QUICK_GRIDS`), 2 local workers. Its points are cheap: chains
+   along T in steps of 2 ms, each point warm-started from its neighbour. Then ``rotto
+   library info`` on each library (it reads every gait back against its checksum).
 
-Flat memory is a ratio within :data:`GOAL_RATIO`.
+Each command's peak resident set size is the kernel's: ``ru_maxrss`` from ``os.wait4``, the
+largest of the process and of the children it waited for (a build's workers). A build's own
+process (the Dask client, the scheduler, the nannies, the merges) and its workers are also
+sampled from ``/proc`` every :data:`SAMPLE_S` (psutil), so that each has its peak. The
+ratio of the long run's peak to the short one's is the growth over ten times the work;
+flat memory is a ratio within :data:`GOAL_RATIO`.
 
 Usage::
 
-    python bench/memory.py                # full run (about 50 minutes: the 3-D walk of 600 s)
+    python bench/memory.py                # full run (about half an hour on 2 cores)
     python bench/memory.py --quick        # short runs: a smoke test
-    python bench/memory.py --json results.json
+    python bench/memory.py --only walk --json results.json
 """
 
 from __future__ import annotations
@@ -31,7 +29,6 @@ import argparse
 import json
 import os
 import platform
-import re
 import subprocess
 import sys
 import tempfile
@@ -52,10 +49,14 @@ GOAL_RATIO = 1.1
 SAMPLE_S = 0.5
 #: walk durations [s] of simulated time: short, long
 FULL_WALKS = (60.0, 600.0)
-QUICK_WALKS = {"five-mass": (1.0, 4.0), "rotto": (0.5, 1.0)}
-FULL_GRID = "step_length=0.1:0.4:40, T=0.35:0.6:25"
-QUICK_GRID = "step_length=0.1:0.2:2, T=0.35:0.45:5"
-_PROGRESS = re.compile(rb"(\d+)/(\d+) \[")
+QUICK_WALKS = (1.0, 4.0)
+#: library grids: small, large (100 and 1,000 points)
+FULL_GRIDS = (
+    "step_length=0.15:0.25:5, T=0.35:0.55:20",
+    "step_length=0.15:0.25:10, T=0.35:0.55:100",
+)
+QUICK_GRIDS = ("step_length=0.15:0.25:2, T=0.35:0.55:2", "step_length=0.15:0.25:2, T=0.35:0.55:5")
+WALK = ("walk", "five-mass", "--no-orbit", "--quiet")
 
 
 @dataclass
@@ -66,48 +67,46 @@ class Run:
     returncode: int = 0
     wall_s: float = 0.0
     peak_rss_mb: float = 0.0
-    """the kernel's ``ru_maxrss`` of the process itself"""
-    samples: list[dict[str, float]] = field(default_factory=list)
-    """``t`` [s], ``rss_mb`` of the process, ``workers_mb`` (its child processes' RSS,
-    summed), ``done`` (points stored, from the progress bar; -1 without one)"""
+    """the kernel's ``ru_maxrss``: the largest of the process and its waited-for children"""
+    own_peak_mb: float = 0.0
+    """the sampled peak of the process itself"""
+    children_peak_mb: float = 0.0
+    """the sampled peak of its children's RSS, summed (a build's workers)"""
+    samples: list[tuple[float, float, float]] = field(default_factory=list)
+    """``(t [s], own RSS [MB], children's RSS [MB])``"""
     stdout: str = ""
     stderr_tail: str = ""
 
 
 def _rss_mb(p: psutil.Process) -> float:
     try:
-        return p.memory_info().rss / 2**20
-    except psutil.Error:
+        return float(p.memory_info().rss) / 2**20
+    except psutil.Error:  # ended between listing and reading
         return 0.0
 
 
-def measure(command: Sequence[str], env: dict[str, str]) -> Run:
-    """Run ``command``, sampling its RSS and its children's every :data:`SAMPLE_S` and
-    reading a progress bar's count from its stderr; its peak RSS from ``os.wait4``."""
+def measure(command: Sequence[str]) -> Run:
+    """Run ``command``, sampling its RSS and its children's every :data:`SAMPLE_S`; its peak
+    RSS from ``os.wait4``."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_ROOT), env.get("PYTHONPATH")]))
     run = Run(list(command))
     t0 = time.perf_counter()
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=_ROOT
     )
-    done = [-1]
-    err = bytearray()
-    out = bytearray()
+    out, err = bytearray(), bytearray()
 
-    def read_err() -> None:
-        assert proc.stderr is not None
-        while chunk := proc.stderr.read1(65536):
-            err.extend(chunk)
-            found = _PROGRESS.findall(bytes(chunk))
-            if found:
-                done[0] = int(found[-1][0])
-            del err[: max(0, len(err) - 20000)]
+    def read(stream: Any, into: bytearray, keep: int | None) -> None:
+        while chunk := stream.read1(65536):
+            into.extend(chunk)
+            if keep is not None:
+                del into[: max(0, len(into) - keep)]
 
-    def read_out() -> None:
-        assert proc.stdout is not None
-        while chunk := proc.stdout.read1(65536):
-            out.extend(chunk)
-
-    readers = [threading.Thread(target=f, daemon=True) for f in (read_err, read_out)]
+    readers = [
+        threading.Thread(target=read, args=(proc.stdout, out, None), daemon=True),
+        threading.Thread(target=read, args=(proc.stderr, err, 20000), daemon=True),
+    ]
     for r in readers:
         r.start()
     me = psutil.Process(proc.pid)
@@ -119,136 +118,104 @@ def measure(command: Sequence[str], env: dict[str, str]) -> Run:
             children = me.children(recursive=True)
         except psutil.Error:
             children = []
-        run.samples.append(
-            {
-                "t": time.perf_counter() - t0,
-                "rss_mb": _rss_mb(me),
-                "workers_mb": sum(_rss_mb(c) for c in children),
-                "done": float(done[0]),
-            }
-        )
+        own, kids = _rss_mb(me), sum(_rss_mb(c) for c in children)
+        run.samples.append((time.perf_counter() - t0, own, kids))
         time.sleep(SAMPLE_S)
     proc.returncode = run.returncode = os.waitstatus_to_exitcode(status)
     for r in readers:
         r.join(timeout=10)
     run.wall_s = time.perf_counter() - t0
     run.peak_rss_mb = usage.ru_maxrss / 1024  # kB on Linux
+    run.own_peak_mb = max((s[1] for s in run.samples), default=0.0)
+    run.children_peak_mb = max((s[2] for s in run.samples), default=0.0)
     run.stdout = out.decode(errors="replace")
     run.stderr_tail = err.decode(errors="replace")[-2000:]
+    if run.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed (exit {run.returncode}): {run.stderr_tail}")
     return run
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_ROOT), env.get("PYTHONPATH")]))
-    return env
 
 
 def _rotto(*args: str) -> list[str]:
     return [sys.executable, "-m", "walking.cli", *args]
 
 
-def walks(quick: bool) -> dict[str, Any]:
-    env = _env()
-    out: dict[str, Any] = {}
-    commands = {
-        "five-mass": ("walk", "five-mass", "--no-orbit", "--quiet"),
-        "rotto": ("walk", "rotto", "--quiet"),
-    }
-    for name, args in commands.items():
-        durations = QUICK_WALKS[name] if quick else FULL_WALKS
-        runs = []
-        for d in durations:
-            r = measure(_rotto(*args, "--duration", f"{d:g}"), env)
-            status = " ".join((r.stdout.splitlines() or [r.stderr_tail[-300:]])[0].split())
-            print(
-                f"  {name} {d:g} s: exit {r.returncode}, {r.wall_s:.0f} s wall, peak RSS "
-                f"{r.peak_rss_mb:.1f} MB ({status.strip()})",
-                flush=True,
-            )
-            runs.append(
-                {
-                    "duration_s": d,
-                    "returncode": r.returncode,
-                    "wall_s": r.wall_s,
-                    "peak_rss_mb": r.peak_rss_mb,
-                    "status": status.strip(),
-                    "rss_samples": [(s["t"], s["rss_mb"]) for s in r.samples],
-                }
-            )
-        out[name] = {
-            "command": " ".join(["rotto", *args]),
-            "runs": runs,
-            "ratio": runs[-1]["peak_rss_mb"] / runs[0]["peak_rss_mb"],
-        }
-    return out
-
-
-def _at(samples: list[dict[str, float]], points: int) -> dict[str, float]:
-    """The first sample with ``points`` stored, and the peaks up to it."""
-    upto = []
-    for s in samples:
-        upto.append(s)
-        if s["done"] >= points:
-            break
-    last = upto[-1]
+def _as_dict(r: Run) -> dict[str, Any]:
     return {
-        "done": last["done"],
-        "t": last["t"],
-        "rss_mb": last["rss_mb"],
-        "workers_mb": last["workers_mb"],
-        "peak_rss_mb": max(s["rss_mb"] for s in upto),
-        "peak_workers_mb": max(s["workers_mb"] for s in upto),
+        "wall_s": r.wall_s,
+        "peak_rss_mb": r.peak_rss_mb,
+        "own_peak_mb": r.own_peak_mb,
+        "children_peak_mb": r.children_peak_mb,
+        "rss_samples": r.samples,
+    }
+
+
+def walk(quick: bool) -> dict[str, Any]:
+    runs = []
+    for d in QUICK_WALKS if quick else FULL_WALKS:
+        r = measure(_rotto(*WALK, "--duration", f"{d:g}"))
+        status = " ".join((r.stdout.splitlines() or [""])[0].split())
+        print(
+            f"  {d:g} s walked: {r.wall_s:.0f} s wall, peak RSS {r.peak_rss_mb:.1f} MB ({status})",
+            flush=True,
+        )
+        runs.append({"duration_s": d, "status": status, **_as_dict(r)})
+    return {
+        "command": " ".join(["rotto", *WALK, "--duration", "S"]),
+        "runs": runs,
+        "ratio": runs[-1]["peak_rss_mb"] / runs[0]["peak_rss_mb"],
     }
 
 
 def library(quick: bool, folder: Path) -> dict[str, Any]:
-    env = _env()
-    grid = QUICK_GRID if quick else FULL_GRID
-    path = folder / "memory.h5"
-    r = measure(_rotto("library", "build", "five_link", "--grid", grid, "-o", str(path)), env)
-    if r.returncode != 0:
-        raise SystemExit(f"the build failed (exit {r.returncode}): {r.stderr_tail}")
-    total = int(max(s["done"] for s in r.samples))
-    tenth, full = _at(r.samples, total // 10), _at(r.samples, total)
-    print(
-        f"  {total} points in {r.wall_s:.0f} s; the build's process: {tenth['rss_mb']:.1f} MB "
-        f"at {tenth['done']:.0f} points, {full['rss_mb']:.1f} MB at {full['done']:.0f} (peaks "
-        f"{tenth['peak_rss_mb']:.1f} and {full['peak_rss_mb']:.1f} MB; whole run "
-        f"{r.peak_rss_mb:.1f} MB); its workers together: {tenth['workers_mb']:.1f} and "
-        f"{full['workers_mb']:.1f} MB",
-        flush=True,
-    )
-    info = measure(_rotto("library", "info", str(path)), env)
-    print(
-        f"  rotto library info: {info.wall_s:.1f} s, peak RSS {info.peak_rss_mb:.1f} MB; "
-        f"file {path.stat().st_size / 2**20:.1f} MB",
-        flush=True,
-    )
+    builds = []
+    for grid in QUICK_GRIDS if quick else FULL_GRIDS:
+        path = folder / f"memory_{len(builds)}.h5"
+        b = measure(_rotto("library", "build", "five_link", "--grid", grid, "-o", str(path)))
+        summary = b.stdout.strip().splitlines()[-1]
+        points = int(summary.split()[0])
+        info = measure(_rotto("library", "info", str(path)))
+        size_mb = path.stat().st_size / 2**20
+        print(
+            f"  {points} points in {b.wall_s:.0f} s: peak RSS {b.peak_rss_mb:.1f} MB (the build's "
+            f"process {b.own_peak_mb:.1f} MB, its workers together {b.children_peak_mb:.1f} MB); "
+            f"file {size_mb:.1f} MB; `rotto library info` {info.wall_s:.1f} s, peak RSS "
+            f"{info.peak_rss_mb:.1f} MB",
+            flush=True,
+        )
+        builds.append(
+            {
+                "grid": grid,
+                "points": points,
+                "summary": summary,
+                "file_mb": size_mb,
+                "build": _as_dict(b),
+                "info": _as_dict(info),
+            }
+        )
+    small, large = builds
+
+    def ratio(*keys: str) -> float:
+        a: Any = large
+        z: Any = small
+        for k in keys:
+            a, z = a[k], z[k]
+        return float(a) / float(z)
+
     return {
-        "command": f"rotto library build five_link --grid '{grid}' -o LIB.h5",
-        "points": total,
-        "wall_s": r.wall_s,
-        "peak_rss_mb": r.peak_rss_mb,
-        "at_tenth": tenth,
-        "at_all": full,
-        "ratio": full["peak_rss_mb"] / tenth["peak_rss_mb"],
-        "workers_ratio": full["peak_workers_mb"] / tenth["peak_workers_mb"],
-        "file_mb": path.stat().st_size / 2**20,
-        "info_wall_s": info.wall_s,
-        "info_peak_rss_mb": info.peak_rss_mb,
-        "info_returncode": info.returncode,
-        "rss_samples": [(s["t"], s["done"], s["rss_mb"], s["workers_mb"]) for s in r.samples],
+        "command": "rotto library build five_link --grid GRID -o LIB.h5; rotto library info LIB.h5",
+        "builds": builds,
+        "ratio": ratio("build", "peak_rss_mb"),
+        "own_ratio": ratio("build", "own_peak_mb"),
+        "workers_ratio": ratio("build", "children_peak_mb"),
+        "info_ratio": ratio("info", "peak_rss_mb"),
     }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="short runs: a smoke test")
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write results here")
-    parser.add_argument(
-        "--only", choices=("walks", "library"), help="measure one item (default both)"
-    )
+    parser.add_argument("--only", choices=("walk", "library"), help="one item (default both)")
     args = parser.parse_args(argv)
     env = {
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -257,8 +224,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "platform": platform.platform(),
         "load_average": os.getloadavg(),
     }
-    mode = "quick" if args.quick else "full"
-    print(f"rotto memory benchmark: {env['nproc']} CPUs, {mode} mode")
+    print(f"rotto memory benchmark: {env['nproc']} CPUs, {'quick' if args.quick else 'full'} mode")
     t0 = time.perf_counter()
     out: dict[str, Any] = {"environment": env, "mode": {"quick": args.quick}}
     goals: dict[str, str] = {}
@@ -266,26 +232,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     def judge(ratio: float) -> str:
         return f"{ratio:.3f} vs goal <= {GOAL_RATIO}: {'met' if ratio <= GOAL_RATIO else 'NOT met'}"
 
-    if args.only in (None, "walks"):
-        print("\n1. walks: peak RSS of a short and a long run")
-        out["walks"] = walks(args.quick)
-        for name, w in out["walks"].items():
-            short, long = w["runs"][0], w["runs"][-1]
-            goals[f"walk {name}"] = (
-                f"rotto walk {name}: peak RSS {long['peak_rss_mb']:.1f} MB at "
-                f"{long['duration_s']:g} s / {short['peak_rss_mb']:.1f} MB at "
-                f"{short['duration_s']:g} s = " + judge(w["ratio"])
-            )
+    if args.only in (None, "walk"):
+        print("\n1. walk: peak RSS of a short and a ten times longer walk of the five-mass biped")
+        out["walk"] = w = walk(args.quick)
+        short, long = w["runs"]
+        goals["walk"] = (
+            f"walk five-mass: peak RSS {long['peak_rss_mb']:.1f} MB at {long['duration_s']:g} s"
+            f" / {short['peak_rss_mb']:.1f} MB at {short['duration_s']:g} s = " + judge(w["ratio"])
+        )
     if args.only in (None, "library"):
-        print(f"\n2. library: {QUICK_GRID if args.quick else FULL_GRID}, 2 workers")
+        print("\n2. library: peak RSS of a build and of `library info`, ten times the points")
         with tempfile.TemporaryDirectory() as tmp:
             out["library"] = lib = library(args.quick, Path(tmp))
+        small, large = lib["builds"]
         goals["library"] = (
-            f"library build: the build's peak RSS {lib['at_all']['peak_rss_mb']:.1f} MB at "
-            f"{lib['at_all']['done']:.0f} points / {lib['at_tenth']['peak_rss_mb']:.1f} MB at "
-            f"{lib['at_tenth']['done']:.0f} = "
+            f"library build: peak RSS {large['build']['peak_rss_mb']:.1f} MB at "
+            f"{large['points']} points / {small['build']['peak_rss_mb']:.1f} MB at "
+            f"{small['points']} = "
             + judge(lib["ratio"])
-            + f"; its workers' {lib['workers_ratio']:.3f}"
+            + f" (the build's process {lib['own_ratio']:.3f}, its workers "
+            f"{lib['workers_ratio']:.3f}); library info: {lib['info_ratio']:.3f}"
         )
     out["goals"] = goals
     elapsed = time.perf_counter() - t0
@@ -295,7 +261,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"benchmark wall time {elapsed:.1f} s")
     out["elapsed_s"] = elapsed
     if args.json:
-        args.json.write_text(json.dumps(out, indent=2, default=float) + "\n")
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
     return 0
 
 

@@ -61,6 +61,28 @@ def hdf5_formats(path: Path) -> set[str] | None:
         return None
 
 
+def check_input(path: str | Path, what: str = "file", error: type[Exception] | None = None) -> Path:
+    """An input file that exists: a folder is said to be one, not a missing file.
+
+    Args:
+        what: what the file is meant to be, for the message (``"library file"``).
+        error: the error type to raise (a :class:`~rotto_dyn.errors.RottoError`; default
+            that one).
+
+    Raises:
+        RottoError: ``path`` is a folder, or there is nothing there.
+    """
+    from rotto_dyn.errors import RottoError
+
+    p = Path(path)
+    kind = error or RottoError
+    if p.is_dir():
+        raise kind(f"{p} is a folder, not a {what}; give the {what}'s path")
+    if not p.is_file():
+        raise kind(f"{p}: no such {what}")
+    return p
+
+
 def check_output(path: str | Path, fmt: str | None = None, also: Collection[str] = ()) -> Path:
     """Check, before any work, that ``path`` can be written: its folder exists and is
     writable, it is not a folder, and (for an HDF5 result of format ``fmt``) an existing

@@ -32,15 +32,28 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
 
 
-def run_bench(script: str, out: object) -> tuple[str, object]:
-    """Run ``bench/<script> --quick --json <out>``; return its stdout and the JSON it wrote."""
+def rotto_env() -> dict[str, str]:
+    """The environment of a ``python -m walking.cli`` subprocess: this tree first on its
+    module path (the interpreter's own install of rotto may be another checkout's)."""
+    import os
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+    return env
+
+
+def run_bench(script: str, out: object, *extra: str) -> tuple[str, object]:
+    """Run ``bench/<script> --quick --json <out> [extra]``; return its stdout and the JSON it
+    wrote."""
     import json
     import sys
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
     proc = subprocess.run(
-        [sys.executable, str(root / "bench" / script), "--quick", "--json", str(out)],
+        [sys.executable, str(root / "bench" / script), "--quick", "--json", str(out), *extra],
         capture_output=True,
         text=True,
         timeout=300,

@@ -15,6 +15,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from conftest import rotto_env
+
 from ballistic.library import (
     BuildSettings,
     chains,
@@ -26,13 +28,6 @@ from ballistic.library import (
 )
 
 GRID = "step_length=0.1:0.3:3, T=0.35:0.5:3"
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
-    return env
 
 
 def _dead_pid() -> int:
@@ -61,7 +56,7 @@ def test_two_builds_into_one_file_one_builds_the_other_is_refused(tmp_path: Path
     try:
         procs = [
             subprocess.Popen(
-                command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env()
+                command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=rotto_env()
             )
             for _ in range(2)
         ]

@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 import psutil
-from conftest import rotto_here
+from conftest import rotto_env, rotto_here
 
 from ballistic.library import (
     BuildSettings,
@@ -50,13 +50,6 @@ STOPPED = re.compile(
     r"rotto: interrupted \((SIG\w+)\): (\d+) of (\d+) grid points stored in (.+) \(computed "
     r"(\d+) new, reused (\d+)\); resume with: (.+)"
 )
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
-    return env
 
 
 def _start(command: list[str]) -> subprocess.Popen[str]:
@@ -68,7 +61,7 @@ def _start(command: list[str]) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=_env(),
+        env=rotto_env(),
         start_new_session=True,
     )
 
@@ -108,6 +101,18 @@ def _ignores_sigint(p: psutil.Process) -> bool:
     return bool(ignored & (1 << (signal.SIGINT - 1)))
 
 
+def _assert_all_gone(proc: subprocess.Popen[str]) -> None:
+    """The build's process group ends with it: its workers go within seconds."""
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.2)
+    raise AssertionError("processes of the interrupted build are still running")
+
+
 def _same(a: dict, b: dict) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
@@ -130,15 +135,7 @@ def _stopped(proc: subprocess.Popen[str], path: Path, signame: str) -> tuple[dic
         assert row["status"] == "converged"
         assert load_gait(path, key).residual_norm <= 1e-9
     assert sorted(os.listdir(path.parent)) == [path.name]  # no lock, journal or temporary
-    deadline = time.monotonic() + 20  # the workers go with the build
-    while time.monotonic() < deadline:
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
-            break
-        time.sleep(0.2)
-    else:
-        raise AssertionError("processes of the interrupted build are still running")
+    _assert_all_gone(proc)
     return rows, shlex.split(m[7])
 
 
@@ -183,7 +180,7 @@ def test_a_build_stopped_by_sigterm_and_by_ctrl_c_resumes_without_recomputing(
         [sys.executable, "-m", "walking.cli", *resume[1:], "--json", "--quiet"],
         capture_output=True,
         text=True,
-        env=_env(),
+        env=rotto_env(),
         timeout=300,
         check=False,
     )
@@ -198,3 +195,28 @@ def test_a_build_stopped_by_sigterm_and_by_ctrl_c_resumes_without_recomputing(
     grid = [p for c in chains(parse_grid(GRID, fam.parameters))[1] for p in c]
     assert set(final) == {gait_key(fam, p, BuildSettings()) for p in grid}
     assert sorted(os.listdir(tmp_path)) == [path.name]
+
+
+def test_a_build_stopped_while_its_cluster_starts_stops_cleanly(tmp_path: Path) -> None:
+    """SIGTERM as soon as the build's worker process exists: while its cluster starts (the
+    worker still importing, not yet connected). Mutations caught: the signal taken in the
+    middle of ``LocalCluster``'s start (Dask's ``AssertionError: Status.init`` traceback at
+    exit, workers left running), or lost (the build runs to its end: exit 0), an interrupt
+    before the build's first point not reported as one (no count of stored points)."""
+    path = tmp_path / "lib.h5"
+    command = ["rotto", "library", "build", "five_link", "--grid", GRID, "-o", str(path)]
+    proc = _start([*command, "--workers", "1"])
+    deadline = time.monotonic() + 60
+    while not _workers(proc) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert _workers(proc), "the build never started a worker"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
+    assert "Traceback" not in err and "Warning" not in err, err
+    m = STOPPED.fullmatch(err.strip().splitlines()[-1])
+    assert m and m[1] == "SIGTERM" and int(m[3]) == POINTS, err
+    stored = int(m[2])
+    assert stored == (len(read_library(path).rows) if path.exists() else 0) < POINTS
+    assert sorted(os.listdir(tmp_path)) == ([path.name] if stored else [])
+    _assert_all_gone(proc)

@@ -15,7 +15,7 @@ import numpy as np
 from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
 from rotto_dyn.errors import RottoError
-from rotto_dyn.files import check_output
+from rotto_dyn.files import check_input, check_output
 from rotto_dyn.stance import StanceModel
 from walking.cli.options import (
     EXIT_FAILED,
@@ -357,8 +357,7 @@ def cmd_gait_show(args: argparse.Namespace) -> int:
     from ballistic.feasibility import feasibility
     from ballistic.gait import Gait, list_gaits
 
-    if not Path(args.file).is_file():
-        raise RottoError(f"{args.file}: no such file")
+    check_input(args.file)
     found = list_gaits(args.file)
     if not found:
         raise RottoError(

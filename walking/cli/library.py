@@ -38,6 +38,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         BuildSettings,
         RunSettings,
         build,
+        check_scheduler,
         family_of,
         parse_grid,
     )
@@ -46,6 +47,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     fam = family_of(robot_from_args(args), args.stage)
     axes = parse_grid(args.grid, fam.parameters)
     total = math.prod(a.size for a in axes)
+    if args.scheduler:  # refused before the build's first line, as a bad grid is
+        check_scheduler(args.scheduler)
     if not args.json:
         print(
             f"library of {fam.name}: {total} grid points ("
@@ -356,8 +359,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Solve every grid point of a gait family: chains along T, each point "
         "warm-started from its neighbour (LM, then continuation, which reports folds), the "
         "first cold; failures are recorded with their reason. Finished points are committed "
-        "at once; a rerun after a crash or kill computes only what is missing. Exit 1 if a "
-        "point ends without any record.",
+        "at once; a rerun after a crash or kill computes only what is missing. Ctrl-C or "
+        "SIGTERM stops a build cleanly: what was committed is merged into the library, and "
+        "its last line is the command that completes it (exit 130 or 143). One build at a "
+        "time per file (it holds FILE.lock; a lock its dead holder left is taken over). Exit "
+        "1 if a point ends without any record.",
     )
     b.add_argument(
         "model",

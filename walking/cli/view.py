@@ -46,15 +46,15 @@ def load_motion(
     ``duration`` [s]: how long a gait is walked (default 2 s) or a log is cut to (default:
     all of it).
     """
-    from rotto_dyn.files import hdf5_formats
+    from rotto_dyn.files import check_input, hdf5_formats
     from rotto_dyn.logfile import is_log_file, load_log
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ViewerError(f"--duration must be positive seconds, not {duration}")
     path = Path(source)
     robot_file = path.suffix.lower() in (".urdf", ".xml", ".toml")
-    if path.suffix.lower() in (".h5", ".hdf5") and not path.is_file():
-        raise ViewerError(f"{source}: no such file")
+    if path.suffix.lower() in (".h5", ".hdf5"):
+        check_input(path, "file", ViewerError)
     if robot_file or not path.exists():
         spec_args = args or argparse.Namespace()
         spec_args.model = source
