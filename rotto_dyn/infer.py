@@ -24,6 +24,8 @@ from __future__ import annotations
 from difflib import get_close_matches
 from typing import TYPE_CHECKING
 
+import pinocchio as pin
+
 from rotto_dyn.errors import SpecError
 from rotto_dyn.joints import joint_kind, leg_joints, placements
 from rotto_dyn.soles import SoleBelowFrameError, check_contact, find_contact
@@ -191,6 +193,19 @@ def check_feet(robot: RobotModel) -> None:
             )
         if name == robot.root_link:
             raise SpecError(f"{robot.name}: the {side} foot {name!r} is the root link")
+        urdf_joint = robot.urdf.joint_map.get(name)
+        if urdf_joint is not None and name not in robot.urdf.link_map:
+            raise SpecError(
+                f"{robot.name}: the {side} foot frame {name!r} is the frame of a joint; name a "
+                f"link, e.g. {urdf_joint.child!r} (the link it moves), or add a frame on it"
+            )
+        frame = robot.model.frames[robot.model.getFrameId(name)]
+        if frame.parentJoint == 0 or frame.type == pin.FrameType.JOINT:
+            raise SpecError(
+                f"{robot.name}: the {side} foot frame {name!r} is "
+                + ("the world's" if frame.parentJoint == 0 else "the base joint's")
+                + " frame, not a frame on the robot; name a link"
+            )
 
 
 def _infer_contacts(spec: RobotSpec, full: RobotModel) -> tuple[RobotSpec, str]:

@@ -103,10 +103,16 @@ def foot_points(robot: RobotModel, frame: str) -> tuple[np.ndarray, list[str]]:
     link = frame if frame in robot.urdf.link_map else None
     if frame in robot.spec.frames:  # a frame the spec adds: the link it is fixed to
         link = robot.spec.frames[frame][0]
-    if link is None:  # a joint frame: the link it moves with
-        fid = robot.model.getFrameId(frame)
-        parent_frame = robot.model.frames[robot.model.frames[fid].parentFrame].name
-        link = parent_frame
+    if link is None and frame in robot.urdf.joint_map:  # a joint frame: its child link
+        link = robot.urdf.joint_map[frame].child
+    fid = robot.model.getFrameId(frame)
+    while link is None:  # another frame: the link it is fixed to, up the frame tree
+        fid = robot.model.frames[fid].parentFrame
+        name = robot.model.frames[fid].name
+        if name in robot.urdf.link_map:
+            link = name
+        elif fid == 0:
+            raise SpecError(f"{robot.name}: the frame {frame!r} is on no link of the URDF")
     links = _rigid_links(robot, link)
     where = (robot.path, robot.spec.package_dirs)
     for kind in ("collisions", "visuals"):

@@ -152,8 +152,12 @@ def read_urdf(source: str, package_dirs: Sequence[str | Path] = ()) -> tuple[Pat
     """The path and bytes of the URDF a spec names (a path or a ``package://`` URL).
 
     Raises:
-        URDFError: the file cannot be found or read.
+        URDFError: the file cannot be found or read, or a package folder does not exist.
     """
+    for d in package_dirs:
+        if not Path(d).is_dir():
+            what = "is a file, not a folder" if Path(d).exists() else "does not exist"
+            raise URDFError(f"package folder {d} {what} (--package-dir, package_dirs)")
     if source.startswith(ERD_PREFIX):
         path: Path | None = erd_robot(source[len(ERD_PREFIX) :]).urdf
     elif source.startswith(("package://", "file://")):

@@ -168,14 +168,15 @@ CLI_CASES: list[tuple[str, int, str]] = [
 ]
 
 
-@pytest.mark.parametrize("line,code,needle", CLI_CASES, ids=[c[0] for c in CLI_CASES])
-def test_cli_bad_input(
-    files: Path, line: str, code: int, needle: str, capsys: pytest.CaptureFixture[str]
+def run_case(
+    folder: Path, line: str, code: int, needle: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    """Run one case of a table in-process: its exit code, one line with ``error:`` holding
+    ``needle`` and no traceback, within :data:`TIME_BOUND_S`, ``folder`` unchanged."""
     import shlex
 
-    argv = shlex.split(line.replace("{d}", str(files)))
-    before = _snapshot(files)
+    argv = shlex.split(line.replace("{d}", str(folder)))
+    before = _snapshot(folder)
     t0 = time.perf_counter()
     try:
         got = main(argv)
@@ -188,8 +189,15 @@ def test_cli_bad_input(
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if "error:" in ln]
     assert len(lines) == 1, err
-    assert needle.replace("{d}", str(files)) in lines[0], lines[0]
-    assert _snapshot(files) == before
+    assert needle.replace("{d}", str(folder)) in lines[0], lines[0]
+    assert _snapshot(folder) == before
+
+
+@pytest.mark.parametrize("line,code,needle", CLI_CASES, ids=[c[0] for c in CLI_CASES])
+def test_cli_bad_input(
+    files: Path, line: str, code: int, needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_case(files, line, code, needle, capsys)
 
 
 def test_an_existing_gait_is_replaced_only_with_force(files: Path, tmp_path: Path) -> None:

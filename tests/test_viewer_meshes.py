@@ -148,7 +148,7 @@ def test_a_robots_meshes_are_drawn_where_pinocchio_puts_them(
             assert right == pytest.approx(left, rel=1e-4) and left > 0.0
         size = export_html(still(robot, q), tmp_path / "talos.html")
         assert size < TALOS_HTML_LIMIT
-    assert not viewer._geometry(robot).warnings
+    assert not viewer.geometry(robot).warnings
 
 
 def test_a_robot_rebuilt_from_its_text_alone_draws_the_same_scene() -> None:
@@ -162,7 +162,7 @@ def test_a_robot_rebuilt_from_its_text_alone_draws_the_same_scene() -> None:
     q[robot.idx_q("leg_left_4_joint")] = 0.6
     a = build_scene(still(robot, q))
     b = build_scene(still(text_only, q))
-    assert viewer._geometry(text_only) is not viewer._geometry(robot)
+    assert viewer.geometry(text_only) is not viewer.geometry(robot)
     assert len(robot_objects(b)) == len(urdf_visuals(robot.path))
     assert [normalised(c) for c in b.commands] == [normalised(c) for c in a.commands]
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
-from rotto_dyn.errors import RottoError
+from rotto_dyn.errors import OutputError, RottoError
 from rotto_dyn.files import check_output
 from rotto_dyn.stance import StanceModel
 from walking.cli.options import (
@@ -478,7 +478,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ballistic.solve import solve_step
 
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out} is a file; `rotto demo -o` names the folder it writes into")
     if args.model is not None and args.model != "rotto":
         return _robot_demo(args, out)
     print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
@@ -516,6 +517,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if res.converged:
         from ballistic.gait import Gait
 
+        out.mkdir(parents=True, exist_ok=True)
         Gait.from_solution(p, res, name="five_link_12deg").save(
             out / "five_link.h5", overwrite=True
         )

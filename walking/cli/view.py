@@ -28,7 +28,7 @@ from walking.cli.options import (
     robot_from_args,
 )
 from walking.viz.motion import MAX_FRAMES, Motion
-from walking.viz.viewer import DEFAULT_FPS, VIEWS, MeshWarning
+from walking.viz.viewer import DEFAULT_FPS, VIEWS, MeshWarning, geometry
 
 #: longest motion the commands sample [s] (a gait is walked for at most this long)
 MAX_DURATION_S = 600.0
@@ -103,6 +103,21 @@ def still_motion(robot: RobotModel) -> Motion:
     return Motion(full, np.zeros(1), q[None, :], label=f"{robot.name} at rest")
 
 
+def meshes_drawable(motion: Motion, boxes: bool) -> None:
+    """Refuse a robot whose meshes cannot all be found or read, unless ``boxes`` (``--boxes``)
+    asks for the link's equivalent box in place of each: a picture with a part missing or
+    replaced is not what the user asked to see."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        missing = geometry(motion.robot).missing
+    if missing and not boxes:
+        more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+        hint = "" if "--package-dir" in missing[0] else "; give its folder with --package-dir"
+        raise ViewerError(
+            f"{missing[0]}{more}{hint}; or --boxes to draw each such link as its equivalent box"
+        )
+
+
 def _frames(n: int) -> str:
     return f"{n} frame" if n == 1 else f"{n} frames"
 
@@ -112,6 +127,7 @@ def cmd_export_html(args: argparse.Namespace) -> int:
 
     out = output(args, args.output, "html", inputs=[args.file])
     motion = load_motion(args.file, args.gait, args.duration, args)
+    meshes_drawable(motion, args.boxes)
     # the meshes drawn as boxes are printed below, once each, not as Python warnings
     warnings.simplefilter("ignore", MeshWarning)
     t0 = time.perf_counter()
@@ -143,6 +159,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     from walking.viz.viewer import LiveViewer
 
     motion = load_motion(args.file, args.gait, args.duration, args)
+    meshes_drawable(motion, args.boxes)
     with LiveViewer(open_browser=not args.no_open) as viewer:
         scene = viewer.play(motion, fps=args.fps, view=args.view)
         print(f"Meshcat viewer at {viewer.url}", flush=True)
@@ -179,6 +196,12 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
     add_spec_options(p)
     p.add_argument("--gait", help="which gait of a file holding several")
+    p.add_argument(
+        "--boxes",
+        action="store_true",
+        help="draw a mesh that cannot be found or read as its link's equivalent box (the "
+        "solid box of its mass and inertia), with a warning (default: refuse such a robot)",
+    )
     p.add_argument(
         "--duration",
         type=number(0.0, MAX_DURATION_S, lo_open=True),

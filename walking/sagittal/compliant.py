@@ -373,7 +373,7 @@ class CompliantWalker:
     ) -> WalkResult:
         """Walk for ``duration`` [s] from standing with the ``pushes``; the result in stance
         coordinates, its ``world_log`` the floating model's (module docstring)."""
-        check_run(duration, pushes)
+        check_run(duration, pushes, self.rigid.stance.total_mass)
         s = settings or SimulationSettings(
             dt_log=2e-3,
             rtol=COMPLIANT_TOL,

@@ -45,6 +45,7 @@ from rotto_dyn.orbit import StepError
 from rotto_dyn.params import gravity, parameters
 from walking.errors import ControllerError
 from walking.orbits import NEUTRAL_TOL
+from walking.pushes import push_problem
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
 from walking.setpoints import StepSchedule
@@ -302,7 +303,7 @@ class Walker:
     ) -> WalkResult:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
         ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds."""
-        check_run(duration, pushes)
+        check_run(duration, pushes, self.stance.total_mass)
         s = settings or SimulationSettings(
             dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
         )
@@ -313,13 +314,17 @@ class Walker:
         return WalkResult.of(self, log, pushes)
 
 
-def check_run(duration: float, pushes: Sequence[Push]) -> None:
-    """A walk's duration [s] and pushes must make sense."""
+def check_run(duration: float, pushes: Sequence[Push], mass: float | None = None) -> None:
+    """A walk's duration [s] and pushes must make sense (on a robot of ``mass`` [kg], if
+    given, no push beyond :data:`walking.pushes.MAX_PUSH_SPEED`)."""
     if not (math.isfinite(duration) and duration > 0):
         raise WalkError(f"duration {duration} s must be positive and finite")
     for p in pushes:
         if p.t >= duration:
             raise WalkError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
+        why = push_problem(p.impulse, mass) if mass is not None else None
+        if why is not None:
+            raise WalkError(why)
 
 
 def run_pieces(

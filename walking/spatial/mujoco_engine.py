@@ -642,7 +642,7 @@ def walk(
 
     if not duration > 0:
         raise MujocoEngineError(f"duration {duration} s must be positive")
-    check_pushes(pushes, duration)
+    check_pushes(pushes, duration, engine.robot.mass)
     ctrl = controller(engine.robot, Hs, **options)
     q0, v0 = engine.standing(ctrl.shape.posture(engine.robot))
     kicks = tuple(push_guard(engine.robot, p, k) for k, p in enumerate(pushes))

@@ -61,6 +61,7 @@ import pinocchio as pin
 from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, simulate
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
+from walking.pushes import push_problem
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.setpoints import StepSchedule
 from walking.spatial.frontal import (
@@ -392,11 +393,15 @@ def push_guard(robot: Rotto3D, push: Push, k: int = 0) -> Guard:
     return Guard(f"push{k}", fn, direction=-1.0, reset=reset)
 
 
-def check_pushes(pushes: Sequence[Push], duration: float) -> None:
-    """Pushes must fall inside the walk."""
+def check_pushes(pushes: Sequence[Push], duration: float, mass: float) -> None:
+    """Pushes must fall inside the walk and be pushes, not crashes, on a robot of ``mass``
+    [kg] (:data:`walking.pushes.MAX_PUSH_SPEED`)."""
     for p in pushes:
         if p.t >= duration:
             raise ControllerError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
+        why = push_problem(p.impulse, mass)
+        if why is not None:
+            raise ControllerError(why)
 
 
 def walk(
@@ -415,7 +420,7 @@ def walk(
     (:func:`controller`), pushed by ``pushes``."""
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
-    check_pushes(pushes, duration)
+    check_pushes(pushes, duration, robot.mass)
     ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape)
     kicks = tuple(push_guard(robot, p, k) for k, p in enumerate(pushes))
     mode = Mode(

@@ -275,11 +275,14 @@ class RobotGeometry:
     Attributes:
         parts: one per URDF visual, in Pinocchio's geometry order.
         warnings: the messages of the meshes drawn as boxes.
+        missing: of those, the meshes that could not be found or read (link, file and why),
+            one line each: what a command line refuses unless told to draw boxes.
     """
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
         self.warnings: list[str] = []
+        self.missing: list[str] = []
         text, meshes = _split_meshes(robot.urdf_text)
         if "<visual" not in text:
             text = self._boxes_for(text)
@@ -388,10 +391,9 @@ class RobotGeometry:
             visual_in_link = self.ref.frames[obj.parentFrame].placement.actInv(obj.placement)
             intrinsic = np.linalg.solve(visual_in_link.homogeneous, in_link)
             drawn = "its link's equivalent box (mass and inertia)"
-        message = (
-            f"{robot.name}: link {mesh.link!r}: cannot draw the mesh {mesh.filename!r}: {how}; "
-            f"drawn as {drawn}"
-        )
+        problem = f"{robot.name}: link {mesh.link!r}: cannot draw the mesh {mesh.filename!r}: {how}"
+        self.missing.append(problem)
+        message = f"{problem}; drawn as {drawn}"
         self.warnings.append(message)
         warnings.warn(message, MeshWarning, stacklevel=3)
         radius = float(np.linalg.norm(intrinsic[:3, 3]) + 0.5 * np.linalg.norm(sides))
@@ -409,7 +411,7 @@ class RobotGeometry:
 _GEOMETRY: dict[tuple[str, str, str, str], RobotGeometry] = {}
 
 
-def _geometry(robot: RobotModel) -> RobotGeometry:
+def geometry(robot: RobotModel) -> RobotGeometry:
     """The geometry of ``robot``'s full model, built once per robot (name, URDF, where it
     lives and package folders: what the mesh files are found by)."""
     full = robot.full()
@@ -465,7 +467,7 @@ def build_scene(
     view = view or default_view(motion.robot)
     if view not in VIEWS:
         raise ViewerError(f"unknown view {view!r}; choose one of {sorted(VIEWS)}")
-    geo = _geometry(motion.robot)
+    geo = geometry(motion.robot)
     idx = motion.frame_indices(fps)
     frames = [geo.placements(motion.q[i]) for i in idx]
     scene = Scene(
