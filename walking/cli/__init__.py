@@ -5,18 +5,23 @@
 * :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``, ``gait show``, ``demo``;
 * :mod:`walking.cli.simulate`: ``simulate``, ``log show``;
 * :mod:`walking.cli.orbit`: ``orbit find|continue|basin``;
-* :mod:`walking.cli.walk`: ``walk five-mass``;
+* :mod:`walking.cli.walk`: ``walk five-mass``, ``walk rotto``;
 * :mod:`walking.cli.view`: ``view``, ``export-html``.
 
 Exit codes (:mod:`walking.cli.options`): 0 ok, 1 no solution or a check failed, 2 usage
-error, 3 bad input with a one-line message.
+error, 3 bad input with a one-line message; 130 interrupted (Ctrl-C), 143 terminated
+(SIGTERM). SIGTERM stops a command by the same path as Ctrl-C (:class:`Terminated` is a
+:class:`KeyboardInterrupt`): every output is written atomically, so an interrupted command
+leaves each file complete or as it was, and a long command says how to resume.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -75,11 +80,22 @@ def _unknown(
     leaf.error(f"unrecognized arguments: {' '.join(extra)}{hint}")  # exits 2
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised wherever the command is, so that it stops as Ctrl-C stops it."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     root = build_parser()
     args, extra = root.parse_known_args(argv)
     if extra:
         _unknown(root, args._parser, extra)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         code = int(args.func(args))
         sys.stdout.flush()  # inside the try: a reader that left shows here at the latest
@@ -87,15 +103,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RottoError as exc:
         print(f"rotto: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Terminated):
+            print("rotto: terminated", file=sys.stderr)
+            return 128 + signal.SIGTERM
         print("rotto: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signal.SIGINT
     except BrokenPipeError:
         # the reader of our output left (``rotto library info lib.h5 | head``): stop quietly,
         # with stdout pointed at /dev/null so that the interpreter's final flush cannot fail
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141  # 128 + SIGPIPE, as a shell reports a command killed by it
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ from walking.cli.options import (
     output,
     output_gait,
     robot_from_args,
+    same_command,
 )
 
 if TYPE_CHECKING:
@@ -307,7 +308,19 @@ def _run_ladder(
             print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
     resume = resume_from_gaits(files) if files and not restart else None
-    stages = run_ladder(robot, side, progress=progress, resume=resume)
+    try:
+        stages = run_ladder(robot, side, progress=progress, resume=resume)
+    except KeyboardInterrupt:
+        if out is not None:
+            stored = sum(path.exists() for path in files.values())
+            print(
+                f"ladder stopped after {time.perf_counter() - t0:.1f} s: {stored} of "
+                f"{len(files)} stage gaits stored in {out}/, each complete; {same_command()} "
+                "resumes from them (replayed, not solved again)",
+                file=sys.stderr,
+                flush=True,
+            )
+        raise
     return stages, time.perf_counter() - t0
 
 

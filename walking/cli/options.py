@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from rotto_dyn.model import MODELS
@@ -21,10 +22,23 @@ EXIT_INPUT = 3
 
 EXIT_CODES = (
     "exit codes: 0 ok; 1 no solution found or a check failed; 2 usage error; "
-    "3 bad input (file, model or value), with a one-line message"
+    "3 bad input (file, model or value), with a one-line message; 130 interrupted (Ctrl-C), "
+    "143 terminated (SIGTERM): every file complete or as it was"
 )
 
 Parser = argparse.ArgumentParser
+
+
+def same_command() -> str:
+    """The command line that is running, to repeat (for a message on how to resume): the
+    program's own words when run as ``rotto``, else "the same command"."""
+    import shlex
+    import sys
+
+    prog = Path(sys.argv[0]).name if sys.argv else ""
+    if prog in ("rotto", "__main__.py"):
+        return "`" + shlex.join(["rotto", *sys.argv[1:]]) + "`"
+    return "the same command"
 
 
 def add_json(p: Parser) -> None:

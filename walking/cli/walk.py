@@ -7,8 +7,10 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
+from rotto_dyn.errors import OutputError
 from walking.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
@@ -18,6 +20,7 @@ from walking.cli.options import (
     jsonable,
     number,
     output,
+    same_command,
 )
 
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
@@ -90,12 +93,91 @@ def _rows(m: dict[str, Any], result: Any) -> list[tuple[str, str]]:
     return rows
 
 
+#: the options that make a five-mass walk what it is: a walk resumes only the same request
+#: (its duration may grow)
+_REQUEST = (
+    "gait", "group", "constraint", "energy", "schedule", "law", "direction", "ground",
+    "amplitude", "knee_max", "push",
+)  # fmt: skip
+
+
+def _request(args: argparse.Namespace) -> dict[str, Any]:
+    return {k: getattr(args, k, None) for k in _REQUEST}
+
+
+def _interrupted_walk(args: argparse.Namespace) -> Any:
+    """The walk to resume: ``--save-log`` names the log of an interrupted walk of the same
+    request (without ``--force``), else None. A log of another request is refused."""
+    if args.save_log is None or args.force or not Path(args.save_log).is_file():
+        return None
+    from rotto_dyn.logfile import is_log_file, load_log
+
+    if not is_log_file(args.save_log):
+        return None  # the output rule refuses it
+    saved = load_log(args.save_log)
+    stopped = saved.meta["metrics"].get("interrupted")
+    if not isinstance(stopped, dict):
+        return None  # a finished walk's log: replaced only with --force
+    asked, stored = _request(args), stopped.get("request", {})
+    differ = sorted(k for k in _REQUEST if jsonable(asked[k]) != stored.get(k))
+    if differ:
+        raise OutputError(
+            f"{args.save_log} holds an interrupted walk of another request (it differs in "
+            f"{', '.join('--' + k.replace('_', '-') for k in differ)}); give the same options "
+            "to resume it, or --force to walk afresh"
+        )
+    if args.duration < stopped["t_s"]:
+        raise OutputError(
+            f"{args.save_log} holds {stopped['t_s']:g} s of this walk already, more than "
+            f"--duration {args.duration:g}; give a longer duration or --force"
+        )
+    if not args.quiet and not args.json:
+        print(f"resuming the walk in {args.save_log} at t = {stopped['t_s']:g} s", file=sys.stderr)
+    return saved.log
+
+
+def _keep_interrupted(args: argparse.Namespace, log: Any) -> None:
+    """Ctrl-C or SIGTERM in a walk: store the pieces walked (``--save-log``), a complete log
+    marked interrupted, and say how to go on."""
+    if log is None or args.save_log is None or args.ground != "rigid":
+        why = (
+            "not one piece of it was done"
+            if log is None
+            else "without --save-log"
+            if args.save_log is None
+            else f"on the {args.ground} ground (only walks on the rigid ground resume)"
+        )
+        print(f"walk stopped; nothing kept to resume from ({why})", file=sys.stderr)
+        return
+    from rotto_dyn.logfile import save_log
+
+    t = float(log.t[-1])
+    stopped = {"t_s": t, "request": jsonable(_request(args))}
+    save_log(
+        args.save_log, log, name="five-mass walk (interrupted)", metrics={"interrupted": stopped}
+    )
+    print(
+        f"walk stopped at t = {t:g} s of {args.duration:g} s: the walk so far is in "
+        f"{args.save_log}; {same_command()} resumes it there (not walked again)",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
     from walking.sagittal.controller import WalkParameters
-    from walking.sagittal.walk import Walker, parse_push, parse_schedule, walk_cycle
+    from walking.sagittal.walk import (
+        Walker,
+        WalkInterrupted,
+        parse_push,
+        parse_schedule,
+        walk_cycle,
+    )
 
-    output(args, args.save_log, "rotto.simlog")
+    resume = _interrupted_walk(args)
+    if resume is None:
+        output(args, args.save_log, "rotto.simlog")
     output(args, args.plot, "figure")
     output(args, args.family_plot, "figure")
     if args.family:
@@ -135,8 +217,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
         bar.update(t - bar.n)
 
     try:
-        runner = ground if ground is not None else walker
-        result = runner.run(args.duration, pushes=pushes, progress=progress)
+        if ground is not None:
+            result = ground.run(args.duration, pushes=pushes, progress=progress)
+        else:
+            result = walker.run(args.duration, pushes=pushes, progress=progress, resume=resume)
+    except WalkInterrupted as stop:
+        bar.close()
+        _keep_interrupted(args, stop.log)
+        raise stop.interrupt from None
     finally:
         bar.close()
     m = dict(result.metrics)

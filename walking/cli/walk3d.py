@@ -33,15 +33,28 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     wall0 = time.perf_counter()
-    if args.engine == "mujoco":
-        from walking.spatial.mujoco_engine import MujocoRotto
-        from walking.spatial.mujoco_engine import walk as walk_mujoco
+    try:
+        if args.engine == "mujoco":
+            from walking.spatial.mujoco_engine import MujocoRotto
+            from walking.spatial.mujoco_engine import walk as walk_mujoco
 
-        run = walk_mujoco(
-            MujocoRotto(robot), setpoint, args.duration, pushes, law=law, constraint=constraint
+            run = walk_mujoco(
+                MujocoRotto(robot), setpoint, args.duration, pushes, law=law, constraint=constraint
+            )
+        else:
+            run = walk(
+                robot, setpoint, args.duration, law=law, constraint=constraint, pushes=pushes
+            )
+    except KeyboardInterrupt:
+        written = [f for f in (args.save_log, args.plot) if f]
+        print(
+            f"walk stopped after {time.perf_counter() - wall0:.1f} s of wall time; "
+            + (f"nothing written to {', '.join(written)} " if written else "nothing written ")
+            + "(a ROTTO walk is one simulation: it starts again from standing)",
+            file=sys.stderr,
+            flush=True,
         )
-    else:
-        run = walk(robot, setpoint, args.duration, law=law, constraint=constraint, pushes=pushes)
+        raise
     m = summary(run, args.engine, time.perf_counter() - wall0)
     m["law"] = law
     m["constraint"] = run.constraint

@@ -121,6 +121,18 @@ class FallError(StepError, RunEndedError):
         RunEndedError.__init__(self, message)
 
 
+class WalkInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM during a walk: ``log`` holds the pieces walked to the end (every
+    :data:`CHUNK` seconds and at each push), from which :meth:`Walker.run` resumes; None
+    if not one piece was done; ``interrupt`` the KeyboardInterrupt it stands for (a
+    command line's SIGTERM is a subclass of its own, and says so in its exit code)."""
+
+    def __init__(self, log: SimLog | None, interrupt: KeyboardInterrupt | None = None) -> None:
+        super().__init__()
+        self.log = log
+        self.interrupt = interrupt if interrupt is not None else self
+
+
 @dataclass(frozen=True)
 class Push:
     """A horizontal impulse [N s] on the torso at its centre of mass at time ``t`` [s]
@@ -300,16 +312,34 @@ class Walker:
         pushes: Sequence[Push] = (),
         settings: SimulationSettings | None = None,
         progress: Callable[[float], None] | None = None,
+        resume: SimLog | None = None,
     ) -> WalkResult:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
-        ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds."""
+        ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds.
+
+        ``resume``: the log of an interrupted walk of this walker (:class:`WalkInterrupted`),
+        continued from its last piece, not walked again; the result is the walk that was
+        never interrupted, sample for sample.
+
+        Raises:
+            WalkInterrupted: Ctrl-C or SIGTERM, with the pieces walked so far.
+        """
         check_run(duration, pushes, self.stance.total_mass)
         s = settings or SimulationSettings(
             dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
         )
         q, v, z = start if start is not None else self.standing()
         log = run_pieces(
-            self.modes, MODE, (q, v, z), duration, pushes, s, self.controller, self.push, progress
+            self.modes,
+            MODE,
+            (q, v, z),
+            duration,
+            pushes,
+            s,
+            self.controller,
+            self.push,
+            progress,
+            resume=resume,
         )
         return WalkResult.of(self, log, pushes)
 
@@ -338,19 +368,34 @@ def run_pieces(
     push: Callable[[Array, Array, float], Array],
     progress: Callable[[float], None] | None = None,
     before: Callable[[str, Array], None] | None = None,
+    resume: SimLog | None = None,
 ) -> SimLog:
     """Simulate ``modes`` from ``start`` in ``mode`` for ``duration`` [s] in pieces of
     :data:`CHUNK` seconds and up to each push (``push(q, v, impulse)`` gives the velocity
     after it), calling ``progress(t)`` after each piece and ``before(mode, z)`` before it;
-    the pieces joined into one log."""
+    the pieces joined into one log. ``resume``: the pieces of an interrupted run, to go on
+    from (:class:`WalkInterrupted` carries them)."""
     check_run(duration, pushes)
     q, v, z = start
     kicks = {p.t: p.impulse for p in pushes}
     cuts = sorted({*kicks, *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
     logs: list[SimLog] = []
     t0 = 0.0
+    if resume is not None:
+        t0 = float(resume.t[-1])
+        if t0 not in cuts or resume.status != "completed":
+            raise WalkError(
+                f"the walk to resume ends at t = {t0:g} s ({resume.status}), not at the end "
+                f"of a piece of this walk (every {CHUNK:g} s and at each push)"
+            )
+        logs.append(resume)
+        q, v, z, mode = resume.q[-1], resume.v[-1], resume.z[-1], resume.mode[-1]
+        if t0 in kicks:
+            v = push(q, v, kicks[t0])
+        if progress is not None:
+            progress(t0)
     try:
-        for t_end in cuts:
+        for t_end in (c for c in cuts if c > t0):
             controller.t0 = t0
             if before is not None:
                 before(mode, z)
@@ -364,6 +409,8 @@ def run_pieces(
             if t_end in kicks:
                 v = push(q, v, kicks[t_end])
             t0 = t_end
+    except KeyboardInterrupt as stop:
+        raise WalkInterrupted(_joined(logs, kicks) if logs else None, stop) from None
     finally:
         controller.t0 = 0.0
     log = _joined(logs, kicks)
