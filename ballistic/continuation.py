@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from ballistic.budget import Budget
 from ballistic.errors import IntegrationError, ProblemError, SolveTimeoutError
 from ballistic.problem import BVPResult, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
@@ -139,10 +140,10 @@ class _ArclengthSystem:
     """``F(w, l)`` of multiple shooting along a homotopy, with exact ``[F_w, F_l]`` from one
     set of sensitivity integrations (one per segment)."""
 
-    def __init__(self, hom: Homotopy, s: ShootingSettings) -> None:
+    def __init__(self, hom: Homotopy, s: ShootingSettings, budget: Budget) -> None:
         self.hom = hom
         self.s = s
-        self.ms = MultipleShooting(hom.a, s)
+        self.ms = MultipleShooting(hom.a, s, budget)
         self.n = hom.a.n
 
     def F(self, w: Array, lam: float) -> Array:
@@ -280,15 +281,20 @@ def continue_branch(
     settings: ShootingSettings | None = None,
     continuation: ContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
+    budget: Budget | None = None,
 ) -> ContinuationResult:
     """Follow the branch of solutions from ``l = 0`` (seeded with ``v0_start``) to ``l = 1``.
 
     Args:
         hom: the homotopy.
         v0_start: initial velocities at l = 0 (a guess; it is corrected first).
-        settings: shooting settings; ``segments`` >= 2 recommended (default 4).
+        settings: shooting settings; ``segments`` >= 2 recommended (default 4). Its
+            ``timeout_s`` bounds the whole run: the solve at l = 0, the branch and the
+            final solve at l = 1 share it.
         continuation: step sizes and limits (:class:`ContinuationSettings`).
         progress: called with every accepted branch point.
+        budget: the budget of a larger solve this run is a stage of (the one that ends
+            first applies).
     """
     c = continuation or ContinuationSettings()
     final_settings = settings or ShootingSettings(segments=4)
@@ -298,16 +304,24 @@ def continue_branch(
     if c.path_rtol is not None:
         s = replace(s, rtol=max(c.path_rtol, s.rtol), atol=max(c.path_rtol, s.atol))
     t_start = time.perf_counter()
-    sys_ = _ArclengthSystem(hom, s)
+    budget = Budget.of(s.timeout_s, budget)
+    sys_ = _ArclengthSystem(hom, s, budget)
     ms = sys_.ms
     record = {**s.as_dict(), **c.as_dict()}
-    first = solve_lm(hom.at(0.0), hom.a.pack(v0_start), s)
-    if not first.converged:
+    first = solve_lm(hom.at(0.0), hom.a.pack(v0_start), s, budget=budget)
+
+    def stopped(final: BVPResult | None, message: str) -> ContinuationResult:
         return ContinuationResult(
-            False, first, [], [], 0, 0, ms.count.nfev, ms.count.njev,
-            time.perf_counter() - t_start, f"no solution at l = 0: {first.message}", record,
+            False, final, [], [], 0, 0, ms.count.nfev, ms.count.njev,
+            time.perf_counter() - t_start, message, record,
         )  # fmt: skip
-    tr = _Tracker(sys_, c, first)
+
+    if not first.converged:
+        return stopped(first, f"no solution at l = 0: {first.message}")
+    try:
+        tr = _Tracker(sys_, c, first)
+    except SolveTimeoutError as exc:
+        return stopped(None, f"stopped at l = 0: {exc}")
     message, done, steps = f"no l = 1 after {c.max_steps} steps", False, 0
     while steps < c.max_steps:
         steps += 1
@@ -334,7 +348,7 @@ def continue_branch(
             break
     final = None
     if done:
-        final = _land(hom, tr.branch[-2], tr.branch[-1], final_settings)
+        final = _land(hom, tr.branch[-2], tr.branch[-1], final_settings, budget)
         message = (
             "reached l = 1"
             if final.converged
@@ -357,8 +371,10 @@ def continue_branch(
     )
 
 
-def _land(hom: Homotopy, a: BranchPoint, b: BranchPoint, settings: ShootingSettings) -> BVPResult:
+def _land(
+    hom: Homotopy, a: BranchPoint, b: BranchPoint, settings: ShootingSettings, budget: Budget
+) -> BVPResult:
     """Solve the end problem exactly at l = 1 from the two points around it (linear in l)."""
     frac = (1.0 - a.lam) / (b.lam - a.lam) if b.lam != a.lam else 1.0
     guess = a.v0 + frac * (b.v0 - a.v0)
-    return solve_lm(hom.at(1.0), hom.b.pack(guess), settings)
+    return solve_lm(hom.at(1.0), hom.b.pack(guess), settings, budget=budget)

@@ -19,4 +19,5 @@ class GaitError(RottoError):
 
 
 class SolveTimeoutError(IntegrationError):
-    """A solve that spent its wall-clock budget (``ShootingSettings.timeout_s``)."""
+    """A solve that spent its wall-clock budget (:class:`ballistic.budget.Budget`: ``timeout_s``,
+    ``--timeout``)."""

@@ -10,7 +10,6 @@ joints only, so ``q`` and ``v`` live in the same space.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -18,7 +17,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import OdeSolution, solve_ivp
 
-from ballistic.errors import IntegrationError, SolveTimeoutError
+from ballistic.budget import Budget
+from ballistic.errors import IntegrationError
 from rotto_dyn.multibody import Array, MultiBody
 
 #: a state whose norm exceeds this has blown up (rad, rad/s)
@@ -61,15 +61,15 @@ class ZeroTorqueFlow:
         self.n = body.nv
         self.rtol, self.atol, self.method = rtol, atol, method
         self._zero = np.zeros(self.n)
-        self.deadline: float | None = None
-        """``time.perf_counter()`` value after which integrations stop (None: never)"""
+        self.budget: Budget | None = None
+        """the solve's wall-clock budget: once it is spent, every right-hand-side
+        evaluation raises :class:`~ballistic.errors.SolveTimeoutError` (None: no budget)"""
 
     def _check_time(self) -> None:
-        if self.deadline is not None and time.perf_counter() > self.deadline:
-            raise SolveTimeoutError(
-                f"{self.body.name}: the solve's time budget is spent (ShootingSettings."
-                "timeout_s, --timeout); stopped mid-integration"
-            )
+        # checked at every right-hand side: one evaluation past the deadline at most, even
+        # when the step size collapses and a single integration would never end
+        if self.budget is not None:
+            self.budget.check(f"integrating {self.body.name}")
 
     def f(self, _t: float, x: Array) -> Array:
         self._check_time()

@@ -63,6 +63,7 @@ whether a zero-torque optimum is a ballistic step.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -72,6 +73,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ballistic.budget import Budget
 from ballistic.errors import IntegrationError, ProblemError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import BVPResult, StepProblem
@@ -137,6 +139,9 @@ class IpoptSettings:
     then its segment replay must be within ``defect_tol``"""
     defect_tol: float = 1e-4
     """max |residual| of the segment replay of a ballistic optimum [rad, rad/s]"""
+    timeout_s: float = 600.0
+    """wall-clock budget [s] of the whole solve (building the NLP, IPOPT, the replays):
+    IPOPT's ``max_wall_time`` and a check after every iteration stop it, not converged"""
 
     def __post_init__(self) -> None:
         if self.scheme not in ("hermite-simpson", "trapezoidal"):
@@ -155,6 +160,8 @@ class IpoptSettings:
             raise ProblemError(f"clearance_window {self.clearance_window} must lie in [0, 1]")
         if not self.torque_weight > 0.0:
             raise ProblemError(f"torque_weight = {self.torque_weight} must be positive")
+        if not self.timeout_s > 0.0:
+            raise ProblemError(f"timeout_s = {self.timeout_s} must be positive")
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -456,6 +463,55 @@ class WrenchJacobianCallback(ca.Callback):
         return 0
 
 
+class BudgetCallback(ca.Callback):
+    """IPOPT's intermediate callback (casadi ``iteration_callback``): records when each
+    iteration ends and asks IPOPT to stop (``User_Requested_Stop``) once ``budget`` is
+    spent. IPOPT's own ``max_wall_time`` counts from its start only; this holds the
+    budget of the whole solve, of which the NLP's construction is a part, and also stops
+    IPOPT's restoration phase, which calls it too."""
+
+    def __init__(self, budget: Budget, nx: int, ng: int, name: str = "budget") -> None:
+        ca.Callback.__init__(self)
+        self.budget = budget
+        self.nx, self.ng = nx, ng
+        self.times: list[float] = []
+        """``time.perf_counter()`` at the end of each iteration (the first: iteration 0)"""
+        self.stopped = False
+        """this callback stopped IPOPT"""
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return int(ca.nlpsol_n_out())
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return str(ca.nlpsol_out(i))
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: Sequence[Any]) -> list[Any]:
+        self.times.append(time.perf_counter())
+        self.stopped = self.budget.spent
+        return [1 if self.stopped else 0]
+
+    def iteration_s(self) -> list[float]:
+        """Wall time [s] of each iteration after the first (iteration 0 is the guess)."""
+        return np.diff(self.times).tolist()
+
+
 # ---------------------------------------------------------------------- the solver
 def actuated_joints(body: MultiBody, settings: IpoptSettings) -> list[str]:
     """The joints with a torque: ``settings.actuated`` or all but the first joint."""
@@ -470,6 +526,7 @@ def solve_ipopt(
     problem: StepProblem,
     settings: IpoptSettings | None = None,
     guess: Array | BVPResult | None = None,
+    budget: Budget | None = None,
 ) -> BVPResult:
     """Least-torque step by direct collocation and IPOPT (module docstring).
 
@@ -482,6 +539,8 @@ def solve_ipopt(
             zero-torque motion seeds the knots; or a :class:`BVPResult`: its trajectory
             when it has one (``extras`` ``t, q, v, tau`` of an earlier :func:`solve_ipopt`,
             resampled in ``t / T``), else its ``v0``.
+        budget: the wall-clock budget of a larger solve this one is a stage of
+            (``settings.timeout_s`` still applies; the one that ends first wins).
 
     Returns:
         A :class:`BVPResult` with ``solver = "ipopt-<scheme>"`` and ``v0 = v(0)``.
@@ -496,20 +555,37 @@ def solve_ipopt(
         midpoints; torques as full ``n``-vectors, zero on unactuated joints),
         ``max_abs_tau`` [N m], ``int_tau2`` [N^2 m^2 s], ``replay_residual`` [rad],
         ``ballistic``, ``min_foot_height`` [m] over the knots in the clearance window,
-        ``ipopt_status``, ``t_build_s``/``t_ipopt_s`` [s], ``callback_counts``,
-        ``actuated``, ``guess``.
+        ``ipopt_status``, ``t_build_s``/``t_ipopt_s`` [s], ``iteration_s`` (the wall
+        time [s] of each iteration), ``callback_counts``, ``actuated``, ``guess``, and
+        ``budget_spent`` (True) when the budget stopped IPOPT: then the result is not
+        converged and its message says so.
     """
     s = settings or IpoptSettings()
     t_start = time.perf_counter()
-    nlp = _Collocation(problem, s)
+    budget = Budget.of(s.timeout_s, budget)
+    nlp = _Collocation(problem, s, budget)
     w0 = nlp.initial_guess(guess)
-    solver = ca.nlpsol("step", "ipopt", nlp.nlp, nlp.options())
+    watch = BudgetCallback(budget, w0.size, nlp.lbg.size)
+    options = nlp.options()
+    options["iteration_callback"] = watch
+    # IPOPT refuses max_wall_time <= 0: a budget spent while building stops it at once
+    options["ipopt"]["max_wall_time"] = max(budget.left(), 1e-6)
+    solver = ca.nlpsol("step", "ipopt", nlp.nlp, options)
     t_solve = time.perf_counter()
     sol = solver(x0=w0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
     timing = {"t_build_s": t_solve - t_start, "t_ipopt_s": time.perf_counter() - t_solve}
     traj = nlp.trajectory(np.asarray(sol["x"]).ravel())
-    res = nlp.result(traj, solver.stats(), float(sol["f"]))
-    res.extras.update(timing)
+    stats = solver.stats()
+    res = nlp.result(traj, stats, float(sol["f"]))
+    res.extras.update(timing, iteration_s=watch.iteration_s())
+    status = str(stats.get("return_status", ""))
+    if watch.stopped or status == "Maximum_WallTime_Exceeded":
+        res.converged = False
+        res.extras["budget_spent"] = True
+        # the budget says why IPOPT stopped better than its status (kept in extras)
+        rest = res.message.removeprefix(status).removeprefix("; ")
+        where = f"IPOPT stopped after {res.iterations} iterations"
+        res.message = "; ".join([budget.message(where)] + ([rest] if rest else []))
     res.wall_s = time.perf_counter() - t_start
     return res
 
@@ -518,7 +594,7 @@ class _Collocation:
     """The NLP of one step: ``w = [vec X, vec U]``, ``X = [q; v]`` (``2n x N+1``) at the
     knots, ``U`` (``m x K``) the actuated torques at the knots, then the midpoints."""
 
-    def __init__(self, problem: StepProblem, s: IpoptSettings) -> None:
+    def __init__(self, problem: StepProblem, s: IpoptSettings, budget: Budget) -> None:
         if problem.free_T:
             raise ProblemError(
                 "solve_ipopt needs a fixed step time; fix T (continue in it) or use "
@@ -529,7 +605,7 @@ class _Collocation:
             raise ProblemError(
                 f"{body.name} is not a stance model: it has no swing foot and no ground contact"
             )
-        self.p, self.s = problem, s
+        self.p, self.s, self.budget = problem, s, budget
         self.n, self.N, self.h = problem.n, s.N, problem.T / s.N
         self.hs = s.scheme == "hermite-simpson"
         self.joints = actuated_joints(body, s)
@@ -708,15 +784,15 @@ class _Collocation:
             v0 = p.body.check_v(guess, "guess")
         if v0 is not None:
             try:
-                run = ZeroTorqueFlow(p.body).integrate(np.concatenate([p.q0, v0]), p.T, dense=True)
+                run = self._flow().integrate(np.concatenate([p.q0, v0]), p.T, dense=True)
                 assert run.sol is not None
                 x = run.sol(self.t)
                 q, v = x[:n], x[n:]
                 q[:, -1] = p.qT
                 self.guess_kind = "zero-torque motion from v0"
-            except IntegrationError:
+            except IntegrationError as exc:
                 v[:, 0] = v0
-                self.guess_kind = "straight line with v(0) = v0 (its zero-torque motion blew up)"
+                self.guess_kind = f"straight line with v(0) = v0 (its zero-torque motion: {exc})"
         X = np.concatenate([q, v])
         return np.concatenate([X.ravel(order="F"), (self.B.T @ tau).ravel(order="F")])
 
@@ -755,11 +831,17 @@ class _Collocation:
             out["tau_mid"] = U[:, N + 1 :].T
         return out
 
+    def _flow(self) -> ZeroTorqueFlow:
+        """The zero-torque flow of the guess and the replays, inside the solve's budget."""
+        flow = ZeroTorqueFlow(self.p.body)
+        flow.budget = self.budget
+        return flow
+
     def _replay(self, v0: Array) -> tuple[float, int, str]:
         """max ``|q(T) - q_T|`` [rad] of the zero-torque motion from ``(q_0, v0)``."""
         p = self.p
         try:
-            run = ZeroTorqueFlow(p.body).integrate(np.concatenate([p.q0, v0]), p.T)
+            run = self._flow().integrate(np.concatenate([p.q0, v0]), p.T)
         except IntegrationError as exc:
             return float("inf"), 0, f"; replay from v(0): {exc}"
         return float(np.max(np.abs(run.xT[: self.n] - p.qT))), run.nfev, ""
@@ -767,22 +849,29 @@ class _Collocation:
     def _segment_replay(self, traj: dict[str, Array]) -> tuple[Array, int, str]:
         """The multiple-shooting residual of zero-torque motions from the knots."""
         p = self.p
-        ms = MultipleShooting(p, ShootingSettings(segments=self.N))
+        ms = MultipleShooting(p, ShootingSettings(segments=self.N), self.budget)
         X = np.concatenate([traj["q"], traj["v"]], axis=1)
         w = np.concatenate([p.pack(traj["v"][0]), X[1:-1].ravel()])
         try:
             return ms.residual(w), ms.count.rhs, ""
         except IntegrationError as exc:
-            size = 2 * self.n * (self.N - 1) + p.n_residuals
-            return np.full(size, np.inf), ms.count.rhs, f"; segment replay: {exc}"
+            return self._unreplayed(), ms.count.rhs, f"; segment replay: {exc}"
+
+    def _unreplayed(self) -> Array:
+        """The segment replay's residual when there is none: inf everywhere."""
+        return np.full(2 * self.n * (self.N - 1) + self.p.n_residuals, np.inf)
 
     def result(self, traj: dict[str, Array], stats: dict[str, Any], f: float) -> BVPResult:
         p, s = self.p, self.s
         v0 = traj["v"][0].copy()
         taus = [traj["tau"]] + ([traj["tau_mid"]] if self.hs else [])
         max_tau = float(max(np.abs(t).max() for t in taus))
-        replay, replay_rhs, message_replay = self._replay(v0)
-        r, seg_rhs, message_segments = self._segment_replay(traj)
+        if self.budget.spent:  # the result is not converged whatever the replays say
+            replay, replay_rhs, message_replay = math.inf, 0, ""
+            r, seg_rhs, message_segments = self._unreplayed(), 0, "; not replayed"
+        else:
+            replay, replay_rhs, message_replay = self._replay(v0)
+            r, seg_rhs, message_segments = self._segment_replay(traj)
         norm = float(np.max(np.abs(r)))
         ipopt_ok = bool(stats.get("success", False))
         zero_torque = max_tau <= s.ballistic_tau_tol

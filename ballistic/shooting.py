@@ -22,7 +22,8 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares
 
-from ballistic.errors import IntegrationError, ProblemError
+from ballistic.budget import Budget
+from ballistic.errors import IntegrationError, ProblemError, SolveTimeoutError
 from ballistic.flow import FlowResult, ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
 from rotto_dyn.multibody import Array
@@ -53,7 +54,9 @@ class ShootingSettings:
     segments: int = 1
     """1 = single shooting; N > 1 = multiple shooting"""
     timeout_s: float = 600.0
-    """wall-clock budget [s]: a solve still running then stops, not converged, and says so"""
+    """wall-clock budget [s]: a solve still running then stops, not converged, and says so
+    (within one right-hand-side evaluation of the flow); a :class:`~ballistic.budget.Budget`
+    handed to the solve that ends earlier wins"""
     stop_at: float = 0.0
     """stop LM as soon as max |residual| <= stop_at [rad] (0: run MINPACK to its own
     tolerances, at rounding level, which spends several Jacobians below 1e-12 rad)"""
@@ -81,16 +84,39 @@ class _Counter:
         self.nfev = 0
         self.njev = 0
         self.rhs = 0
+        self.best: tuple[float, Array, Array] | None = None
+        """``(max |r|, unknowns, r)`` of the best residual evaluated: what a solve stopped
+        by its budget returns"""
+
+    def saw(self, z: Array, r: Array) -> Array:
+        norm = float(np.max(np.abs(r))) if r.size else 0.0
+        if np.isfinite(norm) and (self.best is None or norm < self.best[0]):
+            self.best = (norm, np.array(z, copy=True), np.array(r, copy=True))
+        return r
+
+    def fallback(
+        self, exc: IntegrationError, guess: Callable[[], Array], size: int
+    ) -> tuple[Array, Array, str]:
+        """Unknowns, residual and message of a solve that an integration error stopped:
+        the best point seen when it was the budget (a warm start for a longer one), else
+        the guess with an infinite residual."""
+        if isinstance(exc, SolveTimeoutError) and self.best is not None:
+            return self.best[1], self.best[2], str(exc)
+        return guess(), np.full(size, np.inf), str(exc)
 
 
 class SingleShooting:
-    """Residual and Jacobian of a step problem by one integration over ``[0, T]``."""
+    """Residual and Jacobian of a step problem by one integration over ``[0, T]``; the
+    integrations stop when ``settings.timeout_s`` or ``budget``, whichever ends first, is
+    spent."""
 
-    def __init__(self, problem: StepProblem, settings: ShootingSettings) -> None:
+    def __init__(
+        self, problem: StepProblem, settings: ShootingSettings, budget: Budget | None = None
+    ) -> None:
         self.p = problem
         self.s = settings
         self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
-        self.flow.deadline = time.perf_counter() + settings.timeout_s
+        self.flow.budget = Budget.of(settings.timeout_s, budget)
         self.count = _Counter()
         n = problem.n
         seeds = np.zeros((2 * n, int(problem.free.sum())))
@@ -112,7 +138,7 @@ class SingleShooting:
         self.count.nfev += 1
         res, v0, _ = self._run(z, False)
         n = self.p.n
-        return self.p.residual_from(res.xT[:n], res.xT[n:], v0)
+        return self.count.saw(z, self.p.residual_from(res.xT[:n], res.xT[n:], v0))
 
     def jacobian(self, z: Array) -> Array:
         self.count.njev += 1
@@ -161,15 +187,17 @@ def solve_lm(
     z0: Array,
     settings: ShootingSettings | None = None,
     nodes: Array | None = None,
+    budget: Budget | None = None,
 ) -> BVPResult:
     """Levenberg-Marquardt on the shooting residual from the guess ``z0`` (unknowns of
     ``problem``: free ``v(0)`` components, then ``T`` if free); with multiple shooting,
     ``nodes`` (``(segments - 1, 2n)``: the states at ``t = k T / segments``) guesses the
-    inner nodes instead of integrating ``z0``."""
+    inner nodes instead of integrating ``z0``. ``budget``: the wall-clock budget of a
+    larger solve this one is a stage of (``settings.timeout_s`` still applies)."""
     s = settings or ShootingSettings()
     if s.segments > 1:
-        return solve_multiple_shooting(problem, z0, s, nodes)
-    shoot = SingleShooting(problem, s)
+        return solve_multiple_shooting(problem, z0, s, nodes, budget)
+    shoot = SingleShooting(problem, s, budget)
     t0 = time.perf_counter()
     z0 = np.asarray(z0, float)
     if z0.shape != (problem.n_unknowns,):
@@ -179,7 +207,7 @@ def solve_lm(
         z, message = out.x, str(out.message)
         r = shoot.residual(z)
     except IntegrationError as exc:
-        z, r, message = z0, np.full(problem.n_residuals, np.inf), str(exc)
+        z, r, message = shoot.count.fallback(exc, lambda: z0, problem.n_residuals)
     return _result(
         problem, z, r, shoot.count, time.perf_counter() - t0, message, "lm-single-shooting", s
     )
@@ -261,7 +289,9 @@ def _result(
 class MultipleShooting:
     """Unknowns ``[v0_free, x_1, ..., x_{N-1}, (T)]`` on equal segments of ``[0, T]``."""
 
-    def __init__(self, problem: StepProblem, settings: ShootingSettings) -> None:
+    def __init__(
+        self, problem: StepProblem, settings: ShootingSettings, budget: Budget | None = None
+    ) -> None:
         if problem.free_T:
             raise ProblemError(
                 "multiple shooting with a free step time is not supported; "
@@ -270,7 +300,7 @@ class MultipleShooting:
         self.p, self.s = problem, settings
         self.N = settings.segments
         self.flow = ZeroTorqueFlow(problem.body, settings.rtol, settings.atol, settings.method)
-        self.flow.deadline = time.perf_counter() + settings.timeout_s
+        self.flow.budget = Budget.of(settings.timeout_s, budget)
         self.count = _Counter()
         self.k = int(problem.free.sum())
         n = problem.n
@@ -316,7 +346,7 @@ class MultipleShooting:
     def residual(self, w: Array) -> Array:
         self.count.nfev += 1
         v0, segs = self._segments(w, False)
-        return self._stack(w, v0, segs)
+        return self.count.saw(w, self._stack(w, v0, segs))
 
     def _stack(self, w: Array, v0: Array, segs: list[FlowResult]) -> Array:
         n = self.p.n
@@ -353,9 +383,13 @@ class MultipleShooting:
 
 
 def solve_multiple_shooting(
-    problem: StepProblem, z0: Array, settings: ShootingSettings, nodes: Array | None = None
+    problem: StepProblem,
+    z0: Array,
+    settings: ShootingSettings,
+    nodes: Array | None = None,
+    budget: Budget | None = None,
 ) -> BVPResult:
-    ms = MultipleShooting(problem, settings)
+    ms = MultipleShooting(problem, settings, budget)
     t0 = time.perf_counter()
     if nodes is not None:
         nodes = np.asarray(nodes, float)
@@ -372,7 +406,7 @@ def solve_multiple_shooting(
         w, message = out.x, str(out.message)
         r = ms.residual(w)
     except IntegrationError as exc:
-        w, r, message = ms.initial(np.asarray(z0, float)), np.full(1, np.inf), str(exc)
+        w, r, message = ms.count.fallback(exc, lambda: ms.initial(np.asarray(z0, float)), 1)
     z = w[: ms.k]
     res = _result(
         problem,

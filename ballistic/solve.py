@@ -7,6 +7,11 @@ multiple-shooting polish from its ``v(0)`` so the result is an exact ballistic m
 ``continuation``: pseudo-arclength continuation in the step time from a quick step
 (``T_start``), where the linearised solution is a good guess.
 ``auto``: ``ipopt``; if that fails, ``ms``; if that fails, ``continuation``.
+
+One wall-clock budget (``timeout_s``, :class:`~ballistic.budget.Budget`) holds for all of
+it: every stage (IPOPT, its replays and polish, each fallback, each solve of a
+continuation) gets what the stages before it left, and a solve whose budget ran out is a
+result, not converged, with ``extras["budget"]["spent"]`` set and a message that says so.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import time
 from dataclasses import replace
 from typing import Literal
 
+from ballistic.budget import Budget
 from ballistic.continuation import Homotopy, continue_branch
 from ballistic.errors import ProblemError
 from ballistic.linear import LinearisedModel
@@ -23,6 +29,8 @@ from ballistic.shooting import ShootingSettings, solve_lm
 
 Strategy = Literal["auto", "lm", "ms", "ipopt", "continuation"]
 STRATEGIES: tuple[str, ...] = ("auto", "lm", "ms", "ipopt", "continuation")
+#: the strategies of ``auto`` by the name of their step in :func:`solve_step`
+_NAMES = {"ipopt": "ipopt", "linear": "ms", "continuation": "continuation"}
 
 
 def solve_step(
@@ -37,11 +45,16 @@ def solve_step(
     feasible: bool = False,
     clearance: float = 0.01,
     contact: bool = False,
+    budget: Budget | None = None,
 ) -> BVPResult:
     """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried.
 
-    ``timeout_s`` [s] bounds the whole solve: an attempt still running then stops (not
-    converged, its message says so) and no further attempt starts.
+    ``timeout_s`` [s] bounds the whole solve, every stage of every attempt: a stage still
+    running then stops within one iteration (an IPOPT iteration, a right-hand side of the
+    shooting integrators), the result is not converged and its message says so, and no
+    further attempt starts. ``extras["budget"]``: ``timeout_s``, ``wall_s`` and ``spent``
+    (the budget ran out before a solution was found). ``budget``: the budget of a larger
+    job this solve is part of (a command that started before it), when it ends first.
 
     ``feasible``: only IPOPT, with the joint limits as bounds and the swing-foot frame at
     least ``clearance`` [m] above the ground between 10 % and 90 % of the step; when its
@@ -53,6 +66,7 @@ def solve_step(
     :class:`~ballistic.ipopt.IpoptSettings` ``ground_contact``).
     """
     t0 = time.perf_counter()
+    budget = Budget.of(timeout_s, budget)
     attempts: list[dict[str, object]] = []
     ms = ShootingSettings(
         jacobian=jacobian, segments=segments, max_nfev=max_nfev, timeout_s=timeout_s
@@ -73,13 +87,14 @@ def solve_step(
     def linear() -> BVPResult:
         v0 = LinearisedModel(problem.body).initial_velocity(problem.q0, problem.qT, problem.T)
         if strategy == "lm":
-            return note("lm", solve_lm(problem, problem.pack(v0), replace(ms, segments=1)))
-        return note("ms", solve_lm(problem, problem.pack(v0), ms))
+            single = replace(ms, segments=1)
+            return note("lm", solve_lm(problem, problem.pack(v0), single, budget=budget))
+        return note("ms", solve_lm(problem, problem.pack(v0), ms, budget=budget))
 
     def ipopt() -> BVPResult:
         from ballistic.ipopt import IpoptSettings, solve_ipopt
 
-        settings = IpoptSettings(N=ipopt_intervals)
+        settings = IpoptSettings(N=ipopt_intervals, timeout_s=timeout_s)
         if feasible:
             settings = replace(
                 settings,
@@ -89,7 +104,7 @@ def solve_step(
                 h_min=clearance,
                 ground_contact=contact,
             )
-        coarse = note("ipopt", solve_ipopt(problem, settings))
+        coarse = note("ipopt", solve_ipopt(problem, settings, budget=budget))
         if not coarse.converged:
             return coarse
         tau = float(coarse.extras["max_abs_tau"])
@@ -102,7 +117,7 @@ def solve_step(
             )
             attempts[-1].update(converged=False, message=coarse.message)
             return coarse
-        polished = note("ms-polish", solve_lm(problem, problem.pack(coarse.v0), ms))
+        polished = note("ms-polish", solve_lm(problem, problem.pack(coarse.v0), ms, budget=budget))
         polished.extras["ipopt"] = {
             "v0": coarse.v0.tolist(),
             "wall_s": coarse.wall_s,
@@ -114,9 +129,9 @@ def solve_step(
     def continuation() -> BVPResult:
         quick = replace(problem, T=min(T_start, problem.T))
         v0 = LinearisedModel(problem.body).initial_velocity(quick.q0, quick.qT, quick.T)
-        cont = continue_branch(Homotopy(quick, problem), v0, ms)
+        cont = continue_branch(Homotopy(quick, problem), v0, ms, budget=budget)
         if cont.final is None:
-            res = solve_lm(problem, problem.pack(v0), ms)
+            res = solve_lm(problem, problem.pack(v0), ms, budget=budget)
             res.message = f"continuation in T: {cont.message}"
             return note("continuation", res)
         cont.final.extras["continuation"] = {
@@ -142,17 +157,25 @@ def solve_step(
         "auto": [ipopt, linear, continuation],
     }[strategy]
     res: BVPResult | None = None
+    tried = 0
     for attempt in order:
-        left = timeout_s - (time.perf_counter() - t0)
-        if res is not None and left <= 0:
-            res.message = f"time budget of {timeout_s:g} s spent; {res.message}"
+        if res is not None and budget.spent:
             break
-        ms = replace(ms, timeout_s=max(left, 1e-3))
         res = attempt()
+        tried += 1
         if res.converged:
             break
     assert res is not None
+    spent = not res.converged and budget.spent
+    if spent:
+        left_out = [_NAMES[a.__name__] for a in order[tried:]]
+        parts = [] if "time budget" in res.message else [budget.message()]
+        parts.append(res.message)
+        if left_out:
+            parts.append(f"{' and '.join(left_out)} not tried")
+        res.message = "; ".join(parts)
     res.extras["attempts"] = attempts
     res.extras["strategy"] = strategy
     res.wall_s = time.perf_counter() - t0
+    res.extras["budget"] = {"timeout_s": budget.timeout_s, "wall_s": res.wall_s, "spent": spent}
     return res

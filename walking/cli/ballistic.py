@@ -152,10 +152,13 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    from ballistic.budget import Budget
     from ballistic.feasibility import feasibility
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
+    # the budget runs from here: building the problem is part of the command's time
+    budget = Budget(args.timeout)
     output_gait(args, args.output, "step")
     if args.contact and not args.feasible:
         raise RottoError("--contact adds constraints to --feasible; pass both")
@@ -180,7 +183,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
         feasible=args.feasible,
         clearance=args.clearance,
         contact=args.contact,
+        budget=budget,
     )
+    spent = bool(res.extras["budget"]["spent"])
     report = None
     if res.converged:
         gait = Gait.from_solution(problem, res, name="step", replay="auto")
@@ -189,11 +194,14 @@ def cmd_solve(args: argparse.Namespace) -> int:
     summary = {
         "converged": res.converged,
         "feasible": None if report is None else report.feasible,
-        "residual_norm": res.residual_norm,
+        # inf when nothing was replayed: null, as JSON has no infinity
+        "residual_norm": res.residual_norm if math.isfinite(res.residual_norm) else None,
         "v0_rad_s": dict(zip(problem.body.coordinate_names, res.v0.tolist(), strict=True)),
         "T_s": res.T,
         "step_length_m": problem.step_length if isinstance(problem.body, StanceModel) else None,
         "wall_s": res.wall_s,
+        "budget_s": args.timeout,
+        "budget_spent": spent,
         "nfev": res.nfev,
         "njev": res.njev,
         "solver": res.solver,
@@ -216,13 +224,18 @@ def cmd_solve(args: argparse.Namespace) -> int:
             energy_J=float(gait.energy[0]),
             energy_drift=gait.energy_drift(),
         )
+    # the command's time, with the gait's replay, its feasibility report and the file
+    summary["command_wall_s"] = budget.elapsed()
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         state = "converged" if res.converged else "NOT converged"
+        if spent:
+            state += " within the time budget"
         print(
             f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
-            f"{res.njev} Jacobian evaluations, {res.wall_s:.2f} s ({res.solver})"
+            f"{res.njev} Jacobian evaluations ({res.solver}), in {budget.elapsed():.2f} s "
+            f"(budget {args.timeout:g} s)"
         )
         print(
             "v(0), joint rates of the stance model:",
@@ -237,6 +250,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
             print(report.summary())
         if not res.converged:
             print(f"reason: {res.message}")
+            if spent:
+                print("a longer --timeout may find one")
         elif args.output:
             print(f"gait written to {args.output} (group {summary['group']})")
     return EXIT_OK if res.converged else EXIT_FAILED
@@ -744,8 +759,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=number(0.0, 86400.0, lo_open=True),
         default=600.0,
         metavar="S",
-        help="wall-clock budget of the solve [s] (default 600): a solve still running then "
-        "stops, exit 1, nothing written",
+        help="wall-clock budget of the command [s] (default 600), for every solver and "
+        "every stage (IPOPT stops between iterations, shooting within one integration "
+        "step): a solve still running then stops, exit 1, nothing written; the time taken "
+        "is printed with the result",
     )
     add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
     add_force(s)
