@@ -13,6 +13,16 @@ pelvis joint blocked, Fig. 4.5) ends the run with status ``"zeno"``: when
 ``zeno_events`` events fall within ``zeno_window`` seconds. A state that blows up (a rate
 above ``max_speed``, or not finite) ends it with status ``"diverged"``, and a run over its
 wall-clock budget with ``"timeout"``; both say when and where.
+
+A run that stops making progress ends with status ``"stalled"`` instead of hanging:
+``stall_events`` events within ``stall_window`` seconds (time does not advance between
+them: a reset that leaves the state on a guard that fires again at once, as an inelastic
+impact does for a body pressed against its stop; a Zeno accumulation spaces its events far
+wider, 0.4 ms at the end of the frontal run above), or ``stall_steps`` accepted integration
+steps in a row shorter than ``min_step`` (the step size collapsed: a right-hand side too
+stiff or too rough for the integrator). The budget and the step size are checked after
+every accepted step, by a terminal event of the integrator, so that a run stopped inside a
+segment keeps its samples up to there.
 """
 
 from __future__ import annotations
@@ -30,7 +40,9 @@ from scipy.integrate import solve_ivp
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
 
-Status = Literal["completed", "zeno", "terminated", "max_events", "failed", "diverged", "timeout"]
+Status = Literal[
+    "completed", "zeno", "terminated", "max_events", "failed", "diverged", "timeout", "stalled"
+]
 #: statuses of a run that ended as its hybrid system says (not cut short by a failure)
 FINISHED: tuple[Status, ...] = ("completed", "zeno", "terminated")
 
@@ -130,7 +142,15 @@ class SimulationSettings:
     max_speed: float = 1e4
     """a joint rate above this [rad/s or m/s] means the run blew up (status ``"diverged"``)"""
     timeout_s: float = 3600.0
-    """wall-clock budget [s] (status ``"timeout"``)"""
+    """wall-clock budget [s] (status ``"timeout"``), checked after every integration step"""
+    stall_events: int = 10
+    """stalled: this many events ..."""
+    stall_window: float = 1e-9
+    """... within this many seconds [s] end the run (status ``"stalled"``)"""
+    min_step: float = 1e-10
+    """stalled: integration steps shorter than this [s] ..."""
+    stall_steps: int = 1000
+    """... this many times in a row end the run (status ``"stalled"``)"""
 
     def __post_init__(self) -> None:
         positive = {
@@ -141,14 +161,24 @@ class SimulationSettings:
             "max_step": self.max_step,
             "max_speed": self.max_speed,
             "timeout_s": self.timeout_s,
+            "stall_window": self.stall_window,
+            "min_step": self.min_step,
         }
         for name, value in positive.items():
             if not value > 0 or math.isnan(value):
                 raise SimulationError(f"simulation setting {name} = {value}: must be positive")
-        if self.max_events < 1 or self.zeno_events < 1:
+        counts = {
+            "max_events": self.max_events,
+            "zeno_events": self.zeno_events,
+            "stall_events": self.stall_events,
+            "stall_steps": self.stall_steps,
+        }
+        for name, count in counts.items():
+            if count < 1:
+                raise SimulationError(f"simulation setting {name} = {count}: must be at least 1")
+        if self.min_step >= self.max_step:
             raise SimulationError(
-                f"max_events = {self.max_events} and zeno_events = {self.zeno_events} "
-                "must be at least 1"
+                f"min_step = {self.min_step:g} s must be below max_step = {self.max_step:g} s"
             )
 
 
@@ -230,6 +260,59 @@ class _RunStopError(Exception):
         super().__init__(message)
         self.status: Status = status
         self.message = message
+
+
+class _Watch:
+    """A terminal event of the integrator, evaluated once per accepted step: it ends the
+    segment when the run's wall-clock budget is spent or when ``stall_steps`` steps in a
+    row were shorter than ``min_step``. It is then ``t_cut - t`` with ``t_cut`` inside the
+    last step (the integrator locates a sign change), so the segment ends there with its
+    samples; :attr:`stop` says why."""
+
+    terminal = True
+    direction = -1.0
+
+    def __init__(self, s: SimulationSettings, wall0: float) -> None:
+        self.s = s
+        self.wall0 = wall0
+        self.begin("", 0.0)
+
+    def begin(self, mode: str, t: float) -> None:
+        """A new segment in ``mode`` from ``t``."""
+        self.mode = mode
+        self.t_last = t
+        self.short = 0
+        self.t_short = t
+        self.t_cut: float | None = None
+        self.stop: tuple[Status, str] | None = None
+
+    def __call__(self, t: float, y: Array) -> float:
+        if self.t_cut is not None:
+            return self.t_cut - t
+        if t <= self.t_last:  # the integrator's call at the segment's start
+            return 1.0
+        s = self.s
+        if t - self.t_last < s.min_step:
+            if self.short == 0:
+                self.t_short = self.t_last
+            self.short += 1
+        else:
+            self.short = 0
+        if time.perf_counter() - self.wall0 > s.timeout_s:
+            self.stop = ("timeout", f"wall-clock budget {s.timeout_s:g} s spent at t = {t:.6g} s")
+        elif self.short >= s.stall_steps:
+            self.stop = (
+                "stalled",
+                f"stalled: {self.short} integration steps in a row shorter than "
+                f"{s.min_step:g} s advanced t by {t - self.t_short:.3g} s in mode {self.mode} "
+                f"at t = {t:.6g} s (the step size collapsed: a right-hand side too stiff or "
+                "too rough for the integrator)",
+            )
+        if self.stop is None:
+            self.t_last = t
+            return 1.0
+        self.t_cut = 0.5 * (self.t_last + t)
+        return self.t_cut - t
 
 
 class RunEndedError(_RunStopError):
@@ -327,6 +410,7 @@ def simulate(
     rhs = [0]
     t = 0.0
     wall0 = time.perf_counter()
+    watch = _Watch(s, wall0)
     status: Status = "completed"
     message = f"reached t = {t_end} s"
     try:
@@ -336,7 +420,7 @@ def simulate(
                     "timeout", f"wall-clock budget {s.timeout_s:g} s spent at t = {t:.6g} s"
                 )
             m = cur
-            t, q, v, z, fired = _segment(m, t, t_end, q, v, z, s, rec, rhs)
+            t, q, v, z, fired = _segment(m, t, t_end, q, v, z, s, rec, rhs, watch)
             if fired is None:
                 break
             cur, q, v, z = _apply_event(modes, m, fired, t, q, v, z, rec, events)
@@ -370,11 +454,13 @@ def _segment(
     s: SimulationSettings,
     rec: _Recorder,
     rhs: list[int],
+    watch: _Watch,
 ) -> tuple[float, Array, Array, Array, Guard | None]:
     """Integrate in mode ``m`` from ``t`` to the next guard or ``t_end``; log the samples.
     Returns the end state and the guard that fired (None at ``t_end``)."""
     n = m.body.nv
     guards = _guard_events(m)
+    watch.begin(m.name, t)
     sol = solve_ivp(
         _flow(m, rhs),
         (t, t_end),
@@ -382,7 +468,7 @@ def _segment(
         method=s.method,
         rtol=s.rtol,
         atol=s.atol,
-        events=[*guards, _blow_up_event(m, s.max_speed)],
+        events=[*guards, _blow_up_event(m, s.max_speed), watch],
         dense_output=True,
         max_step=s.max_step,
     )
@@ -399,7 +485,8 @@ def _segment(
         )
     y_end = sol.y[:, -1]
     q, v, z = y_end[:n].copy(), y_end[n : 2 * n].copy(), y_end[2 * n :].copy()
-    blown = sol.status == 1 and sol.t_events[-1].size > 0
+    ng = len(guards)
+    blown = sol.status == 1 and sol.t_events[ng].size > 0
     if blown or not np.all(np.isfinite(y_end)):
         raise _RunStopError(
             "diverged",
@@ -408,9 +495,11 @@ def _segment(
             f"{np.array2string(q, precision=4)})",
         )
     rec.add(t_stop, q, v, z, m)
+    if watch.stop is not None:
+        raise _RunStopError(*watch.stop)
     if sol.status == 0:
         return t_stop, q, v, z, None
-    fired = next(i for i, te in enumerate(sol.t_events[:-1]) if te.size)
+    fired = next(i for i, te in enumerate(sol.t_events[:ng]) if te.size)
     return t_stop, q, v, z, m.guards[fired]
 
 
@@ -445,6 +534,14 @@ def _apply_event(
 def _check_event_limits(events: list[Event], t: float, s: SimulationSettings) -> None:
     if len(events) >= s.max_events:
         raise _RunStopError("max_events", f"{s.max_events} events by t = {t:.6g} s")
+    k = s.stall_events
+    if len(events) >= k and t - events[-k].t < s.stall_window:
+        guards = ", ".join(dict.fromkeys(e.guard for e in events[-k:]))
+        raise _RunStopError(
+            "stalled",
+            f"stalled: {k} events ({guards}) within {t - events[-k].t:.3g} s at t = {t:.6g} s "
+            "(the state a reset leaves is on a guard that fires again at once)",
+        )
     k = s.zeno_events
     if len(events) >= k and t - events[-k].t < s.zeno_window:
         raise _RunStopError(
