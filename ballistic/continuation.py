@@ -134,6 +134,9 @@ class ContinuationResult:
     message: str
     settings: dict[str, object] = field(default_factory=dict)
     extras: dict[str, object] = field(default_factory=dict)
+    iteration_s: list[float] = field(default_factory=list)
+    """the wall time [s] of each iteration of the solve at l = 0 and of the branch's
+    Newton corrections (those of ``final`` are in its ``extras``)"""
 
 
 class _ArclengthSystem:
@@ -155,7 +158,7 @@ class _ArclengthSystem:
         ms = self.ms
         ms.p = p = self.hom.at(lam)
         n, N, k = self.n, ms.N, ms.k
-        ms.count.njev += 1
+        ms.count.jacobian()
         ms.count.nfev += 1
         v0, nodes = ms.unpack(w)
         h = p.T / N
@@ -305,15 +308,19 @@ def continue_branch(
         s = replace(s, rtol=max(c.path_rtol, s.rtol), atol=max(c.path_rtol, s.atol))
     t_start = time.perf_counter()
     budget = Budget.of(s.timeout_s, budget)
-    sys_ = _ArclengthSystem(hom, s, budget)
-    ms = sys_.ms
     record = {**s.as_dict(), **c.as_dict()}
     first = solve_lm(hom.at(0.0), hom.a.pack(v0_start), s, budget=budget)
+    # made after the first solve: its counter times the branch's Newton iterations only
+    sys_ = _ArclengthSystem(hom, s, budget)
+    ms = sys_.ms
+
+    def iteration_s() -> list[float]:
+        return list(first.extras.get("iteration_s", [])) + ms.count.iteration_s()
 
     def stopped(final: BVPResult | None, message: str) -> ContinuationResult:
         return ContinuationResult(
             False, final, [], [], 0, 0, ms.count.nfev, ms.count.njev,
-            time.perf_counter() - t_start, message, record,
+            time.perf_counter() - t_start, message, record, iteration_s=iteration_s(),
         )  # fmt: skip
 
     if not first.converged:
@@ -368,6 +375,7 @@ def continue_branch(
         wall_s=time.perf_counter() - t_start,
         message=message,
         settings=record,
+        iteration_s=iteration_s(),
     )
 
 

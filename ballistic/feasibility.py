@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ballistic.budget import Budget
 from ballistic.gait import Gait
 from rotto_dyn.errors import ImpactError
 from rotto_dyn.geometry import polygon_margin
@@ -264,16 +265,22 @@ class FeasibilityReport:
         }
 
 
-def feasibility(gait: Gait, settings: FeasibilitySettings | None = None) -> FeasibilityReport:
-    """The feasibility report of ``gait`` (see the module docstring for the checks)."""
+def feasibility(
+    gait: Gait, settings: FeasibilitySettings | None = None, budget: Budget | None = None
+) -> FeasibilityReport:
+    """The feasibility report of ``gait`` (see the module docstring for the checks).
+
+    ``budget``: the wall-clock budget of the solve the gait comes from, checked at every
+    sample; once it is spent the check stops (:class:`~ballistic.errors.SolveTimeoutError`).
+    """
     s = settings or FeasibilitySettings()
     stance = gait.stance_model()
     failures = _Failures()
     limits = _position_limits(stance, gait, s, failures)
     rates = _rate_limits(stance, gait, s, failures)
     impact_map = ImpactMap(stance)
-    clearance = _clearance(stance, impact_map.new_stance, gait, s, failures)
-    wrench = _wrench(stance, gait, s, failures)
+    clearance = _clearance(stance, impact_map.new_stance, gait, s, failures, budget)
+    wrench = _wrench(stance, gait, s, failures, budget)
     impact = _impact(impact_map, gait, failures)
     samples = clearance.pop("samples") | wrench.pop("samples")
     return FeasibilityReport(
@@ -287,6 +294,11 @@ def feasibility(gait: Gait, settings: FeasibilitySettings | None = None) -> Feas
         **impact,
         samples=samples,
     )
+
+
+def _check(budget: Budget | None, what: str) -> None:
+    if budget is not None:
+        budget.check(f"checking {what}")
 
 
 def _at(gait: Gait, i: int) -> str:
@@ -362,12 +374,14 @@ def _clearance(
     gait: Gait,
     s: FeasibilitySettings,
     failures: _Failures,
+    budget: Budget | None,
 ) -> dict[str, Any]:
     # the swing sole in the swing-foot frame: the new stance model's world is that frame
     sole = new_stance.sole_polygon().T
     fid = stance.frame_id(stance.swing_foot)
     height = np.empty(len(gait.t))
     for i, q in enumerate(gait.q):
+        _check(budget, "the swing foot's clearance")
         foot = stance.swing_foot_placement(q)
         height[i] = float(np.min(foot.rotation[2] @ sole + foot.translation[2]))
     vz = []
@@ -415,7 +429,11 @@ def _clearance(
 
 
 def _wrench(
-    stance: StanceModel, gait: Gait, s: FeasibilitySettings, failures: _Failures
+    stance: StanceModel,
+    gait: Gait,
+    s: FeasibilitySettings,
+    failures: _Failures,
+    budget: Budget | None,
 ) -> dict[str, Any]:
     N = len(gait.t)
     fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
@@ -425,6 +443,7 @@ def _wrench(
     sole = stance.sole_polygon()
     zero = np.zeros(stance.nv)
     for i, (q, v) in enumerate(zip(gait.q, gait.v, strict=True)):
+        _check(budget, "the ground wrench")
         # ballistic: the acceleration of zero torque (the solver's own dynamics)
         w = ground_wrench(stance, q, v, stance.aba(q, v, zero))
         fz[i], ratio[i], cop[i], moments[i] = w.normal_force, w.friction_ratio, w.cop, w.moment

@@ -51,6 +51,7 @@ import h5py
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ballistic.budget import Budget
 from ballistic.errors import GaitError, IntegrationError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
@@ -228,6 +229,7 @@ class Gait:
         allow_unconverged: bool = False,
         extras: dict[str, Any] | None = None,
         replay: Literal["single", "auto", "segments"] = "single",
+        budget: Budget | None = None,
     ) -> Gait:
         """Replay a solved step problem on ``samples`` equally spaced times.
 
@@ -248,6 +250,8 @@ class Gait:
                 (:attr:`restarts`); ``"segments"``: a multiple-shooting solution always
                 segment by segment (a step that one shot barely replays can still leave the
                 independent replay far off: the error of ``v(0)`` grows over all of ``T``).
+            budget: the wall-clock budget of the solve the gait is part of: the replays
+                stop when it is spent (:class:`~ballistic.errors.SolveTimeoutError`).
 
         Raises:
             GaitError: the result did not converge, or the replay misses the boundary
@@ -275,6 +279,7 @@ class Gait:
             atol=float(s.get("atol", 1e-12)),
             method=str(s.get("method", "DOP853")),
         )
+        flow.budget = budget
         n = body.nv
         T = float(result.T)
         v0 = np.asarray(result.v0, dtype=float)
@@ -331,11 +336,19 @@ class Gait:
             extras=dict(extras or {})
             | ({} if len(restarts) == 1 else {"single_shot_residual": single_miss}),
             restarts=restarts,
+            budget=budget,
         )
 
     @classmethod
     def _of_samples(
-        cls, body: StanceModel, t: Array, q: Array, v: Array, restarts: list[int], **fields: Any
+        cls,
+        body: StanceModel,
+        t: Array,
+        q: Array,
+        v: Array,
+        restarts: list[int],
+        budget: Budget | None = None,
+        **fields: Any,
     ) -> Gait:
         """The gait of samples ``t, q, v`` of ``body``: the robot's identity, the sampled
         energy, centre of mass and swing foot, and the measured checks (:func:`_measure`)
@@ -360,7 +373,7 @@ class Gait:
             energy=energy,
             com=com,
             swing_foot=swing,
-            **_measure(body, t, q, v, restarts),
+            **_measure(body, t, q, v, restarts, budget),
             package_version=package_version(),
             created=datetime.now(UTC).isoformat(timespec="seconds"),
             restarts=list(restarts),
@@ -673,7 +686,12 @@ def required_torque(body: MultiBody, t: Array, q: Array) -> Array:
 
 
 def replay_deviation(
-    body: MultiBody, t: Array, q: Array, v: Array, restarts: Sequence[int] = (0,)
+    body: MultiBody,
+    t: Array,
+    q: Array,
+    v: Array,
+    restarts: Sequence[int] = (0,),
+    budget: Budget | None = None,
 ) -> tuple[float, float]:
     """How far an independent zero-torque replay from ``(q[0], v[0])`` leaves the samples.
 
@@ -684,7 +702,8 @@ def replay_deviation(
     deviation is the two integrators' error, amplified by the step's instability; it
     flags samples of another motion (a torque applied, another model, another ``v(0)``).
     With ``restarts`` ``[0, i_1, ...]`` it starts again from the samples ``i_k`` and runs to
-    the next restart (the last piece to the end).
+    the next restart (the last piece to the end). ``budget``: checked at every right-hand
+    side; once it is spent the replay stops (:class:`~ballistic.errors.SolveTimeoutError`).
 
     Returns:
         ``(max |q - q_replay| [rad], max |v - v_replay| [rad/s])``; ``(inf, inf)`` when the
@@ -694,6 +713,8 @@ def replay_deviation(
     n = q.shape[1]
 
     def f(_t: float, x: Array) -> Array:
+        if budget is not None:
+            budget.check("replaying the gait independently")
         a = np.linalg.solve(body.mass_matrix(x[:n]), -body.nonlinear_effects(x[:n], x[n:]))
         return np.concatenate([x[n:], a])
 
@@ -715,10 +736,15 @@ def replay_deviation(
 
 
 def _measure(
-    body: MultiBody, t: Array, q: Array, v: Array, restarts: Sequence[int] = (0,)
+    body: MultiBody,
+    t: Array,
+    q: Array,
+    v: Array,
+    restarts: Sequence[int] = (0,),
+    budget: Budget | None = None,
 ) -> dict[str, Any]:
     """The measured fields of a gait with samples ``t, q, v`` of ``body``."""
-    dq, dv = replay_deviation(body, t, q, v, restarts)
+    dq, dv = replay_deviation(body, t, q, v, restarts, budget)
     return {
         "required_torque": required_torque(body, t, q),
         "replay_deviation_q": dq,

@@ -191,6 +191,13 @@ class _PinocchioCallback(ca.Callback):
     n_inputs = 1
     out_size = 1
     """size of the one output (subclasses with other shapes override the getters)"""
+    budget: Budget | None = None
+    """the solve's budget: once it is spent, every evaluation (of the function and of its
+    Jacobian) fails, which ends IPOPT inside an iteration"""
+
+    def refuses(self) -> bool:
+        """The budget is spent: casadi is told the evaluation failed (a non-zero return)."""
+        return self.budget is not None and self.budget.spent
 
     def _start(self, stance: StanceModel, name: str) -> None:
         """Common construction of the stance-model callbacks."""
@@ -265,6 +272,8 @@ class AbaCallback(_PinocchioCallback):
         return ca.Sparsity.dense(self.n, 1)
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.refuses():
+            return 1
         self.count.eval += 1
         q, v, tau = (_vec(x) for x in arg)
         _vec(res[0])[:] = pin.aba(self.body.model, self.data, q, v, tau)
@@ -301,6 +310,8 @@ class AbaJacobianCallback(ca.Callback):
         return True
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.parent.refuses():
+            return 1
         p = self.parent
         p.count.jac += 1
         q, v, tau = (_vec(x) for x in arg[:3])
@@ -330,6 +341,8 @@ class SoleHeightCallback(_PinocchioCallback):
         return np.asarray(M.rotation[2] @ self.corners.T + M.translation[2])
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.refuses():
+            return 1
         self.count.eval += 1
         _vec(res[0])[:] = self.heights(_vec(arg[0]))
         return 0
@@ -363,6 +376,8 @@ class SoleHeightJacobianCallback(ca.Callback):
         return True
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.parent.refuses():
+            return 1
         p = self.parent
         p.count.jac += 1
         q = _vec(arg[0])
@@ -407,6 +422,8 @@ class WrenchCallback(_PinocchioCallback):
         return np.concatenate([f, n])
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.refuses():
+            return 1
         self.count.eval += 1
         q, v, a = (_vec(x) for x in arg)
         _vec(res[0])[:] = self.wrench(q, v, a)
@@ -445,6 +462,8 @@ class WrenchJacobianCallback(ca.Callback):
         return True
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        if self.parent.refuses():
+            return 1
         p = self.parent
         p.count.jac += 1
         x = [np.array(_vec(a)) for a in arg[:3]]
@@ -468,7 +487,9 @@ class BudgetCallback(ca.Callback):
     iteration ends and asks IPOPT to stop (``User_Requested_Stop``) once ``budget`` is
     spent. IPOPT's own ``max_wall_time`` counts from its start only; this holds the
     budget of the whole solve, of which the NLP's construction is a part, and also stops
-    IPOPT's restoration phase, which calls it too."""
+    IPOPT's restoration phase, which calls it too. Inside an iteration (one of ROTTO's
+    with the ground wrench takes seconds) the Pinocchio callbacks refuse every evaluation
+    once the budget is spent (:meth:`_PinocchioCallback.refuses`), which ends IPOPT too."""
 
     def __init__(self, budget: Budget, nx: int, ng: int, name: str = "budget") -> None:
         ca.Callback.__init__(self)
@@ -507,9 +528,11 @@ class BudgetCallback(ca.Callback):
         self.stopped = self.budget.spent
         return [1 if self.stopped else 0]
 
-    def iteration_s(self) -> list[float]:
-        """Wall time [s] of each iteration after the first (iteration 0 is the guess)."""
-        return np.diff(self.times).tolist()
+    def iteration_s(self, start: float) -> list[float]:
+        """Wall time [s] of each iteration, the first from IPOPT's ``start`` (a
+        ``time.perf_counter()`` value) to iteration 0 (its set-up and the evaluations at
+        the guess)."""
+        return np.diff([start, *self.times]).tolist()
 
 
 # ---------------------------------------------------------------------- the solver
@@ -577,12 +600,13 @@ def solve_ipopt(
     traj = nlp.trajectory(np.asarray(sol["x"]).ravel())
     stats = solver.stats()
     res = nlp.result(traj, stats, float(sol["f"]))
-    res.extras.update(timing, iteration_s=watch.iteration_s())
+    res.extras.update(timing, iteration_s=watch.iteration_s(t_solve))
     status = str(stats.get("return_status", ""))
-    if watch.stopped or status == "Maximum_WallTime_Exceeded":
-        res.converged = False
+    if budget.spent and not res.converged:
         res.extras["budget_spent"] = True
-        # the budget says why IPOPT stopped better than its status (kept in extras)
+        # the budget says why IPOPT stopped better than its status (kept in extras):
+        # User_Requested_Stop, Maximum_WallTime_Exceeded, or what an evaluation refused
+        # inside an iteration made of it (Invalid_Number_Detected, Restoration_Failed)
         rest = res.message.removeprefix(status).removeprefix("; ")
         where = f"IPOPT stopped after {res.iterations} iterations"
         res.message = "; ".join([budget.message(where)] + ([rest] if rest else []))
@@ -627,6 +651,9 @@ class _Collocation:
         self.wrench = (
             WrenchCallback(self.stance) if s.ground_contact and self.stance is not None else None
         )
+        for callback in (self.aba, self.foot, self.sole, self.wrench):
+            if callback is not None:
+                callback.budget = budget
         self.t = np.linspace(0.0, problem.T, s.N + 1)
         lo, hi = s.clearance_window
         eps = 1e-9 * problem.T

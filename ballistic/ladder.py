@@ -55,9 +55,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ballistic.budget import Budget
 from ballistic.continuation import Homotopy, continue_branch
 from ballistic.dofsets import locks_for, stage_dofs, stage_stance, stages
-from ballistic.errors import IntegrationError
+from ballistic.errors import IntegrationError, SolveTimeoutError
 from ballistic.feasibility import FeasibilityReport, feasibility
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.gait import Gait
@@ -146,6 +147,11 @@ class Stage:
     @property
     def feasible(self) -> bool:
         return self.report is not None and self.report.feasible
+
+    @property
+    def longest_iteration_s(self) -> float:
+        """The longest iteration [s] of the stage's solves (0 when it solved nothing)."""
+        return max(self.result.extras.get("iteration_s", []), default=0.0)
 
     @property
     def energy(self) -> float:
@@ -305,23 +311,29 @@ def _feasible_height(stance: StanceModel, step_length: float, height: float) -> 
     return height
 
 
-def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResult:
+def _seed(
+    problem: StepProblem, g: LadderGoals, s: ShootingSettings, budget: Budget | None
+) -> BVPResult:
     """Stage 1: IPOPT with joint limits and clearance from the straight line, then the
     multiple-shooting polish of its ``v(0)``. When IPOPT finds no zero-torque step there,
     the unconstrained strategies of :func:`ballistic.solve.solve_step` (``auto``: IPOPT
     without bounds, multiple shooting, continuation); whether that step keeps the limits
     and the clearance, the feasibility report of the stage says. Neither: no ballistic step
-    (the message says why)."""
+    (the message says why). A seed that the budget stopped is the stage's result."""
     seed = solve_ipopt(
         problem,
         IpoptSettings(
             N=g.seed_intervals, joint_limits=True, foot_clearance=True, h_min=g.seed_clearance
         ),
+        budget=budget,
     )
+    if seed.extras.get("budget_spent"):
+        return seed
     tau = float(seed.extras["max_abs_tau"])
     if seed.extras.get("ipopt_status", "").startswith("Solve") and tau <= 1e-6:
-        res = solve_lm(problem, problem.pack(seed.v0), s)
+        res = solve_lm(problem, problem.pack(seed.v0), s, budget=budget)
         res.extras["seed"] = {"solver": seed.solver, "v0": seed.v0.tolist(), "max_abs_tau": tau}
+        res.extras["iteration_s"] = seed.extras["iteration_s"] + res.extras["iteration_s"]
         return res
     why = (
         f"IPOPT found no zero-torque step within the joint limits and clearance "
@@ -329,8 +341,9 @@ def _seed(problem: StepProblem, g: LadderGoals, s: ShootingSettings) -> BVPResul
     )
     from ballistic.solve import solve_step
 
-    res = solve_step(problem, "auto", segments=s.segments, max_nfev=s.max_nfev)
+    res = solve_step(problem, "auto", segments=s.segments, max_nfev=s.max_nfev, budget=budget)
     res.extras["seed"] = {"solver": "auto", "ipopt": why}
+    res.extras["iteration_s"] = seed.extras["iteration_s"] + res.extras["iteration_s"]
     if not res.converged:
         res.message = f"{why}; without bounds: {res.message}"
     return res
@@ -342,12 +355,18 @@ def run_ladder(
     goals: LadderGoals | None = None,
     progress: Callable[[Stage], None] | None = None,
     resume: Resume | None = None,
+    budget: Budget | None = None,
 ) -> list[Stage]:
     """Run the ladder; stops at the first stage that does not converge or whose step
     leaves the joint limits or the ground clearance (it is returned, with the reason in
     its result's message and its feasibility report). ``resume`` gives stages solved
     before (a rerun after an interruption); their results are used as they are and
-    marked ``resumed``. The stages are the robot's spec's (:mod:`ballistic.dofsets`)."""
+    marked ``resumed``. The stages are the robot's spec's (:mod:`ballistic.dofsets`).
+
+    ``budget``: one wall-clock budget for the whole ladder, not one per stage: every
+    stage's solves, its replay and its feasibility check get what the stages before it
+    left. The stage running when it is spent stops there, not converged (or, spent
+    during its replay, without a gait), its message says so, and the ladder ends."""
     g = goals or LadderGoals()
     s = ShootingSettings(segments=g.segments)
     p = plan(robot, side, g)
@@ -356,20 +375,26 @@ def run_ladder(
 
     def done(stage: Stage) -> bool:
         if stage.converged:
-            stage.gait = Gait.from_solution(
-                stage.problem,
-                stage.result,
-                name=stage.name,
-                extras={"stage": stage.name, "dofs": stage.dofs},
-                replay="auto",
-            )
-            stage.report = feasibility(stage.gait)
-            stage.gait.extras["feasibility"] = stage.report.as_dict()
-            if not stage.report.kinematically_feasible:
-                stage.result.message = (
-                    "no feasible ballistic step at this stage on the knee-forward branch: "
-                    + "; ".join(stage.report.failures)
+            try:
+                gait = Gait.from_solution(
+                    stage.problem,
+                    stage.result,
+                    name=stage.name,
+                    extras={"stage": stage.name, "dofs": stage.dofs},
+                    replay="auto",
+                    budget=budget,
                 )
+                report = feasibility(gait, budget=budget)
+            except SolveTimeoutError as exc:  # no gait and no report: the ladder ends
+                stage.result.message = f"converged, but not replayed and checked: {exc}"
+            else:
+                stage.gait, stage.report = gait, report
+                gait.extras["feasibility"] = report.as_dict()
+                if not report.kinematically_feasible:
+                    stage.result.message = (
+                        "no feasible ballistic step at this stage on the knee-forward branch: "
+                        + "; ".join(report.failures)
+                    )
         stages_done.append(stage)
         if progress is not None:
             progress(stage)
@@ -394,10 +419,12 @@ def run_ladder(
                 name, dofs5, text, target, earlier, time.perf_counter() - t0, resumed=True
             )
         elif prev is None:
-            stage = Stage(name, dofs5, text, target, _seed(target, g, s), time.perf_counter() - t0)
+            seed = _seed(target, g, s, budget)
+            stage = Stage(name, dofs5, text, target, seed, time.perf_counter() - t0)
         else:
-            cont = continue_branch(Homotopy(prev, target), v0, s)
+            cont = continue_branch(Homotopy(prev, target), v0, s, budget=budget)
             res = cont.final or _failed(target, cont.message)
+            res.extras["iteration_s"] = cont.iteration_s + res.extras.get("iteration_s", [])
             stage = Stage(
                 name, dofs5, text, target, res, time.perf_counter() - t0, cont.turning_points,
                 cont.steps,
@@ -415,7 +442,8 @@ def run_ladder(
         target = _problem(st, lift(prev_st, st, prev_p.q0), p.T)
         earlier = resume(name, target) if resume is not None else None
         if earlier is None:
-            res = solve_lm(target, target.pack(lift(prev_st, st, stages_done[-1].result.v0)), s)
+            guess = target.pack(lift(prev_st, st, stages_done[-1].result.v0))
+            res = solve_lm(target, guess, s, budget=budget)
         else:
             res = earlier
         text = by_dofs[dofs].description

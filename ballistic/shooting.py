@@ -84,6 +84,8 @@ class _Counter:
         self.nfev = 0
         self.njev = 0
         self.rhs = 0
+        self.times = [time.perf_counter()]
+        """``time.perf_counter()`` at the start and at each Jacobian evaluation"""
         self.best: tuple[float, Array, Array] | None = None
         """``(max |r|, unknowns, r)`` of the best residual evaluated: what a solve stopped
         by its budget returns"""
@@ -93,6 +95,16 @@ class _Counter:
         if np.isfinite(norm) and (self.best is None or norm < self.best[0]):
             self.best = (norm, np.array(z, copy=True), np.array(r, copy=True))
         return r
+
+    def jacobian(self) -> None:
+        """One more Jacobian evaluation: one iteration of LM (or of a Newton correction)."""
+        self.njev += 1
+        self.times.append(time.perf_counter())
+
+    def iteration_s(self) -> list[float]:
+        """Wall time [s] of each iteration: from the start (or the Jacobian before) to
+        each Jacobian evaluation."""
+        return np.diff(self.times).tolist()
 
     def fallback(
         self, exc: IntegrationError, guess: Callable[[], Array], size: int
@@ -141,7 +153,7 @@ class SingleShooting:
         return self.count.saw(z, self.p.residual_from(res.xT[:n], res.xT[n:], v0))
 
     def jacobian(self, z: Array) -> Array:
-        self.count.njev += 1
+        self.count.jacobian()
         if self.s.jacobian == "fd":
             return self._fd_jacobian(z)
         res, v0, T = self._run(z, True)
@@ -282,6 +294,7 @@ def _result(
         message=message,
         solver=solver,
         settings=s.as_dict(),
+        extras={"iteration_s": count.iteration_s()},
     )
 
 
@@ -356,7 +369,7 @@ class MultipleShooting:
         return np.concatenate(defects + [self.p.residual_from(xT[:n], xT[n:], v0)])
 
     def jacobian(self, w: Array) -> Array:
-        self.count.njev += 1
+        self.count.jacobian()
         n, k, N = self.p.n, self.k, self.N
         _, segs = self._segments(w, True)
         rows = 2 * n * (N - 1) + self.p.n_residuals

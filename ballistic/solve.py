@@ -50,11 +50,14 @@ def solve_step(
     """Solve a step problem; the result's ``extras["attempts"]`` lists what was tried.
 
     ``timeout_s`` [s] bounds the whole solve, every stage of every attempt: a stage still
-    running then stops within one iteration (an IPOPT iteration, a right-hand side of the
-    shooting integrators), the result is not converged and its message says so, and no
-    further attempt starts. ``extras["budget"]``: ``timeout_s``, ``wall_s`` and ``spent``
-    (the budget ran out before a solution was found). ``budget``: the budget of a larger
-    job this solve is part of (a command that started before it), when it ends first.
+    running then stops within one evaluation (of IPOPT's Pinocchio callbacks, of a
+    right-hand side of the shooting integrators), the result is not converged and its
+    message says so, and no further attempt starts. ``extras["iteration_s"]``: the wall
+    time [s] of every iteration of every stage; ``extras["budget"]``: ``timeout_s``,
+    ``wall_s``, ``spent`` (the budget ran out before a solution was found) and
+    ``longest_iteration_s`` (what one more iteration would have cost). ``budget``: the
+    budget of a larger job this solve is part of (a command that started before it), when
+    it ends first.
 
     ``feasible``: only IPOPT, with the joint limits as bounds and the swing-foot frame at
     least ``clearance`` [m] above the ground between 10 % and 90 % of the step; when its
@@ -68,11 +71,14 @@ def solve_step(
     t0 = time.perf_counter()
     budget = Budget.of(timeout_s, budget)
     attempts: list[dict[str, object]] = []
+    iterations: list[float] = []
+    """the wall time [s] of every iteration of every stage"""
     ms = ShootingSettings(
         jacobian=jacobian, segments=segments, max_nfev=max_nfev, timeout_s=timeout_s
     )
 
     def note(name: str, res: BVPResult) -> BVPResult:
+        iterations.extend(res.extras.get("iteration_s", []))
         attempts.append(
             {
                 "strategy": name,
@@ -130,6 +136,7 @@ def solve_step(
         quick = replace(problem, T=min(T_start, problem.T))
         v0 = LinearisedModel(problem.body).initial_velocity(quick.q0, quick.qT, quick.T)
         cont = continue_branch(Homotopy(quick, problem), v0, ms, budget=budget)
+        iterations.extend(cont.iteration_s)
         if cont.final is None:
             res = solve_lm(problem, problem.pack(v0), ms, budget=budget)
             res.message = f"continuation in T: {cont.message}"
@@ -175,7 +182,13 @@ def solve_step(
             parts.append(f"{' and '.join(left_out)} not tried")
         res.message = "; ".join(parts)
     res.extras["attempts"] = attempts
+    res.extras["iteration_s"] = iterations
     res.extras["strategy"] = strategy
     res.wall_s = time.perf_counter() - t0
-    res.extras["budget"] = {"timeout_s": budget.timeout_s, "wall_s": res.wall_s, "spent": spent}
+    res.extras["budget"] = {
+        "timeout_s": budget.timeout_s,
+        "wall_s": res.wall_s,
+        "spent": spent,
+        "longest_iteration_s": max(iterations, default=0.0),
+    }
     return res

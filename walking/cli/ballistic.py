@@ -33,6 +33,7 @@ from walking.cli.options import (
 )
 
 if TYPE_CHECKING:
+    from ballistic.budget import Budget
     from ballistic.ladder import Stage
     from ballistic.problem import StepProblem
 
@@ -153,6 +154,7 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from ballistic.budget import Budget
+    from ballistic.errors import SolveTimeoutError
     from ballistic.feasibility import feasibility
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
@@ -185,12 +187,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
         contact=args.contact,
         budget=budget,
     )
-    spent = bool(res.extras["budget"]["spent"])
     report = None
+    unchecked = ""  # why a solution found was not replayed and checked: the budget ran out
     if res.converged:
-        gait = Gait.from_solution(problem, res, name="step", replay="auto")
-        report = feasibility(gait)
-        gait.extras["feasibility"] = report.as_dict()
+        try:
+            gait = Gait.from_solution(problem, res, name="step", replay="auto", budget=budget)
+            report = feasibility(gait, budget=budget)
+        except SolveTimeoutError as exc:
+            unchecked = f"{exc}: the solution found was not replayed and checked"
+        else:
+            gait.extras["feasibility"] = report.as_dict()
+    spent = bool(res.extras["budget"]["spent"]) or bool(unchecked)
+    ok = res.converged and not unchecked
+    longest = float(res.extras["budget"]["longest_iteration_s"])
     summary = {
         "converged": res.converged,
         "feasible": None if report is None else report.feasible,
@@ -202,10 +211,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
         "wall_s": res.wall_s,
         "budget_s": args.timeout,
         "budget_spent": spent,
+        "longest_iteration_s": longest,
         "nfev": res.nfev,
         "njev": res.njev,
         "solver": res.solver,
-        "message": res.message,
+        "message": unchecked or res.message,
         "attempts": res.extras.get("attempts", []),
         "problem": problem.describe(),
     }
@@ -216,7 +226,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         summary["v0_absolute_rad_s"] = dict(zip(_ABSOLUTE, absolute.tolist(), strict=True))
     if report is not None:
         summary["feasibility"] = report.as_dict()
-    if res.converged and args.output:
+    if ok and args.output:
         group = gait.save(args.output, overwrite=True)
         summary.update(
             output=str(args.output),
@@ -230,12 +240,17 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         state = "converged" if res.converged else "NOT converged"
-        if spent:
+        if spent and not res.converged:
             state += " within the time budget"
+        # with the longest iteration once the budget stopped a solve: how much of a
+        # longer budget one more iteration takes
+        took = f"budget {args.timeout:g} s" + (
+            f", longest solver iteration {longest:.3g} s" if spent else ""
+        )
         print(
             f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
             f"{res.njev} Jacobian evaluations ({res.solver}), in {budget.elapsed():.2f} s "
-            f"(budget {args.timeout:g} s)"
+            f"({took})"
         )
         print(
             "v(0), joint rates of the stance model:",
@@ -248,13 +263,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
             print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
         if report is not None:
             print(report.summary())
-        if not res.converged:
-            print(f"reason: {res.message}")
-            if spent:
+        if not ok:
+            print(f"reason: {summary['message']}")
+            if unchecked:
+                print("nothing written; a longer --timeout leaves time to check it")
+            elif spent:
                 print("a longer --timeout may find one")
         elif args.output:
             print(f"gait written to {args.output} (group {summary['group']})")
-    return EXIT_OK if res.converged else EXIT_FAILED
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def _yes(flag: bool | None) -> str:
@@ -274,7 +291,7 @@ def _stage_line(stage: Stage) -> str:
     )
     if rep is not None:
         line += "".join(f"\n{'':21s}- {f}" for f in rep.failures)
-    elif not r.converged:
+    else:  # not converged, or the budget ran out before its replay
         line += f"\n{'':21s}- {r.message}"
     return line
 
@@ -294,11 +311,16 @@ LEGEND = (
 
 
 def _run_ladder(
-    out: Path | None, side: str, robot: Any, quiet: bool = False, restart: bool = False
+    out: Path | None,
+    side: str,
+    robot: Any,
+    quiet: bool = False,
+    restart: bool = False,
+    budget: Budget | None = None,
 ) -> tuple[list[Stage], float]:
     """Run the robot's ladder, one gait file per stage in ``out``. Stages whose files hold a
     gait that still replays within the residual tolerance are taken as they are, unless
-    ``restart``."""
+    ``restart``. ``budget``: the whole ladder's (:func:`ballistic.ladder.run_ladder`)."""
     from ballistic.ladder import resume_from_gaits, run_ladder, stage_names
 
     t0 = time.perf_counter()
@@ -322,19 +344,31 @@ def _run_ladder(
             print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
     resume = resume_from_gaits(files) if files and not restart else None
-    stages = run_ladder(robot, side, progress=progress, resume=resume)
+    stages = run_ladder(robot, side, progress=progress, resume=resume, budget=budget)
     return stages, time.perf_counter() - t0
 
 
 def cmd_ladder(args: argparse.Namespace) -> int:
+    from ballistic.budget import Budget
     from ballistic.ladder import stage_names
 
+    # the budget runs from here: loading the robot is part of the command's time
+    budget = Budget(math.inf if args.timeout is None else args.timeout)
     robot = robot_from_args(args)
     names = stage_names(robot)
-    stages, wall = _run_ladder(
-        Path(args.output) if args.output else None, args.side, robot, args.json, args.restart
+    stages, _ = _run_ladder(
+        Path(args.output) if args.output else None,
+        args.side,
+        robot,
+        args.json,
+        args.restart,
+        budget,
     )
+    wall = budget.elapsed()
     ok = bool(stages) and stages[-1].name == names[-1][0] and stages[-1].on_branch
+    spent = not ok and budget.spent
+    longest = max((s.longest_iteration_s for s in stages), default=0.0)
+    saved = sum(s.gait is not None for s in stages)
     if args.json:
         print(
             json.dumps(
@@ -342,6 +376,9 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                     "robot": robot.name,
                     "converged": ok,
                     "wall_s": wall,
+                    "budget_s": args.timeout,
+                    "budget_spent": spent,
+                    "longest_iteration_s": longest,
                     "stages": [
                         {
                             "name": s.name,
@@ -349,6 +386,7 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                             "converged": s.converged,
                             "residual_norm": s.result.residual_norm,
                             "wall_s": s.wall_s,
+                            "longest_iteration_s": s.longest_iteration_s,
                             "resumed": s.resumed,
                             "message": s.result.message,
                             "feasible": s.feasible,
@@ -361,10 +399,18 @@ def cmd_ladder(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(
-            f"{robot.name}: ladder {'reached ' + str(names[-1][1]) + ' DOF' if ok else 'stopped'}"
-            f" in {wall:.1f} s" + (f"; gaits in {args.output}/" if args.output else "")
-        )
+        if ok:
+            state = f"reached {names[-1][1]} DOF"
+        elif spent:
+            state = (
+                f"stopped by its time budget of {budget.timeout_s:g} s (longest solver "
+                f"iteration {longest:.3g} s) at stage {stages[-1].name if stages else '-'}, "
+                f"{saved} of {len(names)} stages done"
+            )
+        else:
+            state = "stopped"
+        where = f"; gaits in {args.output}/" if args.output and saved else ""
+        print(f"{robot.name}: ladder {state}, in {wall:.2f} s{where}")
     return EXIT_OK if ok else EXIT_FAILED
 
 
@@ -782,6 +828,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_robot(la, default="rotto")
     add_side(la)
     add_restart(la)
+    la.add_argument(
+        "--timeout",
+        type=number(0.0, 86400.0, lo_open=True),
+        default=None,
+        metavar="S",
+        help="wall-clock budget of the whole ladder [s], one budget shared by all stages, "
+        "not one per stage (default: none; each solve still stops after 600 s): the stage "
+        "running when it is spent stops, the stages done before stay saved, exit 1, and "
+        "the time taken is printed",
+    )
     add_json(la)
     la.set_defaults(func=cmd_ladder)
     g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")
