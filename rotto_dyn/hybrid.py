@@ -147,8 +147,10 @@ class SimulationSettings:
     """stalled: this many events ..."""
     stall_window: float = 1e-9
     """... within this many seconds [s] end the run (status ``"stalled"``)"""
-    min_step: float = 1e-10
-    """stalled: integration steps shorter than this [s] ..."""
+    min_step: float = 1e-8
+    """stalled: integration steps shorter than this [s] ... (a sliding friction that
+    chatters takes steps far below it without end; a healthy run, a stiff compliant
+    ground's included, takes a few in a row at a touchdown: BENCHMARKS.md)"""
     stall_steps: int = 1000
     """... this many times in a row end the run (status ``"stalled"``)"""
 
