@@ -805,10 +805,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=number(0.0, 86400.0, lo_open=True),
         default=600.0,
         metavar="S",
-        help="wall-clock budget of the command [s] (default 600), for every solver and "
-        "every stage (IPOPT stops between iterations, shooting within one integration "
-        "step): a solve still running then stops, exit 1, nothing written; the time taken "
-        "is printed with the result",
+        help="wall-clock budget of the command [s] (default 600), one for every solver, "
+        "every stage and the replay and feasibility check of what they find (each stops "
+        "within one evaluation of its model): a solve still running then stops, exit 1, "
+        "nothing written; the time taken is printed with the result",
     )
     add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
     add_force(s)
