@@ -16,24 +16,36 @@ count of multipliers outside it changes by two with a complex pair). Each is loc
 branch by the secant method in the arclength to ``|test| < locate_tol``. At a period
 doubling, :func:`period_two_branch` starts the family of period-2 orbits (fixed points of
 ``P^2``) from the point along the critical eigenvector.
+
+A branch can be kept as it grows: ``checkpoint`` receives the branch so far after each
+accepted point, :func:`save_branches` writes it to a branch file (HDF5, format
+``rotto.branch``: every point with its tangent and multipliers, the bifurcations located, the
+step size the next point would take), and a branch read back with :func:`load_branches` is
+given as ``resume`` to go on from its last point, exactly as if it had not stopped.
 """
 
 from __future__ import annotations
 
+import datetime as _dt
+import json
 import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Literal
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Literal, cast
 
+import h5py
 import numpy as np
 
+from rotto_dyn.files import atomic, package_version
 from rotto_dyn.multibody import Array
 from rotto_dyn.orbit import (
     Floquet,
     OrbitError,
     StepError,
     StepMap,
+    StepSettings,
     WithMultipliers,
     find_orbit,
     floquet,
@@ -41,6 +53,9 @@ from rotto_dyn.orbit import (
 
 Family = Callable[[float], StepMap]
 Kind = Literal["fold", "period_doubling", "neimark_sacker"]
+Status = Literal["completed", "max_points", "failed", "running", "interrupted"]
+#: a branch with one of these statuses is final; the others go on when resumed
+FINAL: tuple[Status, ...] = ("completed", "max_points", "failed")
 
 #: a multiplier whose imaginary part is below this counts as real
 REAL_TOL = 1e-9
@@ -119,15 +134,22 @@ class Branch:
     returns: int
     points: list[BranchPoint]
     bifurcations: list[Bifurcation]
-    status: Literal["completed", "max_points", "failed"]
+    status: Status
+    """final (:data:`FINAL`), or ``"running"`` (a checkpoint), ``"interrupted"``"""
     message: str
     wall_s: float
     steps: int = 0
     """step-map evaluations"""
+    ds: float = 0.0
+    """the arclength step the next point is sought with (where a resumed branch goes on)"""
 
     @property
     def converged(self) -> bool:
         return self.status in ("completed", "max_points")
+
+    @property
+    def finished(self) -> bool:
+        return self.status in FINAL
 
     @property
     def p(self) -> Array:
@@ -298,6 +320,8 @@ def continue_orbits(
     returns: int = 1,
     settings: ContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
+    checkpoint: Callable[[Branch], None] | None = None,
+    resume: Branch | None = None,
 ) -> Branch:
     """Follow the family of orbits through ``(x0, p0)`` towards ``p = p_end``.
 
@@ -306,6 +330,10 @@ def continue_orbits(
         x0: a guess of the orbit at ``p0`` (corrected first by :func:`find_orbit`).
         returns: follow fixed points of ``P^returns`` (2: a period-2 family).
         progress: called with each accepted point.
+        checkpoint: called with the branch so far (status ``"running"``) after each
+            accepted point.
+        resume: a branch of this request stopped before its end (a checkpoint read back):
+            followed on from its last point, its points kept as they are.
 
     The branch ends when it passes ``p_end`` (status ``"completed"``), after
     ``max_points`` points, or when the step size falls below ``ds_min`` (``"failed"``:
@@ -314,6 +342,13 @@ def continue_orbits(
     s = settings or ContinuationSettings()
     wall0 = time.perf_counter()
     tr = _Tracker(family, returns, s.dp)
+    if resume is not None and resume.points:
+        if resume.returns != returns or resume.points[0].p != p0:
+            raise OrbitError(
+                f"the branch to resume starts at p = {resume.points[0].p:g} with "
+                f"{resume.returns} step(s) per orbit, not at p = {p0:g} with {returns}"
+            )
+        return _follow(tr, resume, p_end, s, wall0, progress, checkpoint, fresh=False)
     start = find_orbit(tr.map(p0), x0, tol=s.tol)
     tr.steps += start.steps
     if not start.converged:
@@ -322,25 +357,55 @@ def continue_orbits(
     pt = BranchPoint(p0, start.x, start.period, start.floquet, start.residual)
     Pp = tr.dP_dp(pt.x, p0)
     pt.tangent = _tangent(start.monodromy, Pp, None, direction)
-    return _follow(tr, [pt], p_end, direction, s, wall0, progress)
+    first = Branch(returns, [pt], [], "running", "", 0.0, ds=s.ds)
+    return _follow(tr, first, p_end, s, wall0, progress, checkpoint, fresh=True)
 
 
 def _follow(
     tr: _Tracker,
-    points: list[BranchPoint],
+    branch: Branch,
     p_end: float,
-    direction: float,
     s: ContinuationSettings,
     wall0: float,
     progress: Callable[[BranchPoint], None] | None,
+    checkpoint: Callable[[Branch], None] | None,
+    fresh: bool,
 ) -> Branch:
-    bifurcations: list[Bifurcation] = []
+    """Step on from the last point of ``branch`` (its points, bifurcations, step size and
+    counts carried on); ``fresh``: its one point is new and reported first."""
+    points = list(branch.points)
+    bifurcations = list(branch.bifurcations)
     N = points[0].x.size
-    ds = s.ds
-    status: Literal["completed", "max_points", "failed"] = "max_points"
+    ds = branch.ds or s.ds
+    direction = 1.0 if p_end >= points[0].p else -1.0
+
+    def so_far(status: Status, message: str) -> Branch:
+        return Branch(
+            returns=tr.returns,
+            points=list(points),
+            bifurcations=list(bifurcations),
+            status=status,
+            message=message,
+            wall_s=branch.wall_s + time.perf_counter() - wall0,
+            steps=branch.steps + tr.steps,
+            ds=ds,
+        )
+
+    def accepted(pt: BranchPoint) -> None:
+        if progress is not None:
+            progress(pt)
+        if checkpoint is not None:
+            checkpoint(so_far("running", f"{len(points)} points, at p = {pt.p:.8g}"))
+
+    def past(pt: BranchPoint) -> bool:
+        return (pt.p - p_end) * direction >= 0.0
+
+    status: Status = "max_points"
     message = f"{s.max_points} points"
-    if progress is not None:
-        progress(points[-1])
+    if fresh:
+        accepted(points[-1])
+    elif len(points) > 1 and past(points[-1]):  # stopped after its last point
+        return so_far("completed", f"reached p = {points[-1].p:.8g} past {p_end:g}")
     while len(points) < s.max_points:
         last = points[-1]
         y = np.concatenate([last.x, [last.p]])
@@ -372,22 +437,13 @@ def _follow(
                 except (StepError, np.linalg.LinAlgError):
                     pass
         points.append(pt)
-        if progress is not None:
-            progress(pt)
-        if (pt.p - p_end) * direction >= 0.0:
+        if not past(pt) and its <= 3:
+            ds = min(ds * 1.5, s.ds_max)
+        accepted(pt)
+        if past(pt):
             status, message = "completed", f"reached p = {pt.p:.8g} past {p_end:g}"
             break
-        if its <= 3:
-            ds = min(ds * 1.5, s.ds_max)
-    return Branch(
-        returns=tr.returns,
-        points=points,
-        bifurcations=bifurcations,
-        status=status,
-        message=message,
-        wall_s=time.perf_counter() - wall0,
-        steps=tr.steps,
-    )
+    return so_far(status, message)
 
 
 def period_two_branch(
@@ -396,15 +452,22 @@ def period_two_branch(
     p_end: float,
     settings: ContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
+    checkpoint: Callable[[Branch], None] | None = None,
+    resume: Branch | None = None,
 ) -> Branch:
     """The family of period-2 orbits born at a period doubling: a fixed point of ``P^2``
     is sought at the distance ``ds`` from the doubling point along its critical eigenvector
-    (Newton with ``p`` free and that distance held), then followed towards ``p_end``."""
+    (Newton with ``p`` free and that distance held), then followed towards ``p_end``.
+    ``checkpoint`` and ``resume`` as in :func:`continue_orbits`."""
     if doubling.kind != "period_doubling":
         raise OrbitError(f"a period-2 family starts at a period doubling, not at a {doubling.kind}")
     s = settings or ContinuationSettings()
     wall0 = time.perf_counter()
     tr = _Tracker(family, 2, s.dp)
+    if resume is not None and resume.points:
+        if resume.returns != 2:
+            raise OrbitError(f"a period-2 branch to resume, not one of {resume.returns} step(s)")
+        return _follow(tr, resume, p_end, s, wall0, progress, checkpoint, fresh=False)
     N = doubling.x.size
     w = np.concatenate([doubling.vector, [0.0]])
     base = np.concatenate([doubling.x, [doubling.p]])
@@ -427,4 +490,239 @@ def period_two_branch(
     away = np.concatenate([pt.x - doubling.x, [pt.p - doubling.p]])
     direction = 1.0 if p_end >= pt.p else -1.0
     pt.tangent = _tangent(M, Pp, away, direction)
-    return _follow(tr, [pt], p_end, direction, s, wall0, progress)
+    first = Branch(2, [pt], [], "running", "", 0.0, ds=s.ds)
+    return _follow(tr, first, p_end, s, wall0, progress, checkpoint, fresh=True)
+
+
+# ------------------------------------------------------------------------- branch files
+BRANCH_FORMAT = "rotto.branch"
+BRANCH_FORMAT_VERSION = 1
+#: a value of a request (what the caller asked for, in its own terms)
+Scalar = str | float | int | bool | None
+#: ``running``: a checkpoint (the run was still going when it was written, or was killed);
+#: ``interrupted``: stopped on purpose (Ctrl-C, SIGTERM); ``completed``/``failed``: the request
+#: ran to its end (each branch's own status says how it ended)
+FileStatus = Literal["running", "interrupted", "completed", "failed"]
+RESUMABLE: tuple[FileStatus, ...] = ("running", "interrupted")
+
+
+@dataclass(frozen=True)
+class BranchRecord:
+    """What a branch file was computed for: a rerun with an equal record resumes it."""
+
+    model: str
+    parameters_hash: str
+    """:attr:`~rotto_dyn.model.RobotModel.parameters_hash` of the family's model"""
+    parameter: str
+    """the family's parameter with its unit, e.g. ``"slope [rad]"``"""
+    request: Mapping[str, Scalar]
+    """the request as its caller states it (``rotto orbit continue``: its options)"""
+    settings: ContinuationSettings
+    step_settings: StepSettings
+
+    def differences(self, other: BranchRecord) -> list[str]:
+        """What differs from ``other`` (the file's record first), one phrase each."""
+        out = []
+        if self.model != other.model:
+            out.append(f"model {self.model} in the file, {other.model} asked")
+        if self.parameters_hash != other.parameters_hash:
+            out.append(
+                f"parameters hash {self.parameters_hash} in the file, {other.parameters_hash} "
+                "now (the model changed since)"
+            )
+        if self.parameter != other.parameter:
+            out.append(f"parameter {self.parameter} in the file, {other.parameter} asked")
+        for key in dict.fromkeys([*self.request, *other.request]):
+            a, b = self.request.get(key), other.request.get(key)
+            if a != b:
+                out.append(f"{key} {_shown(a)} in the file, {_shown(b)} asked")
+        for what, mine, theirs in (
+            ("setting", asdict(self.settings), asdict(other.settings)),
+            ("step setting", asdict(self.step_settings), asdict(other.step_settings)),
+        ):
+            for key in mine:
+                if mine[key] != theirs[key]:
+                    out.append(f"{what} {key} {mine[key]!r} in the file, {theirs[key]!r} now")
+        return out
+
+
+def _shown(value: Scalar) -> str:
+    if value is None or value is False:
+        return "not given"
+    return "given" if value is True else str(value)
+
+
+@dataclass
+class BranchFile:
+    """A branch file read back (:func:`load_branches`)."""
+
+    record: BranchRecord
+    branches: list[tuple[str, Branch]]
+    """each branch with its label (``"period 1"``, ``"period 2"``), in the order followed"""
+    status: FileStatus
+    message: str
+    package_version: str
+    created: str
+
+    @property
+    def resumable(self) -> bool:
+        return self.status in RESUMABLE
+
+    def branch(self, label: str) -> Branch | None:
+        return next((br for name, br in self.branches if name == label), None)
+
+
+def save_branches(
+    path: str | Path,
+    record: BranchRecord,
+    branches: Sequence[tuple[str, Branch]],
+    status: FileStatus,
+    message: str,
+) -> Path:
+    """Write ``branches`` (labelled) to a branch file, atomically: a temporary file renamed
+    over ``path``, so a write that is itself interrupted leaves the previous file. The
+    caller claims ``path`` first (:func:`rotto_dyn.files.claim_output`)."""
+    path = Path(path)
+    with atomic(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["format"] = BRANCH_FORMAT
+        f.attrs["format_version"] = BRANCH_FORMAT_VERSION
+        f.attrs["status"] = status
+        f.attrs["message"] = message
+        f.attrs["model"] = record.model
+        f.attrs["parameters_hash"] = record.parameters_hash
+        f.attrs["parameter"] = record.parameter
+        f.attrs["request"] = json.dumps(dict(record.request))
+        f.attrs["settings"] = json.dumps(asdict(record.settings))
+        f.attrs["step_settings"] = json.dumps(asdict(record.step_settings))
+        f.attrs["package_version"] = package_version()
+        f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        f.attrs["branches"] = len(branches)
+        for k, (label, br) in enumerate(branches):
+            _write_branch(f.create_group(f"branch_{k}"), label, br)
+    return path
+
+
+def _write_branch(g: h5py.Group, label: str, br: Branch) -> None:
+    for key, value in (
+        ("label", label),
+        ("returns", br.returns),
+        ("status", br.status),
+        ("message", br.message),
+        ("wall_s", br.wall_s),
+        ("steps", br.steps),
+        ("ds", br.ds),
+        ("points", len(br.points)),
+    ):
+        g.attrs[key] = value
+    pts = br.points
+    if pts:
+        for name, data, unit in (
+            ("p", [pt.p for pt in pts], "the parameter's"),
+            ("x", [pt.x for pt in pts], "rad, rad/s"),
+            ("period", [pt.period for pt in pts], "s"),
+            ("residual", [pt.residual for pt in pts], "rad, rad/s"),
+            ("tangent", [pt.tangent for pt in pts], ""),
+            ("multipliers", [pt.floquet.multipliers.astype(complex) for pt in pts], ""),
+            ("vectors", [pt.floquet.vectors.astype(complex) for pt in pts], ""),
+            ("flow_residual", [pt.floquet.flow_residual for pt in pts], ""),
+        ):
+            g.create_dataset(name, data=np.array(data))
+            g[name].attrs["unit"] = unit
+    bif = g.create_group("bifurcations")
+    bif.attrs["kinds"] = json.dumps([b.kind for b in br.bifurcations])
+    if br.bifurcations:
+        for name, values in (
+            ("p", [b.p for b in br.bifurcations]),
+            ("x", [b.x for b in br.bifurcations]),
+            ("period", [b.period for b in br.bifurcations]),
+            ("multipliers", [b.multipliers.astype(complex) for b in br.bifurcations]),
+            ("vector", [b.vector.astype(complex) for b in br.bifurcations]),
+            ("test", [b.test for b in br.bifurcations]),
+        ):
+            bif.create_dataset(name, data=np.array(values))
+
+
+def _as_computed(z: Array) -> Array:
+    """A stored complex array as :func:`numpy.linalg.eig` returned it: real when every
+    imaginary part is zero (eig returns a real array then, a complex one otherwise)."""
+    return z.real.copy() if not np.any(z.imag) else z
+
+
+def _read_branch(g: h5py.Group) -> tuple[str, Branch]:
+    a = g.attrs
+    n = int(a["points"])
+    points = []
+    if n:
+        p, x, period, res, tangent = (g[k][()] for k in ("p", "x", "period", "residual", "tangent"))
+        lam, vec, flow = (g[k][()] for k in ("multipliers", "vectors", "flow_residual"))
+        for i in range(n):
+            fq = Floquet(_as_computed(lam[i]), _as_computed(vec[i]), float(flow[i]))
+            points.append(
+                BranchPoint(float(p[i]), x[i], float(period[i]), fq, float(res[i]), tangent[i])
+            )
+    bifurcations = []
+    b = g["bifurcations"]
+    for i, kind in enumerate(json.loads(b.attrs["kinds"])):
+        vector = b["vector"][i]
+        bifurcations.append(
+            Bifurcation(
+                kind,
+                float(b["p"][i]),
+                b["x"][i],
+                float(b["period"][i]),
+                _as_computed(b["multipliers"][i]),
+                vector if kind == "neimark_sacker" else vector.real.copy(),
+                float(b["test"][i]),
+            )
+        )
+    branch = Branch(
+        returns=int(a["returns"]),
+        points=points,
+        bifurcations=bifurcations,
+        status=cast(Status, str(a["status"])),
+        message=str(a["message"]),
+        wall_s=float(a["wall_s"]),
+        steps=int(a["steps"]),
+        ds=float(a["ds"]),
+    )
+    return str(a["label"]), branch
+
+
+def load_branches(path: str | Path) -> BranchFile:
+    """Read a file written by :func:`save_branches`: its points as they were computed (the
+    same numbers, bit for bit), so that a resumed branch goes on exactly.
+
+    Raises:
+        OrbitError: not a readable branch file, or one of a newer format.
+    """
+    path = Path(path)
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != BRANCH_FORMAT:
+                raise OrbitError(f"{path} is not a rotto branch file (format {BRANCH_FORMAT})")
+            found = int(f.attrs["format_version"])
+            if found > BRANCH_FORMAT_VERSION:
+                raise OrbitError(
+                    f"{path} has branch format version {found}; this rotto reads up to "
+                    f"{BRANCH_FORMAT_VERSION}: upgrade rotto"
+                )
+            a = f.attrs
+            record = BranchRecord(
+                model=str(a["model"]),
+                parameters_hash=str(a["parameters_hash"]),
+                parameter=str(a["parameter"]),
+                request=json.loads(a["request"]),
+                settings=ContinuationSettings(**json.loads(a["settings"])),
+                step_settings=StepSettings(**json.loads(a["step_settings"])),
+            )
+            branches = [_read_branch(f[f"branch_{k}"]) for k in range(int(a["branches"]))]
+            return BranchFile(
+                record=record,
+                branches=branches,
+                status=cast(FileStatus, str(a["status"])),
+                message=str(a["message"]),
+                package_version=str(a["package_version"]),
+                created=str(a["created"]),
+            )
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        raise OrbitError(f"{path} is not a readable rotto branch file: {exc}") from None

@@ -100,7 +100,7 @@ def check_output(path: str | Path, fmt: str | None = None, also: Collection[str]
 # ---------------------------------------------------------------------------- the output rule
 #: the kinds of file rotto writes, by what their content is: HDF5 files by their ``format``
 #: attribute, the others by their first bytes (and a figure by its extension too)
-HDF5_KINDS = ("rotto.gait", "rotto.simlog", "rotto.library")
+HDF5_KINDS = ("rotto.gait", "rotto.simlog", "rotto.library", "rotto.branch")
 TEXT_KINDS = ("html", "figure", "toml", "csv", "mat", "npz")
 #: first bytes of each kind of file that is not HDF5
 _MAGIC: dict[str, tuple[bytes, ...]] = {

@@ -179,6 +179,8 @@ SURFACE_CASES: list[tuple[str, int, str]] = [
     ("orbit continue compass_gait --to 4 --ds 0", 2, "outside"),
     ("orbit continue compass_gait --to 4 --max-points 0", 2, "outside"),
     ("orbit continue compass_gait --to 4 --plot {d}/x.txt", 2, "a figure file ends in"),
+    ("orbit continue compass_gait --to 4 -o {d}/folder", 3, "is a folder"),
+    ("orbit continue compass_gait --to 4 -o {d}/gait.h5", 3, "is a rotto.gait file"),
     ("orbit continue nope_walker --to 4", 3, "nope_walker"),
     ("orbit basin compass_gait --slope -90", 2, "outside"),
     ("orbit basin compass_gait --guess '1,2,3,4,5,6,7'", 3, "--guess"),

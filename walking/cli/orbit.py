@@ -7,7 +7,8 @@ import argparse
 import json
 import math
 import sys
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from walking.cli.options import (
     output,
     robot_from_args,
 )
+
+if TYPE_CHECKING:
+    from rotto_dyn.bifurcation import FileStatus
 
 
 def _walker_map(args: argparse.Namespace, slope_deg: float, period: int) -> Any:
@@ -199,18 +203,175 @@ def _find_scenario(args: argparse.Namespace) -> int:
     return EXIT_OK if orbit.get("converged") else EXIT_FAILED
 
 
-def _progress(total: int, quiet: bool, unit: str) -> Any:
+def _progress(total: int, quiet: bool, unit: str, initial: int = 0) -> Any:
     from tqdm import tqdm
 
-    return tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr, dynamic_ncols=True)
+    return tqdm(
+        total=total,
+        initial=initial,
+        unit=unit,
+        disable=quiet,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+
+class _BranchKeeper:
+    """The branch file of ``orbit continue -o``: rewritten (atomically) after each accepted
+    point, with the branches followed so far; without ``-o`` it keeps them in memory only."""
+
+    def __init__(self, path: Path | None, record: Any, saved: Any) -> None:
+        self.path = path
+        self.record = record
+        self.branches: dict[str, Any] = dict(saved.branches) if saved is not None else {}
+        #: points each branch had in the file it resumes
+        self.resumed = {label: len(br.points) for label, br in self.branches.items()}
+        #: points each branch found in this run
+        self.computed: dict[str, int] = {}
+
+    def progress(self, label: str, bar: Any) -> Any:
+        """The progress callback of the branch ``label``: its bar, and the count of the
+        points this run found."""
+
+        def found(pt: Any) -> None:
+            bar.update(1)
+            self.computed[label] = self.computed.get(label, 0) + 1
+
+        return found
+
+    def keep(self, label: str, branch: Any) -> None:
+        """``branch`` so far (or finished) as the branch ``label``, written at once."""
+        self.branches[label] = branch
+        self.write("running", f"{label}: {branch.message}")
+
+    def checkpoint(self, label: str) -> Any:
+        return (lambda branch: self.keep(label, branch)) if self.path is not None else None
+
+    def write(self, status: FileStatus, message: str) -> None:
+        if self.path is not None:
+            from rotto_dyn.bifurcation import save_branches
+
+            save_branches(self.path, self.record, list(self.branches.items()), status, message)
+
+    @property
+    def points(self) -> int:
+        return sum(len(br.points) for br in self.branches.values())
+
+    def interrupted(self) -> None:
+        """Mark the branch being followed interrupted and write the file so."""
+        from dataclasses import replace
+
+        message = f"interrupted after {self.points} points"
+        for label, br in self.branches.items():
+            if not br.finished:
+                self.branches[label] = replace(br, status="interrupted", message=message)
+        self.write("interrupted", message)
+
+
+def _continue_request(args: argparse.Namespace, guess: np.ndarray) -> dict[str, Any]:
+    """What ``orbit continue`` was asked, by its options: a rerun with the same request
+    resumes its branch file."""
+    return {
+        "target": args.target,
+        "--slope": float(args.slope),
+        "--to": float(args.to),
+        "--ds": float(args.ds),
+        "--max-points": int(args.max_points),
+        "--period-two": bool(args.period_two),
+        "--guess": None if args.guess is None else ",".join(repr(float(g)) for g in guess),
+    }
+
+
+def _resume_command(args: argparse.Namespace, request: dict[str, Any]) -> str:
+    """The command line that resumes the branch file (without ``--force``, which would start
+    it afresh); ``--option=value``, so that a value such as ``-0.3,1.2`` stays a value."""
+    import shlex
+
+    words = ["rotto", "orbit", "continue", str(request["target"])]
+    for key, value in request.items():
+        if key != "target" and value is not None and value is not False:
+            words.append(key if value is True else f"{key}={value}")
+    words += ["-o", str(args.output)]
+    if args.plot:
+        words += ["--plot", args.plot]
+    words += [flag for flag, on in (("--quiet", args.quiet), ("--json", args.json)) if on]
+    return shlex.join(words)
+
+
+def _resumable(args: argparse.Namespace, path: Path | None, record: Any) -> Any:
+    """The branch file at ``path`` to resume (None: start afresh), refused when it holds
+    a finished run or another request's, unless ``--force``."""
+    if path is None or args.force or not path.exists():
+        return None
+    from rotto_dyn.bifurcation import load_branches
+    from rotto_dyn.errors import OutputError
+    from rotto_dyn.orbit import OrbitError
+
+    try:
+        saved = load_branches(path)
+    except OrbitError as exc:
+        raise OutputError(f"{exc}; pass --force to replace it") from None
+    if not saved.resumable:
+        raise OutputError(
+            f"{path} exists and holds a {saved.status} run; pass --force to replace it"
+        )
+    differs = saved.record.differences(record)
+    if differs:
+        raise OutputError(
+            f"{path} holds an interrupted run of another request ({'; '.join(differs)}): rerun "
+            "that request to resume it, or pass --force to start afresh"
+        )
+    return saved
+
+
+def _follow_branches(
+    args: argparse.Namespace,
+    family: Any,
+    guess: np.ndarray,
+    settings: Any,
+    keeper: _BranchKeeper,
+) -> list[tuple[str, Any]]:
+    """The period-1 branch and (``--period-two``) the period-2 one, each resumed from the
+    keeper's file where it stopped, or taken as it is there when it was finished."""
+    from functools import partial
+
+    from rotto_dyn.bifurcation import continue_orbits, period_two_branch
+
+    def followed(label: str, follow: Any) -> Any:
+        stored = keeper.branches.get(label)
+        if stored is not None and stored.finished:
+            return stored
+        done = len(stored.points) if stored is not None else 0
+        with _progress(args.max_points, args.quiet, "orbit", done) as bar:
+            branch = follow(
+                progress=keeper.progress(label, bar),
+                checkpoint=keeper.checkpoint(label),
+                resume=stored,
+            )
+        keeper.keep(label, branch)
+        return branch
+
+    p_end = math.radians(args.to)
+    p0 = math.radians(args.slope)
+    one = followed("period 1", partial(continue_orbits, family, guess, p0, p_end, 1, settings))
+    branches = [("period 1", one)]
+    doublings = [b for b in one.bifurcations if b.kind == "period_doubling"]
+    if doublings and args.period_two:
+        pd = doublings[0]
+        two = followed("period 2", partial(period_two_branch, family, pd, p_end, settings))
+        branches.append(("period 2", two))
+    return branches
 
 
 def cmd_continue(args: argparse.Namespace) -> int:
-    output(args, args.plot, "figure")
-    from rotto_dyn.bifurcation import ContinuationSettings, continue_orbits, period_two_branch
-    from rotto_dyn.errors import ParameterError
-    from rotto_dyn.model import MODELS
+    from rotto_dyn.bifurcation import BRANCH_FORMAT, BranchRecord, ContinuationSettings
+    from rotto_dyn.errors import OutputError, ParameterError, RottoError
+    from rotto_dyn.model import MODELS, load_model
 
+    output(args, args.plot, "figure")
+    path = output(args, args.output, BRANCH_FORMAT, adds_to=True)
+    if path is not None and args.plot and Path(args.plot).resolve() == path.resolve():
+        raise OutputError(f"{path}: the branch file and the --plot figure need two files")
     if args.target not in MODELS:
         raise ParameterError(
             f"{args.target}: continuation in slope is for a bundled walker ({', '.join(MODELS)})"
@@ -220,7 +381,6 @@ def cmd_continue(args: argparse.Namespace) -> int:
     guess = _guess(args, smap0.size)
 
     def family(s: float) -> Any:
-        from rotto_dyn.model import load_model
         from rotto_dyn.walkers import PassiveWalker
 
         return PassiveWalker(load_model(args.target, slope=s)).step_map()  # bundled walkers
@@ -228,25 +388,37 @@ def cmd_continue(args: argparse.Namespace) -> int:
     settings = ContinuationSettings(
         ds=args.ds, ds_max=max(args.ds, 5 * args.ds), max_points=args.max_points
     )
-    bar = _progress(args.max_points, args.quiet, "orbit")
-    branch = continue_orbits(
-        family,
-        guess,
-        math.radians(start),
-        math.radians(args.to),
+    request = _continue_request(args, guess)
+    record = BranchRecord(
+        model=args.target,
+        parameters_hash=load_model(args.target).parameters_hash,
+        parameter="slope [rad]",
+        request=request,
         settings=settings,
-        progress=lambda pt: bar.update(1),
+        step_settings=smap0.settings,
     )
-    bar.close()
-    branches = [("period 1", branch)]
-    doublings = [b for b in branch.bifurcations if b.kind == "period_doubling"]
-    if doublings and args.period_two:
-        bar = _progress(args.max_points, args.quiet, "orbit")
-        two = period_two_branch(
-            family, doublings[0], math.radians(args.to), settings, lambda pt: bar.update(1)
-        )
-        bar.close()
-        branches.append(("period 2", two))
+    keeper = _BranchKeeper(path, record, _resumable(args, path, record))
+    try:
+        branches = _follow_branches(args, family, guess, settings, keeper)
+    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (main raises a KeyboardInterrupt for it)
+        if path is not None:
+            keeper.interrupted()
+            print(
+                f"rotto: {keeper.points} points stored in {path}; resume with: "
+                f"{_resume_command(args, request)}",
+                file=sys.stderr,
+                flush=True,
+            )
+        raise
+    except RottoError as exc:
+        if keeper.branches:
+            keeper.write("failed", str(exc))
+        raise
+    branch = branches[0][1]
+    keeper.write(
+        "completed" if branch.converged else "failed",
+        "; ".join(f"{label}: {br.message}" for label, br in branches),
+    )
     out = []
     for label, br in branches:
         out.append(
@@ -255,6 +427,8 @@ def cmd_continue(args: argparse.Namespace) -> int:
                 "status": br.status,
                 "message": br.message,
                 "points": len(br.points),
+                "resumed_points": keeper.resumed.get(label, 0),
+                "computed_points": keeper.computed.get(label, 0),
                 "steps": br.steps,
                 "wall_s": br.wall_s,
                 "slope_deg": np.degrees(br.p).tolist(),
@@ -273,7 +447,10 @@ def cmd_continue(args: argparse.Namespace) -> int:
             }
         )
     if args.json:
-        print(json.dumps({"model": args.target, "parameter": "slope", "branches": out}, indent=2))
+        summary: dict[str, Any] = {"model": args.target, "parameter": "slope", "branches": out}
+        if path is not None:
+            summary["output"] = str(path)
+        print(json.dumps(summary, indent=2))
     else:
         for label, br in branches:
             print(
@@ -289,6 +466,10 @@ def cmd_continue(args: argparse.Namespace) -> int:
                 )
             for b in br.bifurcations:
                 print(f"  {b.describe('slope', ' deg', math.degrees(1.0))}")
+        if path is not None:
+            resumed = sum(keeper.resumed.values())
+            tail = f", {resumed} of them resumed from the file" if resumed else ""
+            print(f"branch file written to {path}: {keeper.points} points{tail}")
     if args.plot:
         from walking.viz.orbits import bifurcation_diagram, branch_curve
         from walking.viz.plots import save
@@ -493,6 +674,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="also follow the period-2 branch from the first period doubling",
     )
     c.add_argument("--plot", type=figure_file, help="bifurcation diagram (.png/.svg/.pdf)")
+    add_output(
+        c,
+        "branch file (HDF5, rotto.branch): rewritten after each orbit found; after Ctrl-C or "
+        "SIGTERM the same command resumes it from its last orbit",
+    )
     add_json(c)
     add_force(c)
     c.set_defaults(func=cmd_continue)
