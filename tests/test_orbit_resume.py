@@ -12,7 +12,6 @@ with another --to resumes a branch it is not).
 
 from __future__ import annotations
 
-import inspect
 import json
 import shlex
 import shutil
@@ -28,7 +27,6 @@ import numpy as np
 import pytest
 from conftest import rotto_here
 
-import walking.cli
 from rotto_dyn import bifurcation
 from rotto_dyn.bifurcation import Branch, BranchFile, load_branches
 
@@ -118,8 +116,8 @@ def _check_interrupted_and_resume(
     ((label, stopped),) = saved.branches
     k = len(stopped.points)
     assert label == "period 1" and stopped.status == "interrupted" and k >= AT_LEAST
-    assert f"rotto: {k} points stored in {path}; resume with: " in err
-    assert err.rstrip().endswith("rotto: interrupted") and "Traceback" not in err
+    assert f"rotto: {k} points stored in {path}; resume with: " in err and "Traceback" not in err
+    assert not [p.name for p in path.parent.iterdir() if p.name.endswith(".tmp")]
     assert saved.record.request["--to"] == 4.6 and saved.package_version
     # the printed command resumes it: only the orbits after the k stored ones are computed
     summary, clean = fresh
@@ -153,6 +151,7 @@ def test_ctrl_c_leaves_the_orbits_found_and_the_rerun_resumes(
     tmp_path: Path,
 ) -> None:
     path, err, saved = interrupted
+    assert err.strip().splitlines()[-1] == "rotto: interrupted"
     copy = tmp_path / "copy.h5"
     shutil.copy(path, copy)
     _check_interrupted_and_resume(path, err, saved, fresh)
@@ -173,20 +172,13 @@ def test_ctrl_c_leaves_the_orbits_found_and_the_rerun_resumes(
     assert load_branches(copy).record.request["--to"] == 4.02
 
 
-def _main_maps_sigterm() -> bool:
-    return "SIGTERM" in inspect.getsource(walking.cli)
-
-
-@pytest.mark.skipif(
-    not _main_maps_sigterm(),
-    reason="walking.cli.main does not turn SIGTERM into a KeyboardInterrupt yet",
-)
 def test_sigterm_leaves_the_orbits_found_and_the_rerun_resumes(
     fresh: tuple[dict[str, Any], BranchFile], tmp_path: Path
 ) -> None:
     path = tmp_path / "branch.h5"
     r = _interrupt(path, signal.SIGTERM)
     assert r.returncode == 128 + signal.SIGTERM, r.stderr
+    assert r.stderr.strip().splitlines()[-1] == "rotto: terminated"
     _check_interrupted_and_resume(path, r.stderr, load_branches(path), fresh)
 
 
