@@ -123,6 +123,8 @@ SURFACE_CASES: list[tuple[str, int, str]] = [
     ("ballistic ladder --robot five_link --foot left=a", 3, "name both feet"),
     ("ballistic ladder --package-dir {d}/nope --robot {d}/lost_package.urdf", 3, "nope"),
     ("ballistic ladder --side middle", 2, "invalid choice"),
+    ("ballistic ladder --timeout 0", 2, "outside"),
+    ("ballistic ladder --timeout nan", 2, "finite"),
     ("demo --model {d}/no_gravity.toml -o {d}/demo", 3, "gravity"),
     ("demo --robot five_link --foot left=a -o {d}/demo", 3, "name both feet"),
     ("demo --robot {d}/lost_package.urdf --package-dir {d}/nope -o {d}/demo", 3, "nope"),
