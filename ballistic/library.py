@@ -149,7 +149,7 @@ def parse_grid(text: str, allowed: Mapping[str, str]) -> list[Axis]:
                 raise ValueError(spec)
         except ValueError:
             raise LibraryError(
-                f"grid axis {name}: {spec!r} is not lo:hi:n (numbers, n an integer) or a value"
+                f"grid entry {part!r}: {spec!r} is not lo:hi:n (numbers, n an integer) or a value"
             ) from None
         if not all(math.isfinite(v) for v in values):
             raise LibraryError(f"grid axis {name}: values must be finite, not {spec!r}")
@@ -1158,11 +1158,13 @@ class BuildReport:
 class BuildInterrupted(KeyboardInterrupt):
     """A build stopped by an interrupt (Ctrl-C, or a signal its caller turns into one) once
     the points it had committed were merged into the library, which is complete and valid:
-    :attr:`report` says what it holds, and the same build again computes only the rest."""
+    :attr:`report` says what it holds, and the same build again computes only the rest;
+    :attr:`interrupt` is the KeyboardInterrupt (or subclass) that stopped it."""
 
-    def __init__(self, report: BuildReport) -> None:
+    def __init__(self, report: BuildReport, interrupt: KeyboardInterrupt) -> None:
         super().__init__(f"{report.stored} of {report.total} grid points stored")
         self.report = report
+        self.interrupt = interrupt
 
 
 def chains(axes: Sequence[Axis]) -> tuple[str, list[list[dict[str, float]]]]:
@@ -1224,9 +1226,9 @@ def build(
                     merge(path, fam, settings)
                 raise
             merge(path, fam, settings)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         _tally(report, keyed, t0)
-        raise BuildInterrupted(report) from None
+        raise BuildInterrupted(report, exc) from None
     _tally(report, keyed, t0)
     return report
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
-from rotto_dyn.errors import RottoError
+from rotto_dyn.errors import OutputError, RottoError
 from rotto_dyn.files import check_input, check_output
 from rotto_dyn.stance import StanceModel
 from walking.cli.options import (
@@ -30,9 +30,11 @@ from walking.cli.options import (
     output,
     output_gait,
     robot_from_args,
+    same_command,
 )
 
 if TYPE_CHECKING:
+    from ballistic.budget import Budget
     from ballistic.ladder import Stage
     from ballistic.problem import StepProblem
 
@@ -152,10 +154,14 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    from ballistic.budget import Budget
+    from ballistic.errors import SolveTimeoutError
     from ballistic.feasibility import feasibility
     from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
+    # the budget runs from here: building the problem is part of the command's time
+    budget = Budget(args.timeout)
     output_gait(args, args.output, "step")
     if args.contact and not args.feasible:
         raise RottoError("--contact adds constraints to --feasible; pass both")
@@ -180,24 +186,37 @@ def cmd_solve(args: argparse.Namespace) -> int:
         feasible=args.feasible,
         clearance=args.clearance,
         contact=args.contact,
+        budget=budget,
     )
     report = None
+    unchecked = ""  # why a solution found was not replayed and checked: the budget ran out
     if res.converged:
-        gait = Gait.from_solution(problem, res, name="step", replay="auto")
-        report = feasibility(gait)
-        gait.extras["feasibility"] = report.as_dict()
+        try:
+            gait = Gait.from_solution(problem, res, name="step", replay="auto", budget=budget)
+            report = feasibility(gait, budget=budget)
+        except SolveTimeoutError as exc:
+            unchecked = f"{exc}: the solution found was not replayed and checked"
+        else:
+            gait.extras["feasibility"] = report.as_dict()
+    spent = bool(res.extras["budget"]["spent"]) or bool(unchecked)
+    ok = res.converged and not unchecked
+    longest = float(res.extras["budget"]["longest_iteration_s"])
     summary = {
         "converged": res.converged,
         "feasible": None if report is None else report.feasible,
-        "residual_norm": res.residual_norm,
+        # inf when nothing was replayed: null, as JSON has no infinity
+        "residual_norm": res.residual_norm if math.isfinite(res.residual_norm) else None,
         "v0_rad_s": dict(zip(problem.body.coordinate_names, res.v0.tolist(), strict=True)),
         "T_s": res.T,
         "step_length_m": problem.step_length if isinstance(problem.body, StanceModel) else None,
         "wall_s": res.wall_s,
+        "budget_s": args.timeout,
+        "budget_spent": spent,
+        "longest_iteration_s": longest,
         "nfev": res.nfev,
         "njev": res.njev,
         "solver": res.solver,
-        "message": res.message,
+        "message": unchecked or res.message,
         "attempts": res.extras.get("attempts", []),
         "problem": problem.describe(),
     }
@@ -208,7 +227,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         summary["v0_absolute_rad_s"] = dict(zip(_ABSOLUTE, absolute.tolist(), strict=True))
     if report is not None:
         summary["feasibility"] = report.as_dict()
-    if res.converged and args.output:
+    if ok and args.output:
         group = gait.save(args.output, overwrite=True)
         summary.update(
             output=str(args.output),
@@ -216,13 +235,23 @@ def cmd_solve(args: argparse.Namespace) -> int:
             energy_J=float(gait.energy[0]),
             energy_drift=gait.energy_drift(),
         )
+    # the command's time, with the gait's replay, its feasibility report and the file
+    summary["command_wall_s"] = budget.elapsed()
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         state = "converged" if res.converged else "NOT converged"
+        if spent and not res.converged:
+            state += " within the time budget"
+        # with the longest iteration once the budget stopped a solve: how much of a
+        # longer budget one more iteration takes
+        took = f"budget {args.timeout:g} s" + (
+            f", longest solver iteration {longest:.3g} s" if spent else ""
+        )
         print(
             f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
-            f"{res.njev} Jacobian evaluations, {res.wall_s:.2f} s ({res.solver})"
+            f"{res.njev} Jacobian evaluations ({res.solver}), in {budget.elapsed():.2f} s "
+            f"({took})"
         )
         print(
             "v(0), joint rates of the stance model:",
@@ -235,11 +264,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
             print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
         if report is not None:
             print(report.summary())
-        if not res.converged:
-            print(f"reason: {res.message}")
+        if not ok:
+            print(f"reason: {summary['message']}")
+            if unchecked:
+                print("nothing written; a longer --timeout leaves time to check it")
+            elif spent:
+                print("a longer --timeout may find one")
         elif args.output:
             print(f"gait written to {args.output} (group {summary['group']})")
-    return EXIT_OK if res.converged else EXIT_FAILED
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def _yes(flag: bool | None) -> str:
@@ -259,7 +292,7 @@ def _stage_line(stage: Stage) -> str:
     )
     if rep is not None:
         line += "".join(f"\n{'':21s}- {f}" for f in rep.failures)
-    elif not r.converged:
+    else:  # not converged, or the budget ran out before its replay
         line += f"\n{'':21s}- {r.message}"
     return line
 
@@ -279,11 +312,16 @@ LEGEND = (
 
 
 def _run_ladder(
-    out: Path | None, side: str, robot: Any, quiet: bool = False, restart: bool = False
+    out: Path | None,
+    side: str,
+    robot: Any,
+    quiet: bool = False,
+    restart: bool = False,
+    budget: Budget | None = None,
 ) -> tuple[list[Stage], float]:
     """Run the robot's ladder, one gait file per stage in ``out``. Stages whose files hold a
     gait that still replays within the residual tolerance are taken as they are, unless
-    ``restart``."""
+    ``restart``. ``budget``: the whole ladder's (:func:`ballistic.ladder.run_ladder`)."""
     from ballistic.ladder import resume_from_gaits, run_ladder, stage_names
 
     t0 = time.perf_counter()
@@ -307,19 +345,43 @@ def _run_ladder(
             print(_stage_line(stage) + ("  (resumed)" if stage.resumed else ""), flush=True)
 
     resume = resume_from_gaits(files) if files and not restart else None
-    stages = run_ladder(robot, side, progress=progress, resume=resume)
+    try:
+        stages = run_ladder(robot, side, progress=progress, resume=resume, budget=budget)
+    except KeyboardInterrupt:
+        if out is not None:
+            stored = sum(path.exists() for path in files.values())
+            print(
+                f"ladder stopped after {time.perf_counter() - t0:.1f} s: {stored} of "
+                f"{len(files)} stage gaits stored in {out}/, each complete; {same_command()} "
+                "resumes from them (replayed, not solved again)",
+                file=sys.stderr,
+                flush=True,
+            )
+        raise
     return stages, time.perf_counter() - t0
 
 
 def cmd_ladder(args: argparse.Namespace) -> int:
+    from ballistic.budget import Budget
     from ballistic.ladder import stage_names
 
+    # the budget runs from here: loading the robot is part of the command's time
+    budget = Budget(math.inf if args.timeout is None else args.timeout)
     robot = robot_from_args(args)
     names = stage_names(robot)
-    stages, wall = _run_ladder(
-        Path(args.output) if args.output else None, args.side, robot, args.json, args.restart
+    stages, _ = _run_ladder(
+        Path(args.output) if args.output else None,
+        args.side,
+        robot,
+        args.json,
+        args.restart,
+        budget,
     )
+    wall = budget.elapsed()
     ok = bool(stages) and stages[-1].name == names[-1][0] and stages[-1].on_branch
+    spent = not ok and budget.spent
+    longest = max((s.longest_iteration_s for s in stages), default=0.0)
+    saved = sum(s.gait is not None for s in stages)
     if args.json:
         print(
             json.dumps(
@@ -327,6 +389,9 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                     "robot": robot.name,
                     "converged": ok,
                     "wall_s": wall,
+                    "budget_s": args.timeout,
+                    "budget_spent": spent,
+                    "longest_iteration_s": longest,
                     "stages": [
                         {
                             "name": s.name,
@@ -334,6 +399,7 @@ def cmd_ladder(args: argparse.Namespace) -> int:
                             "converged": s.converged,
                             "residual_norm": s.result.residual_norm,
                             "wall_s": s.wall_s,
+                            "longest_iteration_s": s.longest_iteration_s,
                             "resumed": s.resumed,
                             "message": s.result.message,
                             "feasible": s.feasible,
@@ -346,10 +412,18 @@ def cmd_ladder(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(
-            f"{robot.name}: ladder {'reached ' + str(names[-1][1]) + ' DOF' if ok else 'stopped'}"
-            f" in {wall:.1f} s" + (f"; gaits in {args.output}/" if args.output else "")
-        )
+        if ok:
+            state = f"reached {names[-1][1]} DOF"
+        elif spent:
+            state = (
+                f"stopped by its time budget of {budget.timeout_s:g} s (longest solver "
+                f"iteration {longest:.3g} s) at stage {stages[-1].name if stages else '-'}, "
+                f"{saved} of {len(names)} stages done"
+            )
+        else:
+            state = "stopped"
+        where = f"; gaits in {args.output}/" if args.output and saved else ""
+        print(f"{robot.name}: ladder {state}, in {wall:.2f} s{where}")
     return EXIT_OK if ok else EXIT_FAILED
 
 
@@ -477,7 +551,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ballistic.solve import solve_step
 
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out} is a file; `rotto demo -o` names the folder it writes into")
     if args.model is not None and args.model != "rotto":
         return _robot_demo(args, out)
     print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
@@ -515,6 +590,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if res.converged:
         from ballistic.gait import Gait
 
+        out.mkdir(parents=True, exist_ok=True)
         Gait.from_solution(p, res, name="five_link_12deg").save(
             out / "five_link.h5", overwrite=True
         )
@@ -743,8 +819,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=number(0.0, 86400.0, lo_open=True),
         default=600.0,
         metavar="S",
-        help="wall-clock budget of the solve [s] (default 600): a solve still running then "
-        "stops, exit 1, nothing written",
+        help="wall-clock budget of the command [s] (default 600), one for every solver, "
+        "every stage and the replay and feasibility check of what they find (each stops "
+        "within one evaluation of its model): a solve still running then stops, exit 1, "
+        "nothing written; the time taken is printed with the result",
     )
     add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
     add_force(s)
@@ -764,6 +842,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_robot(la, default="rotto")
     add_side(la)
     add_restart(la)
+    la.add_argument(
+        "--timeout",
+        type=number(0.0, 86400.0, lo_open=True),
+        default=None,
+        metavar="S",
+        help="wall-clock budget of the whole ladder [s], one budget shared by all stages, "
+        "not one per stage (default: none; each solve still stops after 600 s): the stage "
+        "running when it is spent stops, the stages done before stay saved, exit 1, and "
+        "the time taken is printed",
+    )
     add_json(la)
     la.set_defaults(func=cmd_ladder)
     g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")

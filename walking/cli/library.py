@@ -8,10 +8,7 @@ import math
 import shlex
 import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -59,38 +56,36 @@ def cmd_build(args: argparse.Namespace) -> int:
             ),
             flush=True,
         )
-    with _terminate_as_interrupt() as received:
-        try:
-            report = build(
-                fam.ref,
-                axes,
-                args.output,
-                BuildSettings(timeout_s=args.timeout),
-                RunSettings(
-                    workers=args.workers,
-                    scheduler=args.scheduler,
-                    checkpoint_s=args.checkpoint,
-                    progress=not args.json and not args.quiet,
-                ),
+    from walking.cli import Terminated  # (rotto's main raises it for SIGTERM)
+
+    try:
+        report = build(
+            fam.ref,
+            axes,
+            args.output,
+            BuildSettings(timeout_s=args.timeout),
+            RunSettings(
+                workers=args.workers,
+                scheduler=args.scheduler,
+                checkpoint_s=args.checkpoint,
+                progress=not args.json and not args.quiet,
+            ),
+        )
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, the count and the resume
+        stop = exc.interrupt if isinstance(exc, BuildInterrupted) else exc
+        signum = signal.SIGTERM if isinstance(stop, Terminated) else signal.SIGINT
+        stored = ""
+        if isinstance(exc, BuildInterrupted):  # (else: interrupted again in its clean-up)
+            r = exc.report
+            stored = (
+                f": {r.stored} of {r.total} grid points stored in {r.path} (computed "
+                f"{r.computed} new, reused {r.already})"
             )
-        except BuildInterrupted as stop:
-            r = stop.report
-            signum = received[0] if received else signal.SIGINT
-            print(
-                f"rotto: interrupted ({signal.Signals(signum).name}): {r.stored} of {r.total} "
-                f"grid points stored in {r.path} (computed {r.computed} new, reused "
-                f"{r.already}); resume with: {_resume_command(args)}",
-                file=sys.stderr,
-            )
-            return 128 + int(signum)
-        except KeyboardInterrupt:  # before the build started, or in its clean-up
-            signum = received[0] if received else signal.SIGINT
-            print(
-                f"rotto: interrupted ({signal.Signals(signum).name}); resume with: "
-                f"{_resume_command(args)}",
-                file=sys.stderr,
-            )
-            return 128 + int(signum)
+        print(
+            f"rotto: interrupted ({signum.name}){stored}; resume with: {_resume_command(args)}",
+            file=sys.stderr,
+        )
+        return 128 + int(signum)
     summary = {
         "library": str(report.path),
         "grid_points": report.total,
@@ -111,27 +106,6 @@ def cmd_build(args: argparse.Namespace) -> int:
             + ", ".join(f"{n} {s}" for s, n in sorted(report.statuses.items()))
         )
     return EXIT_OK if report.statuses.get("missing", 0) == 0 else EXIT_FAILED
-
-
-@contextmanager
-def _terminate_as_interrupt() -> Iterator[list[int]]:
-    """SIGTERM raises KeyboardInterrupt, as SIGINT does, so that a build stopped either way
-    takes the same clean path; yields the list the handler records the signal in (empty for
-    SIGINT). Only in the main thread (signals are delivered there alone)."""
-    received: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield received
-        return
-
-    def handler(signum: int, frame: Any) -> None:
-        received.append(signum)
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield received
-    finally:
-        signal.signal(signal.SIGTERM, old)
 
 
 def _resume_command(args: argparse.Namespace) -> str:
