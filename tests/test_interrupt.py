@@ -96,12 +96,15 @@ def test_a_terminated_ladder_keeps_its_stages_and_resumes_them(tmp_path: Path) -
 
 
 # ---------------------------------------------------------------------------- the walks
-WALK = ["walk", "five-mass", "--duration", "12", "--no-orbit"]
+#: the walk interrupted [s]: long enough to be signalled in its middle, short for the suite
+WALK_S = 8
+WALK = ["walk", "five-mass", "--duration", str(WALK_S), "--no-orbit"]
 
 
 def _walked(run: Running, seconds: float):  # type: ignore[no-untyped-def]
     """True once the progress bar reports ``seconds`` walked."""
-    return lambda: any(f"{k:.1f}/12.0 s walked" in run.err for k in range(int(seconds), 13))
+    marks = [f"{k:.1f}/{WALK_S:.1f} s walked" for k in range(int(seconds), WALK_S + 1)]
+    return lambda: any(m in run.err for m in marks)
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +134,7 @@ def test_an_interrupted_walk_resumes_to_the_same_walk(
         stopped = json.loads(f.attrs["metrics"])["interrupted"]
         t_stop = float(f["t"][-1])
         assert f.attrs["status"] == "completed"
-    assert stopped["t_s"] == t_stop and 2.0 <= t_stop < 12.0
+    assert stopped["t_s"] == t_stop and 2.0 <= t_stop < WALK_S
     assert t_stop == int(t_stop)  # the end of a one-second piece
     again = subprocess.run([ROTTO, *argv], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr

@@ -27,7 +27,7 @@ from typing import NoReturn
 
 from rotto_dyn.errors import RottoError
 from walking.cli import ballistic, library, models, orbit, robot, simulate, view, walk
-from walking.cli.options import EXIT_CODES, EXIT_INPUT
+from walking.cli.options import EXIT_CODES, EXIT_INPUT, Terminated
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,10 +78,6 @@ def _unknown(
     ]
     hint = f" ({', '.join(flags)}: an option of {', '.join(takers)})" if takers and flags else ""
     leaf.error(f"unrecognized arguments: {' '.join(extra)}{hint}")  # exits 2
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised wherever the command is, so that it stops as Ctrl-C stops it."""
 
 
 def _terminate(signum: int, frame: object) -> None:

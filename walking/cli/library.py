@@ -56,7 +56,7 @@ def cmd_build(args: argparse.Namespace) -> int:
             ),
             flush=True,
         )
-    from walking.cli import Terminated  # (rotto's main raises it for SIGTERM)
+    from walking.cli.options import Terminated  # (rotto's main raises it for SIGTERM)
 
     try:
         report = build(

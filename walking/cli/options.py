@@ -29,6 +29,11 @@ EXIT_CODES = (
 Parser = argparse.ArgumentParser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised wherever the command is (``rotto``'s main installs the handler), so
+    that it stops as Ctrl-C stops it."""
+
+
 def same_command() -> str:
     """The command line that is running, to repeat (for a message on how to resume): the
     program's own words when run as ``rotto``, else "the same command"."""
