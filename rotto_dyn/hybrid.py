@@ -392,6 +392,7 @@ def simulate(
     t_end: float,
     z0: Array | None = None,
     settings: SimulationSettings | None = None,
+    t0: float = 0.0,
 ) -> SimLog:
     """Simulate from ``(q0, v0)`` in ``mode`` until ``t_end`` [s] or until the run stops.
 
@@ -400,17 +401,21 @@ def simulate(
         mode: the initial mode.
         z0: initial controller states (default zeros).
         settings: tolerances, logging and the stopping rules (:class:`SimulationSettings`).
+        t0: the time [s] the state is at (a run continued in pieces: controllers and
+            guards see the time of the whole run).
     """
     s = settings or SimulationSettings()
-    if not (math.isfinite(t_end) and t_end > 0):
-        raise SimulationError(f"t_end = {t_end} s: must be a positive, finite time")
+    if not (math.isfinite(t0) and t0 >= 0):
+        raise SimulationError(f"t0 = {t0} s: must be a finite time, not negative")
+    if not (math.isfinite(t_end) and t_end > t0):
+        raise SimulationError(f"t_end = {t_end} s: must be a finite time after t0 = {t0:g} s")
     _check_modes(modes, mode)
     cur = modes[mode]
     q, v, z = _initial_state(cur, q0, v0, z0)
     rec = _Recorder()
     events: list[Event] = []
     rhs = [0]
-    t = 0.0
+    t = float(t0)
     wall0 = time.perf_counter()
     watch = _Watch(s, wall0)
     status: Status = "completed"

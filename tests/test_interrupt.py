@@ -65,6 +65,16 @@ def _temporaries(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
 
 
+def _mark_stored_part(log: Path) -> float:
+    """Write a marker into the stored part of an interrupted walk's log (the energy at its
+    second sample; not its last state, which the walk goes on from) and return it: a resumed
+    walk that keeps the marker did not walk that part again."""
+    with h5py.File(log, "r+") as f:
+        marker = float(f["energy"][1]) + 1234.5
+        f["energy"][1] = marker
+    return marker
+
+
 # ---------------------------------------------------------------------------- the ladder
 def test_a_terminated_ladder_keeps_its_stages_and_resumes_them(tmp_path: Path) -> None:
     from ballistic.gait import Gait
@@ -136,11 +146,16 @@ def test_an_interrupted_walk_resumes_to_the_same_walk(
         assert f.attrs["status"] == "completed"
     assert stopped["t_s"] == t_stop and 2.0 <= t_stop < WALK_S
     assert t_stop == int(t_stop)  # the end of a one-second piece
+    marker = _mark_stored_part(log)
     again = subprocess.run([ROTTO, *argv], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     assert f"resuming the walk in {log} at t = {t_stop:g} s" in again.stderr
     with h5py.File(log, "r") as a, h5py.File(whole_walk, "r") as b:
-        for key in ("t", "q", "v", "tau", "energy", "mode"):
+        assert a["energy"][1] == marker  # the stored part kept, not walked again
+        a_energy = a["energy"][()]
+        a_energy[1] = b["energy"][1]
+        np.testing.assert_array_equal(a_energy, b["energy"][()], err_msg="energy")
+        for key in ("t", "q", "v", "tau", "mode"):
             np.testing.assert_array_equal(a[key][()], b[key][()], err_msg=key)
         assert json.loads(a.attrs["events"]) == json.loads(b.attrs["events"])
         assert "interrupted" not in json.loads(a.attrs["metrics"])
@@ -161,10 +176,36 @@ def test_a_walk_of_another_request_does_not_resume_an_interrupted_one(tmp_path: 
     assert log.read_bytes() == before
 
 
-def test_an_interrupted_3d_walk_writes_nothing(tmp_path: Path) -> None:
+def test_an_interrupted_3d_walk_resumes_to_the_same_walk(tmp_path: Path) -> None:
+    """ROTTO's walk on rotto's engine, in pieces of a second: stopped after its first, the
+    same command walks the rest, and the log is the uninterrupted walk's."""
+    log, whole = tmp_path / "walk.h5", tmp_path / "whole.h5"
+    argv = ["walk", "rotto", "--duration", "3"]
+    run = Running([*argv, "--save-log", str(log)])
+    run.wait_for(lambda: "1.0/3.0 s walked" in run.err, "a walked second")
+    code, err = run.stop(signal.SIGINT)
+    assert code == 130 and "walk stopped at t = 1 s" in err, err
+    with h5py.File(log, "r") as f:
+        assert json.loads(f.attrs["metrics"])["interrupted"]["t_s"] == float(f["t"][-1]) == 1.0
+    marker = _mark_stored_part(log)
+    again = subprocess.run([ROTTO, *argv, "--save-log", str(log)], capture_output=True, text=True)
+    assert again.returncode == 0 and "resuming the walk" in again.stderr, again.stderr
+    done = subprocess.run([ROTTO, *argv, "--save-log", str(whole)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    with h5py.File(log, "r") as a, h5py.File(whole, "r") as b:
+        assert a["energy"][1] == marker  # the stored second kept, not walked again
+        a_energy = a["energy"][()]
+        a_energy[1] = b["energy"][1]
+        np.testing.assert_array_equal(a_energy, b["energy"][()], err_msg="energy")
+        for key in ("t", "q", "v", "z", "mode"):
+            np.testing.assert_array_equal(a[key][()], b[key][()], err_msg=key)
+        assert json.loads(a.attrs["events"]) == json.loads(b.attrs["events"])
+
+
+def test_an_interrupted_mujoco_walk_writes_nothing(tmp_path: Path) -> None:
     log, plot = tmp_path / "walk.h5", tmp_path / "walk.png"
-    argv = ["walk", "rotto", "--duration", "20", "--save-log", str(log), "--plot", str(plot)]
-    run = Running(argv)
+    argv = ["walk", "rotto", "--engine", "mujoco", "--duration", "20"]
+    run = Running([*argv, "--save-log", str(log), "--plot", str(plot)])
     run.wait_for(lambda: "walking ROTTO" in run.err, "the walk's start")
     time.sleep(1.0)
     code, err = run.stop(signal.SIGINT)

@@ -7,6 +7,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -101,13 +102,34 @@ _REQUEST = (
 )  # fmt: skip
 
 
-def _request(args: argparse.Namespace) -> dict[str, Any]:
-    return {k: getattr(args, k, None) for k in _REQUEST}
+def _request(args: argparse.Namespace, keys: Sequence[str] = _REQUEST) -> dict[str, Any]:
+    return {k: getattr(args, k, None) for k in keys}
 
 
-def _interrupted_walk(args: argparse.Namespace) -> Any:
+def walk_progress(args: argparse.Namespace) -> tuple[Any, Callable[[float], None]]:
+    """A progress bar of the seconds walked (on stderr; none with --json or --quiet) and the
+    ``progress(t)`` a walker calls after each piece."""
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=args.duration,
+        unit="s",
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s walked [{elapsed}<{remaining}]",
+        disable=args.json or args.quiet,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def progress(t: float) -> None:
+        bar.update(t - bar.n)
+
+    return bar, progress
+
+
+def interrupted_walk(args: argparse.Namespace, keys: Sequence[str] = _REQUEST) -> Any:
     """The walk to resume: ``--save-log`` names the log of an interrupted walk of the same
-    request (without ``--force``), else None. A log of another request is refused."""
+    request (the options ``keys``; without ``--force``), else None. A log of another
+    request is refused."""
     if args.save_log is None or args.force or not Path(args.save_log).is_file():
         return None
     from rotto_dyn.logfile import is_log_file, load_log
@@ -118,8 +140,8 @@ def _interrupted_walk(args: argparse.Namespace) -> Any:
     stopped = saved.meta["metrics"].get("interrupted")
     if not isinstance(stopped, dict):
         return None  # a finished walk's log: replaced only with --force
-    asked, stored = _request(args), stopped.get("request", {})
-    differ = sorted(k for k in _REQUEST if jsonable(asked[k]) != stored.get(k))
+    asked, stored = _request(args, keys), stopped.get("request", {})
+    differ = sorted(k for k in keys if jsonable(asked[k]) != stored.get(k))
     if differ:
         raise OutputError(
             f"{args.save_log} holds an interrupted walk of another request (it differs in "
@@ -136,26 +158,31 @@ def _interrupted_walk(args: argparse.Namespace) -> Any:
     return saved.log
 
 
-def _keep_interrupted(args: argparse.Namespace, log: Any) -> None:
+def keep_interrupted(
+    args: argparse.Namespace,
+    log: Any,
+    keys: Sequence[str] = _REQUEST,
+    name: str = "five-mass walk",
+    cannot: str | None = None,
+) -> None:
     """Ctrl-C or SIGTERM in a walk: store the pieces walked (``--save-log``), a complete log
-    marked interrupted, and say how to go on."""
-    if log is None or args.save_log is None or args.ground != "rigid":
+    marked interrupted with the request (the options ``keys``), and say how to go on;
+    ``cannot``: why this walk does not resume, if it does not."""
+    if log is None or args.save_log is None or cannot is not None:
         why = (
-            "not one piece of it was done"
+            cannot
+            if cannot is not None
+            else "not one piece of it was done"
             if log is None
             else "without --save-log"
-            if args.save_log is None
-            else f"on the {args.ground} ground (only walks on the rigid ground resume)"
         )
         print(f"walk stopped; nothing kept to resume from ({why})", file=sys.stderr)
         return
     from rotto_dyn.logfile import save_log
 
     t = float(log.t[-1])
-    stopped = {"t_s": t, "request": jsonable(_request(args))}
-    save_log(
-        args.save_log, log, name="five-mass walk (interrupted)", metrics={"interrupted": stopped}
-    )
+    stopped = {"t_s": t, "request": jsonable(_request(args, keys))}
+    save_log(args.save_log, log, name=f"{name} (interrupted)", metrics={"interrupted": stopped})
     print(
         f"walk stopped at t = {t:g} s of {args.duration:g} s: the walk so far is in "
         f"{args.save_log}; {same_command()} resumes it there (not walked again)",
@@ -175,7 +202,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         walk_cycle,
     )
 
-    resume = _interrupted_walk(args)
+    resume = interrupted_walk(args)
     if resume is None:
         output(args, args.save_log, "rotto.simlog")
     output(args, args.plot, "figure")
@@ -202,20 +229,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
         ground = CompliantWalker(setpoint, args.ground, constraint, params)
         walker = ground.rigid
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=args.duration,
-        unit="s",
-        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s walked [{elapsed}<{remaining}]",
-        disable=args.json or args.quiet,
-        file=sys.stderr,
-        dynamic_ncols=True,
-    )
-
-    def progress(t: float) -> None:
-        bar.update(t - bar.n)
-
+    bar, progress = walk_progress(args)
     try:
         if ground is not None:
             result = ground.run(args.duration, pushes=pushes, progress=progress)
@@ -223,7 +237,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
             result = walker.run(args.duration, pushes=pushes, progress=progress, resume=resume)
     except WalkInterrupted as stop:
         bar.close()
-        _keep_interrupted(args, stop.log)
+        rigid = args.ground == "rigid"
+        cannot = None if rigid else f"on the {args.ground} ground (only rigid-ground walks resume)"
+        keep_interrupted(args, stop.log, cannot=cannot)
         raise stop.interrupt from None
     finally:
         bar.close()

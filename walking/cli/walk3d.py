@@ -10,16 +10,22 @@ from typing import Any
 
 from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
 
+#: the options that make a ROTTO walk what it is: a walk resumes only the same request
+_REQUEST = ("gait", "group", "constraint", "energy", "schedule", "law", "ground", "push")
+
 
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
-    from walking.sagittal.walk import parse_schedule
+    from walking.cli.walk import interrupted_walk, keep_interrupted, walk_progress
+    from walking.sagittal.walk import WalkInterrupted, parse_schedule
     from walking.spatial import Rotto3D
     from walking.spatial.walk import parse_push, summary, thesis_rows, walk
 
+    resume = interrupted_walk(args, _REQUEST) if args.engine == "rotto" else None
+    if resume is None:
+        output(args, args.save_log, "rotto.simlog")
     output(args, args.plot, "figure")
-    output(args, args.save_log, "rotto.simlog")
     pushes = [parse_push(p) for p in args.push or ()]
     law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}[args.law]
     energy = 1.5 if args.energy is None else args.energy
@@ -33,6 +39,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     wall0 = time.perf_counter()
+    bar, progress = walk_progress(args)
     try:
         if args.engine == "mujoco":
             from walking.spatial.mujoco_engine import MujocoRotto
@@ -43,18 +50,32 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             )
         else:
             run = walk(
-                robot, setpoint, args.duration, law=law, constraint=constraint, pushes=pushes
+                robot,
+                setpoint,
+                args.duration,
+                law=law,
+                constraint=constraint,
+                pushes=pushes,
+                progress=progress,
+                resume=resume,
             )
+    except WalkInterrupted as stop:
+        bar.close()
+        keep_interrupted(args, stop.log, _REQUEST, "ROTTO 3-D walk (rotto)")
+        raise stop.interrupt from None
     except KeyboardInterrupt:
+        bar.close()
         written = [f for f in (args.save_log, args.plot) if f]
         print(
             f"walk stopped after {time.perf_counter() - wall0:.1f} s of wall time; "
             + (f"nothing written to {', '.join(written)} " if written else "nothing written ")
-            + "(a ROTTO walk is one simulation: it starts again from standing)",
+            + "(a walk on MuJoCo's engine is one run: it starts again from standing)",
             file=sys.stderr,
             flush=True,
         )
         raise
+    finally:
+        bar.close()
     m = summary(run, args.engine, time.perf_counter() - wall0)
     m["law"] = law
     m["constraint"] = run.constraint

@@ -415,14 +415,27 @@ def walk(
     shape: StepShape | None = None,
     settings: SimulationSettings | None = None,
     pushes: Sequence[Push] = (),
+    progress: Callable[[float], None] | None = None,
+    resume: SimLog | None = None,
 ) -> WalkRun:
     """ROTTO walking in 3-D on rotto's ground for ``duration`` [s] from standing still
-    (:func:`controller`), pushed by ``pushes``."""
+    (:func:`controller`), pushed by ``pushes``; simulated in pieces of :data:`CHUNK`
+    seconds, ``progress(t)`` called after each.
+
+    ``resume``: the log of an interrupted walk of the same request
+    (:class:`~walking.sagittal.walk.WalkInterrupted` carries it), continued from its end
+    and not walked again; the result is the uninterrupted walk's, sample for sample.
+
+    Raises:
+        WalkInterrupted: Ctrl-C or SIGTERM, with the pieces walked so far.
+    """
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
     check_pushes(pushes, duration, robot.mass)
     ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape)
-    kicks = tuple(push_guard(robot, p, k) for k, p in enumerate(pushes))
+    t0 = 0.0 if resume is None else float(resume.t[-1])
+    # a push before the resumed piece is in its state already; the others keep their names
+    kicks = tuple(push_guard(robot, p, k) for k, p in enumerate(pushes) if p.t > t0)
     mode = Mode(
         "walk",
         robot.body,
@@ -432,10 +445,86 @@ def walk(
     )
     q = robot.equilibrium(ctrl.shape.posture(ctrl.robot))
     s = settings or default_settings()
-    log = simulate(
-        {"walk": mode}, "walk", q, np.zeros(robot.body.nv), duration, z0=ctrl.start(), settings=s
-    )
+    start = (q, np.zeros(robot.body.nv), ctrl.start())
+    log = _in_pieces({"walk": mode}, start, duration, s, pushes, progress, resume)
     return measure(robot, log, ctrl, pushes)
+
+
+#: a walk is simulated in pieces of this many seconds: where it can resume from [s]
+CHUNK = 1.0
+#: no piece ends closer than this to a push [s] (a push guard at a piece's very end)
+CUT_CLEAR = 1e-3
+
+
+def _in_pieces(
+    modes: dict[str, Mode],
+    start: tuple[Array, Array, Array],
+    duration: float,
+    s: SimulationSettings,
+    pushes: Sequence[Push],
+    progress: Callable[[float], None] | None,
+    resume: SimLog | None,
+) -> SimLog:
+    """The walk simulated from ``start`` (or from the end of ``resume``) to ``duration`` in
+    pieces ending every :data:`CHUNK` seconds, joined into one log."""
+    from walking.sagittal.walk import WalkInterrupted
+
+    grid = np.arange(CHUNK, duration, CHUNK).tolist()
+    cuts = [c for c in grid if all(abs(c - p.t) > CUT_CLEAR for p in pushes)] + [duration]
+    (q, v, z), mode, t0 = start, "walk", 0.0
+    logs: list[SimLog] = []
+    if resume is not None:
+        t0 = float(resume.t[-1])
+        if t0 not in cuts or resume.status != "completed":
+            raise ControllerError(
+                f"the walk to resume ends at t = {t0:g} s ({resume.status}), not at the end "
+                f"of a piece of this walk (every {CHUNK:g} s)"
+            )
+        logs.append(resume)
+        q, v, z, mode = resume.q[-1], resume.v[-1], resume.z[-1], resume.mode[-1]
+        if progress is not None:
+            progress(t0)
+    try:
+        for t_end in (c for c in cuts if c > t0):
+            log = simulate(modes, mode, q, v, t_end, z0=z, settings=s, t0=t0)
+            logs.append(log)
+            if progress is not None:
+                progress(float(log.t[-1]))
+            if log.status != "completed":
+                break
+            q, v, z, mode = log.q[-1], log.v[-1], log.z[-1], log.mode[-1]
+            t0 = t_end
+    except KeyboardInterrupt as stop:
+        raise WalkInterrupted(join_pieces(logs) if logs else None, stop) from None
+    return join_pieces(logs)
+
+
+def join_pieces(logs: Sequence[SimLog]) -> SimLog:
+    """One log of consecutive pieces, each starting where the one before ended (its first
+    sample, a repeat of that end, dropped); status and message of the last piece."""
+    first, last = logs[0], logs[-1]
+    keep = [slice(None), *[slice(1, None)] * (len(logs) - 1)]
+
+    def cat(key: str) -> Array:
+        return np.concatenate([getattr(lg, key)[k] for lg, k in zip(logs, keep, strict=True)])
+
+    bodies = {name: b for lg in logs for name, b in lg.bodies.items()} or first.bodies
+    return SimLog(
+        t=cat("t"),
+        q=cat("q"),
+        v=cat("v"),
+        tau=cat("tau"),
+        z=cat("z"),
+        energy=cat("energy"),
+        mode=[m for lg, k in zip(logs, keep, strict=True) for m in lg.mode[k]],
+        events=[e for lg in logs for e in lg.events],
+        status=last.status,
+        message=last.message,
+        wall_s=sum(lg.wall_s for lg in logs),
+        rhs_evals=sum(lg.rhs_evals for lg in logs),
+        extras=dict(last.extras),
+        bodies=bodies,
+    )
 
 
 @dataclass(frozen=True)
