@@ -7,11 +7,8 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
-from rotto_dyn.errors import OutputError
 from walking.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
@@ -21,8 +18,8 @@ from walking.cli.options import (
     jsonable,
     number,
     output,
-    same_command,
 )
+from walking.cli.resume import interrupted_walk, keep_interrupted, walk_progress
 
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
 
@@ -102,95 +99,6 @@ _REQUEST = (
 )  # fmt: skip
 
 
-def _request(args: argparse.Namespace, keys: Sequence[str] = _REQUEST) -> dict[str, Any]:
-    return {k: getattr(args, k, None) for k in keys}
-
-
-def walk_progress(args: argparse.Namespace) -> tuple[Any, Callable[[float], None]]:
-    """A progress bar of the seconds walked (on stderr; none with --json or --quiet) and the
-    ``progress(t)`` a walker calls after each piece."""
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=args.duration,
-        unit="s",
-        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s walked [{elapsed}<{remaining}]",
-        disable=args.json or args.quiet,
-        file=sys.stderr,
-        dynamic_ncols=True,
-    )
-
-    def progress(t: float) -> None:
-        bar.update(t - bar.n)
-
-    return bar, progress
-
-
-def interrupted_walk(args: argparse.Namespace, keys: Sequence[str] = _REQUEST) -> Any:
-    """The walk to resume: ``--save-log`` names the log of an interrupted walk of the same
-    request (the options ``keys``; without ``--force``), else None. A log of another
-    request is refused."""
-    if args.save_log is None or args.force or not Path(args.save_log).is_file():
-        return None
-    from rotto_dyn.logfile import is_log_file, load_log
-
-    if not is_log_file(args.save_log):
-        return None  # the output rule refuses it
-    saved = load_log(args.save_log)
-    stopped = saved.meta["metrics"].get("interrupted")
-    if not isinstance(stopped, dict):
-        return None  # a finished walk's log: replaced only with --force
-    asked, stored = _request(args, keys), stopped.get("request", {})
-    differ = sorted(k for k in keys if jsonable(asked[k]) != stored.get(k))
-    if differ:
-        raise OutputError(
-            f"{args.save_log} holds an interrupted walk of another request (it differs in "
-            f"{', '.join('--' + k.replace('_', '-') for k in differ)}); give the same options "
-            "to resume it, or --force to walk afresh"
-        )
-    if args.duration < stopped["t_s"]:
-        raise OutputError(
-            f"{args.save_log} holds {stopped['t_s']:g} s of this walk already, more than "
-            f"--duration {args.duration:g}; give a longer duration or --force"
-        )
-    if not args.quiet and not args.json:
-        print(f"resuming the walk in {args.save_log} at t = {stopped['t_s']:g} s", file=sys.stderr)
-    return saved.log
-
-
-def keep_interrupted(
-    args: argparse.Namespace,
-    log: Any,
-    keys: Sequence[str] = _REQUEST,
-    name: str = "five-mass walk",
-    cannot: str | None = None,
-) -> None:
-    """Ctrl-C or SIGTERM in a walk: store the pieces walked (``--save-log``), a complete log
-    marked interrupted with the request (the options ``keys``), and say how to go on;
-    ``cannot``: why this walk does not resume, if it does not."""
-    if log is None or args.save_log is None or cannot is not None:
-        why = (
-            cannot
-            if cannot is not None
-            else "not one piece of it was done"
-            if log is None
-            else "without --save-log"
-        )
-        print(f"walk stopped; nothing kept to resume from ({why})", file=sys.stderr)
-        return
-    from rotto_dyn.logfile import save_log
-
-    t = float(log.t[-1])
-    stopped = {"t_s": t, "request": jsonable(_request(args, keys))}
-    save_log(args.save_log, log, name=f"{name} (interrupted)", metrics={"interrupted": stopped})
-    print(
-        f"walk stopped at t = {t:g} s of {args.duration:g} s: the walk so far is in "
-        f"{args.save_log}; {same_command()} resumes it there (not walked again)",
-        file=sys.stderr,
-        flush=True,
-    )
-
-
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
     from walking.sagittal.controller import WalkParameters
@@ -202,7 +110,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         walk_cycle,
     )
 
-    resume = interrupted_walk(args)
+    resume = interrupted_walk(args, _REQUEST)
     if resume is None:
         output(args, args.save_log, "rotto.simlog")
     output(args, args.plot, "figure")
@@ -239,7 +147,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         bar.close()
         rigid = args.ground == "rigid"
         cannot = None if rigid else f"on the {args.ground} ground (only rigid-ground walks resume)"
-        keep_interrupted(args, stop.log, cannot=cannot)
+        keep_interrupted(args, stop.log, _REQUEST, "five-mass walk", cannot=cannot)
         raise stop.interrupt from None
     finally:
         bar.close()

@@ -17,7 +17,7 @@ _REQUEST = ("gait", "group", "constraint", "energy", "schedule", "law", "ground"
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
-    from walking.cli.walk import interrupted_walk, keep_interrupted, walk_progress
+    from walking.cli.resume import interrupted_walk, keep_interrupted, walk_progress
     from walking.sagittal.walk import WalkInterrupted, parse_schedule
     from walking.spatial import Rotto3D
     from walking.spatial.walk import parse_push, summary, thesis_rows, walk
