@@ -125,12 +125,11 @@ def whole_walk(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupted_walk_resumes_to_the_same_walk(
-    tmp_path: Path, whole_walk: Path, sig: signal.Signals
-) -> None:
+def test_an_interrupted_walk_resumes_to_the_same_walk(tmp_path: Path, whole_walk: Path) -> None:
     """The walk so far is saved, a complete log marked interrupted; the same command goes
-    on from there and the log it ends with is the uninterrupted walk's, sample for sample."""
+    on from there and the log it ends with is the uninterrupted walk's, sample for sample.
+    (Ctrl-C here, SIGTERM in the 3-D walk's test: both paths through the walkers.)"""
+    sig = signal.SIGINT
     log = tmp_path / "walk.h5"
     argv = [*WALK, "--save-log", str(log)]
     run = Running(argv)
@@ -177,14 +176,14 @@ def test_a_walk_of_another_request_does_not_resume_an_interrupted_one(tmp_path: 
 
 
 def test_an_interrupted_3d_walk_resumes_to_the_same_walk(tmp_path: Path) -> None:
-    """ROTTO's walk on rotto's engine, in pieces of a second: stopped after its first, the
-    same command walks the rest, and the log is the uninterrupted walk's."""
+    """ROTTO's walk on rotto's engine, in pieces of a second: terminated after its first,
+    the same command walks the rest, and the log is the uninterrupted walk's."""
     log, whole = tmp_path / "walk.h5", tmp_path / "whole.h5"
-    argv = ["walk", "rotto", "--duration", "3"]
+    argv = ["walk", "rotto", "--duration", "2"]
     run = Running([*argv, "--save-log", str(log)])
-    run.wait_for(lambda: "1.0/3.0 s walked" in run.err, "a walked second")
-    code, err = run.stop(signal.SIGINT)
-    assert code == 130 and "walk stopped at t = 1 s" in err, err
+    run.wait_for(lambda: "1.0/2.0 s walked" in run.err, "a walked second")
+    code, err = run.stop(signal.SIGTERM)
+    assert code == 128 + signal.SIGTERM and "walk stopped at t = 1 s" in err, err
     with h5py.File(log, "r") as f:
         assert json.loads(f.attrs["metrics"])["interrupted"]["t_s"] == float(f["t"][-1]) == 1.0
     marker = _mark_stored_part(log)
