@@ -1,9 +1,10 @@
 """Memory of long runs (project issue 26, "Long runs"): a walk ten times longer and a library
 ten times larger, each run as the ``rotto`` command a user types, in a process of its own.
 
-1. ``walk``: ``rotto walk five-mass --no-orbit`` (section 5.3; the stride map's fixed point
-   at the end is a fixed cost, not the walk's) for 1 and for 10 minutes of simulated time
-   (quick: :data:`QUICK_WALKS`).
+1. ``walk``: ``rotto walk five-mass --no-orbit --save-log LOG --plot FIG`` (section 5.3;
+   the stride map's fixed point at the end is a fixed cost, not the walk's) for 1 and for 10
+   minutes of simulated time (quick: :data:`QUICK_WALKS`): the walk measured as it goes, its
+   log written as it goes, its figure from the thinned overview and the last seconds.
 2. ``library``: ``rotto library build five_link`` into fresh files over a grid of 100 and of
    1,000 points (quick: :data:`QUICK_GRIDS`), 2 local workers. Its points are cheap: chains
    along T in steps of 2 ms, each point warm-started from its neighbour. Then ``rotto
@@ -149,18 +150,23 @@ def _as_dict(r: Run) -> dict[str, Any]:
     }
 
 
-def walk(quick: bool) -> dict[str, Any]:
+def walk(quick: bool, folder: Path) -> dict[str, Any]:
     runs = []
     for d in QUICK_WALKS if quick else FULL_WALKS:
-        r = measure(_rotto(*WALK, "--duration", f"{d:g}"))
+        log, fig = folder / f"walk_{d:g}.h5", folder / f"walk_{d:g}.png"
+        r = measure(
+            _rotto(*WALK, "--duration", f"{d:g}", "--save-log", str(log), "--plot", str(fig))
+        )
         status = " ".join((r.stdout.splitlines() or [""])[0].split())
+        size_mb = log.stat().st_size / 2**20
         print(
-            f"  {d:g} s walked: {r.wall_s:.0f} s wall, peak RSS {r.peak_rss_mb:.1f} MB ({status})",
+            f"  {d:g} s walked: {r.wall_s:.0f} s wall, peak RSS {r.peak_rss_mb:.1f} MB ({status});"
+            f" log {size_mb:.1f} MB",
             flush=True,
         )
-        runs.append({"duration_s": d, "status": status, **_as_dict(r)})
+        runs.append({"duration_s": d, "status": status, "log_mb": size_mb, **_as_dict(r)})
     return {
-        "command": " ".join(["rotto", *WALK, "--duration", "S"]),
+        "command": " ".join(["rotto", *WALK, "--duration S --save-log LOG --plot FIG"]),
         "runs": runs,
         "ratio": runs[-1]["peak_rss_mb"] / runs[0]["peak_rss_mb"],
     }
@@ -234,7 +240,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.only in (None, "walk"):
         print("\n1. walk: peak RSS of a short and a ten times longer walk of the five-mass biped")
-        out["walk"] = w = walk(args.quick)
+        with tempfile.TemporaryDirectory() as tmp:
+            out["walk"] = w = walk(args.quick, Path(tmp))
         short, long = w["runs"]
         goals["walk"] = (
             f"walk five-mass: peak RSS {long['peak_rss_mb']:.1f} MB at {long['duration_s']:g} s"

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, Protocol
 
 import numpy as np
@@ -216,6 +216,25 @@ class SimLog:
     def converged(self) -> bool:
         """The run ended as its hybrid system says: completed, Zeno or a terminal guard."""
         return self.status in FINISHED
+
+    def samples(self, index: slice | Array) -> SimLog:
+        """The log of the samples ``index`` picks (a slice or a boolean mask), its events,
+        status and the rest as they were."""
+        mode = (
+            self.mode[index]
+            if isinstance(index, slice)
+            else [m for m, k in zip(self.mode, index, strict=True) if k]
+        )
+        return replace(
+            self,
+            t=self.t[index],
+            q=self.q[index],
+            v=self.v[index],
+            tau=self.tau[index],
+            z=self.z[index],
+            energy=self.energy[index],
+            mode=mode,
+        )
 
 
 def joint_torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:

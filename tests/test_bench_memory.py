@@ -17,5 +17,6 @@ def test_memory_benchmark_quick_walk(tmp_path: Path) -> None:
     assert long["duration_s"] > short["duration_s"]
     for run in (short, long):
         assert run["status"].startswith("status walking") and run["peak_rss_mb"] > 50
+        assert run["log_mb"] > 0  # the log written as the walk went
         assert run["own_peak_mb"] <= run["peak_rss_mb"] * 1.05  # the sampled peak, under it
     assert data["walk"]["ratio"] == long["peak_rss_mb"] / short["peak_rss_mb"]

@@ -19,7 +19,7 @@ from walking.cli.options import (
     number,
     output,
 )
-from walking.cli.resume import interrupted_walk, keep_interrupted, walk_progress
+from walking.cli.resume import interrupted_walk, keep_interrupted, keep_streamed, walk_progress
 
 CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
 
@@ -102,13 +102,7 @@ _REQUEST = (
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
     from walking.sagittal.controller import WalkParameters
-    from walking.sagittal.walk import (
-        Walker,
-        WalkInterrupted,
-        parse_push,
-        parse_schedule,
-        walk_cycle,
-    )
+    from walking.sagittal.walk import Walker, parse_push, parse_schedule
 
     resume = interrupted_walk(args, _REQUEST)
     if resume is None:
@@ -137,17 +131,53 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
         ground = CompliantWalker(setpoint, args.ground, constraint, params)
         walker = ground.rigid
+    # a walk on rigid ground is measured as it goes and its log written as it goes: a walk
+    # of hours runs at the memory of its last seconds
+    writer = None
+    if args.save_log and ground is None:
+        from rotto_dyn.logfile import LogWriter
+
+        writer = LogWriter(args.save_log, name="five-mass walk")
+    try:
+        return _walk_on(args, walker, ground, pushes, resume, writer)
+    finally:
+        if writer is not None:
+            writer.discard()  # nothing left half-written (a no-op once it is complete)
+
+
+def _walk_on(
+    args: argparse.Namespace,
+    walker: Any,
+    ground: Any,
+    pushes: list[Any],
+    resume: Any,
+    writer: Any,
+) -> int:
+    from walking.sagittal.walk import WalkInterrupted, walk_cycle
+
     bar, progress = walk_progress(args)
     try:
         if ground is not None:
             result = ground.run(args.duration, pushes=pushes, progress=progress)
         else:
-            result = walker.run(args.duration, pushes=pushes, progress=progress, resume=resume)
+            result = walker.run(
+                args.duration,
+                pushes=pushes,
+                progress=progress,
+                resume=resume.pieces() if resume is not None else None,
+                tail=True,
+                sink=writer.append if writer is not None else None,
+            )
     except WalkInterrupted as stop:
         bar.close()
-        rigid = args.ground == "rigid"
-        cannot = None if rigid else f"on the {args.ground} ground (only rigid-ground walks resume)"
-        keep_interrupted(args, stop.log, _REQUEST, "five-mass walk", cannot=cannot)
+        if writer is not None:
+            keep_streamed(args, writer, stop.t, resume, _REQUEST)
+        else:
+            rigid = args.ground == "rigid"
+            cannot = (
+                None if rigid else f"on the {args.ground} ground (only rigid-ground walks resume)"
+            )
+            keep_interrupted(args, stop.log, _REQUEST, "five-mass walk", cannot=cannot)
         raise stop.interrupt from None
     finally:
         bar.close()
@@ -185,12 +215,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
             args.plot,
             f"five-mass walk{'' if ground is None else ' on ' + args.ground}: {result.message}",
         )
-    if args.save_log:
+    if writer is not None:
+        log = result.log
+        writer.close(log.status, log.message, log.wall_s, log.rhs_evals, jsonable(m), log.extras)
+    elif args.save_log:
         from rotto_dyn.logfile import save_log
 
         log = result.world_log if result.world_log is not None else result.log
-        name = "five-mass walk" + (f" on {args.ground}" if ground is not None else "")
-        save_log(args.save_log, log, name=name, metrics=jsonable(m))
+        save_log(args.save_log, log, name=f"five-mass walk on {args.ground}", metrics=jsonable(m))
     if args.compare:
         from walking.sagittal.thesis import rows, table
 

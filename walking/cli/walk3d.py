@@ -57,7 +57,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
                 constraint=constraint,
                 pushes=pushes,
                 progress=progress,
-                resume=resume,
+                resume=resume.log() if resume is not None else None,
             )
     except WalkInterrupted as stop:
         bar.close()

@@ -30,9 +30,9 @@ point and Floquet multipliers with the controller in the loop.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -49,6 +49,9 @@ from walking.pushes import push_problem
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
 from walking.setpoints import StepSchedule
+
+if TYPE_CHECKING:
+    from walking.sagittal.tally import Overview
 
 MODEL = "five_mass"
 MODE = "left"
@@ -127,10 +130,17 @@ class WalkInterrupted(KeyboardInterrupt):
     if not one piece was done; ``interrupt`` the KeyboardInterrupt it stands for (a
     command line's SIGTERM is a subclass of its own, and says so in its exit code)."""
 
-    def __init__(self, log: SimLog | None, interrupt: KeyboardInterrupt | None = None) -> None:
+    def __init__(
+        self,
+        log: SimLog | None,
+        interrupt: KeyboardInterrupt | None = None,
+        t: float | None = None,
+    ) -> None:
         super().__init__()
         self.log = log
         self.interrupt = interrupt if interrupt is not None else self
+        self.t = float(log.t[-1]) if t is None and log is not None else t
+        """the time walked to the end of the last piece [s] (None: not one piece)"""
 
 
 @dataclass(frozen=True)
@@ -312,36 +322,64 @@ class Walker:
         pushes: Sequence[Push] = (),
         settings: SimulationSettings | None = None,
         progress: Callable[[float], None] | None = None,
-        resume: SimLog | None = None,
+        resume: SimLog | Iterable[SimLog] | None = None,
+        tail: bool = False,
+        sink: Callable[[SimLog], None] | None = None,
     ) -> WalkResult:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
         ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds.
 
+        The walk is measured piece by piece as it goes (:class:`~walking.sagittal.tally.
+        WalkTally`) and each piece's samples are passed to ``sink`` (a
+        :class:`rotto_dyn.logfile.LogWriter`'s ``append``, say). ``tail``: keep only the
+        walk's end in the result (``log`` and the per-sample arrays; its figure's time series
+        thinned in ``overview``), so a walk of hours runs at the memory of seconds.
+
         ``resume``: the log of an interrupted walk of this walker (:class:`WalkInterrupted`),
-        continued from its last piece, not walked again; the result is the walk that was
-        never interrupted, sample for sample.
+        whole or in consecutive parts (:func:`rotto_dyn.logfile.log_pieces`), continued from
+        its last piece, not walked again (its samples go to ``sink`` first); the result is
+        the walk that was never interrupted, sample for sample.
 
         Raises:
-            WalkInterrupted: Ctrl-C or SIGTERM, with the pieces walked so far.
+            WalkInterrupted: Ctrl-C or SIGTERM, with the pieces walked so far (none kept with
+                ``tail``: ``sink`` has them) and the time reached.
         """
+        from walking.sagittal.tally import WalkTally
+
         check_run(duration, pushes, self.stance.total_mass)
         s = settings or SimulationSettings(
             dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
         )
-        q, v, z = start if start is not None else self.standing()
-        log = run_pieces(
-            self.modes,
-            MODE,
-            (q, v, z),
-            duration,
-            pushes,
-            s,
-            self.controller,
-            self.push,
-            progress,
-            resume=resume,
-        )
-        return WalkResult.of(self, log, pushes)
+        tally = WalkTally(self, pushes, tail=tail)
+        state, mode, t0 = start if start is not None else self.standing(), MODE, 0.0
+        if resume is not None:
+            last = None
+            for part in [resume] if isinstance(resume, SimLog) else resume:
+                taken = tally.add(part, joined=True)
+                if sink is not None and taken.t.size:
+                    sink(taken)
+                last = part
+            if last is None or not last.t.size:
+                raise WalkError("the walk to resume has no samples")
+            t0 = resumable(last, duration, pushes)
+            state, mode = (last.q[-1], last.v[-1], last.z[-1]), last.mode[-1]
+            if progress is not None:
+                progress(t0)
+        try:
+            for piece in walk_pieces(
+                self.modes, mode, state, t0, duration, pushes, s, self.controller, self.push
+            ):
+                taken = tally.add(piece)
+                if sink is not None and taken.t.size:
+                    sink(taken)
+                if progress is not None:
+                    progress(float(piece.t[-1]))
+                if tally.ended:
+                    break
+        except KeyboardInterrupt as stop:
+            t = tally.t if tally.kept else None
+            raise WalkInterrupted(None if tail else tally.joined(), stop, t) from None
+        return tally.result(reached=duration)
 
 
 def check_run(duration: float, pushes: Sequence[Push], mass: float | None = None) -> None:
@@ -357,6 +395,66 @@ def check_run(duration: float, pushes: Sequence[Push], mass: float | None = None
             raise WalkError(why)
 
 
+def piece_ends(duration: float, pushes: Sequence[Push]) -> list[float]:
+    """Where the pieces of a walk of ``duration`` [s] end: every :data:`CHUNK` seconds and
+    at each push."""
+    return sorted({*(p.t for p in pushes), *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
+
+
+def resumable(log: SimLog, duration: float, pushes: Sequence[Push]) -> float:
+    """The time [s] an interrupted walk's ``log`` goes on from: the end of one of the walk's
+    pieces, reached as the simulation went.
+
+    Raises:
+        WalkError: it ends elsewhere, or not as a completed piece does.
+    """
+    t0 = float(log.t[-1])
+    if t0 not in piece_ends(duration, pushes) or log.status != "completed" or t0 >= duration:
+        raise WalkError(
+            f"the walk to resume ends at t = {t0:g} s ({log.status}), not at the end "
+            f"of a piece of this walk (every {CHUNK:g} s and at each push)"
+        )
+    return t0
+
+
+def walk_pieces(
+    modes: dict[str, Mode],
+    mode: str,
+    start: tuple[Array, Array, Array],
+    t0: float,
+    duration: float,
+    pushes: Sequence[Push],
+    settings: SimulationSettings,
+    controller: SagittalController,
+    push: Callable[[Array, Array, float], Array],
+    before: Callable[[str, Array], None] | None = None,
+) -> Iterator[SimLog]:
+    """The pieces of a walk of ``modes`` from ``start`` in ``mode`` at ``t0`` (0, or the end
+    of a piece of this walk: :func:`piece_ends`; a push there is given first) to
+    ``duration`` [s], each simulated in turn (``push(q, v, impulse)`` gives the velocity
+    after a push, ``before(mode, z)`` is called before each piece), until one does not
+    complete."""
+    q, v, z = start
+    kicks = {p.t: p.impulse for p in pushes}
+    if t0 in kicks:
+        v = push(q, v, kicks[t0])
+    try:
+        for t_end in (c for c in piece_ends(duration, pushes) if c > t0):
+            controller.t0 = t0
+            if before is not None:
+                before(mode, z)
+            log = _shifted(simulate(modes, mode, q, v, t_end - t0, z, settings), t0)
+            yield log
+            if log.status != "completed" or t_end >= duration:
+                return
+            q, v, z, mode = log.q[-1], log.v[-1], log.z[-1], log.mode[-1]
+            if t_end in kicks:
+                v = push(q, v, kicks[t_end])
+            t0 = t_end
+    finally:
+        controller.t0 = 0.0
+
+
 def run_pieces(
     modes: dict[str, Mode],
     mode: str,
@@ -370,49 +468,29 @@ def run_pieces(
     before: Callable[[str, Array], None] | None = None,
     resume: SimLog | None = None,
 ) -> SimLog:
-    """Simulate ``modes`` from ``start`` in ``mode`` for ``duration`` [s] in pieces of
-    :data:`CHUNK` seconds and up to each push (``push(q, v, impulse)`` gives the velocity
-    after it), calling ``progress(t)`` after each piece and ``before(mode, z)`` before it;
-    the pieces joined into one log. ``resume``: the pieces of an interrupted run, to go on
-    from (:class:`WalkInterrupted` carries them)."""
+    """Simulate ``modes`` from ``start`` in ``mode`` for ``duration`` [s] in pieces
+    (:func:`walk_pieces`), calling ``progress(t)`` after each; the pieces joined into one
+    log. ``resume``: the pieces of an interrupted run, to go on from
+    (:class:`WalkInterrupted` carries them)."""
     check_run(duration, pushes)
-    q, v, z = start
-    kicks = {p.t: p.impulse for p in pushes}
-    cuts = sorted({*kicks, *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
+    kicks = {p.t for p in pushes}
     logs: list[SimLog] = []
     t0 = 0.0
     if resume is not None:
-        t0 = float(resume.t[-1])
-        if t0 not in cuts or resume.status != "completed":
-            raise WalkError(
-                f"the walk to resume ends at t = {t0:g} s ({resume.status}), not at the end "
-                f"of a piece of this walk (every {CHUNK:g} s and at each push)"
-            )
+        t0 = resumable(resume, duration, pushes)
         logs.append(resume)
-        q, v, z, mode = resume.q[-1], resume.v[-1], resume.z[-1], resume.mode[-1]
-        if t0 in kicks:
-            v = push(q, v, kicks[t0])
+        start, mode = (resume.q[-1], resume.v[-1], resume.z[-1]), resume.mode[-1]
         if progress is not None:
             progress(t0)
     try:
-        for t_end in (c for c in cuts if c > t0):
-            controller.t0 = t0
-            if before is not None:
-                before(mode, z)
-            log = _shifted(simulate(modes, mode, q, v, t_end - t0, z, settings), t0)
+        for log in walk_pieces(
+            modes, mode, start, t0, duration, pushes, settings, controller, push, before
+        ):
             logs.append(log)
             if progress is not None:
                 progress(float(log.t[-1]))
-            if log.status != "completed" or t_end >= duration:
-                break
-            q, v, z, mode = log.q[-1], log.v[-1], log.z[-1], log.mode[-1]
-            if t_end in kicks:
-                v = push(q, v, kicks[t_end])
-            t0 = t_end
     except KeyboardInterrupt as stop:
         raise WalkInterrupted(_joined(logs, kicks) if logs else None, stop) from None
-    finally:
-        controller.t0 = 0.0
     log = _joined(logs, kicks)
     if log.status == "completed":
         log = replace(log, message=f"reached t = {duration:g} s")
@@ -564,6 +642,10 @@ class WalkResult:
     schedule_values: tuple[float, ...] = (0.0,)
     world_log: SimLog | None = None
     """a walk on compliant ground: the floating model's log (:mod:`.compliant`)"""
+    overview: Overview | None = None
+    """a walk measured as it went (:meth:`Walker.run` with ``tail=True``): its whole time
+    series thinned for a figure; ``log`` and the per-sample arrays then hold only its end
+    (:class:`~walking.sagittal.tally.WalkTally`)"""
 
     def setpoint_at(self, t: float) -> float:
         k = max(0, int(np.searchsorted(self.schedule_times, t, side="right")) - 1)
@@ -582,73 +664,11 @@ class WalkResult:
         not hold the stance foot (:func:`_ground_violation`; a compliant ground's own
         contact forces need no such check); ``energy``: ``H`` at the log's samples [J]
         (default: the controller's, from the stance coordinates)."""
-        ctrl, st = walker.controller, walker.stance
-        status, message, fall = "walking", log.message, None
-        if log.status == "terminated":
-            last = log.events[-1].guard if log.events and log.events[-1].mode_to is None else None
-            fall = last or "double support"
-            status = "fell"
-        elif log.status != "completed":
-            status = log.status
-        cut = _ground_violation(walker, log, [p.t for p in pushes]) if check_ground else None
-        if cut is not None:
-            i, what, why = cut
-            log = _truncated(log, i)
-            status, fall, message = "fell", what, why
-        if energy is not None and energy.size == log.t.size:
-            H = np.asarray(energy, float)
-        else:
-            H = np.array([ctrl.energy(q, v) for q, v in zip(log.q, log.v, strict=True)])
-        Hs = np.array([walker.schedule(t) for t in log.t])
-        sup = np.array([ctrl.support(q, v) for q, v in zip(log.q, log.v, strict=True)])
-        times, lengths = [], []
-        for ev in log.events:
-            if ev.guard != "touchdown":
-                continue
-            hits = np.flatnonzero(log.t == ev.t)
-            if not hits.size:
-                continue
-            i = int(hits[0])
-            times.append(ev.t)
-            lengths.append(float(st.swing_foot_placement(log.q[i]).translation[0]))
-        foot = np.zeros(log.t.size)
-        place = 0.0
-        k = 0
-        for i in range(log.t.size):
-            while k < len(times) and log.t[i] >= times[k] and (i == 0 or log.mode[i] == MODE):
-                if _after_event(log, i, times[k]):
-                    place += lengths[k]
-                    k += 1
-                else:
-                    break
-            foot[i] = place
-        if status == "fell" and fall != "double support" and cut is None:
-            # the simulator's "guard NAME at t = ..." counts from the piece's start: say what
-            # the guard means instead
-            meaning = FALLS.get(str(fall)) if log.message.startswith("guard ") else None
-            message = f"fell ({fall}) at t = {log.t[-1]:.3f} s: {meaning or log.message}"
-        res = cls(
-            log,
-            status,
-            message,
-            H,
-            Hs,
-            sup[:, 0],
-            sup[:, 1],
-            np.array(times),
-            np.array(lengths),
-            foot,
-            tuple(pushes),
-            fall,
-            schedule_times=tuple(walker.schedule.times),
-            schedule_values=tuple(walker.schedule.values),
-        )
-        res.metrics = walk_metrics(res, walker)
-        short = _out_of_reach(res, walker) if status == "walking" else None
-        if short is not None:
-            res.status, res.message = "out of reach", short
-            res.metrics.update(status=res.status, message=short)
-        return res
+        from walking.sagittal.tally import WalkTally
+
+        tally = WalkTally(walker, pushes, check_ground)
+        tally.add(log, joined=True, energy=energy)
+        return tally.result()
 
     @property
     def fell(self) -> bool:
@@ -668,14 +688,7 @@ def _truncated(log: SimLog, n: int) -> SimLog:
     n = max(n, 1)  # the start sample stays: the run began there
     t_end = float(log.t[n - 1])
     return replace(
-        log,
-        t=log.t[:n],
-        q=log.q[:n],
-        v=log.v[:n],
-        tau=log.tau[:n],
-        z=log.z[:n],
-        energy=log.energy[:n],
-        mode=log.mode[:n],
+        log.samples(slice(0, n)),
         events=[e for e in log.events if e.t <= t_end],
         status="terminated",
     )
@@ -749,9 +762,14 @@ def _out_of_reach(res: WalkResult, walker: Walker) -> str | None:
     )
 
 
-def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
+def walk_metrics(
+    res: WalkResult, walker: Walker, means: Array, work: float, max_torque: Array
+) -> dict[str, Any]:
     """The measures of a walk (see :class:`WalkResult`); the steady figures over the last
-    :data:`STEADY_STEPS` steps after the last set-point change or push."""
+    :data:`STEADY_STEPS` steps after the last set-point change or push. What needs every
+    sample comes measured (:class:`~walking.sagittal.tally.WalkTally`): the energy's mean
+    over each step [J], the joints' positive work [J] and each joint's largest torque
+    [N m]."""
     log = res.log
     st = walker.stance
     n = res.step_times.size
@@ -804,19 +822,17 @@ def walk_metrics(res: WalkResult, walker: Walker) -> dict[str, Any]:
     out["segments"] = segment_metrics(res)
     out["pushes"] = push_recovery(res)
     # the energy's mean over each step, and when it enters the 5 % band for good
-    means = step_means(res)
-    out["step_mean_energy_J"] = means.tolist()
-    out["transient_time_s"] = _band_time(res, means)
+    out["step_mean_energy_J"] = np.asarray(means, float).tolist()
+    out["transient_time_s"] = _band_time(res, np.asarray(means, float))
     # torques and the cost of transport: positive mechanical work of the joints
-    power = np.abs(np.sum(log.tau * log.v, axis=1))
-    work = float(np.trapezoid(power, log.t)) if log.t.size > 1 else 0.0
     dist = abs(out["distance_m"])
     weight = st.total_mass * gravity()
-    out["work_J"] = work
+    out["work_J"] = float(work)
     out["cost_of_transport"] = work / (weight * dist) if dist > 1e-3 else None
+    names = ["pivot", "stance knee", "stance hip", "swing hip", "swing knee"]
     out["max_torque_N_m"] = {
-        name: float(np.max(np.abs(log.tau[:, j]))) if log.t.size else 0.0
-        for j, name in enumerate(["pivot", "stance knee", "stance hip", "swing hip", "swing knee"])
+        name: float(max_torque[j]) if len(max_torque) else 0.0
+        for j, name in enumerate(names)
         if j > 0
     }
     return out
@@ -889,19 +905,6 @@ def segment_metrics(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
             )
         rows.append(row)
     return rows
-
-
-def step_means(res: WalkResult) -> Array:
-    """The energy's time average over each step (touchdown to touchdown) [J]."""
-    t, H = res.log.t, res.H
-    out = []
-    for a, b in zip(res.step_times[:-1], res.step_times[1:], strict=True):
-        k = (t >= a) & (t <= b)
-        if np.count_nonzero(k) > 1:
-            out.append(float(np.trapezoid(H[k], t[k]) / (t[k][-1] - t[k][0])))
-        else:
-            out.append(float("nan"))
-    return np.array(out)
 
 
 def _band_time(res: WalkResult, means: Array, band: float = BAND) -> float | None:

@@ -54,15 +54,31 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     log = result.log
     fig = Figure(figsize=(11, 8.5), layout="constrained")
     axs = fig.subplots(3, 2)
+    # the whole walk's time series: the log's, or of a walk measured as it went (only its
+    # end kept) the overview thinned from every sample
+    view = getattr(result, "overview", None)
+    series_t, series_H, series_Hs, series_tau = (
+        (log.t, result.H, result.Hs, log.tau)
+        if view is None
+        else (view.t, view.H, view.Hs, view.tau)
+    )
     t = log.t
     ax = axs[0, 0]
-    ax.plot(t, result.H, lw=0.6, label="H (energy above standing still)")
-    ax.plot(t, result.Hs, "--", label="set point H_s")
+    ax.plot(series_t, series_H, lw=0.6, label="H (energy above standing still)")
+    ax.plot(series_t, series_Hs, "--", label="set point H_s")
     means = np.asarray(result.metrics.get("step_mean_energy_J", []), float)
     if means.size:
         ax.plot(result.step_times[1 : means.size + 1], means, "o", ms=3, label="mean over a step")
-    for ts in result.step_times:
-        ax.axvline(ts, color="0.85", lw=0.5, zorder=0)
+    # one artist for all the touchdowns (a line each would cost memory by the step)
+    ax.vlines(
+        result.step_times,
+        0,
+        1,
+        transform=ax.get_xaxis_transform(),
+        colors="0.85",
+        lw=0.5,
+        zorder=0,
+    )
     ax.set_xlabel("t [s]")
     ax.set_ylabel("energy [J]")
     ax.set_title("energy and its set point (grey: touchdowns)")
@@ -89,7 +105,7 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.set_title(f"phase portrait from t = {t0:.1f} s")
     ax = axs[1, 1]
     for j, name in enumerate(JOINTS):
-        ax.plot(t, log.tau[:, j + 1], lw=0.8, label=name)
+        ax.plot(series_t, series_tau[:, j + 1], lw=0.8, label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
     ax.set_title("joint torques (the loops' commands)")

@@ -56,17 +56,7 @@ def _post_reset(log: SimLog) -> SimLog:
     """The log without the pre-event sample of each event, for the Poincare section:
     the section phi = 0 is also a guard, and a pair of samples at one instant with two
     slide lengths would make the section state depend on round-off."""
-    keep = np.append(np.diff(log.t) > 0, True)
-    return dataclasses.replace(
-        log,
-        t=log.t[keep],
-        q=log.q[keep],
-        v=log.v[keep],
-        tau=log.tau[keep],
-        z=log.z[keep],
-        energy=log.energy[keep],
-        mode=[m for m, k in zip(log.mode, keep, strict=True) if k],
-    )
+    return log.samples(np.append(np.diff(log.t) > 0, True))
 
 
 def _relay(name: str, description: str, law: Law, phi0: float, t_end: float) -> ScenarioResult:
