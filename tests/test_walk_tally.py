@@ -112,22 +112,29 @@ def test_each_steps_mean_energy_and_the_work_from_the_whole_log(walks) -> None: 
     assert list(end.metrics["max_torque_N_m"].values()) == pytest.approx(largest[1:], abs=0)
 
 
-def test_the_overview_is_every_strideth_sample_and_stays_bounded(
+def test_the_overview_is_the_envelope_of_the_whole_walk_in_bounded_bins(
     walks,  # type: ignore[no-untyped-def]
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     whole, _ = walks
-    bound = 800
-    monkeypatch.setattr(tally_module, "OVERVIEW_SAMPLES", bound)
+    bound = 400
+    monkeypatch.setattr(tally_module, "OVERVIEW_BINS", bound)
     end = _walker().run(DURATION, pushes=PUSHES, tail=True)
     view = end.overview
     assert view is not None
     stride = view.stride
-    assert stride > 1 and stride & (stride - 1) == 0  # halved as it went: a power of two
+    assert stride > 1 and stride & (stride - 1) == 0  # doubled as it went: a power of two
     assert bound / 2 < view.t.size <= bound
-    np.testing.assert_array_equal(view.t, whole.log.t[::stride])
-    np.testing.assert_array_equal(view.H, whole.H[::stride])
-    np.testing.assert_array_equal(view.tau, whole.log.tau[::stride])
+    # bin k: the whole walk's samples k * stride to (k + 1) * stride
+    starts = np.arange(0, whole.log.t.size, stride)
+    assert view.t.size == starts.size
+    np.testing.assert_array_equal(view.t, whole.log.t[starts])
+    np.testing.assert_array_equal(view.Hs, whole.Hs[starts])
+    np.testing.assert_array_equal(view.H_min, np.minimum.reduceat(whole.H, starts))
+    np.testing.assert_array_equal(view.H_max, np.maximum.reduceat(whole.H, starts))
+    tau = whole.log.tau
+    np.testing.assert_array_equal(view.tau_min, np.minimum.reduceat(tau, starts, axis=0))
+    np.testing.assert_array_equal(view.tau_max, np.maximum.reduceat(tau, starts, axis=0))
 
 
 def test_the_log_written_as_it_goes_is_the_joined_log(tmp_path: Path) -> None:

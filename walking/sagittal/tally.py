@@ -9,10 +9,10 @@ step, the joints' positive work and largest torques. What the measures of the wh
 need of its samples is only its end: the steady window (the last
 :data:`~walking.sagittal.walk.STEADY_STEPS` steps) and the figure's last seconds. With
 ``tail=True`` the tally keeps just those samples (:data:`TAIL_S`, and from the
-``STEADY_STEPS + 2``-th last touchdown on) and an :class:`Overview` of the whole walk thinned
-to at most :data:`OVERVIEW_SAMPLES` samples for its figure; without it, every sample, and
-the result is the one :meth:`WalkResult.of <walking.sagittal.walk.WalkResult.of>` gives
-for the whole log.
+``STEADY_STEPS + 2``-th last touchdown on) and an :class:`Overview` of the whole walk in at
+most :data:`OVERVIEW_BINS` bins for its figure (each bin's least and largest values);
+without it, every sample, and the result is the one
+:meth:`WalkResult.of <walking.sagittal.walk.WalkResult.of>` gives for the whole log.
 """
 
 from __future__ import annotations
@@ -32,19 +32,23 @@ if TYPE_CHECKING:
 #: a tally with ``tail=True`` keeps at least the walk's last this many seconds [s] (the
 #: figure's stick figures show 4)
 TAIL_S = 5.0
-#: the overview of a walk (its figure's time series) holds at most this many samples (an axes
+#: the overview of a walk (its figure's time series) holds at most this many bins (an axes
 #: of the figure is some 500 pixels wide)
-OVERVIEW_SAMPLES = 10_000
+OVERVIEW_BINS = 2_000
 
 
 @dataclass
 class Overview:
-    """A walk's time series thinned to every ``stride``-th sample (its figure's curves)."""
+    """A walk's time series in bins of ``stride`` consecutive samples (its figure's curves):
+    each bin's first time and set point, and the energy's and each joint torque's least and
+    largest value over the bin (its envelope: what a curve of every sample would cover)."""
 
     t: Array
-    H: Array
     Hs: Array
-    tau: Array
+    H_min: Array
+    H_max: Array
+    tau_min: Array
+    tau_max: Array
     stride: int
 
 
@@ -93,8 +97,8 @@ class WalkTally:
         self._sums: dict[int, list[float]] = {}  # open steps: [integral of H, pairs]
         self._last: tuple[float, float, float] | None = None  # (t, H, power) of the last sample
         self._place, self._foot_k = 0.0, 0
-        self._view: list[list[Array]] = [[], [], [], []]
-        self._stride = 1
+        self._view: Overview | None = None
+        self._stride, self._bins = 1, 0
 
     @property
     def ended(self) -> bool:
@@ -210,14 +214,39 @@ class WalkTally:
         return piece
 
     def _overview(self, piece: SimLog, H: Array, Hs: Array) -> None:
-        take = (self.samples + np.arange(piece.t.size)) % self._stride == 0
-        for store, data in zip(self._view, (piece.t, H, Hs, piece.tau), strict=True):
-            store.append(np.asarray(data)[take])
-        if sum(a.size for a in self._view[0]) > OVERVIEW_SAMPLES:
-            # every second sample kept: the stride doubles (the kept ones are its multiples)
-            for j, store in enumerate(self._view):
-                self._view[j] = [np.concatenate(store)[::2]]
+        """Fold the piece's samples into the overview's bins (the last bin may be open: the
+        piece's first samples complete it); when the bins pass :data:`OVERVIEW_BINS`,
+        each two merge and the stride doubles."""
+        index = (self.samples + np.arange(piece.t.size)) // self._stride
+        starts = np.flatnonzero(np.r_[True, np.diff(index) > 0])
+        t, hs = piece.t[starts], Hs[starts]
+        lo, hi = np.minimum.reduceat(H, starts), np.maximum.reduceat(H, starts)
+        tlo = np.minimum.reduceat(piece.tau, starts, axis=0)
+        thi = np.maximum.reduceat(piece.tau, starts, axis=0)
+        v = self._view
+        if v is not None and index[0] == self._bins - 1:  # the open bin goes on
+            v.H_min[-1], v.H_max[-1] = min(v.H_min[-1], lo[0]), max(v.H_max[-1], hi[0])
+            v.tau_min[-1] = np.minimum(v.tau_min[-1], tlo[0])
+            v.tau_max[-1] = np.maximum(v.tau_max[-1], thi[0])
+            t, hs, lo, hi, tlo, thi = t[1:], hs[1:], lo[1:], hi[1:], tlo[1:], thi[1:]
+        if v is None:
+            v = self._view = Overview(t, hs, lo, hi, tlo, thi, self._stride)
+        else:
+            v.t, v.Hs = np.r_[v.t, t], np.r_[v.Hs, hs]
+            v.H_min, v.H_max = np.r_[v.H_min, lo], np.r_[v.H_max, hi]
+            v.tau_min, v.tau_max = np.vstack([v.tau_min, tlo]), np.vstack([v.tau_max, thi])
+        self._bins = int(index[-1]) + 1
+        if v.t.size > OVERVIEW_BINS:
+            # each two bins merge: bin k of the doubled stride is bins 2k and 2k + 1
+            pairs = np.arange(0, v.t.size, 2)
+            v.t, v.Hs = v.t[pairs], v.Hs[pairs]
+            v.H_min = np.minimum.reduceat(v.H_min, pairs)
+            v.H_max = np.maximum.reduceat(v.H_max, pairs)
+            v.tau_min = np.minimum.reduceat(v.tau_min, pairs, axis=0)
+            v.tau_max = np.maximum.reduceat(v.tau_max, pairs, axis=0)
             self._stride *= 2
+            v.stride = self._stride
+            self._bins = (self._bins + 1) // 2
 
     def _trim(self) -> None:
         """Drop the pieces no measure of the walk's end needs (``tail``)."""
@@ -298,8 +327,7 @@ class WalkTally:
             schedule_values=tuple(walker.schedule.values),
         )
         if self.tail:
-            t, H, Hs, tau = (np.concatenate(s) for s in self._view)
-            res.overview = Overview(t, H, Hs, tau, self._stride)
+            res.overview = self._view
         res.metrics = walk_metrics(
             res, walker, np.array(self.step_means), self.work, self.max_torque
         )

@@ -48,24 +48,32 @@ def _points(result: Any, walker: Any, i: int) -> Array:
     return p
 
 
+def _band(ax: Any, t: Array, lo: Array, hi: Array, label: str) -> None:
+    """A curve's envelope: the band between its least and largest values per bin, edged."""
+    (edge,) = ax.plot(t, hi, lw=0.4, label=label)
+    ax.plot(t, lo, lw=0.4, color=edge.get_color())
+    ax.fill_between(t, lo, hi, color=edge.get_color(), alpha=0.35, lw=0)
+
+
 @_styled
 def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> Path:
     """The walk's figure (module docstring), written to ``path``."""
     log = result.log
     fig = Figure(figsize=(11, 8.5), layout="constrained")
     axs = fig.subplots(3, 2)
-    # the whole walk's time series: the log's, or of a walk measured as it went (only its
-    # end kept) the overview thinned from every sample
+    # the whole walk's time series: every sample of the log, or of a walk measured as it
+    # went (only its end kept) the overview's envelope, bin by bin (a curve through every
+    # sample of a long walk would only fill that band, at a cost in memory by the sample)
     view = getattr(result, "overview", None)
-    series_t, series_H, series_Hs, series_tau = (
-        (log.t, result.H, result.Hs, log.tau)
-        if view is None
-        else (view.t, view.H, view.Hs, view.tau)
-    )
     t = log.t
     ax = axs[0, 0]
-    ax.plot(series_t, series_H, lw=0.6, label="H (energy above standing still)")
-    ax.plot(series_t, series_Hs, "--", label="set point H_s")
+    label = "H (energy above standing still)"
+    if view is None:
+        ax.plot(t, result.H, lw=0.6, label=label)
+        ax.plot(t, result.Hs, "--", label="set point H_s")
+    else:
+        _band(ax, view.t, view.H_min, view.H_max, label=label)
+        ax.plot(view.t, view.Hs, "--", label="set point H_s")
     means = np.asarray(result.metrics.get("step_mean_energy_J", []), float)
     if means.size:
         ax.plot(result.step_times[1 : means.size + 1], means, "o", ms=3, label="mean over a step")
@@ -105,7 +113,10 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.set_title(f"phase portrait from t = {t0:.1f} s")
     ax = axs[1, 1]
     for j, name in enumerate(JOINTS):
-        ax.plot(series_t, series_tau[:, j + 1], lw=0.8, label=name)
+        if view is None:
+            ax.plot(t, log.tau[:, j + 1], lw=0.8, label=name)
+        else:
+            _band(ax, view.t, view.tau_min[:, j + 1], view.tau_max[:, j + 1], label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
     ax.set_title("joint torques (the loops' commands)")
