@@ -44,6 +44,18 @@ def rotto_env() -> dict[str, str]:
     return env
 
 
+def as_at_a_terminal() -> None:
+    """A ``preexec_fn`` for a command a test will interrupt: the child takes SIGINT and SIGTERM
+    as one a terminal starts does (default dispositions, not blocked), whatever the test's
+    own process inherited (a shell's background job, say, starts with SIGINT ignored, and
+    a Python child would keep it ignored)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
 def run_bench(script: str, out: object, *extra: str) -> tuple[str, object]:
     """Run ``bench/<script> --quick --json <out> [extra]``; return its stdout and the JSON it
     wrote."""

@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import as_at_a_terminal
 
 ROTTO = str(Path(sys.executable).with_name("rotto"))
 #: how long a command may take to show the progress it is signalled after [s]
@@ -33,7 +34,11 @@ class Running:
 
     def __init__(self, argv: list[str]) -> None:
         self.proc = subprocess.Popen(
-            [ROTTO, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            [ROTTO, *argv],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            preexec_fn=as_at_a_terminal,
         )
         self.err = ""
         self._reader = threading.Thread(target=self._read, daemon=True)

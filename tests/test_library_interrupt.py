@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 import psutil
-from conftest import rotto_env, rotto_here
+from conftest import as_at_a_terminal, rotto_env, rotto_here
 
 from ballistic.library import (
     BuildSettings,
@@ -63,6 +63,7 @@ def _start(command: list[str]) -> subprocess.Popen[str]:
         text=True,
         env=rotto_env(),
         start_new_session=True,
+        preexec_fn=as_at_a_terminal,
     )
 
 

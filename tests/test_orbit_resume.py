@@ -25,7 +25,7 @@ from typing import Any
 import h5py
 import numpy as np
 import pytest
-from conftest import rotto_here
+from conftest import as_at_a_terminal, rotto_here
 
 from rotto_dyn import bifurcation
 from rotto_dyn.bifurcation import Branch, BranchFile, load_branches
@@ -51,7 +51,13 @@ def _interrupt(path: Path, sig: signal.Signals) -> subprocess.CompletedProcess[s
     """``rotto ARGS -o path`` in its own process, sent ``sig`` once the file holds
     :data:`AT_LEAST` orbits."""
     argv = [sys.executable, "-m", "walking.cli", *ARGS, "--quiet", "-o", str(path)]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=as_at_a_terminal,
+    )
     deadline = time.monotonic() + 120
     while proc.poll() is None and time.monotonic() < deadline and _stored(path) < AT_LEAST:
         time.sleep(0.02)

@@ -20,11 +20,10 @@ import pytest
 
 from rotto_dyn.hybrid import SimulationSettings
 from rotto_dyn.logfile import LogWriter, load_log, log_pieces, save_log
-from walking.sagittal import tally as tally_module
-from walking.sagittal.tally import TAIL_S
+from walking.sagittal import measures as tally_module
+from walking.sagittal.measures import STEADY_STEPS, TAIL_S
 from walking.sagittal.walk import (
     CHUNK,
-    STEADY_STEPS,
     WALK_METHOD,
     WALK_TOL,
     Push,

@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -48,22 +48,22 @@ from walking.orbits import NEUTRAL_TOL
 from walking.pushes import push_problem
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
+from walking.sagittal.measures import (
+    FALL_HIP,
+    FALL_TORSO,
+    HYPEREXTENSION,
+    MODE,
+    STUMBLE,
+    WalkResult,
+    _ground_violation,
+    _truncated,
+    ground_force,
+)
 from walking.setpoints import StepSchedule
 
-if TYPE_CHECKING:
-    from walking.sagittal.tally import Overview
-
 MODEL = "five_mass"
-MODE = "left"
 #: the touchdown guard is armed this fraction of the leg ahead of the stance foot
 ARM = 0.05
-FALL_HIP = 0.6
-FALL_TORSO = math.radians(60.0)
-HYPEREXTENSION = math.radians(5.0)
-STUMBLE = 0.01
-"""[m]"""
-FRICTION = 0.8
-"""friction coefficient of the ground (assumed: rubber on wood)"""
 #: the knee stops' stiffness [N m/rad] and damping [N m s/rad] (assumed: 1 deg of
 #: hyper-extension under 87 N m)
 STOP_STIFFNESS = 5000.0
@@ -90,26 +90,6 @@ CHUNK = 1.0
 #: integration tolerance of the stride map (Newton stops at 100 times it; the differenced
 #: monodromy's noise is about it over :data:`walking.orbits.FD_STEP`)
 CYCLE_TOL = 1e-8
-#: the last steps' times spread less than this when the gait has settled [s]
-SETTLED_SPREAD = 1e-3
-#: the energy band of the transient time (the thesis's 5 %)
-BAND = 0.05
-#: the steps a steady gait is measured over (the run's last ones)
-STEADY_STEPS = 10
-#: a pushed walk has recovered once every step's time is within this of its time before the
-#: push (relative)
-RECOVERY_RTOL = 0.01
-
-
-#: what each fall guard means (the compliant ground adds ``lift`` and ``slip``)
-FALLS = {
-    "hip": f"the hip sank below {FALL_HIP:.0%} of its standing height",
-    "torso": f"the torso tipped more than {math.degrees(FALL_TORSO):.0f} deg from the vertical",
-    "knee": f"a knee hyper-extended by more than {math.degrees(HYPEREXTENSION):.0f} deg",
-    "stumble": f"the swing foot went {100 * STUMBLE:.0f} cm into the ground short of a step",
-    "lift": "the stance foot left the ground",
-    "slip": "the stance foot slid away from where it landed",
-}
 
 
 class WalkError(ControllerError):
@@ -329,7 +309,7 @@ class Walker:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
         ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds.
 
-        The walk is measured piece by piece as it goes (:class:`~walking.sagittal.tally.
+        The walk is measured piece by piece as it goes (:class:`~walking.sagittal.measures.
         WalkTally`) and each piece's samples are passed to ``sink`` (a
         :class:`rotto_dyn.logfile.LogWriter`'s ``append``, say). ``tail``: keep only the
         walk's end in the result (``log`` and the per-sample arrays; its figure's time series
@@ -344,7 +324,7 @@ class Walker:
             WalkInterrupted: Ctrl-C or SIGTERM, with the pieces walked so far (none kept with
                 ``tail``: ``sink`` has them) and the time reached.
         """
-        from walking.sagittal.tally import WalkTally
+        from walking.sagittal.measures import WalkTally
 
         check_run(duration, pushes, self.stance.total_mass)
         s = settings or SimulationSettings(
@@ -611,322 +591,6 @@ def _joined(logs: list[SimLog], kicks: Collection[float] = ()) -> SimLog:
         wall_s=sum(lg.wall_s for lg in logs),
         rhs_evals=sum(lg.rhs_evals for lg in logs),
     )
-
-
-# ---------------------------------------------------------------------- results
-@dataclass
-class WalkResult:
-    """A walk and its measures (SI units)."""
-
-    log: SimLog
-    status: str
-    """``"walking"`` (the run reached its end), ``"fell"``, or the simulator's status"""
-    message: str
-    H: Array
-    """energy above standing still at each sample [J]"""
-    Hs: Array
-    """the set point at each sample [J]"""
-    phi1: Array
-    omega1: Array
-    step_times: Array
-    """instants of the touchdowns [s]"""
-    step_lengths: Array
-    """signed distance from the stance foot to the landing foot at each touchdown [m]"""
-    foot_x: Array
-    """world place of the stance foot at each sample [m]"""
-    pushes: tuple[Push, ...] = ()
-    fall: str | None = None
-    metrics: dict[str, Any] = field(default_factory=dict)
-    schedule_times: tuple[float, ...] = (0.0,)
-    """when the set point changes [s]"""
-    schedule_values: tuple[float, ...] = (0.0,)
-    world_log: SimLog | None = None
-    """a walk on compliant ground: the floating model's log (:mod:`.compliant`)"""
-    overview: Overview | None = None
-    """a walk measured as it went (:meth:`Walker.run` with ``tail=True``): its whole time
-    series thinned for a figure; ``log`` and the per-sample arrays then hold only its end
-    (:class:`~walking.sagittal.tally.WalkTally`)"""
-
-    def setpoint_at(self, t: float) -> float:
-        k = max(0, int(np.searchsorted(self.schedule_times, t, side="right")) - 1)
-        return float(self.schedule_values[k])
-
-    @classmethod
-    def of(
-        cls,
-        walker: Walker,
-        log: SimLog,
-        pushes: Sequence[Push],
-        check_ground: bool = True,
-        energy: Array | None = None,
-    ) -> WalkResult:
-        """The measures of ``log``; ``check_ground``: cut it where the rigid ground could
-        not hold the stance foot (:func:`_ground_violation`; a compliant ground's own
-        contact forces need no such check); ``energy``: ``H`` at the log's samples [J]
-        (default: the controller's, from the stance coordinates)."""
-        from walking.sagittal.tally import WalkTally
-
-        tally = WalkTally(walker, pushes, check_ground)
-        tally.add(log, joined=True, energy=energy)
-        return tally.result()
-
-    @property
-    def fell(self) -> bool:
-        return self.status == "fell"
-
-
-def _after_event(log: SimLog, i: int, t_ev: float) -> bool:
-    """Sample ``i`` is after the touchdown at ``t_ev`` (the log holds the instant twice:
-    before and after the reset)."""
-    if log.t[i] > t_ev:
-        return True
-    same = np.flatnonzero(log.t == t_ev)
-    return bool(same.size > 1 and i == same[-1])
-
-
-def _truncated(log: SimLog, n: int) -> SimLog:
-    n = max(n, 1)  # the start sample stays: the run began there
-    t_end = float(log.t[n - 1])
-    return replace(
-        log.samples(slice(0, n)),
-        events=[e for e in log.events if e.t <= t_end],
-        status="terminated",
-    )
-
-
-def ground_force(walker: Walker, q: Array, v: Array, tau: Array) -> Array:
-    """The ground's force on the stance foot [N] (x, z) at a state with joint torques
-    ``tau``: the robot's mass times its centre of mass's acceleration, plus its weight."""
-    st = walker.stance
-    a = pin.aba(st.model, st.data, q, v, tau)
-    pin.centerOfMass(st.model, st.data, q, v, a)
-    m = st.total_mass
-    acc = np.asarray(st.data.acom[0])
-    return np.array([m * acc[0], m * (acc[2] + walker.g)])
-
-
-def _ground_violation(
-    walker: Walker, log: SimLog, kicks: Collection[float] = ()
-) -> tuple[int, str, str] | None:
-    """The first sample at which the rigid ground cannot hold the stance foot. The
-    instants of impulses -- touchdowns, knee strikes, pushes (``kicks``) -- are not
-    judged: there the ground's force is an impulse, and the loops' torques jump with the
-    velocities (the walk's actuators have no lag); the samples after them are."""
-    skip = {float(e.t) for e in log.events} | {float(k) for k in kicks}
-    for i in range(log.t.size):
-        if float(log.t[i]) in skip:
-            continue
-        fx, fz = ground_force(walker, log.q[i], log.v[i], log.tau[i])
-        if fz < 0.0:
-            return (
-                i,
-                "lift",
-                (
-                    f"the stance foot lifts at t = {log.t[i]:.3f} s: the ground would have to pull "
-                    f"it down ({fz:.3g} N)"
-                ),
-            )
-        if abs(fx) > FRICTION * fz:
-            return (
-                i,
-                "slip",
-                (
-                    f"the stance foot slips at t = {log.t[i]:.3f} s: |f_x| / f_z = "
-                    f"{abs(fx) / fz:.3g} > friction coefficient {FRICTION}"
-                ),
-            )
-    return None
-
-
-def _out_of_reach(res: WalkResult, walker: Walker) -> str | None:
-    """Why the set point is out of the walker's reach, or None: over the whole steady window
-    (the last :data:`STEADY_STEPS` steps after the last set-point change or push) the energy
-    stayed more than ``1 / gamma`` below the set point, the band beyond which (4.20) asks
-    for its full lean ``Delta_max``: the energy law gave all it has and the energy did not
-    come up. A walk that ends so is not one at its set point."""
-    steady, energy = res.metrics.get("steady"), res.metrics.get("energy")
-    gamma = walker.controller.params.gamma
-    if not steady or not energy or gamma <= 0:
-        return None
-    t_a = steady["from_s"]
-    late = res.log.t >= t_a
-    gap = res.Hs[late] - res.H[late]
-    if gap.size == 0 or float(np.min(gap)) <= 1.0 / gamma:
-        return None
-    return (
-        f"over the last {steady['steps']} steps the energy stayed {float(np.min(gap)):.3g} J "
-        f"or more below the set point {energy['setpoint_J']:.4g} J (mean "
-        f"{energy['mean_J']:.4g} J), beyond the 1/gamma = {1.0 / gamma:.3g} J at which the "
-        "energy law (4.20) leans fully forward: it gave all it has and the energy did not "
-        "come up"
-    )
-
-
-def walk_metrics(
-    res: WalkResult, walker: Walker, means: Array, work: float, max_torque: Array
-) -> dict[str, Any]:
-    """The measures of a walk (see :class:`WalkResult`); the steady figures over the last
-    :data:`STEADY_STEPS` steps after the last set-point change or push. What needs every
-    sample comes measured (:class:`~walking.sagittal.tally.WalkTally`): the energy's mean
-    over each step [J], the joints' positive work [J] and each joint's largest torque
-    [N m]."""
-    log = res.log
-    st = walker.stance
-    n = res.step_times.size
-    out: dict[str, Any] = {
-        "status": res.status,
-        "message": res.message,
-        "fall": res.fall,
-        "duration_s": float(log.t[-1]) if log.t.size else 0.0,
-        "steps": int(n),
-        "distance_m": float(np.sum(res.step_lengths)),
-        "wall_s": log.wall_s,
-    }
-    dt = np.diff(res.step_times)
-    out["step_time_s"] = dt.tolist()
-    out["step_length_m"] = res.step_lengths.tolist()
-    since = max([0.0, *[t for t in walker.schedule.times], *[p.t for p in res.pushes]])
-    steady: Any = np.flatnonzero(res.step_times[1:] > since)[-STEADY_STEPS:] if n > 1 else []
-    if len(steady) >= 2:
-        T = dt[steady]
-        L = res.step_lengths[1:][steady]
-        out["steady"] = {
-            "steps": len(steady),
-            "from_s": float(res.step_times[steady[0]]),
-            "step_time_s": float(np.mean(T)),
-            "step_time_spread_s": float(np.ptp(T)),
-            "step_length_m": float(np.mean(L)),
-            "speed_m_s": float(np.sum(L) / np.sum(T)),
-            "frequency_hz": float(1.0 / np.mean(T)),
-            "settled": bool(np.ptp(T) < SETTLED_SPREAD),
-        }
-        t_a, t_b = res.step_times[steady[0]], res.step_times[steady[-1] + 1]
-        late = (log.t >= t_a) & (log.t <= t_b)
-        H, Hs = res.H[late], res.Hs[late]
-        tt = log.t[late]
-        mean_H = float(np.trapezoid(H, tt) / (tt[-1] - tt[0]))
-        out["energy"] = {
-            "setpoint_J": float(Hs[-1]),
-            "mean_J": mean_H,
-            "steady_error_J": mean_H - float(Hs[-1]),
-            "relative_error": (mean_H - float(Hs[-1])) / float(Hs[-1]) if Hs[-1] else None,
-            "ripple_J": float(np.ptp(H)),
-        }
-        # step-to-step variation of the energy right after each touchdown
-        after = [
-            float(np.interp(t, log.t, res.H)) for t in res.step_times[steady[0] : steady[-1] + 2]
-        ]
-        out["energy"]["step_to_step_J"] = (
-            float(np.max(np.abs(np.diff(after)))) if len(after) > 1 else None
-        )
-    out["segments"] = segment_metrics(res)
-    out["pushes"] = push_recovery(res)
-    # the energy's mean over each step, and when it enters the 5 % band for good
-    out["step_mean_energy_J"] = np.asarray(means, float).tolist()
-    out["transient_time_s"] = _band_time(res, np.asarray(means, float))
-    # torques and the cost of transport: positive mechanical work of the joints
-    dist = abs(out["distance_m"])
-    weight = st.total_mass * gravity()
-    out["work_J"] = float(work)
-    out["cost_of_transport"] = work / (weight * dist) if dist > 1e-3 else None
-    names = ["pivot", "stance knee", "stance hip", "swing hip", "swing knee"]
-    out["max_torque_N_m"] = {
-        name: float(max_torque[j]) if len(max_torque) else 0.0
-        for j, name in enumerate(names)
-        if j > 0
-    }
-    return out
-
-
-def push_recovery(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
-    """Per push: the impulse [N s] and its time [s], the mean step time over the ``steps``
-    steps before it [s], and whether the walk recovered: the touchdown after which every
-    step's time stays within :data:`RECOVERY_RTOL` of that mean: ``steps``, the steps
-    after the push that were off by more (the disturbed ones), and ``time_s``, from the
-    push to the first steady step's start (``recovered`` False: the walk fell, or had not
-    settled back by its end)."""
-    rows = []
-    dt, ends = np.diff(res.step_times), res.step_times[1:]
-    for p in res.pushes:
-        row: dict[str, Any] = {"t_s": p.t, "impulse_N_s": p.impulse}
-        before = np.flatnonzero(ends <= p.t)[-steps:]
-        after = np.flatnonzero(ends > p.t)
-        if before.size < 2:
-            row.update(recovered=None, message="fewer than 2 steps before the push")
-            rows.append(row)
-            continue
-        ref = float(np.mean(dt[before]))
-        row["step_time_before_s"] = ref
-        ok = np.abs(dt[after] - ref) <= RECOVERY_RTOL * ref
-        if res.fell and res.log.t[-1] > p.t:
-            row.update(
-                recovered=False, message=f"fell ({res.fall}) {res.log.t[-1] - p.t:.2f} s after it"
-            )
-        elif after.size < 2 or not ok[-1]:
-            row.update(recovered=False, message="not back to its step time by the walk's end")
-        else:
-            bad = np.flatnonzero(~ok)
-            k = int(bad[-1]) + 1 if bad.size else 0
-            # the step from step_times[after[k]] on is the first of the steady ones
-            row.update(
-                recovered=True,
-                steps=k,
-                time_s=float(res.step_times[after[k]] - p.t),
-                message="recovered",
-            )
-        rows.append(row)
-    return rows
-
-
-def segment_metrics(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
-    """Per set point of the schedule (from its time to the next one's): the set point [J],
-    and over the segment's last ``steps`` steps the mean step time [s], step length [m] and
-    speed [m/s] (None where the segment has fewer than 2 steps)."""
-    edges = [*res.schedule_times, math.inf]
-    rows = []
-    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
-        if a > res.log.t[-1]:
-            break
-        ends = res.step_times[1:]
-        inside = np.flatnonzero((ends > a) & (ends <= b))[-steps:]
-        row: dict[str, Any] = {
-            "from_s": a,
-            "to_s": min(b, float(res.log.t[-1])),
-            "setpoint_J": float(res.schedule_values[k]),
-        }
-        if inside.size >= 2:
-            T = np.diff(res.step_times)[inside]
-            L = res.step_lengths[1:][inside]
-            row.update(
-                step_time_s=float(np.mean(T)),
-                step_length_m=float(np.mean(L)),
-                speed_m_s=float(np.sum(L) / np.sum(T)),
-                steps=int(inside.size),
-            )
-        rows.append(row)
-    return rows
-
-
-def _band_time(res: WalkResult, means: Array, band: float = BAND) -> float | None:
-    """Time from the last set-point change to the touchdown after which every step's mean
-    energy stays within ``band`` of the set point [s] (None: never)."""
-    if means.size == 0:
-        return None
-    ends = res.step_times[1:]
-    change = max([0.0, *[x for x in res.schedule_times if x <= res.log.t[-1]]])
-    hs = np.array([res.setpoint_at(x) for x in ends])
-    inside = np.abs(means - hs) <= band * np.abs(hs)
-    late = ends > change
-    if not late.any():
-        return None
-    idx = np.flatnonzero(late)
-    ok = inside[idx]
-    if not ok[-1]:
-        return None
-    first = idx[0]
-    bad = np.flatnonzero(~ok)
-    start = idx[bad[-1] + 1] if bad.size else first
-    return float(ends[start] - change)
 
 
 def walk_cycle(walker: Walker, result: WalkResult, tolerance: float = CYCLE_TOL) -> dict[str, Any]:
