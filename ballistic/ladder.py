@@ -247,6 +247,12 @@ class Plan:
     goal: float
     T: float
     bending: float
+    height: float | None = None
+    """another robot's pelvis height at the boundaries, a fraction of its standing height
+    (:func:`ballistic.posture.boundary_posture`; None for ROTTO's postures)"""
+    size_of: Callable[[float], float] = float
+    """step length [m] -> the posture's size (ROTTO's: the thigh's half angle, with the
+    ankles ``2 l sin a`` apart for a thigh ``l``; another robot's: the length itself)"""
 
 
 def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
@@ -257,6 +263,7 @@ def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
     if robot.name == "rotto" and first.name == "sagittal":
         lock = swing_ankle_lock(robot, side, g.shank_tilt)
         st5 = stage_stance(robot, side, first.name, reference=lock)  # type: ignore[arg-type]
+        thigh = thigh_length(st5)
         return Plan(
             st5,
             lock,
@@ -265,6 +272,7 @@ def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
             g.half_angle,
             g.T,
             g.bending,
+            size_of=lambda L: _half_angle(L, thigh),
         )
     from ballistic.posture import boundary_posture, last_pitch_joints, standing_height
 
@@ -285,8 +293,65 @@ def plan(robot: RobotModel, side: str, g: LadderGoals) -> Plan:
         lock = {ankle: posed.joint_map()[ankle][1] * posed.joint_value(q, ankle)}
     st = stage_stance(robot, side, first.name, reference=lock)  # type: ignore[arg-type]
     return Plan(
-        st, lock, lambda L_, bend: boundary_posture(st, L_, height, bend), L0, L, T, g.bending
+        st,
+        lock,
+        lambda L_, bend: boundary_posture(st, L_, height, bend),
+        L0,
+        L,
+        T,
+        g.bending,
+        height,
     )
+
+
+def thigh_length(stance: StanceModel) -> float:
+    """The length [m] of a 5-DOF stance model's swing thigh (hip to knee)."""
+    zero = np.zeros(stance.nq)
+    other = stance.swing_side
+    hip = stance.frame_placement(zero, f"{other}_thigh").translation
+    knee = stance.frame_placement(zero, f"{other}_shank").translation
+    return float(np.linalg.norm(hip - knee))
+
+
+def _half_angle(step_length: float, thigh: float) -> float:
+    """``a`` with ``step_length = 2 thigh sin a`` (ROTTO's parallel shanks)."""
+    from ballistic.posture import PostureError
+
+    ratio = step_length / (2.0 * thigh)
+    if not 0.0 < ratio < 1.0:
+        raise PostureError(
+            f"a step of {step_length:g} m is not between 0 and twice the thigh ({2 * thigh:g} m)"
+        )
+    return math.asin(ratio)
+
+
+def lift_to_stage(
+    robot: RobotModel,
+    side: str,
+    p: Plan,
+    first: StepProblem,
+    res: BVPResult,
+    stage: str,
+    s: ShootingSettings,
+    budget: Budget | None = None,
+) -> tuple[StepProblem, BVPResult]:
+    """A solution ``res`` of the first stage's ``first`` (on ``p.stance``) carried up the ladder to
+    ``stage`` (a later stage's name), as :func:`run_ladder`'s later stages are: each stage's
+    problem is the one below lifted (the joints it adds at zero), solved by LM from the
+    lifted ``v(0)``. Stops at the first stage that does not converge (its problem and
+    result are returned)."""
+    prev_st, prev_p = p.stance, first
+    later = stage_names(robot)[len(PLANAR) :]
+    if stage not in [name for name, _ in later]:
+        raise RottoError(f"{robot.name} has no later ladder stage {stage!r}")
+    for name, dofs in later:
+        st = stage_stance(robot, side, dofs, reference=p.lock)  # type: ignore[arg-type]
+        target = _problem(st, lift(prev_st, st, prev_p.q0), first.T)
+        res = solve_lm(target, target.pack(lift(prev_st, st, res.v0)), s, budget=budget)
+        if not res.converged or name == stage:
+            return target, res
+        prev_st, prev_p = st, target
+    raise AssertionError("unreachable: the stage is among the later ones")
 
 
 #: how many times :func:`plan` halves the knees' bend when a posture leaves the joint limits
@@ -311,7 +376,7 @@ def _feasible_height(stance: StanceModel, step_length: float, height: float) -> 
     return height
 
 
-def _seed(
+def seed_step(
     problem: StepProblem, g: LadderGoals, s: ShootingSettings, budget: Budget | None
 ) -> BVPResult:
     """Stage 1: IPOPT with joint limits and clearance from the straight line, then the
@@ -419,7 +484,7 @@ def run_ladder(
                 name, dofs5, text, target, earlier, time.perf_counter() - t0, resumed=True
             )
         elif prev is None:
-            seed = _seed(target, g, s, budget)
+            seed = seed_step(target, g, s, budget)
             stage = Stage(name, dofs5, text, target, seed, time.perf_counter() - t0)
         else:
             cont = continue_branch(Homotopy(prev, target), v0, s, budget=budget)

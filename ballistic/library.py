@@ -197,6 +197,10 @@ class Family:
     def problem(self, point: Mapping[str, float]) -> StepProblem:
         raise NotImplementedError
 
+    def cold(self, point: Mapping[str, float], settings: BuildSettings) -> BVPResult:
+        """The step at ``point`` solved from nothing (:func:`cold_solve`)."""
+        return cold_solve(self.problem(point), settings)
+
     @property
     def parameters_hash(self) -> str:
         return str(self.stance.floating.parameters_hash)
@@ -262,7 +266,7 @@ class RottoSagittalFamily(Family):
 
     def __init__(self) -> None:
         from ballistic.dofsets import stage_stance
-        from ballistic.ladder import LadderGoals, swing_ankle_lock
+        from ballistic.ladder import LadderGoals, swing_ankle_lock, thigh_length
         from rotto_dyn.model import load_model
 
         robot = load_model("rotto")
@@ -270,10 +274,7 @@ class RottoSagittalFamily(Family):
         self.stance = stage_stance(
             robot, "left", 5, reference=swing_ankle_lock(robot, "left", self.tilt)
         )
-        zero = np.zeros(self.stance.nq)
-        hip = self.stance.frame_placement(zero, "left_thigh").translation
-        knee = self.stance.frame_placement(zero, "left_shank").translation
-        self.thigh = float(np.linalg.norm(hip - knee))
+        self.thigh = thigh_length(self.stance)
 
     def problem(self, point: Mapping[str, float]) -> StepProblem:
         from ballistic.ladder import bent_knee_posture
@@ -286,41 +287,115 @@ class RottoSagittalFamily(Family):
 
 
 class RobotFamily(Family):
-    """Any other robot: steps of one stage of its DOF ladder (by default the first), both
-    feet on the ground ``step_length`` apart at the boundaries
+    """Steps of one stage of a robot's DOF ladder (by default the first) on the ladder's
+    bent-knee boundaries, both feet on the ground ``step_length`` apart
     (:func:`ballistic.ladder.plan`, :func:`ballistic.posture.boundary_posture`: the roll and
     yaw joints at zero, the swing ankle of a flat foot locked where the ladder's first step
-    puts it), the pelvis pitched by ``bending``. Its defaults are the ladder's goal step and
-    step time."""
+    puts it), the pelvis pitched by ``bending`` and, but for ROTTO, at ``height`` (a
+    fraction of its standing height: lower for longer steps). ROTTO's are the ladder's own
+    postures (:func:`ballistic.ladder.bent_knee_posture`, the shanks at 26 deg). Its
+    defaults are the ladder's goal step and step time. A bundled robot's is named
+    ``robot:stage`` (apart from its bundled family)."""
 
     parameters = {"step_length": "m", "T": "s", "bending": "rad"}
 
-    def __init__(self, robot: Any, stage: str | None = None) -> None:
+    def __init__(self, robot: Any, stage: str | None = None, name: str = "") -> None:
         from ballistic.dofsets import stage_stance, stages
-        from ballistic.ladder import LadderGoals, lift, plan
+        from ballistic.ladder import LadderGoals, lift, plan, thigh_length
 
-        p = plan(robot, "left", LadderGoals())
+        self.robot = robot
+        self.plan = p = plan(robot, "left", LadderGoals())
         first = stages(robot)[0].name
         self.stage = stage or first
-        self.name = self.model = robot.name if self.stage == first else f"{robot.name}:{self.stage}"
+        self.first = self.stage == first
+        default = robot.name if self.first else f"{robot.name}:{self.stage}"
+        self.name = self.model = name or default
         st = stage_stance(robot, "left", self.stage, reference=p.lock)
         self.stance = st
-        self._posture = lambda L, bend: lift(p.stance, st, p.posture(L, bend))
-        self.defaults = {"step_length": p.goal, "T": p.T, "bending": 0.0}
+        self._lift = lambda q: lift(p.stance, st, q)
+        if p.height is None:  # ROTTO's bent-knee postures: the thigh's half angle
+            goal = 2 * math.sin(p.goal) * thigh_length(p.stance)
+            self.defaults = {"step_length": goal, "T": p.T, "bending": 0.0}
+        else:
+            self.parameters = {**self.parameters, "height": "1"}
+            self.defaults = {"step_length": p.goal, "T": p.T, "bending": 0.0, "height": p.height}
         self.ref = FamilyRef(
             self.name, json.dumps(robot.spec.as_dict(), sort_keys=True), robot.urdf_text
         )
 
-    def problem(self, point: Mapping[str, float]) -> StepProblem:
-        from ballistic.posture import PostureError
+    def _first_problem(self, point: Mapping[str, float]) -> StepProblem:
+        """The point's step at the ladder's first stage."""
+        from ballistic.posture import PostureError, boundary_posture
         from rotto_dyn.mirror import leg_swapped
 
-        p = self.full_point(point)
+        p, plan = self.full_point(point), self.plan
         try:
-            q0 = self._posture(p["step_length"], p["bending"])
+            if plan.height is None:
+                q0 = plan.posture(plan.size_of(p["step_length"]), p["bending"])
+            else:
+                q0 = boundary_posture(plan.stance, p["step_length"], p["height"], p["bending"])
         except PostureError as exc:
             raise LibraryError(f"{self.name}: grid point {p}: {exc}") from None
-        return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), p["T"])
+        st = self.plan.stance
+        return StepProblem(st, q0, leg_swapped(st, q0), p["T"])
+
+    def cold(self, point: Mapping[str, float], settings: BuildSettings) -> BVPResult:
+        """Solved at the ladder's first stage (:func:`cold_solve`), then, for a later
+        stage, carried up the ladder stage by stage (:func:`ballistic.ladder.lift_to_stage`):
+        a cold solve at 15 DOF from a linearised guess finds no step, the ladder does."""
+        from ballistic.budget import Budget
+        from ballistic.ladder import lift_to_stage
+
+        budget = Budget.of(settings.timeout_s)
+        first = self._first_problem(point)
+        res = cold_solve(first, settings, budget)
+        if self.first or not res.converged:
+            return res
+        s = ShootingSettings(
+            segments=settings.segments, max_nfev=settings.max_nfev, stop_at=settings.stop_at
+        )
+        target, res = lift_to_stage(
+            self.robot, "left", self.plan, first, res, self.stage, s, budget=budget
+        )
+        if res.converged and not np.allclose(target.q0, self.problem(point).q0, atol=1e-12):
+            raise LibraryError(f"{self.name}: the lifted step is not the grid point's")
+        return res
+
+    def problem(self, point: Mapping[str, float]) -> StepProblem:
+        from rotto_dyn.mirror import leg_swapped
+
+        first = self._first_problem(point)
+        q0 = self._lift(first.q0)
+        return StepProblem(self.stance, q0, leg_swapped(self.stance, q0), first.T)
+
+
+def cold_solve(
+    problem: StepProblem, settings: BuildSettings, budget: Any | None = None
+) -> BVPResult:
+    """A step solved from nothing within ``settings.timeout_s``: with
+    :attr:`BuildSettings.feasible`, the ladder's seed (:func:`ballistic.ladder.seed_step`:
+    IPOPT with the joint limits as bounds and the swing foot held clear, polished by LM;
+    the unconstrained strategies when IPOPT finds no zero-torque step there), else
+    :func:`ballistic.solve.solve_step`'s ``auto``."""
+    from ballistic.budget import Budget
+    from ballistic.solve import solve_step
+
+    budget = Budget.of(settings.timeout_s, budget)
+    if settings.feasible:
+        from ballistic.ladder import LadderGoals, seed_step
+
+        s = ShootingSettings(
+            segments=settings.segments, max_nfev=settings.max_nfev, stop_at=settings.stop_at
+        )
+        return seed_step(problem, LadderGoals(), s, budget)
+    return solve_step(
+        problem,
+        "auto",
+        segments=settings.segments,
+        max_nfev=settings.max_nfev,
+        timeout_s=settings.timeout_s,
+        budget=budget,
+    )
 
 
 #: the bundled families, by name (any other robot's family is :class:`RobotFamily`)
@@ -347,8 +422,8 @@ def family_of(robot: Any, stage: str | None = None) -> Family:
         from ballistic.dofsets import find_stage
 
         stage = find_stage(robot, stage).name
-        if stage == robot.spec.ladder[0].name:
-            stage = None
+        if stage == robot.spec.ladder[0].name and not bundled:
+            stage = None  # a bundled robot's ladder family is named apart from its own
     name = robot.name if stage is None else f"{robot.name}:{stage}"
     spec = json.dumps(robot.spec.as_dict(), sort_keys=True)
     return family(FamilyRef(name, spec, robot.urdf_text))
@@ -377,7 +452,7 @@ def _family(ref: FamilyRef) -> Family:
                 f"{list(FAMILIES)}"
             )
         _, _, stage = ref.name.partition(":")
-        return RobotFamily(robot, stage or None)
+        return RobotFamily(robot, stage or None, name=ref.name)
     fam.ref = FamilyRef(ref.name)
     return fam
 
@@ -398,6 +473,10 @@ class BuildSettings:
     """a warm LM solve stops once max |residual| <= this [rad]
     (:attr:`ballistic.shooting.ShootingSettings.stop_at`): MINPACK's own tolerances spend
     about half a warm solve's Jacobians below 1e-12 rad"""
+    feasible: bool = False
+    """cold starts on the feasible branch (:func:`cold_solve`): the joint limits and the
+    swing foot's clearance held by IPOPT, as the ladder's first step is; the warm starts
+    from a neighbour follow its branch"""
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -582,7 +661,6 @@ def _solve_point(
     fallback: bool,
 ) -> Entry:
     from ballistic.feasibility import feasibility
-    from ballistic.solve import solve_step
 
     t0 = time.perf_counter()
     fam = family(family_name)
@@ -620,13 +698,7 @@ def _solve_point(
                     message = f"warm start failed: {cont.message}"
                     res = None
         if (res is None or not res.converged) and (fallback or seed is None):
-            cold = solve_step(
-                problem,
-                "auto",
-                segments=settings.segments,
-                max_nfev=settings.max_nfev,
-                timeout_s=settings.timeout_s,
-            )
+            cold = fam.cold(point, settings)
             # IPOPT's iterations and the Jacobians of its LM polish (or of the fallbacks)
             iterations += cold.njev + int(cold.extras.get("ipopt", {}).get("iterations", 0))
             if cold.converged:
@@ -830,6 +902,9 @@ class LibraryInfo:
     """one per stored point: ``key``, the grid parameters, then :data:`INDEX_FIELDS`"""
     ref: FamilyRef = FamilyRef("")
     """the family, with the robot the file embeds (a robot that is not bundled)"""
+    failed_checks: dict[str, int] = field(default_factory=dict)
+    """check of :mod:`ballistic.feasibility` -> how many converged gaits fail it (filled
+    by :func:`verify_library`, which reads every gait)"""
 
     def grid_values(self, name: str) -> list[float]:
         return sorted({float(r[name]) for r in self.rows})
@@ -981,6 +1056,9 @@ def verify_library(path: str | Path) -> LibraryInfo:
                         f"lacks; {_DAMAGED}"
                     )
                 _check_digest(g, f"its gait {key}", path)
+                extras = json.loads(_as_bytes(g.attrs.get("extras", b"{}")) or b"{}")
+                for check in extras.get("feasibility", {}).get("failed_checks", []):
+                    info.failed_checks[check] = info.failed_checks.get(check, 0) + 1
     except _READ_ERRORS as exc:
         raise LibraryError(
             f"{path} is damaged: its gait {key} does not read back ({type(exc).__name__}: "

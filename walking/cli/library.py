@@ -63,7 +63,7 @@ def cmd_build(args: argparse.Namespace) -> int:
             fam.ref,
             axes,
             args.output,
-            BuildSettings(timeout_s=args.timeout),
+            BuildSettings(timeout_s=args.timeout, feasible=args.feasible),
             RunSettings(
                 workers=args.workers,
                 scheduler=args.scheduler,
@@ -118,6 +118,8 @@ def _resume_command(args: argparse.Namespace) -> str:
         cmd += ["--package-dir", folder]
     if args.stage is not None:
         cmd += ["--stage", args.stage]
+    if args.feasible:
+        cmd += ["--feasible"]
     if args.scheduler:
         cmd += ["--scheduler", args.scheduler]
     elif args.workers != DEFAULT_WORKERS:
@@ -188,6 +190,7 @@ def cmd_info(args: argparse.Namespace) -> int:
                     "points": len(rows),
                     "statuses": counts,
                     "feasible": feasible,
+                    "failed_checks": info.failed_checks,
                     "index": rows,
                 },
                 indent=2,
@@ -201,6 +204,12 @@ def cmd_info(args: argparse.Namespace) -> int:
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
             + f"; {feasible} feasible"
         )
+        if info.failed_checks:
+            print(
+                f"not feasible ({sum(1 for r in rows if r.get('feasible') == 0)} converged "
+                "gaits), by failed check: "
+                + ", ".join(f"{c} {n}" for c, n in sorted(info.failed_checks.items()))
+            )
         tol = RESIDUAL_TOL
         unstable = sum(1 for r in rows if float(r.get("single_shot_residual", 0.0)) > tol)
         if unstable:
@@ -351,13 +360,26 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--stage",
         metavar="STAGE",
         help="the ladder stage of the robot's steps, by DOF count or name (`rotto robot "
-        "show`; default the first, the sagittal one); not for the bundled families",
+        "show`; default the first, the sagittal one): the ladder's bent-knee boundaries, a "
+        "later stage's steps solved at the first and carried up the ladder; for a bundled "
+        "robot a family of its own (five_link:sagittal, rotto:3d-ankle-roll), apart from "
+        "the bundled one",
+    )
+    b.add_argument(
+        "--feasible",
+        action="store_true",
+        help="cold starts on the feasible branch: IPOPT with the joint limits as bounds and "
+        "the swing foot held 1 cm clear (the ladder's first step), then LM; the warm starts "
+        "follow their neighbour (default: the unconstrained strategies of `ballistic solve "
+        "--solver auto`)",
     )
     b.add_argument(
         "--grid",
         required=True,
         help="axes as name=lo:hi:n (n values, ends included) or name=value, comma-separated: "
-        "step_length [m], T [s], bending [rad]; e.g. 'step_length=0.1:0.4:16, T=0.35:0.7:15'",
+        "step_length [m], T [s], bending [rad] and, for a --stage family of a robot other "
+        "than ROTTO, height (the pelvis's, a fraction of its standing height); e.g. "
+        "'step_length=0.1:0.4:16, T=0.35:0.7:15'",
     )
     add_output(b, "library file (HDF5)", required=True)
     b.add_argument(
