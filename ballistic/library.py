@@ -1729,7 +1729,7 @@ class Library:
             )
         if corners:
             seed = self.blend(full, corners)
-            entry = solve_point(self.family.name, full, self.settings, seed, full, fallback=False)
+            entry = solve_point(self.family.ref, full, self.settings, seed, full, fallback=False)
             if entry.status != "converged":
                 entry = self._polish_from(full, nearest, near)
         else:
@@ -1740,7 +1740,7 @@ class Library:
         self, full: dict[str, float], row: dict[str, Any], at: dict[str, float]
     ) -> Entry:
         seed = node_states(self.gait(row["key"]), self.settings.segments)
-        return solve_point(self.family.name, full, self.settings, seed, at)
+        return solve_point(self.family.ref, full, self.settings, seed, at)
 
     def _interpolated(
         self, full: dict[str, float], corners: Sequence[tuple[dict[str, Any], float]]

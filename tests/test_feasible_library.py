@@ -14,6 +14,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -98,29 +99,89 @@ def test_bent_knees_make_the_step_that_straight_legs_cannot() -> None:
         assert np.all(np.sign(knee) == np.sign(knee[0])), (j, knee.min(), knee.max())
 
 
-def test_a_library_of_15_dof_rotto_steps_the_robot_can_make(tmp_path: Path) -> None:
-    """ROTTO's 15-DOF steps (the ladder's last stage, the stance ankle roll passive) built as
-    a library: the first point solved at 5 DOF and carried up the ladder, the next warm from
-    it; both feasible (limits, clearance, ground wrench within the sole and friction)."""
-    path = tmp_path / "rotto15.h5"
+@pytest.fixture(scope="module")
+def rotto15(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """ROTTO's 15-DOF steps (the ladder's last stage, the stance ankle roll passive) as a
+    library of 2 x 2 points, built by the command in its own process."""
+    path = tmp_path_factory.mktemp("rotto15") / "rotto15.h5"
     r = subprocess.run(
         [
             sys.executable, "-m", "walking.cli", "library", "build", "rotto", "--stage", "15",
-            "--feasible", "--grid", "step_length=0.09, T=0.33:0.36:2", "-o", str(path),
+            "--feasible", "--grid", "step_length=0.09:0.12:2, T=0.3:0.35:2", "-o", str(path),
             "--json", "--workers", "1",
         ],
         capture_output=True, text=True, timeout=600, check=False,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
-    info = read_library(path)
+    return path
+
+
+def test_a_library_of_15_dof_rotto_steps_the_robot_can_make(rotto15: Path) -> None:
+    """Each chain's first point solved at 5 DOF and carried up the ladder, the next warm
+    from it; every step feasible (limits, clearance, the ground wrench within the sole and
+    friction), exact by an independent replay, the mirror of itself."""
+    info = read_library(rotto15)
     assert info.family == "rotto:3d-ankle-roll" and info.settings["feasible"] is True
-    assert [x["status"] for x in info.rows] == ["converged"] * 2, info.rows
-    assert sorted(x["warm"] for x in info.rows) == [0, 1]
+    assert [x["status"] for x in info.rows] == ["converged"] * 4, info.rows
+    assert sorted(x["warm"] for x in info.rows) == [0, 0, 1, 1]  # chains along T
     for x in info.rows:
-        g = load_gait(path, x["key"])
+        g = load_gait(rotto15, x["key"])
         assert len(g.joint_names) == 15
         assert g.residual_norm <= RESIDUAL_TOL and g.replay_deviation_q <= REPLAY_TOL_Q
         np.testing.assert_allclose(g.q[-1], leg_swapped(g.stance_model(), g.q[0]), atol=1e-9)
         assert x["feasible"] == 1, g.extras["feasibility"]["failures"]
-    shown = rotto_here("library", "info", str(path), "--json")
-    assert shown.returncode == 0 and json.loads(shown.stdout)["feasible"] == 2
+    shown = rotto_here("library", "info", str(rotto15), "--json")
+    assert shown.returncode == 0 and json.loads(shown.stdout)["feasible"] == 4
+
+
+def _leg_angles(g: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The support leg's angle (sole to hip, from the vertical) and the inter-leg angle of a
+    ROTTO step, from its frames (section 5.4.2's definitions)."""
+    st = g.stance_model()
+    swing = "right" if g.stance_side == "left" else "left"
+
+    def line(hip: str, sole: str) -> np.ndarray:
+        d = np.array(
+            [st.frame_placement(q, hip).translation - st.frame_placement(q, sole).translation
+             for q in g.q]
+        )  # fmt: skip
+        return np.arctan2(d[:, 0], d[:, 2])
+
+    support = line(f"{g.stance_side}_hip_pitch", f"{g.stance_side}_sole")
+    return support, support - line(f"{swing}_hip_pitch", f"{swing}_sole")
+
+
+#: the step constraint's spline against the step it interpolates [rad]
+CONSTRAINT_TOL = 1e-3
+
+
+def test_the_walk_takes_the_nearest_feasible_step_that_paces_it(rotto15: Path) -> None:
+    """``walk rotto --library``: the nearest feasible step whose support leg sweeps
+    monotonically; every nearer one does not; its constraint is the step's own inter-leg
+    angle against its support angle, and the walk takes it at the step's own amplitude."""
+    from walking.sagittal.constraint import ConstraintError, rotto_step_constraint
+    from walking.spatial.library_steps import library_step
+
+    info = read_library(rotto15)
+    spacing = np.array([0.03, 0.05])  # the grid's: 0.09-0.12 m and 0.3-0.35 s, two each
+    for asked in ((0.12, 0.30), (0.09, 0.35), (0.10, 0.34)):
+        step = library_step(rotto15, *asked)
+        assert step.row["feasible"] == 1
+
+        def dist(r: dict[str, Any], asked: tuple[float, float] = asked) -> float:
+            d = (np.array([r["step_length"], r["T"]]) - np.array(asked)) / spacing
+            return float(np.hypot(*d))
+
+        assert step.distance == pytest.approx(dist(step.row), abs=1e-12)
+        nearer = [r for r in info.rows if dist(r) < step.distance - 1e-12]
+        assert step.passed_over == len(nearer)
+        for r in nearer:  # passed over for a reason
+            with pytest.raises(ConstraintError, match="monoton"):
+                rotto_step_constraint(load_gait(rotto15, r["key"]))
+        support, inter = _leg_angles(step.gait)
+        mid = 0.5 * (support[0] + support[-1])
+        f = np.array([step.constraint(x)[0] for x in support - mid])
+        assert np.max(np.abs(f - inter)) <= CONSTRAINT_TOL
+        assert step.shape().amplitude == pytest.approx(0.5 * (inter[-1] - inter[0]), abs=1e-9)
+    exact = library_step(rotto15, 0.12, 0.30)
+    assert exact.distance == 0.0 or exact.passed_over > 0

@@ -386,6 +386,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "a gait file whose step gives the constraint: a ROTTO step of rotto ballistic ladder "
         "(its support angle centred), or a planar biped's step (compass, five_mass, "
         "five_link)",
+        library=True,
     )
     _energy(rotto, "1.5, reached along a 3 s ramp")
     rotto.add_argument(
@@ -429,9 +430,29 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rotto.set_defaults(func=cmd_walk_rotto)
 
 
-def _step_source(p: argparse.ArgumentParser, gait_help: str) -> None:
+def _step_source(p: argparse.ArgumentParser, gait_help: str, library: bool = False) -> None:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--gait", metavar="FILE", help=gait_help)
+    if library:
+        src.add_argument(
+            "--library",
+            metavar="LIB",
+            help="take the step from a library of ROTTO's steps (`rotto library build rotto "
+            "--stage 15 --feasible`): the feasible gait nearest --step-length and "
+            "--step-time whose support leg sweeps monotonically, at its own amplitude",
+        )
+        p.add_argument(
+            "--step-length",
+            type=number(0.0, 1.0, lo_open=True),
+            metavar="M",
+            help="with --library: the step length asked [m] (default 0.09, the thesis's)",
+        )
+        p.add_argument(
+            "--step-time",
+            type=number(0.0, 5.0, lo_open=True),
+            metavar="S",
+            help="with --library: the step time asked [s] (default 0.35, the ladder's)",
+        )
     src.add_argument(
         "--constraint",
         choices=CONSTRAINTS,

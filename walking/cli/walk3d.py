@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any
 
 from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
 
 #: the options that make a ROTTO walk what it is: a walk resumes only the same request
-_REQUEST = ("gait", "group", "constraint", "energy", "schedule", "law", "ground", "push")
+_REQUEST = (
+    "gait", "group", "constraint", "library", "step_length", "step_time", "energy", "schedule",
+    "law", "ground", "push",
+)  # fmt: skip
 
 
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
@@ -30,7 +34,11 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}[args.law]
     energy = 1.5 if args.energy is None else args.energy
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
-    constraint = _constraint(args)
+    step = _library_step(args)
+    constraint = step.constraint if step is not None else _constraint(args)
+    shape = step.shape() if step is not None else None
+    if step is not None and not (args.json or args.quiet):
+        print(f"{step.describe()} ({_asked(args, step)})", file=sys.stderr)
     robot = Rotto3D(args.ground)
     if not (args.json or args.quiet):
         print(
@@ -46,7 +54,13 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             from walking.spatial.mujoco_engine import walk as walk_mujoco
 
             run = walk_mujoco(
-                MujocoRotto(robot), setpoint, args.duration, pushes, law=law, constraint=constraint
+                MujocoRotto(robot),
+                setpoint,
+                args.duration,
+                pushes,
+                law=law,
+                constraint=constraint,
+                shape=shape,
             )
         else:
             run = walk(
@@ -55,6 +69,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
                 args.duration,
                 law=law,
                 constraint=constraint,
+                shape=shape,
                 pushes=pushes,
                 progress=progress,
                 resume=resume.log() if resume is not None else None,
@@ -79,6 +94,18 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     m = summary(run, args.engine, time.perf_counter() - wall0)
     m["law"] = law
     m["constraint"] = run.constraint
+    if step is not None:
+        m["library_step"] = {
+            "key": step.row["key"],
+            "step_length_m": step.step_length,
+            "step_time_s": step.step_time,
+            "amplitude_deg": math.degrees(step.constraint.amplitude),
+            "energy_J": float(step.row["energy"]),
+            "distance_grid": step.distance,
+            "walked_over_library_step": m["step_length_m"] / step.step_length
+            if m.get("step_length_m")
+            else math.nan,
+        }
     m["ground"] = args.ground
     if args.compare:
         m["thesis"] = thesis_rows(m)
@@ -97,6 +124,27 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     else:
         _print(m, args)
     return EXIT_OK if m["status"] == "walking" else EXIT_FAILED
+
+
+def _library_step(args: argparse.Namespace) -> Any:
+    """The step of ``--library`` (None without it); ``--step-length``/``--step-time``
+    without ``--library`` is a usage error."""
+    if not args.library:
+        given = [f for f, v in (("--step-length", args.step_length), ("--step-time",
+                 args.step_time)) if v is not None]  # fmt: skip
+        if given:  # a usage error (exit 2)
+            args._parser.error(f"{' and '.join(given)} choose a step from --library LIB")
+        return None
+    from walking.spatial.library_steps import library_step
+
+    return library_step(args.library, args.step_length, args.step_time)
+
+
+def _asked(args: argparse.Namespace, step: Any) -> str:
+    asked = [f"{k} {v:g}" for k, v in (("step length", args.step_length), ("step time",
+             args.step_time)) if v is not None]  # fmt: skip
+    what = "asked " + ", ".join(asked) if asked else "asked the defaults: 9 cm, 0.35 s"
+    return f"{what}; {step.distance:.2g} grid spacings away"
 
 
 def _constraint(args: argparse.Namespace) -> Any:
