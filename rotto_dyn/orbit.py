@@ -410,17 +410,40 @@ class StepMap:
         nfev = 0
         q0, v0, z0 = flow.split(x0)
         on_guard = [g for g in mode.guards if abs(float(g.fn(t0, q0, v0, z0))) <= ON_GUARD]
-        if t0 == 0.0 and s.min_time > 0.0:
-            pre = solve_ivp(rhs, (0.0, s.min_time), y0, method=s.method, rtol=s.rtol, atol=s.atol)
-            nfev += int(pre.nfev)
-            t0, y0 = s.min_time, pre.y[:, -1]
-        elif on_guard:
+        if on_guard or (t0 == 0.0 and s.min_time > 0.0):
             # a segment that starts on a guard (the state a reset left there: the event just
-            # happened) steps off it before the guard is armed, so it cannot fire again at
-            # once, whichever way the motion leaves it
+            # happened, or the section a step starts on) steps off it before the guard is
+            # armed, so it cannot fire again at once, whichever way the motion leaves it
             pre = solve_ivp(rhs, (t0, t0 + ARM_TIME), y0, method=s.method, rtol=s.rtol, atol=s.atol)
             nfev += int(pre.nfev)
             t0, y0 = t0 + ARM_TIME, pre.y[:, -1]
+        if t0 < s.min_time and self.section is not None:
+            # before min_time only the section is disarmed: the mode's other guards (a knee
+            # striking its stop early in the step) fire and reset as they do in a walk
+            early = [
+                ev for ev, g in zip(events, mode.guards, strict=False) if g.name != self.section
+            ]
+            kept = [g for g in mode.guards if g.name != self.section]
+            pre = solve_ivp(
+                rhs, (t0, s.min_time), y0, method=s.method, rtol=s.rtol, atol=s.atol,
+                events=[*early, blow_up],
+            )  # fmt: skip
+            nfev += int(pre.nfev)
+            if pre.status == -1:
+                raise StepError(
+                    f"integration failed in mode {mode.name} at t = {t0:.6g} s: {pre.message}"
+                )
+            if pre.t_events[-1].size or not np.all(np.isfinite(pre.y[:, -1])):
+                raise StepError(
+                    f"the state blew up in mode {mode.name} at t = {float(pre.t[-1]):.6g} s "
+                    f"(a rate above {s.max_speed:g})"
+                )
+            if pre.status == 1:  # a guard other than the section fired
+                y_end = pre.y[:, -1]
+                Phi_end = None if Phi is None else y_end[N:].reshape(N, Phi.shape[1])
+                fired = next(i for i, te in enumerate(pre.t_events[:-1]) if te.size)
+                return float(pre.t[-1]), y_end[:N].copy(), Phi_end, kept[fired], nfev
+            t0, y0 = s.min_time, pre.y[:, -1]
         sol = solve_ivp(
             rhs, (t0, t_end), y0, method=s.method, rtol=s.rtol, atol=s.atol, events=events
         )

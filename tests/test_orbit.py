@@ -116,6 +116,42 @@ def test_rimless_wheel_has_no_rolling_orbit_below_its_critical_slope() -> None:
     assert not orbit.converged
 
 
+#: a sample this near the closed-form boundary of the basin [(rad/s)^2] is not judged
+BASIN_MARGIN = 1e-6
+
+
+def test_rimless_wheel_basin_is_its_closed_form_apex_condition() -> None:
+    """The basin of the rolling orbit, sampled by :func:`rotto_dyn.basin.basin`, against its
+    closed form: from right after an impact, the wheel leaning on its spoke at ``q`` (from the
+    slope's normal) with rate ``w``, the hub passes over the spoke's apex if and only if
+    ``w^2 > 2 g/l (1 - cos(q + slope))``; once over, every later impact leaves it faster than
+    that (``cos(2a)^2 (w-^2) > w_c^2`` on this slope), so it converges to the orbit; short of
+    it, the wheel rocks back and no step ends (a fall). Both outcomes are exercised, and
+    every sample lands where the closed form says."""
+    from rotto_dyn.basin import basin
+
+    slope, alpha, leg = 0.12, math.pi / 8, 1.0
+    orbit = find_orbit(wheel_map(slope), np.array([-alpha, 1.5]))
+    assert orbit.converged, orbit.message
+    b = basin(wheel_map(slope), orbit.x, (0, 1), (0.05, 1.0), samples=60, seed=1, max_steps=60)
+    judged = {"converges": 0, "falls": 0}
+    for (dq, dw), outcome in zip(b.perturbations, b.outcomes, strict=True):
+        q0, w0 = orbit.x[0] + dq, orbit.x[1] + dw
+        excess = w0**2 - 2.0 * gravity() / leg * (1.0 - math.cos(q0 + slope))
+        if abs(excess) < BASIN_MARGIN:
+            continue
+        expected = "converges" if w0 > 0 and excess > 0 else "falls"
+        assert outcome == expected, (q0, w0, excess, outcome)
+        judged[expected] += 1
+    assert judged["converges"] >= 10 and judged["falls"] >= 10, judged
+    # after the first impact the closed form holds the wheel above the apex speed: the
+    # slowest wheel that passes its apex leaves its next impact faster than it must
+    w_minus2 = 2.0 * gravity() / leg * (1.0 - math.cos(alpha + slope))
+    assert math.cos(2 * alpha) ** 2 * w_minus2 > 2.0 * gravity() / leg * (
+        1 - math.cos(alpha - slope)
+    )
+
+
 def test_rimless_wheel_multiplier_is_flat_along_continuation_in_slope() -> None:
     omega0, lam = wheel_closed_form(0.08)
     branch = continue_orbits(

@@ -184,7 +184,22 @@ def test_thesis_law_misses_and_integral_law_reaches_its_set_point(nominal) -> No
     assert abs(en["mean_J"] - target) < SETPOINT_RTOL * target
 
 
-def test_stride_map_multipliers_inside_the_unit_circle(nominal) -> None:  # type: ignore[no-untyped-def]
+#: the band of deviations from the fixed point [max norm, rad and rad/s] where the walk's
+#: approach is geometric: below the nonlinear start, above the integration's noise (RK45 at
+#: 1e-7 holds the walk within 5e-6 of its cycle)
+GEOMETRIC_BAND = (3e-5, 1e-2)
+#: the contraction per step observed in the walk against the leading multiplier [relative]
+CONTRACTION_RTOL = 0.05
+#: the walk's last touchdown state against the stride map's fixed point [max norm]
+ON_CYCLE_TOL = 1e-4
+
+
+def test_the_walk_contracts_onto_its_cycle_by_its_leading_multiplier(nominal) -> None:  # type: ignore[no-untyped-def]
+    """The stride map's fixed point is where the walk goes, and its largest multiplier is
+    the rate at which it gets there: the walk's deviation from the fixed point right after
+    each touchdown shrinks, step by step, by the spectral radius (its geometric mean over
+    the steps whose deviation lies in :data:`GEOMETRIC_BAND`). Before the step map let the
+    knee strikes of a step's first fifth fire, its fixed point lay 7e-3 rad/s from the walk."""
     walker, res = nominal
     m = walk_cycle(walker, res)
     orbit = m["orbit"]
@@ -192,6 +207,20 @@ def test_stride_map_multipliers_inside_the_unit_circle(nominal) -> None:  # type
     assert m["periodic_orbit"] and orbit["spectral_radius"] < 1.0
     # the orbit's period is the walk's step time
     assert orbit["period_s"] == pytest.approx(res.metrics["steady"]["step_time_s"], abs=2e-3)
+    star = np.array(orbit["state"])
+    log = res.log
+    dev = []
+    for t in res.step_times:
+        i = int(np.flatnonzero(log.t == float(t))[-1])  # right after the touchdown
+        x = np.concatenate([log.q[i], log.v[i], log.z[i]])
+        dev.append(float(np.max(np.abs(x - star))))
+    d = np.array(dev)
+    assert d[-1] < ON_CYCLE_TOL
+    lo, hi = GEOMETRIC_BAND
+    band = np.flatnonzero((d > lo) & (d < hi))
+    assert band.size >= 5 and np.all(np.diff(band) == 1), d  # one run of steps, contracting
+    rate = (d[band[-1]] / d[band[0]]) ** (1.0 / (band[-1] - band[0]))
+    assert rate == pytest.approx(orbit["spectral_radius"], rel=CONTRACTION_RTOL)
 
 
 def test_a_fall_ends_the_run_with_a_clear_status() -> None:
