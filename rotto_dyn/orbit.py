@@ -95,9 +95,9 @@ class StepSettings:
     """the ``scipy.integrate.solve_ivp`` method (``LSODA`` for a stiff system such as a
     compliant ground; the exact monodromy's variational flow is integrated with it too)"""
     min_time: float = 1e-6
-    """no guard fires within this time [s] of a step's start: a start a hair before the
-    section (a Newton iterate) then returns after a whole period, not at once, so the map
-    is continuous across its section"""
+    """the section does not fire within this time [s] of a step's start: a start a hair
+    before it (a Newton iterate) then returns after a whole period, not at once, so the map
+    is continuous across its section; the mode's other guards fire as in a run"""
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.min_time < self.max_time):

@@ -116,6 +116,40 @@ def test_rimless_wheel_has_no_rolling_orbit_below_its_critical_slope() -> None:
     assert not orbit.converged
 
 
+def test_a_guard_early_in_the_step_fires_in_the_step_map_as_in_a_run() -> None:
+    """Only the section waits for ``min_time``: another guard early in the step (here a
+    brake that takes 10 % of the wheel's rate as its spoke passes 0.02 rad past its start)
+    fires and resets in the step map as it does in a simulated run, and the map ends where
+    the run reaches its section. (The map used to integrate the first ``min_time`` with no
+    guards at all: the five-mass walker's knee strikes were skipped.)"""
+    from rotto_dyn.hybrid import Reset, SimulationSettings, simulate
+    from rotto_dyn.orbit import StepSettings
+
+    slope, alpha = 0.12, math.pi / 8
+    walker = PassiveWalker(load_model("rimless_wheel", slope=slope))
+    ((name, mode),) = walker.modes.items()
+    mark = -alpha + 0.02
+
+    def brake_reset(t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> Reset:
+        return Reset(name, q + 1e-9, 0.9 * v)  # just past the mark: it does not fire again
+
+    brake = Guard("brake", lambda t, q, v, z: float(q[0] - mark), 1.0, brake_reset)
+    modes = {name: Mode(name, mode.body, guards=(brake, *mode.guards))}
+    section = mode.guards[0].name
+    settings = StepSettings(rtol=1e-11, atol=1e-11, min_time=0.2)  # past the brake
+    smap = StepMap(modes, name, section, settings=settings)
+    x0 = np.array([-alpha, 1.34])
+    step = smap.step(x0)
+    assert [e.guard for e in step.events] == ["brake", section]
+    run = simulate(modes, name, x0[:1], x0[1:], 2.0, None,
+                   SimulationSettings(rtol=1e-11, atol=1e-11, max_events=4))  # fmt: skip
+    assert [e.guard for e in run.events][:2] == ["brake", section]
+    t_section = run.events[1].t
+    k = int(np.flatnonzero(run.t == t_section)[-1])  # right after the section's reset
+    assert step.duration == pytest.approx(t_section, abs=1e-8)
+    np.testing.assert_allclose(step.x, np.concatenate([run.q[k], run.v[k]]), atol=1e-8)
+
+
 #: a sample this near the closed-form boundary of the basin [(rad/s)^2] is not judged
 BASIN_MARGIN = 1e-6
 
