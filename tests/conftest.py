@@ -18,13 +18,38 @@ def model(name: str) -> RobotModel:
     return load_model(name)
 
 
+#: the files whose tests take longest, longest first (``--durations`` of a fresh-clone run of
+#: ``.ci/run`` on 2 cores, 2026-12-25: the 3-D walks about 220 s, the frontal rocking 125 s,
+#: the feasible ladder 110 s, ...): started first, so that the two workers end together
+#: (longest-processing-time-first) instead of one waiting on a long file started last
+HEAVY_FILES: tuple[str, ...] = (
+    "tests/test_spatial_walk.py",
+    "tests/test_spatial_frontal.py",
+    "tests/test_feasible_ladder.py",
+    "tests/test_sagittal.py",
+    "tests/test_frontal_scenarios.py",
+    "tests/test_library.py",
+    "tests/test_interrupt.py",
+    "tests/test_cli_walk.py",
+    "tests/test_library_interrupt.py",
+)
+#: files whose tests share nothing (each its own xdist group): one notebook each
+SPLIT_FILES: tuple[str, ...] = ("tests/test_notebooks.py",)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Under ``--dist=loadgroup`` (scripts/test.sh) a test file is one xdist group, as under
     ``--dist=loadfile``, so that its module fixtures run once; a test or a file that names its
-    own ``xdist_group`` goes there instead (files sharing a session fixture)."""
+    own ``xdist_group`` goes there instead (files sharing a session fixture); each test of
+    :data:`SPLIT_FILES` is a group of its own. The files of :data:`HEAVY_FILES` go first."""
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+            file = item.nodeid.split("::", 1)[0]
+            group = item.nodeid if file in SPLIT_FILES else file
+            item.add_marker(pytest.mark.xdist_group(group))
+    rank = {f: k for k, f in enumerate(HEAVY_FILES)}
+    order = {id(item): k for k, item in enumerate(items)}
+    items.sort(key=lambda i: (rank.get(i.nodeid.split("::", 1)[0], len(HEAVY_FILES)), order[id(i)]))
 
 
 @pytest.fixture
