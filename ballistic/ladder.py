@@ -325,6 +325,15 @@ def _half_angle(step_length: float, thigh: float) -> float:
     return math.asin(ratio)
 
 
+def lifted_stage(
+    robot: RobotModel, side: str, p: Plan, dofs: int, prev_st: StanceModel, prev: StepProblem
+) -> tuple[StanceModel, StepProblem]:
+    """Ladder stage ``dofs``'s stance model and step: the stage below's ``prev`` (on
+    ``prev_st``) lifted, the joints it adds at zero, in the same step time."""
+    st = stage_stance(robot, side, dofs, reference=p.lock)  # type: ignore[arg-type]
+    return st, _problem(st, lift(prev_st, st, prev.q0), prev.T)
+
+
 def lift_to_stage(
     robot: RobotModel,
     side: str,
@@ -335,18 +344,16 @@ def lift_to_stage(
     s: ShootingSettings,
     budget: Budget | None = None,
 ) -> tuple[StepProblem, BVPResult]:
-    """A solution ``res`` of the first stage's ``first`` (on ``p.stance``) carried up the ladder to
-    ``stage`` (a later stage's name), as :func:`run_ladder`'s later stages are: each stage's
-    problem is the one below lifted (the joints it adds at zero), solved by LM from the
-    lifted ``v(0)``. Stops at the first stage that does not converge (its problem and
-    result are returned)."""
+    """A solution ``res`` of the first stage's ``first`` (on ``p.stance``) carried up the
+    ladder to ``stage`` (a later stage's name), as :func:`run_ladder`'s later stages are:
+    each stage's problem :func:`lifted_stage`, solved by LM from the lifted ``v(0)``. Stops
+    at the first stage that does not converge (its problem and result are returned)."""
     prev_st, prev_p = p.stance, first
     later = stage_names(robot)[len(PLANAR) :]
     if stage not in [name for name, _ in later]:
         raise RottoError(f"{robot.name} has no later ladder stage {stage!r}")
     for name, dofs in later:
-        st = stage_stance(robot, side, dofs, reference=p.lock)  # type: ignore[arg-type]
-        target = _problem(st, lift(prev_st, st, prev_p.q0), first.T)
+        st, target = lifted_stage(robot, side, p, dofs, prev_st, prev_p)
         res = solve_lm(target, target.pack(lift(prev_st, st, res.v0)), s, budget=budget)
         if not res.converged or name == stage:
             return target, res
@@ -503,8 +510,7 @@ def run_ladder(
     by_dofs = stage_dofs(robot)
     for name, dofs in names[len(PLANAR) :]:
         t0 = time.perf_counter()
-        st = stage_stance(robot, side, dofs, reference=p.lock)  # type: ignore[arg-type]
-        target = _problem(st, lift(prev_st, st, prev_p.q0), p.T)
+        st, target = lifted_stage(robot, side, p, dofs, prev_st, prev_p)
         earlier = resume(name, target) if resume is not None else None
         if earlier is None:
             guess = target.pack(lift(prev_st, st, stages_done[-1].result.v0))
