@@ -167,6 +167,10 @@ class SoleContact:
         self.mu = ground.friction
         self.n_points = n
         self.data = body.model.createData()
+        #: the configuration of the last :meth:`_points` and its points' heights: the
+        #: spring energy at the same ``q`` (a controller's, right after the forces) reuses them
+        self._last_q: Array | None = None
+        self._last_z: Array | None = None
 
     def _points(self, q: Array, v: Array) -> tuple[Array, Array]:
         """World positions and velocities of every sole point, feet stacked ``(n f, 3)``."""
@@ -179,24 +183,32 @@ class SoleContact:
             r = self.points @ oMf.rotation.T
             Ps.append(oMf.translation + r)
             Vs.append(vel.linear + r @ _skew(vel.angular).T)
-        return np.concatenate(Ps), np.concatenate(Vs)
+        P = np.concatenate(Ps)
+        self._last_q, self._last_z = np.array(q, float), P[:, 2].copy()
+        return P, np.concatenate(Vs)
 
     def _law(self, P: Array, V: Array) -> tuple[Array, Array, Array]:
         """Forces on points at ``P`` moving at ``V`` (module docstring), which touch, which
-        slip."""
+        slip. Only the touching points are computed (a walk's sole has a few)."""
         touching = P[:, 2] < 0.0
-        fn = np.where(touching, np.maximum(0.0, -self.k * P[:, 2] - self.c * V[:, 2]), 0.0)
+        forces = np.zeros_like(P)
+        slipping = np.zeros(len(P), dtype=bool)
+        on = np.flatnonzero(touching)
+        if not on.size:
+            return forces, touching, slipping
+        fn = np.maximum(0.0, -self.k * P[on, 2] - self.c * V[on, 2])
         cap = self.mu * fn
         grip: float | Array = self.c_t
         if self.slip_speed is not None:
             grip = np.maximum(self.c_t, cap / self.slip_speed)[:, None]
-        trial = -grip * V[:, :2]
-        size = np.sqrt(np.sum(trial * trial, axis=1))
-        slipping = touching & (size > cap)
-        scale = np.where(slipping, cap / np.where(size > 0, size, 1.0), 1.0)
-        forces = np.zeros_like(P)
-        forces[:, :2] = np.where(touching[:, None], trial * scale[:, None], 0.0)
-        forces[:, 2] = fn
+        trial = -grip * V[on, :2]
+        size = np.hypot(trial[:, 0], trial[:, 1])
+        slip = size > cap  # then size > 0: the cap is never negative
+        if slip.any():
+            trial[slip] *= (cap[slip] / size[slip])[:, None]
+        forces[on, :2] = trial
+        forces[on, 2] = fn
+        slipping[on] = slip
         return forces, touching, slipping
 
     def feet(self, q: Array, v: Array) -> dict[str, FootContact]:
@@ -231,14 +243,15 @@ class SoleContact:
 
     def elastic_energy(self, q: Array) -> float:
         """Energy stored in the ground springs [J]: ``1/2 k d^2`` per pressed point."""
-        m, d = self.body.model, self.data
-        pin.framesForwardKinematics(m, d, q)
-        stored = 0.0
-        for fid in self.fids:
-            oMf = d.oMf[fid]
-            z = oMf.translation[2] + self.points @ oMf.rotation[2]
-            stored += 0.5 * self.k * float(np.sum(np.minimum(z, 0.0) ** 2))
-        return stored
+        if self._last_q is not None and np.array_equal(q, self._last_q):
+            z = self._last_z
+        else:
+            m, d = self.body.model, self.data
+            pin.framesForwardKinematics(m, d, q)
+            z = np.concatenate(
+                [d.oMf[f].translation[2] + self.points @ d.oMf[f].rotation[2] for f in self.fids]
+            )
+        return 0.5 * self.k * float(np.sum(np.minimum(z, 0.0) ** 2))
 
 
 def _skew(w: Array) -> Array:

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from ballistic.budget import Budget
 from ballistic.dofsets import stage_stance
 from ballistic.feasibility import feasibility
 from ballistic.fivelink import branch_feasibility, knee_motion
@@ -70,11 +71,18 @@ def test_feasible_solve_finds_a_zero_torque_step_inside_the_limits(stance: Stanc
     assert "needs max |tau|" in high.message
 
 
+#: the ladder's budget in the test below [s]: IPOPT's verdict within the limits comes in
+#: under 4 s (measured); the unbounded fallback after it, 50 s in full, is cut short by it
+LADDER_BUDGET = 20.0
+
+
 def test_ladder_states_where_no_ballistic_step_fits() -> None:
     # at T = 0.6 s the swing leg is too slow for a zero-torque step inside the limits
-    stages = run_ladder(model("rotto"), goals=LadderGoals(T=0.6))
+    stages = run_ladder(model("rotto"), goals=LadderGoals(T=0.6), budget=Budget(LADDER_BUDGET))
     assert len(stages) == 1 and not stages[0].converged and not stages[0].on_branch
-    assert "no zero-torque step within the joint limits" in stages[0].result.message
+    message = stages[0].result.message
+    assert "no zero-torque step within the joint limits" in message
+    assert "without bounds" in message  # and the unbounded strategies were tried after it
 
 
 def test_knee_motion_in_words() -> None:
