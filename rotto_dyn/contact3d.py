@@ -243,7 +243,7 @@ class SoleContact:
 
     def elastic_energy(self, q: Array) -> float:
         """Energy stored in the ground springs [J]: ``1/2 k d^2`` per pressed point."""
-        if self._last_q is not None and np.array_equal(q, self._last_q):
+        if self._last_z is not None and np.array_equal(q, self._last_q):
             z = self._last_z
         else:
             m, d = self.body.model, self.data
