@@ -169,8 +169,7 @@ class SoleContact:
         self.data = body.model.createData()
         #: the configuration of the last :meth:`_points` and its points' heights: the
         #: spring energy at the same ``q`` (a controller's, right after the forces) reuses them
-        self._last_q: Array | None = None
-        self._last_z: Array | None = None
+        self._last: tuple[Array, Array] | None = None
 
     def _points(self, q: Array, v: Array) -> tuple[Array, Array]:
         """World positions and velocities of every sole point, feet stacked ``(n f, 3)``."""
@@ -184,7 +183,7 @@ class SoleContact:
             Ps.append(oMf.translation + r)
             Vs.append(vel.linear + r @ _skew(vel.angular).T)
         P = np.concatenate(Ps)
-        self._last_q, self._last_z = np.array(q, float), P[:, 2].copy()
+        self._last = np.array(q, float), P[:, 2].copy()
         return P, np.concatenate(Vs)
 
     def _law(self, P: Array, V: Array) -> tuple[Array, Array, Array]:
@@ -243,8 +242,8 @@ class SoleContact:
 
     def elastic_energy(self, q: Array) -> float:
         """Energy stored in the ground springs [J]: ``1/2 k d^2`` per pressed point."""
-        if self._last_z is not None and np.array_equal(q, self._last_q):
-            z = self._last_z
+        if self._last is not None and np.array_equal(q, self._last[0]):
+            z = self._last[1]
         else:
             m, d = self.body.model, self.data
             pin.framesForwardKinematics(m, d, q)
