@@ -11,6 +11,7 @@ ground mid-step at the same step length and time.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -185,3 +186,21 @@ def test_the_walk_takes_the_nearest_feasible_step_that_paces_it(rotto15: Path) -
         assert step.shape().amplitude == pytest.approx(0.5 * (inter[-1] - inter[0]), abs=1e-9)
     exact = library_step(rotto15, 0.12, 0.30)
     assert exact.distance == 0.0 or exact.passed_over > 0
+
+
+def test_a_speed_command_takes_the_library_step_of_each_speed(rotto15: Path) -> None:
+    """``walk rotto --library LIB --speed``: each speed takes the step
+    :func:`library_step` gives for that speed over the walk's stance time; the command
+    ramps between speeds; the step's angle is the command's length on ROTTO's legs."""
+    from walking.spatial.library_steps import SPEED_RAMP, STANCE_TIME, library_step, speed_plan
+    from walking.spatial.walk import LEG, step_angle
+
+    plan = speed_plan(rotto15, "0:0.18, 10:0.24")
+    assert plan.times == (0.0, 10.0) and plan.speeds == (0.18, 0.24)
+    for v, step in zip(plan.speeds, plan.steps, strict=True):
+        assert step.row["key"] == library_step(rotto15, v * STANCE_TIME).row["key"]
+    assert plan.speed(9.99) == 0.18 and plan.speed(10.0 + SPEED_RAMP) == 0.24
+    assert plan.speed(10.0 + SPEED_RAMP / 2) == pytest.approx(0.21, abs=1e-12)
+    # two legs LEG long at +-A/2 put the soles 2 LEG sin(A/2) apart
+    for length in (0.03, 0.09, 0.12):
+        assert 2 * LEG * math.sin(step_angle(length) / 2) == pytest.approx(length, abs=1e-12)

@@ -190,3 +190,59 @@ def walked_through(run: WalkRun) -> None:
 
 def test_rotto_walks_through_a_forward_push(ours: WalkRun) -> None:
     walked_through(ours)
+
+
+def test_the_thesis_table_computes_its_verdicts() -> None:
+    """Each figure beside section 5.4.2's, its difference and a verdict within 30 %; a known
+    reason beside a figure that differs (figures of the 2.1 J walk, as a dict)."""
+    from walking.spatial.walk import thesis_rows
+
+    m = {"step_length_m": 0.081, "foot_lift_m": 0.034, "knee_deg": 34.0}
+    m |= {"support_leg_deg": 6.7, "speed_m_s": 0.134}
+    rows = {r["quantity"]: r for r in thesis_rows(m)}
+    assert rows["step_length_m"]["difference"] == pytest.approx(-0.1)
+    assert rows["step_length_m"]["verdict"] == "agrees"
+    assert rows["foot_lift_m"]["verdict"] == "agrees"  # +13 %
+    assert rows["knee_deg"]["verdict"] == "differs" and "scuff" in rows["knee_deg"]["why"]
+    assert rows["support_leg_deg"]["verdict"] == "differs"  # +123 %
+    assert rows["speed_km_h"]["ours"] == pytest.approx(0.4824)
+    assert rows["speed_km_h"]["verdict"] == "agrees"  # -3.5 % of the thesis's top speed
+    slow = {r["quantity"]: r for r in thesis_rows(m | {"speed_m_s": 0.05})}
+    assert slow["speed_km_h"]["verdict"] == "below"
+
+
+#: a step map moved to another place and heading against the step map where it was:
+#: the integrator's steps follow the state's size, so the two agree to its tolerance's
+#: order, not exactly (measured below 1e-5; the moves are 0.1-0.3 m and rad)
+INVARIANCE = 1e-4
+
+
+def test_the_step_map_cannot_feel_where_the_robot_stands_or_heads(
+    robot: Rotto3D, ours: WalkRun
+) -> None:
+    """The stride map's reduction (walking.spatial.stride): the pelvis's place on the
+    ground and its heading are left out because the flat ground cannot feel them. The same
+    step from the walk's state moved 0.3 m forward, 0.2 m to the right and turned 0.1 rad
+    (its ground velocity turned with it) ends in the same reduced state."""
+    from walking.spatial.stride import StrideMap, section_state
+    from walking.spatial.walk import controller
+
+    ctrl = controller(robot, RAISED)
+    log = ours.log
+    k = int(np.searchsorted(log.t, RAISE + 4.0))  # the set point constant since RAISE
+    state = np.concatenate([log.q[k], log.v[k], log.z[k]])
+    base, ts = section_state(StrideMap(robot, ctrl, float(log.t[k])), state, float(log.t[k]))
+    step = StrideMap(robot, ctrl, ts, steps=1)
+    moved = base.copy()
+    nq, turn = robot.body.model.nq, 0.1
+    moved[0] += 0.3
+    moved[1] -= 0.2
+    moved[3] += turn
+    vx, vy = base[nq], base[nq + 1]
+    moved[nq] = math.cos(turn) * vx - math.sin(turn) * vy
+    moved[nq + 1] = math.sin(turn) * vx + math.cos(turn) * vy
+    here, _, _ = step.run(base)
+    there, _, _ = step.run(moved)
+    assert step.reduce(moved) == pytest.approx(step.reduce(base), abs=1e-12)
+    assert np.max(np.abs(step.reduce(there) - step.reduce(here))) < INVARIANCE
+    assert there[3] - here[3] == pytest.approx(turn, abs=INVARIANCE)  # it still heads apart

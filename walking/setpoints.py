@@ -57,3 +57,13 @@ class StepSchedule:
             return float(self.values[0])
         k = bisect.bisect_right(self.times, t) - 1
         return float(self.values[max(k, 0)])
+
+
+def time_pairs(text: str) -> tuple[list[float], list[float]] | None:
+    """``"t:x,t:x,..."`` as its times and values, None where it is not so written (the
+    caller says what it expected)."""
+    try:
+        pairs = [item.split(":") for item in text.split(",") if item.strip()]
+        return [float(a) for a, _ in pairs], [float(b) for _, b in pairs]
+    except ValueError:
+        return None

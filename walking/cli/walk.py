@@ -412,6 +412,23 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "gravity topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction "
         "only)",
     )
+    rotto.add_argument(
+        "--turn",
+        type=number(-20.0, 20.0),
+        default=0.0,
+        metavar="DEG_PER_S",
+        help="turn at this yaw rate [deg/s], to the left for a positive rate (beyond the "
+        "thesis): each step's swing foot is placed turned by the rate times the 0.5 s "
+        "stance and the support hip turns the pelvis after it (default 0)",
+    )
+    rotto.add_argument(
+        "--slope",
+        type=number(-10.0, 10.0),
+        default=0.0,
+        metavar="DEG",
+        help="the ground rises by DEG ahead (downhill for a negative DEG): gravity tilted, "
+        "the energy's potential the height above the ground (default 0)",
+    )
     _duration(rotto, 20.0)
     rotto.add_argument(
         "--push",
@@ -452,6 +469,13 @@ def _step_source(p: argparse.ArgumentParser, gait_help: str, library: bool = Fal
             type=number(0.0, 5.0, lo_open=True),
             metavar="S",
             help="with --library: the step time asked [s] (default 0.35, the ladder's)",
+        )
+        p.add_argument(
+            "--speed",
+            metavar="T:V,...",
+            help="with --library: walk at forward speeds [m/s] from times [s] on, e.g. "
+            "'0:0.06,15:0.1': each speed takes the library's step of that speed times the "
+            "walk's 0.5 s stance, and a loop on the speed walked scales it",
         )
     src.add_argument(
         "--constraint",

@@ -14,7 +14,7 @@ from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
 #: the options that make a ROTTO walk what it is: a walk resumes only the same request
 _REQUEST = (
     "gait", "group", "constraint", "library", "step_length", "step_time", "energy", "schedule",
-    "law", "ground", "push",
+    "law", "ground", "push", "speed", "slope", "turn",
 )  # fmt: skip
 
 
@@ -34,12 +34,24 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}[args.law]
     energy = 1.5 if args.energy is None else args.energy
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
-    step = _library_step(args)
+    plan = _speed_plan(args)
+    step = plan.steps[0] if plan is not None else _library_step(args)
     constraint = step.constraint if step is not None else _constraint(args)
     shape = step.shape() if step is not None else None
-    if step is not None and not (args.json or args.quiet):
-        print(f"{step.describe()} ({_asked(args, step)})", file=sys.stderr)
-    robot = Rotto3D(args.ground)
+    if args.turn:
+        from dataclasses import replace
+
+        from walking.spatial.frontal import HALF_SWING
+        from walking.spatial.walk import StepShape
+
+        turn = math.radians(args.turn) * HALF_SWING  # a step's share of the rate
+        shape = replace(shape, turn=turn) if shape is not None else StepShape(turn=turn)
+    if not (args.json or args.quiet):
+        if plan is not None:
+            print(f"speed command: {plan.describe()}", file=sys.stderr)
+        elif step is not None:
+            print(f"{step.describe()} ({_asked(args, step)})", file=sys.stderr)
+    robot = Rotto3D(args.ground, slope=math.radians(args.slope))
     if not (args.json or args.quiet):
         print(
             f"walking ROTTO for {args.duration:g} s on {args.engine}'s ground (about "
@@ -61,6 +73,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
                 law=law,
                 constraint=constraint,
                 shape=shape,
+                plan=plan,
             )
         else:
             run = walk(
@@ -73,6 +86,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
                 pushes=pushes,
                 progress=progress,
                 resume=resume.log() if resume is not None else None,
+                plan=plan,
             )
     except WalkInterrupted as stop:
         bar.close()
@@ -106,7 +120,13 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             if m.get("step_length_m")
             else math.nan,
         }
+    if plan is not None:
+        from walking.spatial.walk import speed_tracking
+
+        m["speed_command"] = speed_tracking(run, plan)
     m["ground"] = args.ground
+    m["slope_deg"] = args.slope
+    m["turn_deg_s"] = args.turn
     if args.compare:
         m["thesis"] = thesis_rows(m)
     if args.plot:
@@ -138,6 +158,21 @@ def _library_step(args: argparse.Namespace) -> Any:
     from walking.spatial.library_steps import library_step
 
     return library_step(args.library, args.step_length, args.step_time)
+
+
+def _speed_plan(args: argparse.Namespace) -> Any:
+    """The speed command of ``--speed`` through ``--library`` (None without it); ``--speed``
+    without ``--library``, or with ``--step-length`` (the command sets the steps' lengths),
+    is a usage error."""
+    if args.speed is None:
+        return None
+    if not args.library:
+        args._parser.error("--speed takes its steps from --library LIB")
+    if args.step_length is not None:
+        args._parser.error("--speed sets the steps' lengths: leave out --step-length")
+    from walking.spatial.library_steps import speed_plan
+
+    return speed_plan(args.library, args.speed, args.step_time)
 
 
 def _asked(args: argparse.Namespace, step: Any) -> str:
@@ -176,6 +211,7 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
                 if m["engine"] == "rotto"
                 else "MuJoCo's contact, " + m["ground"] + "'s friction"
             )
+            + (f", sloping {m['slope_deg']:+g} deg" if m.get("slope_deg") else "")
             + f"), frontal law {m['law']}",
         ),
         ("step shape f", m["constraint"]),
@@ -197,7 +233,11 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
         ("support leg", f"{m['support_leg_deg']:.2f} deg from the vertical (sagittal, at most)"),
         ("frontal angle", f"{m['max_frontal_deg']:.2f} deg at most"),
         ("energy", f"mean {m['mean_energy_J']:.4g} J"),
-        ("heading", f"{m['yaw_end_deg']:+.2f} deg at the end"),
+        (
+            "heading",
+            f"{m['yaw_end_deg']:+.2f} deg at the end, turning {m['yaw_rate_deg_s']:+.3g} deg/s"
+            + (f" (asked {m['turn_deg_s']:+g})" if m.get("turn_deg_s") else ""),
+        ),
         ("wall time", f"{m['wall_s']:.1f} s for {m['duration_s']:.1f} s walked"),
     ]
     for g in m.get("segments", ()):
@@ -208,6 +248,21 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
                 "set point",
                 f"{g['setpoint_J']:g} J from {g['from_s']:g} s: over "
                 f"{g['window_s']:g}-{g['to_s']:g} s speed {speed}, steps {step}",
+            )
+        )
+    for g in m.get("speed_command", ()):
+        speed = "-" if g["speed_m_s"] is None else f"{g['speed_m_s']:.4f} m/s"
+        verdict = (
+            "-"
+            if g["error"] is None
+            else f"{100 * g['error']:+.1f} %: " + ("tracked" if g["tracked"] else "NOT tracked")
+        )
+        rows.append(
+            (
+                "speed command",
+                f"{g['commanded_m_s']:g} m/s from {g['from_s']:g} s (library step "
+                f"{100 * g['library_step_length_m']:.3g} cm): over {g['window_s']:g}-"
+                f"{g['to_s']:g} s {speed}, {verdict} (within 20 %)",
             )
         )
     for p in m.get("pushes", ()):
@@ -229,11 +284,15 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
         print(f"{k:<{width}}  {v}")
     if "thesis" in m:
         print("\nbeside the thesis (section 5.4.2):")
-        print(f"  {'quantity':<16} {'ours':>10} {'thesis':>8} {'difference':>11}")
+        print(f"  {'quantity':<16} {'ours':>10} {'thesis':>8} {'difference':>11}  verdict (30 %)")
         for r in m["thesis"]:
             ours = "-" if r["ours"] is None else f"{r['ours']:.4g}"
             diff = "-" if r["difference"] is None else f"{100 * r['difference']:+.1f} %"
-            print(f"  {r['quantity']:<16} {ours:>10} {r['thesis']:>8g} {diff:>11}")
+            why = f": {r['why']}" if r["why"] else ""
+            print(
+                f"  {r['quantity']:<16} {ours:>10} {r['thesis']:>8g} {diff:>11}  "
+                f"{r['verdict']}{why}"
+            )
     for what, path in (("figure", args.plot), ("log", args.save_log)):
         if path:
             print(f"wrote {what} {path}")

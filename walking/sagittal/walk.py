@@ -59,7 +59,7 @@ from walking.sagittal.measures import (
     _truncated,
     ground_force,
 )
-from walking.setpoints import StepSchedule
+from walking.setpoints import StepSchedule, time_pairs
 
 MODEL = "five_mass"
 #: the touchdown guard is armed this fraction of the leg ahead of the stance foot
@@ -532,14 +532,12 @@ def _schedule(setpoint: float | StepSchedule) -> StepSchedule:
 
 def parse_schedule(text: str) -> StepSchedule:
     """``"t:J,t:J,..."`` (times [s] from 0, energies [J]) as a schedule."""
-    try:
-        pairs = [item.split(":") for item in text.split(",") if item.strip()]
-        times = [float(a) for a, _ in pairs]
-        values = [float(b) for _, b in pairs]
-    except ValueError:
+    pairs = time_pairs(text)
+    if pairs is None:
         raise WalkError(
             f"schedule {text!r}: write times and energies as 't:J,t:J,...', e.g. '0:2,10:3'"
-        ) from None
+        )
+    times, values = pairs
     return _schedule(StepSchedule(values, times))
 
 

@@ -108,3 +108,106 @@ def library_step(
         "support leg turns back within every step (longer steps in shorter times sweep it "
         "monotonically)"
     )
+
+
+#: the stance time a speed command is turned into a step length with [s]: the walk's half
+#: rocking cycle (measured 0.49-0.53 s at 1.5-1.8 J, :data:`walking.spatial.frontal.HALF_SWING`)
+STANCE_TIME = 0.5
+#: the speed the walk measures is its pelvis's forward speed low-passed over this [s] (a
+#: stride: the speed within a step swings with the rocking)
+SPEED_TIME = 1.0
+#: the step scale's integral rate [1/s] on the relative speed error (assumed: a 10 %
+#: error moves the step by 3 % a second)
+SPEED_RATE = 0.3
+#: a change of the speed command is made along a ramp this long [s] (assumed: four steps;
+#: measured, a step from 0.06 to 0.09 m/s at once threw the robot over within 3.5 s)
+SPEED_RAMP = 2.0
+#: the speed loop runs from this time on [s]: the walk's energy set point has ramped up
+#: (:data:`walking.spatial.walk.RAMP`, 3 s) and its steps come in over the next 3 s
+#: (measured at 1.5 J: the speed is within 10 % of its steady value from 6 s); before, the
+#: loop would wind up on the start's slowness
+LOOP_START = 6.0
+#: the step scale's range (the walked step within a factor of two of the command's)
+SCALE_RANGE = (0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class SpeedPlan:
+    """A walk commanded by speed through a library (``rotto walk rotto --library LIB
+    --speed T:V,...``). Each speed ``v_k`` of the command, from ``times[k]`` on, takes the
+    library's step nearest ``v_k`` :data:`STANCE_TIME` long (:func:`library_step`): its
+    shape is the walk's constraint (4.21) from the first support change in the segment.
+    The step's size is the command's: ``v_k`` times the stance time the walk expects (its
+    clock's, :class:`walking.spatial.walk.WalkController`), as an inter-leg angle
+    (:func:`walking.spatial.walk.step_angle`), times a scale ``g`` that an integral loop on
+    the speed walked moves: ``g' = SPEED_RATE (v_k - v) / v_k`` once the robot steps
+    (``v`` the pelvis's forward speed low-passed over :data:`SPEED_TIME`, ``g`` in
+    :data:`SCALE_RANGE`, from 1; the loop runs from :data:`LOOP_START`). A change of speed is
+    made along a ramp (:data:`SPEED_RAMP`) and each stance takes the command at its start.
+    The walk's ``r`` of (4.22) then only brings the step in
+    while the rocking starts (:data:`walking.spatial.walk.STEPPING`): the legs sweep what
+    the command asks, not what the rocking's size would."""
+
+    times: tuple[float, ...]
+    speeds: tuple[float, ...]
+    steps: tuple[LibraryStep, ...]
+
+    def segment(self, t: float) -> int:
+        """The index of the command at ``t``."""
+        k = 0
+        for i, ti in enumerate(self.times):
+            if t >= ti:
+                k = i
+        return k
+
+    def speed(self, t: float) -> float:
+        """The command at ``t`` [m/s]: each change along a straight ramp of
+        :data:`SPEED_RAMP` seconds from the speed before."""
+        k = self.segment(t)
+        if k == 0:
+            return self.speeds[0]
+        u = min(1.0, (t - self.times[k]) / SPEED_RAMP)
+        return self.speeds[k - 1] + u * (self.speeds[k] - self.speeds[k - 1])
+
+    def describe(self) -> str:
+        return "; ".join(
+            f"from {ti:g} s {v:g} m/s: {s.describe()}"
+            for ti, v, s in zip(self.times, self.speeds, self.steps, strict=True)
+        )
+
+
+#: the speeds a plan takes [m/s]: forward walking within the thesis's reach and twice it
+SPEEDS = (0.0, 0.3)
+
+
+def parse_speeds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``"T:V,T:V,..."`` (times [s] from 0, forward speeds [m/s]) as times and speeds."""
+    from walking.setpoints import StepSchedule, time_pairs
+
+    pairs = time_pairs(text)
+    if pairs is None:
+        raise LibraryError(
+            f"speed command {text!r}: write times and speeds as 'T:V,T:V,...' [s:m/s], e.g. "
+            "'0:0.05,10:0.1'"
+        )
+    times, values = pairs
+    try:
+        s = StepSchedule(values, times)
+    except Exception as err:  # noqa: BLE001 - ControllerError, said as the speed's problem
+        raise LibraryError(f"speed command {text!r}: {err}") from None
+    bad = [v for v in s.values if not SPEEDS[0] < v <= SPEEDS[1]]
+    if bad:
+        raise LibraryError(
+            f"speed command {text!r}: speeds {bad} m/s outside ({SPEEDS[0]:g}, {SPEEDS[1]:g}]"
+        )
+    return tuple(s.times), tuple(s.values)
+
+
+def speed_plan(path: str | Path, text: str, step_time: float | None = None) -> SpeedPlan:
+    """The :class:`SpeedPlan` of the command ``text`` (:func:`parse_speeds`) through the
+    library ``path``: per speed ``v``, the step :func:`library_step` takes for the length
+    ``v`` :data:`STANCE_TIME` in ``step_time`` (a ballistic step's time, default
+    :data:`DEFAULT_STEP_TIME`: the walk's stance time is its rocking's, not the step's)."""
+    times, speeds = parse_speeds(text)
+    steps = tuple(library_step(path, v * STANCE_TIME, step_time) for v in speeds)
+    return SpeedPlan(times, speeds, steps)

@@ -18,8 +18,8 @@ The model (:func:`mujoco_model`):
   geometry dropped (the compiler options of ``tests/test_urdf_simulators.py``);
 * a free joint on the root link (the pelvis);
 * joint limits off: rotto's dynamics has none;
-* gravity ``rotto_dyn.params.gravity()`` along ``-z``; no armature, damping or joint
-  friction;
+* rotto's gravity (``rotto_dyn.params.gravity()`` along ``-z``, tilted on a slope:
+  :class:`walking.spatial.robot.Rotto3D`); no armature, damping or joint friction;
 * a ground plane ``z = 0`` and, on each sole frame, a box over the sole of
   :func:`rotto_dyn.contact3d.sole_points` (``foot_length`` by ``foot_width``, centred
   ``foot_forward`` ahead of the ankle), its bottom face the sole plane, reaching
@@ -65,7 +65,6 @@ import numpy as np
 from rotto_dyn.contact3d import sole_points
 from rotto_dyn.hybrid import Controller, Event, Guard, SimLog, Status
 from rotto_dyn.multibody import Array
-from rotto_dyn.params import gravity
 from walking.errors import ControllerError
 from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT
 from walking.spatial.robot import FEET, SIDES, Rotto3D
@@ -169,7 +168,7 @@ def mujoco_model(
     spec.option.timestep = float(timestep)
     spec.option.integrator = INTEGRATORS[integrator]
     spec.option.cone = CONES[cone]
-    spec.option.gravity = [0.0, 0.0, -gravity()]
+    spec.option.gravity = [float(x) for x in robot.body.model.gravity.linear]  # a slope's tilt
     for joint in spec.joints:
         joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
     spec.body(robot.robot.root_link).add_freejoint(name=ROOT_JOINT)

@@ -11,10 +11,15 @@ a position loop (3.74) with its torque limit (3.75) (:class:`LegGains`).
 The energy ``H`` is the total energy of the robot and the ground springs above the robot
 standing still in its posture (:meth:`Rotto3D.energy`): chapter 4's oscillation energy for
 the whole robot.
+
+A ``slope`` tilts gravity by that angle about the ``y`` axis, the ground's plane staying
+``z = 0``: the robot stands on a ground rising along ``+x`` (uphill ahead for a positive
+slope), in the ground's own axes.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -50,6 +55,9 @@ KNEE_BENT = 0.05
 #: (:class:`rotto_dyn.contact3d.SoleContact`; assumed: 5 mm/s, 2.5 mm over a half-second
 #: stance at the cap)
 SLIP_SPEED = 5e-3
+#: the steepest ground :class:`Rotto3D` takes [rad] (a bound on the input, assumed: five
+#: times the 2 deg slopes walked; not a measured limit of the robot)
+MAX_SLOPE = math.radians(10.0)
 #: integration of a 3-D run: the ankles' loops on the light feet make the system stiff
 #: (``K_D / J_foot`` is about 2e4 1/s). Measured on 10 s of standing from the straight
 #: posture: LSODA at 1e-7 took 4,498 right-hand sides (0.84 s of wall time), RK45 640,448,
@@ -106,7 +114,9 @@ class LegLoops:
 class Rotto3D:
     """ROTTO's legs on a compliant ground (module docstring)."""
 
-    def __init__(self, surface: str | Ground = "wood", gains: LegGains | None = None) -> None:
+    def __init__(
+        self, surface: str | Ground = "wood", gains: LegGains | None = None, slope: float = 0.0
+    ) -> None:
         if isinstance(surface, Ground):
             self.ground, self.surface = surface, "custom"
         elif surface in SURFACES:
@@ -123,6 +133,17 @@ class Rotto3D:
         self.leg_names = [f"{s}_{j}" for s in SIDES for j in LEG]
         self.legs = np.array(self.body.joint_index(self.leg_names))
         self.mass = self.body.total_mass
+        if not (math.isfinite(slope) and abs(slope) <= MAX_SLOPE):
+            raise ControllerError(
+                f"slope {slope} rad: within +-{MAX_SLOPE:g} rad ({math.degrees(MAX_SLOPE):.3g} deg)"
+            )
+        self.slope = float(slope)
+        """the ground's rise along ``+x`` [rad] (module docstring): gravity tilted by it"""
+        g = gravity()
+        self.body.model.gravity.linear = np.array(
+            [-g * math.sin(self.slope), 0.0, -g * math.cos(self.slope)]
+        )
+        self._com_data = self.body.model.createData()
         self._rest: float | None = None
 
     def joint(self, side: str, name: str) -> int:
@@ -201,13 +222,23 @@ class Rotto3D:
         return out
 
     def energy(self, q: Array, v: Array) -> float:
-        """``H`` [J]: robot and ground-spring energy above standing still straight."""
+        """``H`` [J]: robot and ground-spring energy above standing still straight. On a
+        slope the potential is the height above the ground's plane only (gravity's normal
+        part): what the robot gains by climbing is not the oscillation's energy."""
         if self._rest is None:
             qe = self.equilibrium()
-            self._rest = self.body.total_energy(qe, np.zeros(self.body.nv)) + float(
+            self._rest = self._total(qe, np.zeros(self.body.nv)) + float(
                 self.contact.elastic_energy(qe)
             )
-        return self.body.total_energy(q, v) + self.contact.elastic_energy(q) - self._rest
+        return self._total(q, v) + self.contact.elastic_energy(q) - self._rest
+
+    def _total(self, q: Array, v: Array) -> float:
+        total = self.body.total_energy(q, v)
+        if self.slope == 0.0:
+            return total
+        # the model's potential holds m g sin(slope) x_com: take it out
+        com = pin.centerOfMass(self.body.model, self._com_data, q)
+        return total - self.mass * gravity() * math.sin(self.slope) * float(com[0])
 
 
 @dataclass(frozen=True)

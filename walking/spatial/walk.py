@@ -53,7 +53,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -78,9 +78,12 @@ from walking.spatial.frontal import (
 )
 from walking.spatial.robot import KNEE_BENT, Rotto3D, Sway
 
+if TYPE_CHECKING:
+    from walking.spatial.library_steps import SpeedPlan
+
 #: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
 #: ``2 asin(0.045 / 0.66)``
-THESIS_AMPLITUDE = 2.0 * math.asin(0.045 / 0.66)
+THESIS_AMPLITUDE = 2.0 * math.asin(0.045 / 0.66)  # = step_angle(0.09)
 #: the step amplitude ``A`` [rad]: 0.6 of the thesis's, a 5.4 cm step (measured, at 1.5 J:
 #: with the thesis's 9 cm the steps grow to 8-10 cm, a landing stalls the rocking on both
 #: soles and the robot falls over sideways after 8.4 s; at 0.6 it walked the 12 s run)
@@ -98,6 +101,14 @@ SWAP = math.radians(0.3)
 LEAN_SWAP = math.radians(0.05)
 #: the stance times the step's clock accepts [s]
 STANCE = (0.2, 1.0)
+#: the stance time the step's clock expects moves this far towards the last stance's at
+#: each support change; 0: it stays at :data:`walking.spatial.frontal.HALF_SWING`. Measured
+#: at 1.5 J on the library's 9.3 cm step (``bench/floquet3d.py``): at 0.5 (the mean of the
+#: last stance and the one expected) the walk's stride map has a multiplier of 1.65, its
+#: stances grow long and short in turn and the robot fell at 22.3 s; at 0.2 it walked 30 s
+#: with its stances drifting longer (0.52 to 0.60 s over the last 6 s); at 0 it walked 30 s
+#: at 0.083 m/s, its stances 0.50-0.51 s
+STANCE_WEIGHT = 0.0
 #: the thesis's swing knee bend [rad]
 THESIS_KNEE = math.radians(7.0)
 #: the swing knee's bend at mid-stance [rad] (assumed: 35 deg. Measured at 1.5 J over 20 s:
@@ -153,6 +164,21 @@ class Pacing:
 PITCH_DAMPING = 0.04
 
 
+#: the largest turn a step takes [rad] (assumed: 10 deg, a fifth of the hip yaw's 0.8 rad)
+MAX_TURN = math.radians(10.0)
+#: a walk commanded by speed steps its full step once ``r_f`` is above this (below, the
+#: rocking is starting: a fraction ``r_f / STEPPING`` of it), and its speed loop runs only
+#: above it (measured at 1.5 J: ``r_f`` settles at 0.66-0.70)
+STEPPING = 0.5
+#: the leg's length from hip to sole [m] that turns a step length into a step angle
+LEG = 0.66
+
+
+def step_angle(length: float) -> float:
+    """The inter-leg angle [rad] of a step ``length`` [m] long on legs :data:`LEG` long."""
+    return 2.0 * math.asin(min(max(length, 0.0) / (2.0 * LEG), 0.5))
+
+
 @dataclass(frozen=True)
 class StepShape:
     """What the step does beyond (4.21) (module docstring)."""
@@ -166,6 +192,10 @@ class StepShape:
     pitch_damping: float = PITCH_DAMPING
     """[s] the support ankle's set point moved by this times the pelvis's pitch rate
     (:data:`PITCH_DAMPING`)"""
+    turn: float = 0.0
+    """[rad] the heading turned each step, to the left for a positive turn (beyond the
+    thesis): the swing hip's yaw goes from 0 to ``turn`` over the stance and the support
+    hip's back from ``turn`` to 0, its sole held, so the pelvis turns by ``turn``"""
 
     def __post_init__(self) -> None:
         if not (0 < self.amplitude < math.radians(40) and 0 <= self.knee < math.radians(60)):
@@ -177,6 +207,11 @@ class StepShape:
             raise ControllerError(f"crouch {self.crouch} rad in [0, 30 deg)")
         if not 0 <= self.pitch_damping < 1.0:
             raise ControllerError(f"pitch damping {self.pitch_damping} s in [0, 1)")
+        if not (math.isfinite(self.turn) and abs(self.turn) <= MAX_TURN):
+            raise ControllerError(
+                f"turn {self.turn} rad a step: within +-{MAX_TURN:.3g} rad "
+                f"({math.degrees(MAX_TURN):.3g} deg)"
+            )
 
     def posture(self, robot: Rotto3D) -> Array:
         """The twelve leg set points the walk starts from: the crouch."""
@@ -187,7 +222,8 @@ class StepShape:
 class WalkController:
     """The frontal law, (4.21)-(4.22) and the step shape through the leg position loops
     (:class:`rotto_dyn.hybrid.Controller`). States: the frontal law's (``R`` for the reaching
-    law), then ``r_f``."""
+    law), then the speed loop's filtered speed ``v`` and step scale ``g``, the lean's side,
+    ``r_f``, the support side, when it changed and the stance time expected."""
 
     robot: Rotto3D
     law: FrontalLaw
@@ -196,10 +232,13 @@ class WalkController:
     shape: StepShape = field(default_factory=StepShape)
     schedule_times: tuple[float, ...] = (0.0,)
     """when the energy set point changes [s] (a :class:`walking.setpoints.StepSchedule`'s)"""
+    plan: SpeedPlan | None = None
+    """a speed command through a library: its steps replace ``constraint`` and the shape's
+    amplitude (:class:`walking.spatial.library_steps.SpeedPlan`)"""
 
     def __post_init__(self) -> None:
         self.sway = Sway.of(self.robot)
-        self.n_states = self.law.n_states + 5
+        self.n_states = self.law.n_states + 7
         names = self.robot.leg_names
         self.ref_index = {n: names.index(n) for n in names}
         self.sole = {s: self.robot.body.frame_id(f"{s}_sole") for s in ("left", "right")}
@@ -219,11 +258,24 @@ class WalkController:
         forward = d[0] * math.cos(yaw) + d[1] * math.sin(yaw)
         return math.atan2(forward, d[2])
 
+    def step(self, z: Array) -> tuple[StepConstraint, float]:
+        """The constraint in use and the step's inter-leg angle [rad]: with a speed plan,
+        the shape of the command's step when the stance began and the command's length
+        (times the speed loop's scale, :class:`walking.spatial.library_steps.SpeedPlan`);
+        else ``constraint`` and the shape's amplitude (at ``r_f = 1``)."""
+        if self.plan is None:
+            return self.constraint, self.shape.amplitude
+        k = self.plan.segment(float(z[-2]))
+        length = self.plan.speed(float(z[-2])) * float(z[-1])  # over the stance expected
+        return self.plan.steps[k].constraint, float(z[-6]) * step_angle(length)
+
     def setpoints(self, t: float, q: Array, v: Array, z: Array) -> Array:
         side = 1.0 if z[-3] > 0 else -1.0
         stance, swing = ("right", "left") if side > 0 else ("left", "right")
         r_f = min(max(float(z[-4]), 0.0), self.pacing.r_max)
-        A = r_f * self.shape.amplitude
+        constraint, amplitude = self.step(z)
+        # (4.22) sizes the step; a speed command sizes it itself, and r_f only brings it in
+        A = r_f * amplitude if self.plan is None else min(1.0, r_f / STEPPING) * amplitude
         p = min(1.0, max(0.0, (t - float(z[-2])) / float(z[-1])))
         ref = np.zeros(len(self.robot.leg_names))
         k0 = self.shape.crouch
@@ -235,13 +287,16 @@ class WalkController:
             -phi1 - k0 / 2 + self.shape.pitch_damping * float(v[4])
         )
         # the swing leg: (4.21) on the support angle, its knee bent mid-stance
-        k = r_f * self.scale
-        phi2 = k * self.constraint(phi1 / k)[0] if k > 0 else 0.0
+        k = r_f * amplitude / constraint.amplitude
+        phi2 = k * constraint(phi1 / k)[0] if k > 0 else 0.0
         bend = k0 + self.shape.knee * math.sin(math.pi * p) * min(r_f, 1.0)
         hip = phi1 - phi2 - bend / 2
         ref[self.ref_index[f"{swing}_hip_pitch"]] = hip
         ref[self.ref_index[f"{swing}_knee_pitch"]] = bend
         ref[self.ref_index[f"{swing}_ankle_pitch"]] = -(hip + bend)
+        if self.shape.turn:  # the swing foot placed turned, the support hip turning back
+            ref[self.ref_index[f"{swing}_hip_yaw"]] = self.shape.turn * p
+            ref[self.ref_index[f"{stance}_hip_yaw"]] = self.shape.turn * (1.0 - p)
         return self.sway.apply(ref, self.law.alpha(t, q, v, z, 1.0 if z[-5] > 0 else -1.0))
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
@@ -250,12 +305,38 @@ class WalkController:
     def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
         r = self.pacing.r(frontal_angle(q), frontal_rate(v))
         dr = (r - float(z[-4])) / self.pacing.tau_r
-        return np.concatenate([self.law.dz(t, q, v, z), [0.0, dr, 0.0, 0.0, 0.0]])
+        return np.concatenate(
+            [self.law.dz(t, q, v, z), self._speed_loop(t, q, v, z), [0.0, dr, 0.0, 0.0, 0.0]]
+        )
+
+    def _speed_loop(self, t: float, q: Array, v: Array, z: Array) -> list[float]:
+        """``v'`` and ``g'`` of the plan's loop (:class:`walking.spatial.library_steps.SpeedPlan`);
+        zeros without a plan."""
+        if self.plan is None:
+            return [0.0, 0.0]
+        from walking.spatial.library_steps import (
+            LOOP_START,
+            SCALE_RANGE,
+            SPEED_RATE,
+            SPEED_TIME,
+        )
+
+        yaw = float(q[3])
+        forward = float(v[0]) * math.cos(yaw) + float(v[1]) * math.sin(yaw)
+        dv = (forward - float(z[-7])) / SPEED_TIME
+        dg = 0.0
+        if t >= LOOP_START and float(z[-4]) > STEPPING:  # the robot steps: the loop runs
+            want = self.plan.speed(t)
+            dg = SPEED_RATE * (want - float(z[-7])) / want
+            g = float(z[-6])
+            if (g <= SCALE_RANGE[0] and dg < 0) or (g >= SCALE_RANGE[1] and dg > 0):
+                dg = 0.0
+        return [dv, dg]
 
     def start(self, t: float = 0.0, H0: float = 0.0) -> Array:
         """The states at the start: the law's, ``r_f = 0``, the right side supporting since
         ``t``, a stance of :data:`walking.spatial.frontal.HALF_SWING` expected."""
-        return np.concatenate([self.law.start(t, H0), [1.0, 0.0, 1.0, t, HALF_SWING]])
+        return np.concatenate([self.law.start(t, H0), [0.0, 1.0, 1.0, 0.0, 1.0, t, HALF_SWING]])
 
     def support_guard(self) -> Guard:
         """The support changes side when ``phi`` passes :data:`SWAP` beyond zero on the other
@@ -273,7 +354,7 @@ class WalkController:
             z = np.asarray(z, float).copy()
             z[-3] = -1.0 if z[-3] > 0 else 1.0
             last = min(max(t - float(z[-2]), STANCE[0]), STANCE[1])
-            z[-1] = 0.5 * (float(z[-1]) + last)
+            z[-1] = float(z[-1]) + STANCE_WEIGHT * (last - float(z[-1]))
             z[-2] = t
             return Reset("walk", q, v, z)
 
@@ -308,6 +389,7 @@ def controller(
     constraint: StepConstraint | None = None,
     pacing: Pacing | None = None,
     shape: StepShape | None = None,
+    plan: SpeedPlan | None = None,
 ) -> WalkController:
     """The walk's controller, the frontal energy set point ``Hs`` [J] (a number, reached
     along a :data:`RAMP` from 0, or a function of time), the frontal ``law`` of
@@ -315,12 +397,15 @@ def controller(
     20 s walk at 1.5 J, under the thesis's proportional laws the stepping feeds the rocking
     faster than their lean, bounded by the energy error, takes it out: the energy climbs to
     a mean of 1.86 J under (3.83) and 1.99 J under (3.80)-(3.81), and the robot falls
-    sideways at 16.8 s and 16.6 s."""
+    sideways at 16.8 s and 16.6 s. With a speed ``plan`` its first step is the constraint
+    (:class:`walking.spatial.library_steps.SpeedPlan`)."""
     shape = shape or StepShape()
+    if plan is not None:
+        constraint = plan.steps[0].constraint
     c = constraint or reduced_constraint(shape.amplitude)
     law_ = frontal_law(robot, setpoint(Hs, RAMP), law, gamma, shape.posture(robot))
     times = tuple(Hs.times) if isinstance(Hs, StepSchedule) else (0.0,)
-    return WalkController(robot, law_, c, pacing or Pacing(), shape, times)
+    return WalkController(robot, law_, c, pacing or Pacing(), shape, times, plan)
 
 
 @dataclass(frozen=True)
@@ -417,6 +502,7 @@ def walk(
     pushes: Sequence[Push] = (),
     progress: Callable[[float], None] | None = None,
     resume: SimLog | None = None,
+    plan: SpeedPlan | None = None,
 ) -> WalkRun:
     """ROTTO walking in 3-D on rotto's ground for ``duration`` [s] from standing still
     (:func:`controller`), pushed by ``pushes``; simulated in pieces of :data:`CHUNK`
@@ -432,7 +518,7 @@ def walk(
     if not duration > 0:
         raise ControllerError(f"duration {duration} s must be positive")
     check_pushes(pushes, duration, robot.mass)
-    ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape)
+    ctrl = controller(robot, Hs, law, gamma, constraint, pacing, shape, plan)
     t0 = 0.0 if resume is None else float(resume.t[-1])
     # a push before the resumed piece is in its state already; the others keep their names
     kicks = tuple(push_guard(robot, p, k) for k, p in enumerate(pushes) if p.t > t0)
@@ -717,6 +803,44 @@ def segments(run: WalkRun) -> list[dict[str, Any]]:
     return rows
 
 
+#: a walk commanded by speed tracks it within this, relative (project issue 27)
+TRACKING = 0.20
+
+
+def speed_tracking(run: WalkRun, plan: SpeedPlan) -> list[dict[str, Any]]:
+    """Per speed of ``plan``'s command (from its time to the next one's, or the run's end):
+    the speed commanded and the one walked over the segment's last :data:`SEGMENT_WINDOW`
+    seconds (or its second half, if shorter) [m/s], their relative difference and whether
+    it is within :data:`TRACKING`; the library step the segment took."""
+    t_end = float(run.log.t[-1])
+    edges = [*plan.times, math.inf]
+    rows = []
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        if a >= t_end:
+            break
+        b = min(b, t_end)
+        mid = max(0.5 * (a + b), b - SEGMENT_WINDOW)
+        walked = run.window_speed(mid, b)
+        want = plan.speeds[k]
+        error = None if walked is None else (walked - want) / want
+        lengths = [s.length for s in run.forward_steps if mid <= s.t <= b]
+        rows.append(
+            {
+                "from_s": a,
+                "to_s": b,
+                "window_s": mid,
+                "commanded_m_s": want,
+                "speed_m_s": walked,
+                "error": error,
+                "tracked": error is not None and abs(error) <= TRACKING,
+                "step_length_m": float(np.mean(lengths)) if lengths else None,
+                "library_step": plan.steps[k].row["key"],
+                "library_step_length_m": plan.steps[k].step_length,
+            }
+        )
+    return rows
+
+
 #: section 5.4.2's figures of the robot: a 9 cm step, the swing foot 3 cm up, the knee bent
 #: 7 deg, the support leg 3 deg from the vertical, up to 0.5 km/h
 THESIS = {
@@ -728,6 +852,14 @@ THESIS = {
 }
 #: the steady part of a walk: its second half
 STEADY = 0.5
+
+
+def _yaw_rate(log: SimLog, since: float) -> float:
+    """The heading's mean rate from ``since`` to the end [deg/s] (0 over no time)."""
+    if not len(log.t) or log.t[-1] <= since:
+        return 0.0
+    i = int(np.searchsorted(log.t, since))
+    return math.degrees(float(log.q[-1, 3] - log.q[i, 3]) / float(log.t[-1] - log.t[i]))
 
 
 def summary(run: WalkRun, engine: str, wall_s: float) -> dict[str, Any]:
@@ -750,6 +882,7 @@ def summary(run: WalkRun, engine: str, wall_s: float) -> dict[str, Any]:
         "steady_from_s": since,
         "speed_m_s": run.speed(since),
         "yaw_end_deg": math.degrees(float(log.q[-1, 3])) if len(log.t) else 0.0,
+        "yaw_rate_deg_s": _yaw_rate(log, since),
         "max_frontal_deg": math.degrees(float(np.max(np.abs(log.q[k, 5])))) if k.any() else 0.0,
         "support_leg_deg": math.degrees(float(np.max(np.abs(run.support_angle[k]))))
         if k.any()
@@ -783,12 +916,30 @@ def thesis_rows(m: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for key, ref in THESIS.items():
         value = ours[key]
+        diff = None if value is None else (value - ref) / ref
+        if diff is None:
+            verdict = "not measured"
+        elif key == "speed_km_h":  # the thesis gives the top of a range: "up to"
+            verdict = "agrees" if abs(diff) <= AGREES else ("below" if diff < 0 else "above")
+        else:
+            verdict = "agrees" if abs(diff) <= AGREES else "differs"
         rows.append(
             {
                 "quantity": key,
                 "ours": value,
                 "thesis": ref,
-                "difference": None if value is None else (value - ref) / ref,
+                "difference": diff,
+                "verdict": verdict,
+                "why": THESIS_WHY.get(key, "") if verdict != "agrees" else "",
             }
         )
     return rows
+
+
+#: a walk's figure agrees with the thesis's within this, relative
+AGREES = 0.30
+#: why a figure may differ from the thesis's, where it is known (measured, see the constants)
+THESIS_WHY = {
+    "knee_deg": "the walk bends the swing knee 35 deg (KNEE): with the thesis's 7 deg the swing"
+    " sole clears the ground by 5 mm, the steps scuff and the robot fell at 13.0 s",
+}
