@@ -7,11 +7,12 @@ speed command through it with ``--speed``, else the walk's default constraint) i
 for ``--walk`` seconds; from there its stride map (:mod:`walking.spatial.stride`) is taken
 at its section, its fixed point found by chord steps and ``DP`` taken by central
 differences (``2 N + 1`` strides on ``--workers`` processes). Then the walk itself is
-continued from the fixed point moved along the leading eigenvector by ``--kick`` (the
-eigenvector's largest entry that large), stride after stride, and its distance from the
-fixed point measured at each section: its ratio from one stride to the next is what the
-leading multiplier predicts (grows by it when it is outside the unit circle, shrinks by
-the spectral radius inside).
+walked from the point found and from that point moved along the leading eigenvector by
+``--kick`` (the eigenvector's largest entry that large), stride after stride, and the two
+walks' distance measured at each section: its ratio from one stride to the next is what
+the leading multiplier predicts (its modulus, once the faster modes have died out; a
+complex pair turns the distance between its two vectors, so the geometric mean over the
+strides is compared).
 
     python bench/floquet3d.py --library rotto15.h5 [--speed 0.06] [--json PATH]
     python bench/floquet3d.py --quick     # the default walk, a short map: a smoke test
@@ -41,12 +42,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speed", type=float, help="with --library: a constant speed command [m/s]")
     ap.add_argument("--energy", type=float, default=1.5, help="frontal energy set point [J]")
     ap.add_argument("--walk", type=float, default=11.0, help="walked before the map [s]")
-    ap.add_argument("--chord", type=int, default=1, help="chord steps to the fixed point")
+    ap.add_argument("--chord", type=int, default=0, help="chord steps to the fixed point")
     ap.add_argument("--kick", type=float, default=1e-3, help="the walk's start off the point")
-    ap.add_argument("--strides", type=int, default=4, help="strides walked from the kick")
+    ap.add_argument("--strides", type=int, default=6, help="strides walked from the kick")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="a short walk, no chord step")
     ap.add_argument("--json", type=Path, metavar="PATH")
+    ap.add_argument("--save", type=Path, metavar="NPZ", help="keep the map's point and DP")
     args = ap.parse_args(argv)
 
     from walking.spatial import Rotto3D
@@ -90,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  section at {ts:.3f} s, {m.size} coordinates; DP by central differences", flush=True)
     fq = fixed_point(m, base, args.chord, workers=args.workers, progress=lambda s: print("  " + s))
     wall_map = time.perf_counter() - t0
+    if args.save:
+        np.savez(args.save, x=fq.x, base=fq.base, J=fq.jacobian, t=ts)
     print(
         f"  fixed point: residual {fq.residual:.3g} after {fq.chord_steps} chord steps, "
         f"stride {fq.stride_time:.4f} s"
@@ -100,29 +104,29 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  | {w.real:+.4f}{w.imag:+.4f}j | {row['modulus']:.4f} | {', '.join(row['moves'])} |"
         )
-    # the walk from the fixed point moved along the leading vector
+    # the walk itself: from the point, and from it moved along the leading vector; their
+    # distance at each section shrinks (or grows) by the leading multiplier's modulus
     lead = np.real(fq.vectors[:, 0])
     lead = lead / np.max(np.abs(lead))
-    x = fq.x + args.kick * lead
-    full = m.full(x, fq.base)
-    distances = [float(np.linalg.norm(x - fq.x))]
-    t = ts
+    walks = [fq.base.copy(), m.full(fq.x + args.kick * lead, fq.base)]
+    times = [ts, ts]
+    distances = [float(np.linalg.norm(m.reduce(walks[1]) - m.reduce(walks[0])))]
     for _ in range(args.strides):
-        stride = StrideMap(robot, ctrl, t)
-        full, dt, _ = stride.run(full)
-        t += dt
-        # the residual of the fixed point itself moves with it: measure from it
-        distances.append(float(np.linalg.norm(m.reduce(full) - fq.x)))
+        for i in range(2):
+            walks[i], dt, _ = StrideMap(robot, ctrl, times[i]).run(walks[i])
+            times[i] += dt
+        distances.append(float(np.linalg.norm(m.reduce(walks[1]) - m.reduce(walks[0]))))
     ratios = [b / a for a, b in zip(distances, distances[1:], strict=False) if a > 0]
+    mean_ratio = (distances[-1] / distances[0]) ** (1.0 / args.strides)
     lam = complex(fq.multipliers[0])
     print(
-        f"  the walk from the fixed point + {args.kick:g} x the leading vector: distances "
+        f"  two walks {args.kick:g} apart along the leading vector: distances "
         + ", ".join(f"{d:.3g}" for d in distances)
     )
     print(
-        f"  ratio per stride {', '.join(f'{r:.3f}' for r in ratios)}; leading multiplier "
-        f"{abs(lam):.3f} ({'unstable' if abs(lam) > 1 else 'stable'}, spectral radius "
-        f"{fq.spectral_radius:.3f}); wall time {time.perf_counter() - t0:.0f} s"
+        f"  ratio per stride {', '.join(f'{r:.3f}' for r in ratios)} (geometric mean "
+        f"{mean_ratio:.3f}); leading multiplier modulus {abs(lam):.3f} "
+        f"({'unstable' if abs(lam) > 1 else 'stable'}); wall time {time.perf_counter() - t0:.0f} s"
     )
     if args.json:
         out: dict[str, Any] = {
@@ -142,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
             ],  # fmt: skip
             "walk_distances": distances,
             "walk_ratios": ratios,
+            "walk_mean_ratio": mean_ratio,
             "wall_map_s": wall_map,
         }
         args.json.write_text(json.dumps(out, indent=2))

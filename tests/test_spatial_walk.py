@@ -246,3 +246,24 @@ def test_the_step_map_cannot_feel_where_the_robot_stands_or_heads(
     assert step.reduce(moved) == pytest.approx(step.reduce(base), abs=1e-12)
     assert np.max(np.abs(step.reduce(there) - step.reduce(here))) < INVARIANCE
     assert there[3] - here[3] == pytest.approx(turn, abs=INVARIANCE)  # it still heads apart
+
+
+def test_on_a_slope_the_energy_counts_the_height_above_the_ground() -> None:
+    """``Rotto3D(slope=...)`` tilts gravity; the energy's potential is the height above the
+    ground's plane: moving the robot along the ground leaves ``H`` as it was, raising it by
+    ``d`` adds ``m g cos(slope) d`` (the robot in the air, no spring pressed)."""
+    slope = math.radians(2.0)
+    tilted = Rotto3D("wood", slope=slope)
+    g = tilted.body.model.gravity.linear
+    assert g == pytest.approx(gravity() * np.array([-math.sin(slope), 0.0, -math.cos(slope)]))
+    q = tilted.equilibrium(tilted.bent())
+    q[2] += 0.5  # in the air
+    v = np.zeros(tilted.body.nv)
+    along, up = q.copy(), q.copy()
+    along[0] += 1.0
+    up[2] += 0.01
+    assert tilted.energy(along, v) == pytest.approx(tilted.energy(q, v), abs=1e-9)
+    rise = tilted.mass * gravity() * math.cos(slope) * 0.01
+    assert tilted.energy(up, v) - tilted.energy(q, v) == pytest.approx(rise, rel=1e-9)
+    with pytest.raises(ControllerError, match="slope"):
+        Rotto3D("wood", slope=math.radians(30.0))

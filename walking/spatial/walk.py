@@ -26,8 +26,9 @@ What the thesis leaves open, assumed here (:class:`StepShape`):
   stance (a latch, :meth:`WalkController.support_guard`), and the frontal law's
   ``sign(phi)`` is latched the same way (:meth:`WalkController.lean_guard`);
 * the support leg sweeps from ``-r_f A/2`` to ``+r_f A/2`` over its stance, paced by a
-  clock: the time since the support changed over the stance time expected (the mean of
-  the last one and the one expected before). Its ankle keeps the sole flat and the pelvis
+  clock: the time since the support changed over the stance time expected (the half
+  rocking cycle, :data:`STANCE_WEIGHT`: a clock that followed the last stance made the walk
+  unstable). Its ankle keeps the sole flat and the pelvis
   level: the robot's flat feet carry it forward as the legs sweep. Pacing by the frontal
   phase (the angle of ``(phi, phi'/omega_0)``) was tried first: where a landing stalls the
   rocking on both soles the phase jumps between a stance's start and its end, and so do
