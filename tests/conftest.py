@@ -25,6 +25,7 @@ def model(name: str) -> RobotModel:
 HEAVY_FILES: tuple[str, ...] = (
     "tests/test_spatial_walk.py",
     "tests/test_spatial_frontal.py",
+    "tests/test_notebooks.py",
     "tests/test_feasible_ladder.py",
     "tests/test_sagittal.py",
     "tests/test_frontal_scenarios.py",

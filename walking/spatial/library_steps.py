@@ -113,22 +113,9 @@ def library_step(
 #: the stance time a speed command is turned into a step length with [s]: the walk's half
 #: rocking cycle (measured 0.49-0.53 s at 1.5-1.8 J, :data:`walking.spatial.frontal.HALF_SWING`)
 STANCE_TIME = 0.5
-#: the speed the walk measures is its pelvis's forward speed low-passed over this [s] (a
-#: stride: the speed within a step swings with the rocking)
-SPEED_TIME = 1.0
-#: the step scale's integral rate [1/s] on the relative speed error (assumed: a 10 %
-#: error moves the step by 3 % a second)
-SPEED_RATE = 0.3
 #: a change of the speed command is made along a ramp this long [s] (assumed: four steps;
 #: measured, a step from 0.06 to 0.09 m/s at once threw the robot over within 3.5 s)
 SPEED_RAMP = 2.0
-#: the speed loop runs from this time on [s]: the walk's energy set point has ramped up
-#: (:data:`walking.spatial.walk.RAMP`, 3 s) and its steps come in over the next 3 s
-#: (measured at 1.5 J: the speed is within 10 % of its steady value from 6 s); before, the
-#: loop would wind up on the start's slowness
-LOOP_START = 6.0
-#: the step scale's range (the walked step within a factor of two of the command's)
-SCALE_RANGE = (0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -141,8 +128,9 @@ class SpeedPlan:
     clock's, :class:`walking.spatial.walk.WalkController`), as an inter-leg angle
     (:func:`walking.spatial.walk.step_angle`), times a scale ``g`` that an integral loop on
     the speed walked moves: ``g' = SPEED_RATE (v_k - v) / v_k`` once the robot steps
-    (``v`` the pelvis's forward speed low-passed over :data:`SPEED_TIME`, ``g`` in
-    :data:`SCALE_RANGE`, from 1; the loop runs from :data:`LOOP_START`). A change of speed is
+    (``v`` the pelvis's forward speed low-passed over ``SPEED_TIME``, ``g`` in
+    ``SCALE_RANGE``, from 1; the loop runs from ``LOOP_START``: the constants of
+    :mod:`walking.spatial.walk`, whose controller runs the loop). A change of speed is
     made along a ramp (:data:`SPEED_RAMP`) and each stance takes the command at its start.
     The walk's ``r`` of (4.22) then only brings the step in
     while the rocking starts (:data:`walking.spatial.walk.STEPPING`): the legs sweep what

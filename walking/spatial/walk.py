@@ -54,7 +54,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -78,9 +78,6 @@ from walking.spatial.frontal import (
     setpoint,
 )
 from walking.spatial.robot import KNEE_BENT, Rotto3D, Sway
-
-if TYPE_CHECKING:
-    from walking.spatial.library_steps import SpeedPlan
 
 #: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
 #: ``2 asin(0.045 / 0.66)``
@@ -219,6 +216,36 @@ class StepShape:
         return robot.bent(self.crouch)
 
 
+#: the speed loop sees the pelvis's forward speed low-passed over this [s] (a stride: the
+#: speed within a step swings with the rocking)
+SPEED_TIME = 1.0
+#: the speed loop's integral rate [1/s] on the relative speed error (assumed: a 10 % error
+#: moves the step by 3 % a second)
+SPEED_RATE = 0.3
+#: the step scale's range (the walked step within a factor of two of the command's)
+SCALE_RANGE = (0.5, 2.0)
+#: the speed loop runs from this time on [s]: the energy set point has ramped up
+#: (:data:`RAMP`, 3 s) and the steps come in over the next 3 s (measured at 1.5 J: the
+#: speed is within 10 % of its steady value from 6 s); before, the loop would wind up on
+#: the start's slowness
+LOOP_START = 6.0
+
+
+class SpeedCommand(Protocol):
+    """What the walk takes of a speed command through a library
+    (:class:`walking.spatial.library_steps.SpeedPlan`): the segment at a time, the speed at
+    a time [m/s], the segments' start times [s] and speeds [m/s], and per segment a library
+    step (its ``constraint``, index ``row`` and ``step_length``)."""
+
+    times: Sequence[float]
+    speeds: Sequence[float]
+    steps: Sequence[Any]
+
+    def segment(self, t: float) -> int: ...
+
+    def speed(self, t: float) -> float: ...
+
+
 @dataclass
 class WalkController:
     """The frontal law, (4.21)-(4.22) and the step shape through the leg position loops
@@ -233,7 +260,7 @@ class WalkController:
     shape: StepShape = field(default_factory=StepShape)
     schedule_times: tuple[float, ...] = (0.0,)
     """when the energy set point changes [s] (a :class:`walking.setpoints.StepSchedule`'s)"""
-    plan: SpeedPlan | None = None
+    plan: SpeedCommand | None = None
     """a speed command through a library: its steps replace ``constraint`` and the shape's
     amplitude (:class:`walking.spatial.library_steps.SpeedPlan`)"""
 
@@ -315,13 +342,6 @@ class WalkController:
         zeros without a plan."""
         if self.plan is None:
             return [0.0, 0.0]
-        from walking.spatial.library_steps import (
-            LOOP_START,
-            SCALE_RANGE,
-            SPEED_RATE,
-            SPEED_TIME,
-        )
-
         yaw = float(q[3])
         forward = float(v[0]) * math.cos(yaw) + float(v[1]) * math.sin(yaw)
         dv = (forward - float(z[-7])) / SPEED_TIME
@@ -390,7 +410,7 @@ def controller(
     constraint: StepConstraint | None = None,
     pacing: Pacing | None = None,
     shape: StepShape | None = None,
-    plan: SpeedPlan | None = None,
+    plan: SpeedCommand | None = None,
 ) -> WalkController:
     """The walk's controller, the frontal energy set point ``Hs`` [J] (a number, reached
     along a :data:`RAMP` from 0, or a function of time), the frontal ``law`` of
@@ -503,7 +523,7 @@ def walk(
     pushes: Sequence[Push] = (),
     progress: Callable[[float], None] | None = None,
     resume: SimLog | None = None,
-    plan: SpeedPlan | None = None,
+    plan: SpeedCommand | None = None,
 ) -> WalkRun:
     """ROTTO walking in 3-D on rotto's ground for ``duration`` [s] from standing still
     (:func:`controller`), pushed by ``pushes``; simulated in pieces of :data:`CHUNK`
@@ -808,7 +828,7 @@ def segments(run: WalkRun) -> list[dict[str, Any]]:
 TRACKING = 0.20
 
 
-def speed_tracking(run: WalkRun, plan: SpeedPlan) -> list[dict[str, Any]]:
+def speed_tracking(run: WalkRun, plan: SpeedCommand) -> list[dict[str, Any]]:
     """Per speed of ``plan``'s command (from its time to the next one's, or the run's end):
     the speed commanded and the one walked over the segment's last :data:`SEGMENT_WINDOW`
     seconds (or its second half, if shorter) [m/s], their relative difference and whether
