@@ -108,7 +108,9 @@ def test_the_json_summary_reports_the_budget(
     assert summary["budget_s"] == 0.5 and summary["budget_spent"] is True
     assert not summary["converged"] and not out_file.exists()
     assert summary["command_wall_s"] <= wall
-    assert wall <= SLACK * 0.5 + summary["longest_iteration_s"]
+    # the budget's own clock (it starts with the solve, after the command's start-up, which
+    # a loaded machine stretched: the outer wall was 0.555 s once, for 0.55 s allowed)
+    assert summary["command_wall_s"] <= SLACK * 0.5 + summary["longest_iteration_s"]
 
 
 @pytest.fixture(scope="module")
