@@ -322,9 +322,3 @@ def fixed_point(
         h=h,
         chord_steps=steps,
     )
-
-
-def contraction(m: StrideMap, x_star: Array, sections: Sequence[Array]) -> list[float]:
-    """The walk's own deviations from the fixed point ``x_star`` at its successive
-    sections (full states), as a norm per stride (the map's entries)."""
-    return [float(np.linalg.norm(m.reduce(s) - x_star)) for s in sections]
