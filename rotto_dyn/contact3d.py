@@ -170,45 +170,44 @@ class SoleContact:
         #: the configuration of the last :meth:`_points` and its points' heights: the
         #: spring energy at the same ``q`` (a controller's, right after the forces) reuses them
         self._last: tuple[Array, Array] | None = None
+        #: the sole points' offsets from their sole frames' origins at the last
+        #: :meth:`_points`, world axes ``(n f, 3)`` [m]
+        self._arms = np.zeros((0, 3))
 
     def _points(self, q: Array, v: Array) -> tuple[Array, Array]:
-        """World positions and velocities of every sole point, feet stacked ``(n f, 3)``."""
+        """World positions and velocities of every sole point, feet stacked ``(n f, 3)``;
+        keeps the points' offsets from their sole frames (:attr:`_arms`)."""
         m, d = self.body.model, self.data
         pin.forwardKinematics(m, d, q, v)
-        Ps, Vs = [], []
+        Ps, Vs, arms = [], [], []
         for fid in self.fids:
             oMf = pin.updateFramePlacement(m, d, fid)
             vel = pin.getFrameVelocity(m, d, fid, LWA)
             r = self.points @ oMf.rotation.T
             Ps.append(oMf.translation + r)
             Vs.append(vel.linear + r @ _skew(vel.angular).T)
+            arms.append(r)
         P = np.concatenate(Ps)
+        self._arms = np.concatenate(arms)
         self._last = np.array(q, float), P[:, 2].copy()
         return P, np.concatenate(Vs)
 
     def _law(self, P: Array, V: Array) -> tuple[Array, Array, Array]:
         """Forces on points at ``P`` moving at ``V`` (module docstring), which touch, which
-        slip. Only the touching points are computed (a walk's sole has a few)."""
-        touching = P[:, 2] < 0.0
-        forces = np.zeros_like(P)
-        slipping = np.zeros(len(P), dtype=bool)
-        on = np.flatnonzero(touching)
-        if not on.size:
-            return forces, touching, slipping
-        fn = np.maximum(0.0, -self.k * P[on, 2] - self.c * V[on, 2])
+        slip. Written on whole columns: off the ground the normal force is zero, so is the
+        cap, and the grip scaled to it."""
+        z, vz = P[:, 2], V[:, 2]
+        touching = z < 0.0
+        fn = np.maximum(0.0, -self.k * z - self.c * vz) * touching
         cap = self.mu * fn
         grip: float | Array = self.c_t
         if self.slip_speed is not None:
-            grip = np.maximum(self.c_t, cap / self.slip_speed)[:, None]
-        trial = -grip * V[on, :2]
-        size = np.hypot(trial[:, 0], trial[:, 1])
-        slip = size > cap  # then size > 0: the cap is never negative
-        if slip.any():
-            trial[slip] *= (cap[slip] / size[slip])[:, None]
-        forces[on, :2] = trial
-        forces[on, 2] = fn
-        slipping[on] = slip
-        return forces, touching, slipping
+            grip = np.maximum(self.c_t, cap / self.slip_speed)
+        tx, ty = -grip * V[:, 0], -grip * V[:, 1]
+        size = np.hypot(tx, ty)
+        slipping = (size > cap) & touching  # then size > 0: the cap is never negative
+        scale = np.where(size > cap, cap / np.where(size > 0.0, size, 1.0), 1.0)
+        return np.column_stack((tx * scale, ty * scale, fn)), touching, slipping
 
     def feet(self, q: Array, v: Array) -> dict[str, FootContact]:
         """Side -> the contact of that sole at ``(q, v)``."""
@@ -223,22 +222,93 @@ class SoleContact:
         }
 
     def __call__(self, t: float, q: Array, v: Array) -> Array:
-        """The ground's generalized forces [N, N m] on the model."""
+        """The ground's generalized forces [N, N m] on the model: each sole's resultant and
+        moment about its frame's origin, through the sole frame's Jacobian."""
         P, V = self._points(q, v)
-        tau = np.zeros(self.body.nv)
         if not (P[:, 2] < 0.0).any():
-            return tau
-        F, touching, _ = self._law(P, V)
+            return np.zeros(self.body.nv)
+        F, _, _ = self._law(P, V)
         m, d, n = self.body.model, self.data, self.n_points
         pin.computeJointJacobians(m, d)  # on the kinematics _points computed
+        k = len(self.fids)
+        arms, forces = self._arms.reshape(k, n, 3), F.reshape(k, n, 3)
+        # each sole's sum of r_i f_i^T: its moment sum r_i x f_i is the skew part
+        A = arms.transpose(0, 2, 1) @ forces
+        moments = np.stack(
+            (A[:, 1, 2] - A[:, 2, 1], A[:, 2, 0] - A[:, 0, 2], A[:, 0, 1] - A[:, 1, 0]), axis=1
+        )
+        wrench = np.concatenate((forces.sum(axis=1), moments), axis=1)
+        J = np.concatenate([pin.getFrameJacobian(m, d, fid, LWA) for fid in self.fids])
+        return J.T @ wrench.ravel()
+
+    def law_derivatives(self, P: Array, V: Array) -> tuple[Array, Array]:
+        """The law's derivatives at points ``P`` moving at ``V``: ``d f_i / d p_i`` and
+        ``d f_i / d v_i``, each ``(n, 3, 3)`` (zero off the ground and where the normal force
+        is clipped to zero). Exact, where the law is smooth: sticking (viscous grip), slipping
+        (the grip at its cap ``mu F_n``, along the slip), the grip ``mu F_n / v_s`` of a
+        :attr:`slip_speed` following the normal force."""
+        n = len(P)
+        Dp, Dv = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
+        fn = -self.k * P[:, 2] - self.c * V[:, 2]
+        on = np.flatnonzero((P[:, 2] < 0.0) & (fn > 0.0))
+        if not on.size:
+            return Dp, Dv
+        fn, vt = fn[on], V[on, :2]
+        # d F_n / d(p_z, v_z); the cap mu F_n follows it
+        dn = np.array([-self.k, -self.c])
+        grip = np.full(on.size, self.c_t)
+        dgrip = np.zeros((on.size, 2))
+        if self.slip_speed is not None:
+            by_cap = self.mu * fn / self.slip_speed > self.c_t
+            grip[by_cap] = self.mu * fn[by_cap] / self.slip_speed
+            dgrip[by_cap] = self.mu / self.slip_speed * dn
+        speed = np.hypot(vt[:, 0], vt[:, 1])
+        slip = grip * speed > self.mu * fn
+        dft_dvt = -grip[:, None, None] * np.eye(2)
+        dft_dn = -vt[:, :, None] * dgrip[:, None, :]  # (m, 2, 2): d f_t / d(p_z, v_z)
+        if slip.any():
+            u = vt[slip] / speed[slip, None]
+            cap = self.mu * fn[slip]
+            dft_dvt[slip] = -(cap / speed[slip])[:, None, None] * (
+                np.eye(2) - u[:, :, None] * u[:, None, :]
+            )
+            dft_dn[slip] = -self.mu * u[:, :, None] * dn[None, None, :]
+        Dv[on, :2, :2] = dft_dvt
+        Dp[on, :2, 2] = dft_dn[:, :, 0]
+        Dv[on, :2, 2] = dft_dn[:, :, 1]
+        Dp[on, 2, 2] = dn[0]
+        Dv[on, 2, 2] = dn[1]
+        return Dp, Dv
+
+    def derivatives(self, t: float, q: Array, v: Array) -> tuple[Array, Array]:
+        """``d tau / d q`` and ``d tau / d v`` of the generalized forces :meth:`__call__`
+        gives, for an implicit integrator's Newton iteration (:mod:`rotto_dyn.hybrid`,
+        ``jacobian="model"``): each touching point's ``J_i^T (d f / d p) J_i`` and
+        ``J_i^T (d f / d v) J_i``, with ``J_i`` the point's linear Jacobian and the law
+        differentiated exactly (:meth:`law_derivatives`). The terms of the soles' geometry
+        changing under a force (``d J_i / d q`` times the force, and times the velocity in
+        the damping) are left out: against the ground's stiffness they are small (measured
+        in tests/test_contact3d.py), and the integrator's error control, not its Jacobian,
+        sets the result's accuracy."""
+        nv = self.body.nv
+        dq, dv = np.zeros((nv, nv)), np.zeros((nv, nv))
+        P, V = self._points(q, v)
+        if not (P[:, 2] < 0.0).any():
+            return dq, dv
+        Dp, Dv = self.law_derivatives(P, V)
+        m, d, n = self.body.model, self.data, self.n_points
+        pin.computeJointJacobians(m, d)
         for k, fid in enumerate(self.fids):
-            rows = slice(k * n, (k + 1) * n)
-            if not touching[rows].any():
+            rows = np.arange(k * n, (k + 1) * n)
+            rows = rows[P[rows, 2] < 0.0]
+            if not rows.size:
                 continue
             J = pin.getFrameJacobian(m, d, fid, LWA)
-            moment = _moment(P[rows] - d.oMf[fid].translation, F[rows])
-            tau += J[:3].T @ F[rows].sum(axis=0) + J[3:].T @ moment
-        return tau
+            for i in rows:
+                Ji = J[:3] - _skew(self._arms[i]) @ J[3:]
+                dq += Ji.T @ Dp[i] @ Ji
+                dv += Ji.T @ Dv[i] @ Ji
+        return dq, dv
 
     def elastic_energy(self, q: Array) -> float:
         """Energy stored in the ground springs [J]: ``1/2 k d^2`` per pressed point."""
@@ -256,14 +326,3 @@ class SoleContact:
 def _skew(w: Array) -> Array:
     """``[w]x``: ``_skew(w) @ r = w x r``."""
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def _moment(r: Array, f: Array) -> Array:
-    """``sum_i r_i x f_i`` of ``(n, 3)`` arrays (np.cross costs ten times more)."""
-    return np.array(
-        [
-            r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1],
-            r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2],
-            r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0],
-        ]
-    )

@@ -139,6 +139,12 @@ class SimulationSettings:
     """largest integration step [s]"""
     method: str = "DOP853"
     """the integrator (a ``scipy.integrate.solve_ivp`` method)"""
+    jacobian: Literal["differences", "model"] = "differences"
+    """how an implicit method (``BDF``, ``Radau``, ``LSODA``) gets the flow's Jacobian for
+    its Newton iteration: ``"differences"``, scipy's finite differences of the whole
+    right-hand side (one per state); ``"model"``, Pinocchio's ABA derivatives with the
+    torques' derivatives (:func:`flow_jacobian`). The result's accuracy is the error
+    control's either way: the Jacobian only sets how fast Newton's iteration converges"""
     max_speed: float = 1e4
     """a joint rate above this [rad/s or m/s] means the run blew up (status ``"diverged"``)"""
     timeout_s: float = 3600.0
@@ -178,6 +184,10 @@ class SimulationSettings:
         for name, count in counts.items():
             if count < 1:
                 raise SimulationError(f"simulation setting {name} = {count}: must be at least 1")
+        if self.jacobian not in ("differences", "model"):
+            raise SimulationError(
+                f"simulation setting jacobian = {self.jacobian!r}: 'differences' or 'model'"
+            )
         if self.min_step >= self.max_step:
             raise SimulationError(
                 f"min_step = {self.min_step:g} s must be below max_step = {self.max_step:g} s"
@@ -358,6 +368,71 @@ def _flow(m: Mode, counter: list[int]) -> Callable[[float, Array], Array]:
     return f
 
 
+#: the ``solve_ivp`` methods that use a Jacobian
+IMPLICIT = ("BDF", "Radau", "LSODA")
+#: relative step of the finite differences of the controller in :func:`flow_jacobian`
+#: (the square root of the double's precision, as scipy's differences of the flow)
+FD_STEP = 1.5e-8
+
+
+def flow_jacobian(m: Mode) -> Callable[[float, Array], Array]:
+    """``d/dy`` of mode ``m``'s flow ``y' = (v, a, z')`` at ``(t, y)``, for an implicit
+    integrator: ``a = ABA(q, v, tau)`` differentiated by Pinocchio
+    (``computeABADerivatives``, the torques held) and, through ``M^-1``, the torques'
+    own derivatives: the viscous friction's exactly, the external forces' from their
+    ``derivatives(t, q, v) -> (d tau/dq, d tau/dv)`` where they have it (e.g.
+    :meth:`rotto_dyn.contact3d.SoleContact.derivatives`) and by forward differences
+    otherwise, the controller's torques and state rates by forward differences of the
+    controller alone (a fraction of a right-hand side's cost). Needs ``nq == nv``, as
+    :func:`simulate` does."""
+    n, model, data = m.body.nv, m.body.model, m.body.data
+    ctrl, ext = m.controller, m.external
+    ext_derivatives = getattr(ext, "derivatives", None)
+    friction = np.broadcast_to(np.asarray(m.friction, float), (n,))
+
+    def parts(tt: float, y: Array) -> tuple[Array, Array]:
+        """the controller's torques and rates, the external forces where differenced"""
+        qq, vv, zz = y[:n], y[n : 2 * n], y[2 * n :]
+        tau = ctrl.torque(tt, qq, vv, zz) if ctrl is not None else np.zeros(n)
+        if ext is not None and ext_derivatives is None:
+            tau = tau + ext(tt, qq, vv)
+        dz = ctrl.dz(tt, qq, vv, zz) if (ctrl is not None and zz.size) else zz * 0.0
+        return tau, dz
+
+    def jac(tt: float, y: Array) -> Array:
+        y = np.asarray(y, float)
+        N = y.size
+        qq, vv = y[:n], y[n : 2 * n]
+        tau0, dz0 = parts(tt, y)
+        dtau, ddz = np.zeros((n, N)), np.zeros((N - 2 * n, N))
+        if ctrl is not None or (ext is not None and ext_derivatives is None):
+            for j in range(N):
+                h = FD_STEP * max(1.0, abs(float(y[j])))
+                yj = y.copy()
+                yj[j] += h
+                tau, dz = parts(tt, yj)
+                dtau[:, j] = (tau - tau0) / h
+                ddz[:, j] = (dz - dz0) / h
+        tau_total = tau0 - friction * vv
+        dtau[:, n : 2 * n] -= np.diag(friction)
+        if ext is not None and ext_derivatives is not None:
+            tau_total = tau_total + ext(tt, qq, vv)
+            dq, dv = ext_derivatives(tt, qq, vv)
+            dtau[:, :n] += dq
+            dtau[:, n : 2 * n] += dv
+        dadq, dadv, minv = pin.computeABADerivatives(model, data, qq, vv, tau_total)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        out = np.zeros((N, N))
+        out[:n, n : 2 * n] = np.eye(n)
+        out[n : 2 * n] = minv @ dtau
+        out[n : 2 * n, :n] += dadq
+        out[n : 2 * n, n : 2 * n] += dadv
+        out[2 * n :] = ddz
+        return out
+
+    return jac
+
+
 def _guard_events(m: Mode) -> list[Callable[[float, Array], float]]:
     n = m.body.nv
     out: list[Callable[[float, Array], float]] = []
@@ -497,6 +572,7 @@ def _segment(
         events=[*guards, _blow_up_event(m, s.max_speed), watch],
         dense_output=True,
         max_step=s.max_step,
+        **({"jac": flow_jacobian(m)} if s.jacobian == "model" and s.method in IMPLICIT else {}),
     )
     t_stop = float(sol.t[-1])
     if sol.sol is not None:  # the samples up to where it stopped, failed or not

@@ -210,3 +210,68 @@ def test_bad_contacts_are_refused(rigid) -> None:  # type: ignore[no-untyped-def
         SoleContact(rigid, {}, ground)
     with pytest.raises(RottoError, match="no feet"):
         spatial_floating(model("vlp"))
+
+
+#: the law's derivatives against its central differences, relative to the largest entry
+RTOL_LAW = 1e-6
+#: the generalized forces' derivatives (:meth:`SoleContact.derivatives`) against central
+#: differences of the forces, relative to the largest entry. By ``q``: the terms of the
+#: soles' geometry turning under the force are left out (``|F| r`` against ``k r^2``;
+#: measured 1.7e-3 to 3.2e-3 on these states); by ``v``: exact but for the differences'
+#: rounding (measured 3e-10)
+RTOL_TAU_Q, RTOL_TAU_V = 1e-2, 1e-7
+
+
+def _law_difference(contact: SoleContact, P: np.ndarray, V: np.ndarray, h: float = 1e-7):  # type: ignore[no-untyped-def]
+    """``d f_i / d p_i`` and ``d f_i / d v_i`` by central differences of the law."""
+    n = len(P)
+    Dp, Dv = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
+    for c in range(3):
+        e = np.zeros(3)
+        e[c] = h
+        for D, (X, Y) in ((Dp, (P + e, P - e)), (Dv, (V + e, V - e))):
+            args = ((X, V), (Y, V)) if D is Dp else ((P, X), (P, Y))
+            D[:, :, c] = (contact._law(*args[0])[0] - contact._law(*args[1])[0]) / (2 * h)
+    return Dp, Dv
+
+
+@pytest.mark.parametrize("slip_speed", [None, 5e-3])
+def test_the_contact_law_s_derivatives_are_its_differences(rigid, rng, slip_speed) -> None:  # type: ignore[no-untyped-def]
+    """Points off the ground, pressed and sticking, pressed and slipping (seeded), with and
+    without a slip speed: every derivative as the law's central differences."""
+    contact = SoleContact(rigid, FEET, Ground.surface("wood"), slip_speed=slip_speed)
+    P = rng.uniform(-1e-3, 1e-3, (40, 3))
+    V = np.concatenate([rng.uniform(-1e-3, 1e-3, (20, 3)), rng.uniform(-0.3, 0.3, (20, 3))])
+    F, touching, slipping = contact._law(P, V)
+    assert 5 <= int((touching & slipping).sum()) and 5 <= int((touching & ~slipping).sum())
+    Dp, Dv = contact.law_derivatives(P, V)
+    Ep, Ev = _law_difference(contact, P, V)
+    scale = max(np.abs(Ep).max(), np.abs(Ev).max())
+    assert np.abs(Dp - Ep).max() < RTOL_LAW * scale
+    assert np.abs(Dv - Ev).max() < RTOL_LAW * scale
+    assert not Dp[~touching].any() and not Dv[~touching].any()
+
+
+def test_the_contact_s_generalized_derivatives_match_its_differences(rng) -> None:  # type: ignore[no-untyped-def]
+    """ROTTO free on wood, its soles pressed in, tilted and moving (seeded states):
+    :meth:`SoleContact.derivatives` as central differences of the generalized forces."""
+    body = spatial_floating(model("rotto"))
+    contact = SoleContact(body, FEET, Ground.surface("wood"), slip_speed=5e-3)
+    h = 1e-7
+    for _ in range(3):
+        q = 0.01 * rng.standard_normal(body.nq)
+        q[2] = 0.0
+        v = 0.05 * rng.standard_normal(body.nv)
+        q[2] = -min(float(f.points[:, 2].min()) for f in contact.feet(q, v).values()) - 5e-3
+        feet = contact.feet(q, v).values()
+        assert sum(int(f.touching.sum()) for f in feet) >= 2
+        assert any(f.slipping.any() for f in feet)
+        dq, dv = contact.derivatives(0.0, q, v)
+        Eq, Ev = np.zeros_like(dq), np.zeros_like(dv)
+        for j in range(body.nv):
+            e = np.zeros(body.nv)
+            e[j] = h
+            Eq[:, j] = (contact(0.0, q + e, v) - contact(0.0, q - e, v)) / (2 * h)
+            Ev[:, j] = (contact(0.0, q, v + e) - contact(0.0, q, v - e)) / (2 * h)
+        assert np.abs(dq - Eq).max() < RTOL_TAU_Q * np.abs(Eq).max()
+        assert np.abs(dv - Ev).max() < RTOL_TAU_V * np.abs(Ev).max()

@@ -105,3 +105,116 @@ def test_a_failed_integration_keeps_its_samples_up_to_the_failure() -> None:
     assert 0.45 < log.t[-1] < 0.5
     stopped = float(log.message.split("at t = ")[1].split(" s")[0])
     assert stopped == pytest.approx(0.5, abs=0.05) and stopped >= log.t[-1]
+
+
+#: the flow's Jacobian (rotto_dyn.hybrid.flow_jacobian) against central differences of the
+#: flow, relative to each block's largest entry: exact up to the differences' error where
+#: the torques are smooth (measured up to 1e-7 on the double pendulum)
+RTOL_FLOW = 1e-6
+#: ... and on ROTTO's soles, where the soles' geometry turning under the ground's force is
+#: left out (:meth:`rotto_dyn.contact3d.SoleContact.derivatives`; measured 3e-3 to 5e-3)
+RTOL_FLOW_SOLES = 1e-2
+
+
+def _flow_differences(mode: Mode, t: float, y: np.ndarray, h: float = 1e-7) -> np.ndarray:
+    from rotto_dyn.hybrid import _flow
+
+    f = _flow(mode, [0])
+    out = np.zeros((y.size, y.size))
+    for j in range(y.size):
+        e = np.zeros(y.size)
+        e[j] = h * max(1.0, abs(y[j]))
+        out[:, j] = (f(t, y + e) - f(t, y - e)) / (2 * e[j])
+    return out
+
+
+def _blocks_agree(J: np.ndarray, E: np.ndarray, n: int, rtol: float) -> None:
+    """Each block of ``d(q', v', z')/d(q, v, z)`` within ``rtol`` of its largest entry."""
+    cuts = [slice(0, n), slice(n, 2 * n), slice(2 * n, J.shape[0])]
+    for rows in cuts:
+        for cols in cuts:
+            ref = E[rows, cols]
+            if ref.size and np.abs(ref).max() > 0:
+                assert np.abs(J[rows, cols] - ref).max() <= rtol * np.abs(ref).max()
+            else:
+                assert np.abs(J[rows, cols]).max(initial=0.0) <= 1e-9
+
+
+def test_the_flow_s_jacobian_is_its_differences(rng) -> None:  # type: ignore[no-untyped-def]
+    """A controlled double pendulum (the energy law of chapter 2: torques and a state),
+    with viscous friction and an external torque: :func:`flow_jacobian` as the central
+    differences of the whole right-hand side, at seeded states."""
+    from rotto_dyn.hybrid import flow_jacobian
+    from rotto_dyn.model import load_model
+
+    body = load_model("double_pendulum")
+
+    class Law:  # a smooth controller with a state of its own
+        n_states = 1
+
+        def torque(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+            return np.array([0.0, -3.0 * np.sin(q[1] - z[0]) - 0.2 * v[1] * v[0]])
+
+        def dz(self, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+            return np.array([q[0] * v[1] - z[0]])
+
+    mode = Mode(
+        "m",
+        body,
+        Law(),
+        friction=np.array([0.3, 0.1]),
+        external=lambda t, q, v: np.array([np.cos(q[0]) * v[1], 0.5 * q[1] ** 2]),
+    )
+    jac = flow_jacobian(mode)
+    for _ in range(3):
+        y = rng.uniform(-1.0, 1.0, 5)
+        _blocks_agree(jac(0.1, y), _flow_differences(mode, 0.1, y), 2, RTOL_FLOW)
+
+
+def test_the_3d_walk_s_flow_jacobian_is_its_differences(rng) -> None:  # type: ignore[no-untyped-def]
+    """ROTTO rocking on wood under the frontal law (its soles pressed, tilted and moving):
+    the model's Jacobian the BDF integrator uses against the flow's central differences."""
+    from rotto_dyn.hybrid import flow_jacobian
+    from walking.spatial import Rotto3D
+    from walking.spatial.frontal import SwingController, frontal_law
+
+    robot = Rotto3D("wood")
+    posture = robot.bent()
+    law = frontal_law(robot, lambda t: 1.5, "reaching", posture=posture)
+    mode = Mode("swing", robot.body, SwingController(robot, law, posture), external=robot.contact)
+    n = robot.body.nv
+    q0 = robot.equilibrium(posture)
+    for _ in range(2):
+        q = q0 + 1e-3 * rng.standard_normal(n)
+        v = 0.05 * rng.standard_normal(n)
+        y = np.concatenate([q, v, law.start(0.0, 1.0)])
+        assert sum(f.touching.sum() for f in robot.contact.feet(q, v).values()) >= 4
+        _blocks_agree(
+            flow_jacobian(mode)(0.3, y), _flow_differences(mode, 0.3, y), n, RTOL_FLOW_SOLES
+        )
+
+
+def test_the_model_s_jacobian_integrates_the_same_run() -> None:
+    """An implicit integration with the model's Jacobian takes the run the finite
+    differences' Jacobian takes (both under the same error control), on fewer right-hand
+    sides: a double pendulum released from 60 and -30 deg under friction, BDF, 3 s."""
+    from rotto_dyn.model import load_model
+
+    body = load_model("double_pendulum")
+    mode = Mode("m", body, friction=np.array([0.2, 0.05]))
+    logs = [
+        simulate(
+            {"m": mode},
+            "m",
+            np.radians([60.0, -30.0]),
+            np.zeros(2),
+            3.0,
+            settings=SimulationSettings(rtol=1e-9, atol=1e-9, method="BDF", jacobian=jac),
+        )
+        for jac in ("differences", "model")
+    ]
+    assert all(log.status == "completed" for log in logs)
+    np.testing.assert_allclose(logs[1].q, logs[0].q, atol=1e-6)
+    assert logs[1].rhs_evals < logs[0].rhs_evals
+    with pytest.raises(SimulationError, match="jacobian"):
+        SimulationSettings(jacobian="exact")  # type: ignore[arg-type]

@@ -23,7 +23,12 @@ if os.environ.get("CI"):
 else:
     mujoco = pytest.importorskip("mujoco")
 
-from walking.spatial.mujoco_engine import MujocoEngineError, MujocoRotto  # noqa: E402
+from walking.spatial.mujoco_engine import (  # noqa: E402
+    CONTROL_STEP,
+    TIMESTEP,
+    MujocoEngineError,
+    MujocoRotto,
+)
 
 #: the brief's bound on the masses of two models built from the same URDF
 RTOL_MASS = 1e-9
@@ -292,3 +297,40 @@ def test_a_push_reaches_mujocos_state(robot: Rotto3D, engine: MujocoRotto) -> No
     change = vcom[0] - vcom[1]
     np.testing.assert_allclose(change[:k], 0.0, atol=PUSH_JUMP)
     np.testing.assert_allclose(change[k], push.vector(float(q0[3])) / robot.mass, atol=PUSH_JUMP)
+
+
+#: MuJoCo's servos against the same loops' torques held over each step: one law, two
+#: sums of the same terms in another order, round-off (measured 2e-16 rad, 9e-14 N m)
+ATOL_SERVO, ATOL_SERVO_TAU = 1e-12, 1e-9
+
+
+def test_mujocos_servos_are_the_leg_loops(robot: Rotto3D) -> None:
+    """The leg loops (3.74)-(3.75) run by MuJoCo's position servos, their set points set
+    at every step, move the robot as the loops' torques applied by the engine: set points
+    swinging the hips (the loops saturating at their limit as they start), 0.3 s."""
+    ref = robot.posture()
+    hips = [robot.leg_names.index(f"{s}_hip_pitch") for s in ("left", "right")]
+
+    def swinging(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        out = ref.copy()
+        out[hips] += 0.1 + 0.2 * math.sin(20.0 * t)
+        return out
+
+    servo = LegLoops(swinging, robot.legs, robot.body.nv, robot.gains)
+
+    class Held:  # the same loops, seen by the engine as torques only
+        n_states = 0
+        torque, dz = servo.torque, servo.dz
+
+    engine = MujocoRotto(robot, control_step=TIMESTEP)
+    assert engine.substeps == 1
+    q0 = engine.standing_start()
+    a, b = (engine.run(c, 0.3, q0=q0, dt_log=1e-3) for c in (servo, Held()))
+    assert a.status == b.status == "completed"
+    assert np.abs(a.tau).max() == pytest.approx(robot.gains.M_max)
+    np.testing.assert_allclose(a.q, b.q, atol=ATOL_SERVO)
+    np.testing.assert_allclose(a.tau, b.tau, atol=ATOL_SERVO_TAU)
+    coarse = MujocoRotto(robot)
+    assert coarse.substeps == round(CONTROL_STEP / coarse.timestep) > 1
+    with pytest.raises(MujocoEngineError, match="control step"):
+        MujocoRotto(robot, control_step=0.0)

@@ -174,8 +174,15 @@ class SwingController:
         self.sway = Sway.of(self.robot)
         self.n_states = self.law.n_states
 
+    @property
+    def gains(self) -> LegGains:
+        """The loops' gains (:class:`walking.spatial.robot.LoopController`): the robot's."""
+        return self.robot.gains
+
     def setpoints(self, t: float, q: Array, v: Array, z: Array) -> Array:
         return self.sway.apply(self.posture.copy(), self.law.alpha(t, q, v, z))
+
+    leg_setpoints = setpoints
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
         return _loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
@@ -230,9 +237,9 @@ def setpoint(Hs: float | Callable[[float], float], ramp: float = 0.0) -> Callabl
 
 def default_settings(dt_log: float = 5e-3) -> SimulationSettings:
     """The integration of a frontal or 3-D run: BDF at :data:`walking.spatial.robot.TOL`
-    (measured on 2 s of rocking from a 2 deg tilt: BDF took 33,000 right-hand sides, LSODA
-    twice the wall time)."""
-    return SimulationSettings(rtol=TOL, atol=TOL, method="BDF", dt_log=dt_log)
+    with the model's Jacobian (:func:`rotto_dyn.hybrid.flow_jacobian`; BENCHMARKS.md:
+    half the right-hand sides of scipy's differences, and Radau and LSODA slower)."""
+    return SimulationSettings(rtol=TOL, atol=TOL, method="BDF", dt_log=dt_log, jacobian="model")
 
 
 @dataclass(frozen=True)

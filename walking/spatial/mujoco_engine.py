@@ -44,10 +44,14 @@ cone and 1.02-1.05 s in rotto, the robot hops (both feet off) twice in the first
 and it turns by 3.5 deg and creeps 77 mm backwards in 6 s (elliptic cone 0.1 deg and
 16 mm, rotto 0.02 deg and 10 mm).
 
-A run (:meth:`MujocoRotto.run`) calls the controller at every MuJoCo step on the state
-mapped to rotto's coordinates, holds its torques over the step (``qfrc_applied`` on the
-twelve leg dofs) and advances the controller's states ``z`` by explicit Euler at the
-same step. The step and integrator were chosen by measurement (:data:`TIMESTEP`).
+A run (:meth:`MujocoRotto.run`) calls the controller on the state mapped to rotto's
+coordinates and advances its states ``z`` by explicit Euler between calls. A controller of
+the leg loops' set points (:class:`walking.spatial.robot.LoopController`, the gains of the
+robot: the frontal swing's and the walk's) hands MuJoCo its twelve set points every
+:data:`CONTROL_STEP`, and MuJoCo's own position servos (3.74)-(3.75) run the loops at every
+step; any other controller is called at every MuJoCo step and its torques are held over
+the step (``qfrc_applied`` on the twelve leg dofs). The step, the control step and the
+integrator were chosen by measurement (:data:`TIMESTEP`, :data:`CONTROL_STEP`).
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import numpy as np
@@ -67,7 +71,7 @@ from rotto_dyn.hybrid import Controller, Event, Guard, SimLog, Status
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
 from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT
-from walking.spatial.robot import FEET, SIDES, Rotto3D
+from walking.spatial.robot import FEET, SIDES, LoopController, Rotto3D
 
 if TYPE_CHECKING:
     from walking.spatial.walk import Push, WalkRun
@@ -98,6 +102,13 @@ SPIN_ROLL = (0.005, 0.0001)
 #: amplitude and 5 mJ in the cycles' mean energy. 5e-5 s keeps a factor 1.8 from the
 #: limit.
 TIMESTEP = 5e-5
+#: how often a controller of the leg loops' set points is called [s]: MuJoCo runs the
+#: loops themselves at every step (:func:`mujoco_model`'s position servos) on set points held
+#: between calls. Measured on 6 s of frontal rocking at 1.5 J (the reaching law): called
+#: every 0.25 and 0.5 ms, the last 2 s's amplitude and mean energy are those of a call at
+#: every step (5e-5 s) within 0.003 deg and 3 mJ, at a quarter of the wall time; every 1 ms
+#: the robot hops (both soles off the ground) 45 ms after the start
+CONTROL_STEP = 5e-4
 #: MuJoCo's integrator: Euler (MuJoCo's semi-implicit default). Implicitfast gave the same
 #: states (to 3e-8 rad over 2 s of rocking: it treats implicitly only velocity-dependent
 #: forces MuJoCo knows of, and there are none here); RK4 the same figures at 1.4 times the
@@ -180,6 +191,20 @@ def mujoco_model(
         contype=0,
         conaffinity=1,
     )
+    g = robot.gains
+    for name in robot.leg_names:  # the leg loops (3.74)-(3.75) as position servos
+        spec.add_actuator(
+            name=f"{name}_loop",
+            target=name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            gainprm=[g.K_p] + [0.0] * 9,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            biasprm=[0.0, -g.K_p, -g.K_D] + [0.0] * 7,
+            forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            forcerange=[-g.M_max, g.M_max],
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+        )
     corners = sole_points()
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     half, centre = 0.5 * (hi - lo), 0.5 * (hi + lo)
@@ -252,6 +277,8 @@ class MujocoRotto:
         friction: the contacts' Coulomb coefficient (default the robot's ground's).
         integrator: one of :data:`INTEGRATORS` (:data:`INTEGRATOR`).
         cone: the friction cone, one of :data:`CONES` (:data:`CONE`).
+        control_step: how often a controller of the leg loops' set points is called [s]
+            (:data:`CONTROL_STEP`, rounded to whole MuJoCo steps; :meth:`run`).
     """
 
     def __init__(
@@ -261,9 +288,18 @@ class MujocoRotto:
         friction: float | None = None,
         integrator: str = INTEGRATOR,
         cone: str = CONE,
+        control_step: float = CONTROL_STEP,
     ) -> None:
         self.robot = robot
         self.model = mujoco_model(robot, timestep, friction, integrator, cone)
+        if not (
+            isinstance(control_step, int | float)
+            and math.isfinite(control_step)
+            and control_step > 0
+        ):
+            raise MujocoEngineError(f"control step {control_step!r} s must be finite and positive")
+        #: MuJoCo steps per call of a :class:`walking.spatial.robot.LoopController`
+        self.substeps = max(1, round(control_step / self.timestep))
         self.data = mujoco.MjData(self.model)
         m, n = self.model, robot.body.nq
         if robot.body.nv != n or m.nv != n:
@@ -427,12 +463,13 @@ class MujocoRotto:
         Starts at ``(q0, v0)`` in rotto's coordinates: by default MuJoCo's standing state
         (:meth:`standing`: rotto's equilibrium let settle on MuJoCo's contacts); ``v0``
         defaults to rest when ``q0`` is given. The controller's states start at ``z0``,
-        else ``controller.start()`` if it has one, else zeros. Each step maps MuJoCo's
-        state to rotto's, applies the controller's twelve leg torques (the base entries
-        must be exactly zero), steps MuJoCo and advances ``z`` by explicit Euler with
-        ``controller.dz``.
+        else ``controller.start()`` if it has one, else zeros. Each call maps MuJoCo's
+        state to rotto's, sets a :class:`walking.spatial.robot.LoopController`'s set points
+        on MuJoCo's servos for the next :attr:`substeps` steps, or any other controller's
+        twelve leg torques (the base entries must be exactly zero) for the next step, and
+        advances ``z`` by explicit Euler with ``controller.dz`` over those steps.
 
-        Logs every ``dt_log`` [s] (rounded to a whole number of steps) and the final
+        Logs every ``dt_log`` [s] (rounded to a whole number of calls) and the final
         state: ``t``, ``q``, ``v``, ``tau``, ``z``, ``energy`` (:meth:`Rotto3D.energy`,
         rotto's ``H`` at MuJoCo's state) and in ``extras["normal"]`` the vertical ground
         force on each sole ``(N, 2)`` [N], left then right (:meth:`sole_forces`, MuJoCo's
@@ -459,8 +496,14 @@ class MujocoRotto:
         if not (math.isfinite(dt_log) and dt_log > 0):
             raise MujocoEngineError(f"log interval {dt_log} s must be finite and positive")
         robot, m, d, h = self.robot, self.model, self.data, self.timestep
-        every = max(1, round(dt_log / h))
-        n_steps = max(1, round(duration / h))
+        servo = self._servo(controller)
+        sub = self.substeps if servo else 1  # MuJoCo steps per controller call
+        if servo:
+            m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        else:
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        every = max(1, round(dt_log / (sub * h)))
+        n_ticks = max(1, round(duration / (sub * h)))
         if q0 is None:
             q, v = self.standing()
         else:
@@ -478,25 +521,13 @@ class MujocoRotto:
         last = [float(g.fn(0.0, q, v, z)) for g in guards]
         status: Status = "completed"
         message = f"ran {duration} s"
-        legs, leg_v = self._legs, self._leg_v
         steps = 0
         start = time.perf_counter()
-        for k in range(n_steps):
-            t = k * h
-            tau = np.asarray(controller.torque(t, q, v, z), dtype=float)
-            if tau.shape != (robot.body.nv,):
-                raise MujocoEngineError(
-                    f"the controller's torque has shape {tau.shape}, not ({robot.body.nv},)"
-                )
-            if np.any(tau[:6] != 0.0):
-                raise MujocoEngineError(
-                    f"the controller puts {tau[:6].tolist()} on the base coordinates; "
-                    "ROTTO's base is not actuated"
-                )
+        for k in range(n_ticks):
+            t = k * sub * h
+            tau = self._drive(controller, servo, t, q, v, z, log=k % every == 0)
             dz = np.asarray(controller.dz(t, q, v, z), dtype=float)
-            d.qfrc_applied[leg_v] = tau[legs]
             mujoco.mj_step(m, d)
-            steps += 1
             if k % every == 0:  # the sample at the step's start, with that step's forces
                 log.t.append(t)
                 log.q.append(q)
@@ -505,21 +536,25 @@ class MujocoRotto:
                 log.z.append(z)
                 log.energy.append(robot.energy(q, v))
                 log.normal.append(self.sole_forces(d))
-            z = z + h * dz
+            for _ in range(sub - 1):
+                mujoco.mj_step(m, d)
+            steps += sub
+            z = z + sub * h * dz
+            t_next = (k + 1) * sub * h
             if int(d.warning[bad].number) > warned:
                 status, message = "diverged", f"MuJoCo's accelerations blew up at t = {t:.5f} s"
                 break
             q, v = self.to_rotto(d, yaw_near=float(q[3]))
             if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(z).all()):
-                status, message = "diverged", f"non-finite state at t = {t + h:.5f} s"
+                status, message = "diverged", f"non-finite state at t = {t_next:.5f} s"
                 break
             if fall and (q[2] < FALL_HEIGHT or max(abs(q[4]), abs(q[5])) > FALL_TILT):
-                status, message = "terminated", f"fell at t = {t + h:.4f} s"
+                status, message = "terminated", f"fell at t = {t_next:.4f} s"
                 break
             if guards:
-                q, v, z, ended = self._guards(guards, last, t + h, q, v, z, events)
+                q, v, z, ended = self._guards(guards, last, t_next, q, v, z, events)
                 if ended is not None:
-                    status, message = "terminated", f"guard {ended} at t = {t + h:.5f} s"
+                    status, message = "terminated", f"guard {ended} at t = {t_next:.5f} s"
                     break
         wall = time.perf_counter() - start
         if status != "diverged":
@@ -547,6 +582,49 @@ class MujocoRotto:
             },
             bodies={"mujoco": self.robot.body},
         )
+
+    def _servo(self, controller: Controller) -> bool:
+        """Whether MuJoCo runs ``controller``'s loops itself: a
+        :class:`walking.spatial.robot.LoopController` with the gains the model's servos
+        were built with."""
+        gains = getattr(controller, "gains", None)
+        return callable(getattr(controller, "leg_setpoints", None)) and gains == self.robot.gains
+
+    def _drive(
+        self,
+        controller: Controller,
+        servo: bool,
+        t: float,
+        q: Array,
+        v: Array,
+        z: Array,
+        log: bool,
+    ) -> Array:
+        """Set MuJoCo's inputs for the coming steps: the servos' set points, or the
+        controller's torques held on the leg dofs. Returns the torques at ``(t, q, v, z)``
+        (with servos, computed only for a ``log`` sample: zeros otherwise)."""
+        nv = self.robot.body.nv
+        if servo:
+            loops = cast("LoopController", controller)
+            ref = np.asarray(loops.leg_setpoints(t, q, v, z), dtype=float)
+            if ref.shape != (len(self._legs),):
+                raise MujocoEngineError(
+                    f"the controller's set points have shape {ref.shape}, not ({len(self._legs)},)"
+                )
+            self.data.ctrl[:] = ref
+            if not log:
+                return np.zeros(nv)
+        tau = np.asarray(controller.torque(t, q, v, z), dtype=float)
+        if tau.shape != (nv,):
+            raise MujocoEngineError(f"the controller's torque has shape {tau.shape}, not ({nv},)")
+        if np.any(tau[:6] != 0.0):
+            raise MujocoEngineError(
+                f"the controller puts {tau[:6].tolist()} on the base coordinates; "
+                "ROTTO's base is not actuated"
+            )
+        if not servo:
+            self.data.qfrc_applied[self._leg_v] = tau[self._legs]
+        return tau
 
     def _guards(
         self,
@@ -591,8 +669,8 @@ class MujocoRotto:
         tau = np.asarray(controller.torque(t, q, v, z), dtype=float)
         scratch = mujoco.MjData(self.model)
         scratch.qpos[:], scratch.qvel[:] = self.data.qpos, self.data.qvel
-        if tau.shape == (self.robot.body.nv,):
-            scratch.qfrc_applied[self._leg_v] = tau[self._legs]
+        scratch.ctrl[:] = self.data.ctrl
+        scratch.qfrc_applied[:] = self.data.qfrc_applied
         mujoco.mj_forward(self.model, scratch)
         log.t.append(t)
         log.q.append(q)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -90,6 +91,18 @@ SetpointFn = Callable[[float, Array, Array], Array]
 """``q_s = law(t, q, v)``: the set points of the twelve leg joints [rad]."""
 
 
+class LoopController(Protocol):
+    """A :class:`rotto_dyn.hybrid.Controller` whose torques are the leg loops (3.74)-(3.75)
+    with ``gains`` on the set points ``leg_setpoints``: an engine may run the loops itself
+    (MuJoCo's position actuators, :mod:`walking.spatial.mujoco_engine`) and ask only for
+    the set points."""
+
+    @property
+    def gains(self) -> LegGains: ...
+
+    def leg_setpoints(self, t: float, q: Array, v: Array, z: Array) -> Array: ...
+
+
 @dataclass
 class LegLoops:
     """Position loops on the twelve leg joints (:class:`rotto_dyn.hybrid.Controller`)."""
@@ -99,6 +112,10 @@ class LegLoops:
     nv: int
     gains: LegGains = field(default_factory=LegGains)
     n_states: int = 0
+
+    def leg_setpoints(self, t: float, q: Array, v: Array, z: Array) -> Array:
+        """The twelve set points the loops track [rad] (:class:`LoopController`)."""
+        return self.setpoints(t, q, v)
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
         g, j = self.gains, self.legs

@@ -77,7 +77,7 @@ from walking.spatial.frontal import (
     frontal_rate,
     setpoint,
 )
-from walking.spatial.robot import KNEE_BENT, Rotto3D, Sway
+from walking.spatial.robot import KNEE_BENT, LegGains, Rotto3D, Sway
 
 #: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
 #: ``2 asin(0.045 / 0.66)``
@@ -326,6 +326,13 @@ class WalkController:
             ref[self.ref_index[f"{swing}_hip_yaw"]] = self.shape.turn * p
             ref[self.ref_index[f"{stance}_hip_yaw"]] = self.shape.turn * (1.0 - p)
         return self.sway.apply(ref, self.law.alpha(t, q, v, z, 1.0 if z[-5] > 0 else -1.0))
+
+    @property
+    def gains(self) -> LegGains:
+        """The loops' gains (:class:`walking.spatial.robot.LoopController`): the robot's."""
+        return self.robot.gains
+
+    leg_setpoints = setpoints
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
         return _loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
