@@ -254,8 +254,9 @@ def joint_torque(mode: Mode, t: float, q: Array, v: Array, z: Array) -> Array:
     if mode.controller is not None:
         tau = tau + mode.controller.torque(t, q, v, z)
     friction = mode.friction
-    # a number is tested as one (np.any on a float costs as much as the friction term)
-    if friction != 0.0 if isinstance(friction, float) else np.any(friction):
+    # a number is tested as one, an array by its own method (np.any costs twice as much:
+    # this runs at every right-hand side)
+    if friction != 0.0 if isinstance(friction, float | int) else np.asarray(friction).any():
         tau = tau - np.asarray(friction) * v
     if mode.external is not None:
         tau = tau + mode.external(t, q, v)

@@ -8,6 +8,7 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+import pytest
 from conftest import run_bench
 
 #: switch times of the VLP feedback, rotto against the hand-written baseline [s]: the same
@@ -80,12 +81,30 @@ def test_vlp_feedback_baseline_switches_when_rotto_does() -> None:
     np.testing.assert_allclose(ours, times, atol=SWITCH_TIME_ATOL, rtol=0)
 
 
+#: the quick 3-D walks' distances [m]: rotto's with the model's Jacobian against the
+#: differences' (the integrator's tolerance, 1e-7), MuJoCo's with its servos' set points
+#: held 0.5 ms against those set at every step
+SAME_WALK, HELD_WALK = 1e-7, 5e-5
+
+
 def test_walk3d_benchmark_quick(tmp_path: Path) -> None:
-    """Both engines walk the same 1 s and the table says how fast, against real time."""
+    """Both engines walk the same 1 s, each with and without its speed-up, and the table
+    says how fast, against real time; the speed-ups change the work, not the walk: the
+    model's Jacobian takes fewer right-hand sides, and the walks end where their
+    baselines do (rotto's within its integrator's tolerance, measured 1e-9 m; MuJoCo's
+    within what the set points held 0.5 ms move it, measured 2.4e-6 m over the 1 s)."""
     stdout, data = run_bench("walk3d.py", tmp_path / "walk3d.json")
     rows = {r["engine"]: r for r in data["rows"]}  # type: ignore[index]
-    assert set(rows) == {"rotto", "mujoco"}
+    assert set(rows) == {"rotto", "rotto-differences", "mujoco", "mujoco-every-step"}
     for r in rows.values():
         assert r["status"] == "completed" and r["realtime"] > 0
         assert r["realtime"] == np.float64(r["simulated_s"]) / r["best_s"]
-    assert "x real time" in stdout and "rotto/MuJoCo" in stdout
+    assert rows["rotto"]["rhs_or_steps"] < rows["rotto-differences"]["rhs_or_steps"]
+    assert rows["mujoco"]["rhs_or_steps"] == rows["mujoco-every-step"]["rhs_or_steps"]
+    assert rows["rotto"]["distance_m"] == pytest.approx(
+        rows["rotto-differences"]["distance_m"], abs=SAME_WALK
+    )
+    assert rows["mujoco"]["distance_m"] == pytest.approx(
+        rows["mujoco-every-step"]["distance_m"], abs=HELD_WALK
+    )
+    assert "x real time" in stdout and "rotto/MuJoCo" in stdout and "speed-ups" in stdout

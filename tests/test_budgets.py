@@ -205,4 +205,6 @@ def test_a_collapsed_step_size_ends_stalled() -> None:
     assert "step size collapsed" in log.message
     stopped = float(log.message.split(" at t = ")[1].split(" s")[0])
     assert 0.0 < log.t[-1] <= stopped < 1e-3  # samples up to where it stuck, not to t_end
-    assert log.wall_s < 0.1 * WATCHDOG.timeout_s
+    # the stall rule ended it, long before the wall-clock budget (a loaded 2-core machine
+    # has taken 1.06 s here, idle 0.3 s)
+    assert log.wall_s < 0.5 * WATCHDOG.timeout_s

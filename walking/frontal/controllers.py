@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -98,7 +99,7 @@ class OptimalLaw:
         tp = _PENDULUM
         phi, alpha = s * q[0], s * q[1] + tp.gamma1
         p = phi + _F(alpha)
-        cand = np.linspace(-a_star, a_star, self.n_grid)
+        cand = a_star * _unit_grid(self.n_grid)
         a_c = cand + tp.gamma1
         x = p - _F(a_c)
         f = (
@@ -112,6 +113,15 @@ class OptimalLaw:
 
 
 _PENDULUM = TwoLinkPendulum.frontal()
+
+
+@cache
+def _unit_grid(n: int) -> Array:
+    """``n`` points evenly over ``[-1, 1]`` (the law's candidates, scaled; built once: it
+    is evaluated at every right-hand side)."""
+    grid = np.linspace(-1.0, 1.0, n)
+    grid.flags.writeable = False
+    return grid
 
 
 def _F(alpha: Array | float) -> Array:
