@@ -296,3 +296,24 @@ def test_family_set_points_parse() -> None:
     for bad in ("1:0:0.1", "0:1", "0:1:0", "-1:1:0.5"):
         with pytest.raises(WalkError, match="family"):
             parse_family(bad)
+
+
+#: the backward walk of the test: its length [s], and its fewest steps (measured: 40 in 30 s)
+BACKWARD_S, BACKWARD_STEPS = 8.0, 9
+
+
+def test_walks_backward_with_its_knee_and_slips_with_the_forward_one() -> None:
+    """Section 5.3's backward walk (the knee factor 0.9 in (4.17)): with the backward knee
+    flexion (:data:`walking.sagittal.controller.KNEE_MAX`) every step goes backward, on
+    alternate feet, without a fall; with the forward walk's 40 deg the stance foot slips
+    in the first step, the friction cone left (the reason the default differs)."""
+    from walking.sagittal.controller import KNEE_MAX
+
+    back = WalkParameters(direction="backward", knee_max=KNEE_MAX["backward"])
+    res = Walker(NOMINAL, params=back).run(BACKWARD_S)
+    assert res.status == "walking", res.message
+    assert res.step_times.size >= BACKWARD_STEPS
+    assert np.all(res.step_lengths < -0.15)
+    assert np.max(np.abs(res.log.q[:, 0] + res.log.q[:, 1] + res.log.q[:, 2])) < math.radians(30)
+    slipped = Walker(NOMINAL, params=replace(back, knee_max=KNEE_MAX["forward"])).run(2.0)
+    assert slipped.status == "fell" and "slips" in slipped.message

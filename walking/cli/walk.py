@@ -101,7 +101,7 @@ _REQUEST = (
 
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
-    from walking.sagittal.controller import WalkParameters
+    from walking.sagittal.controller import KNEE_MAX, WalkParameters
     from walking.sagittal.walk import Walker, parse_push, parse_schedule
 
     resume = interrupted_walk(args, _REQUEST)
@@ -118,7 +118,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         amplitude=amplitude,
         law=args.law,
         direction=args.direction,
-        knee_max=math.radians(args.knee_max),
+        knee_max=KNEE_MAX[args.direction] if args.knee_max is None else math.radians(args.knee_max),
     )
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
     pushes = [parse_push(p) for p in args.push or ()]
@@ -335,10 +335,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     five.add_argument(
         "--knee-max",
         type=number(0.0, 90.0, lo_open=True),
-        default=40.0,
+        default=None,
         metavar="DEG",
-        help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40; not given by "
-        "the thesis)",
+        help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40 forward, 10 "
+        "backward: not given by the thesis; backward, a bent knee slips the stance foot)",
     )
     _duration(five, 30.0)
     five.add_argument(

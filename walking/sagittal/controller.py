@@ -88,6 +88,12 @@ ACTUATED = (1, 2, 3, 4)
 SWAP = (3, 2, 1, 0)
 #: the thesis's knee factors of (4.17)
 KNEE_FACTOR = {"forward": 1.1, "backward": 0.9}
+#: the swing knee's largest flexion ``phi_kmax`` [rad] by direction (assumed: section 5.3
+#: gives none). Measured at 1 J on rigid ground (BENCHMARKS.md, "Five-mass walk: backward"):
+#: backward, at 40 deg the stance foot slips in the first step (|f_x| / f_z = 0.97 against
+#: mu = 0.8), at 15, 20 and 25 deg the robot falls within 5 s, at 10 deg it walks (30 s,
+#: 40 steps, a stable cycle)
+KNEE_MAX = {"forward": math.radians(40.0), "backward": math.radians(10.0)}
 
 
 #: ``sign(omega1)`` of (4.19)-(4.20), and the branch of (4.16) on the sign of ``omega1
@@ -125,9 +131,9 @@ class WalkParameters:
 
     amplitude: float = math.radians(20.0)
     """``A = phi_2max`` [rad] (section 5.3: 20 deg)"""
-    knee_max: float = math.radians(40.0)
+    knee_max: float = KNEE_MAX["forward"]
     """``phi_kmax`` [rad], the swing knee's largest flexion (assumed: about 4 cm of swing
-    clearance on the 0.7 m leg)"""
+    clearance on the 0.7 m leg; backward, :data:`KNEE_MAX`'s)"""
     lean_max: float = math.radians(3.0)
     """``Delta phi_4max`` [rad] (assumed)"""
     lean_offset: float = 0.0
