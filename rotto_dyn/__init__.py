@@ -24,6 +24,7 @@ from rotto_dyn.bodies import full_configuration, robot_of
 from rotto_dyn.check import CheckResult
 from rotto_dyn.check import run_all as run_checks
 from rotto_dyn.compliant import CompliantGround, Ground, PlanarFloating, planar_floating
+from rotto_dyn.contact import ContactModel
 from rotto_dyn.contact3d import (
     ContactError,
     FootContact,
@@ -89,6 +90,7 @@ __all__ = [
     "Contact",
     "CheckResult",
     "CompliantGround",
+    "ContactModel",
     "ContactError",
     "ContinuationSettings",
     "Controller",

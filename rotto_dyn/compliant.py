@@ -17,6 +17,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from rotto_dyn.contact import ContactModel
 from rotto_dyn.errors import RottoError
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
@@ -105,9 +106,10 @@ def planar_floating(robot: RobotModel, plane: Plane) -> PlanarFloating:
     return PlanarFloating(floating_model(robot, base, f"planar_{plane}"), robot, plane)
 
 
-class CompliantGround:
+class CompliantGround(ContactModel):
     """Generalized forces of the ground on the feet of ``body`` (a :func:`planar_floating`
-    model): use as ``Mode(external=CompliantGround(...))``."""
+    model): use as ``Mode(external=CompliantGround(...))``
+    (:class:`rotto_dyn.contact.ContactModel`; its derivatives differenced)."""
 
     def __init__(self, body: MultiBody, feet: list[str], ground: Ground, plane: Plane) -> None:
         self.body, self.ground = body, ground

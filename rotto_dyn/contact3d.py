@@ -42,6 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from rotto_dyn.compliant import Ground, floating_model
+from rotto_dyn.contact import ContactModel
 from rotto_dyn.errors import RottoError
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
@@ -135,9 +136,10 @@ class FootContact:
         return (fz @ self.points) / total
 
 
-class SoleContact:
+class SoleContact(ContactModel):
     """The ground under the soles of a :class:`SpatialFloating` model (module docstring):
-    use as ``Mode(external=SoleContact(...))``."""
+    use as ``Mode(external=SoleContact(...))`` (:class:`rotto_dyn.contact.ContactModel`,
+    its derivatives analytic)."""
 
     def __init__(
         self,

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
+from rotto_dyn.contact import ContactModel
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
 
@@ -380,15 +381,15 @@ def flow_jacobian(m: Mode) -> Callable[[float, Array], Array]:
     """``d/dy`` of mode ``m``'s flow ``y' = (v, a, z')`` at ``(t, y)``, for an implicit
     integrator: ``a = ABA(q, v, tau)`` differentiated by Pinocchio
     (``computeABADerivatives``, the torques held) and, through ``M^-1``, the torques'
-    own derivatives: the viscous friction's exactly, the external forces' from their
-    ``derivatives(t, q, v) -> (d tau/dq, d tau/dv)`` where they have it (e.g.
-    :meth:`rotto_dyn.contact3d.SoleContact.derivatives`) and by forward differences
-    otherwise, the controller's torques and state rates by forward differences of the
-    controller alone (a fraction of a right-hand side's cost). Needs ``nq == nv``, as
-    :func:`simulate` does."""
+    own derivatives: the viscous friction's exactly, the external forces' from
+    :meth:`rotto_dyn.contact.ContactModel.derivatives` where they are a contact model
+    (:meth:`rotto_dyn.contact3d.SoleContact.derivatives`: analytic) and by forward
+    differences otherwise, the controller's torques and state rates by forward
+    differences of the controller alone (a fraction of a right-hand side's cost). Needs
+    ``nq == nv``, as :func:`simulate` does."""
     n, model, data = m.body.nv, m.body.model, m.body.data
     ctrl, ext = m.controller, m.external
-    ext_derivatives = getattr(ext, "derivatives", None)
+    ext_derivatives = ext.derivatives if isinstance(ext, ContactModel) else None
     friction = np.broadcast_to(np.asarray(m.friction, float), (n,))
 
     def parts(tt: float, y: Array) -> tuple[Array, Array]:

@@ -53,6 +53,27 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     items.sort(key=lambda i: (rank.get(i.nodeid.split("::", 1)[0], len(HEAVY_FILES)), order[id(i)]))
 
 
+def under_both_jacobians(mode, q0, t_end: float, tol: float) -> tuple:  # type: ignore[no-untyped-def]
+    """``mode`` simulated from ``(q0, 0)`` for ``t_end`` [s] by BDF at ``tol``, with scipy's
+    differences for the Jacobian and with the model's (:func:`rotto_dyn.hybrid.flow_jacobian`):
+    the two logs, both checked completed."""
+    from rotto_dyn.hybrid import SimulationSettings, simulate
+
+    logs = tuple(
+        simulate(
+            {mode.name: mode},
+            mode.name,
+            np.asarray(q0, float),
+            np.zeros(mode.body.nv),
+            t_end,
+            settings=SimulationSettings(rtol=tol, atol=tol, method="BDF", jacobian=jacobian),
+        )
+        for jacobian in ("differences", "model")
+    )
+    assert all(log.status == "completed" for log in logs), [log.message for log in logs]
+    return logs
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import under_both_jacobians
 
 from rotto_dyn.hybrid import Mode, SimulationError, SimulationSettings, simulate
 from walking.vlp.relay import extremes, relay_modes, run_relay
@@ -202,19 +203,8 @@ def test_the_model_s_jacobian_integrates_the_same_run() -> None:
 
     body = load_model("double_pendulum")
     mode = Mode("m", body, friction=np.array([0.2, 0.05]))
-    logs = [
-        simulate(
-            {"m": mode},
-            "m",
-            np.radians([60.0, -30.0]),
-            np.zeros(2),
-            3.0,
-            settings=SimulationSettings(rtol=1e-9, atol=1e-9, method="BDF", jacobian=jac),
-        )
-        for jac in ("differences", "model")
-    ]
-    assert all(log.status == "completed" for log in logs)
-    np.testing.assert_allclose(logs[1].q, logs[0].q, atol=1e-6)
-    assert logs[1].rhs_evals < logs[0].rhs_evals
+    differences, model = under_both_jacobians(mode, np.radians([60.0, -30.0]), 3.0, 1e-9)
+    np.testing.assert_allclose(model.q, differences.q, atol=1e-6)
+    assert model.rhs_evals < differences.rhs_evals
     with pytest.raises(SimulationError, match="jacobian"):
         SimulationSettings(jacobian="exact")  # type: ignore[arg-type]
