@@ -185,13 +185,13 @@ class SwingController:
     leg_setpoints = setpoints
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
-        return _loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
+        return loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
 
     def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
         return self.law.dz(t, q, v, z)
 
 
-def _loop_torques(robot: Rotto3D, ref: Array, q: Array, v: Array) -> Array:
+def loop_torques(robot: Rotto3D, ref: Array, q: Array, v: Array) -> Array:
     """(3.74)-(3.75) on the twelve leg joints."""
     g: LegGains = robot.gains
     j = robot.legs

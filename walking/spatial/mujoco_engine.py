@@ -70,7 +70,7 @@ from rotto_dyn.contact3d import sole_points
 from rotto_dyn.hybrid import Controller, Event, Guard, SimLog, Status
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
-from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT
+from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT, loop_torques
 from walking.spatial.robot import FEET, SIDES, LoopController, Rotto3D
 
 if TYPE_CHECKING:
@@ -602,7 +602,8 @@ class MujocoRotto:
     ) -> Array:
         """Set MuJoCo's inputs for the coming steps: the servos' set points, or the
         controller's torques held on the leg dofs. Returns the torques at ``(t, q, v, z)``
-        (with servos, computed only for a ``log`` sample: zeros otherwise)."""
+        (with servos, the loops' on the set points, computed only for a ``log`` sample:
+        zeros otherwise)."""
         nv = self.robot.body.nv
         if servo:
             loops = cast("LoopController", controller)
@@ -612,8 +613,9 @@ class MujocoRotto:
                     f"the controller's set points have shape {ref.shape}, not ({len(self._legs)},)"
                 )
             self.data.ctrl[:] = ref
-            if not log:
-                return np.zeros(nv)
+            # the servos' torques at the call: the loops on these set points (not the
+            # controller's torque, which would compute its set points again)
+            return loop_torques(self.robot, ref, q, v) if log else np.zeros(nv)
         tau = np.asarray(controller.torque(t, q, v, z), dtype=float)
         if tau.shape != (nv,):
             raise MujocoEngineError(f"the controller's torque has shape {tau.shape}, not ({nv},)")
@@ -622,8 +624,7 @@ class MujocoRotto:
                 f"the controller puts {tau[:6].tolist()} on the base coordinates; "
                 "ROTTO's base is not actuated"
             )
-        if not servo:
-            self.data.qfrc_applied[self._leg_v] = tau[self._legs]
+        self.data.qfrc_applied[self._leg_v] = tau[self._legs]
         return tau
 
     def _guards(

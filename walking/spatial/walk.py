@@ -69,12 +69,12 @@ from walking.spatial.frontal import (
     GAMMA,
     HALF_SWING,
     FrontalLaw,
-    _loop_torques,
     default_settings,
     fall_guard,
     frontal_angle,
     frontal_law,
     frontal_rate,
+    loop_torques,
     setpoint,
 )
 from walking.spatial.robot import KNEE_BENT, LegGains, Rotto3D, Sway
@@ -335,7 +335,7 @@ class WalkController:
     leg_setpoints = setpoints
 
     def torque(self, t: float, q: Array, v: Array, z: Array) -> Array:
-        return _loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
+        return loop_torques(self.robot, self.setpoints(t, q, v, z), q, v)
 
     def dz(self, t: float, q: Array, v: Array, z: Array) -> Array:
         r = self.pacing.r(frontal_angle(q), frontal_rate(v))
