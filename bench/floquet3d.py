@@ -52,8 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from walking.spatial import Rotto3D
+    from walking.spatial.controller import StepShape, controller
     from walking.spatial.stride import StrideMap, fixed_point, section_state
-    from walking.spatial.walk import StepShape, controller, walk
+    from walking.spatial.walk import walk
 
     if args.quick:
         args.walk, args.chord, args.strides = 7.0, 0, 2

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import sys
@@ -36,7 +37,9 @@ STEP_S = 0.5
 
 def _walk(job: dict[str, Any]) -> dict[str, Any]:
     from walking.spatial import Rotto3D
-    from walking.spatial.walk import Push, push_outcomes, walk
+    from walking.spatial.measures import push_outcomes
+    from walking.spatial.walk import walk
+    from walking.walker import Push
 
     constraint = shape = None
     if job["library"]:
@@ -44,7 +47,9 @@ def _walk(job: dict[str, Any]) -> dict[str, Any]:
 
         step = library_step(job["library"])
         constraint, shape = step.constraint, step.shape()
-    pushes = [Push(job["t"], job["size"], job["direction"])] if job["size"] > 0 else []
+    pushes = (
+        [Push(job["t"], job["size"], math.radians(job["direction"]))] if job["size"] > 0 else []
+    )
     t0 = time.perf_counter()
     run = walk(
         Rotto3D("wood"), job["energy"], job["duration"], constraint=constraint, shape=shape,

@@ -338,7 +338,7 @@ def five_mass_walk_run(
     walker: Any, t_end: float, times: list[float] | None = None, status: list[str] | None = None
 ) -> tuple[int, float]:
     """The whole :meth:`walking.sagittal.walk.Walker.run`: the simulation in pieces of
-    :data:`~walking.sagittal.walk.CHUNK`, then the metrics (the ground-force check over
+    :data:`~walking.engines.CHUNK`, then the metrics (the ground-force check over
     every sample, the steps, the energy, the torques)."""
     res = walker.run(t_end)
     if times is not None:

@@ -62,9 +62,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from dataclasses import replace
 
-    from walking.spatial import MujocoRotto, Rotto3D, walk, walk_mujoco
+    from walking.engines import RottoEngine
+    from walking.spatial import MujocoRotto, Rotto3D, RottoWalker
     from walking.spatial.frontal import default_settings
-    from walking.spatial.mujoco_engine import TIMESTEP
+    from walking.spatial.mujoco_engine import MujocoEngine
+    from walking.spatial.mujoco_model import TIMESTEP
+    from walking.walker import Engine
 
     robot = Rotto3D("wood")
     engine = MujocoRotto(robot)
@@ -72,12 +75,19 @@ def main(argv: list[str] | None = None) -> int:
     for e in (engine, every_step):  # MuJoCo's settling, once, outside the timing
         e.standing(robot.bent())
     differences = replace(default_settings(), jacobian="differences")
-    variants = {
-        "rotto": lambda: walk(robot, 1.5, T),
-        "rotto-differences": lambda: walk(robot, 1.5, T, settings=differences),
-        "mujoco": lambda: walk_mujoco(engine, 1.5, T),
-        "mujoco-every-step": lambda: walk_mujoco(every_step, 1.5, T),
+    # the same walker on each engine, through the engine interface (walking.walker.Engine)
+    engines: dict[str, Engine] = {
+        "rotto": RottoEngine(),
+        "rotto-differences": RottoEngine(differences),
+        "mujoco": MujocoEngine(engine),
+        "mujoco-every-step": MujocoEngine(every_step),
     }
+
+    def walk_on(runner: Engine) -> Any:
+        walker = RottoWalker.of(robot, 1.5)
+        return walker.measure(runner.run(walker, T))
+
+    variants = {name: (lambda r=runner: walk_on(r)) for name, runner in engines.items()}
     load0 = _load()
     print(
         f"ROTTO 3-D walk, {T:g} s simulated, rounds interleaved, best of "

@@ -4,13 +4,18 @@ and bad input."""
 from __future__ import annotations
 
 import json
-from dataclasses import replace
+import math
+from dataclasses import fields, replace
 
 import pytest
 
 from walking.cli import main
 from walking.cli.view import load_motion
 from walking.sagittal.constraint import reduced_step
+from walking.walker import WalkSummary
+
+#: what both walkers' ``summary`` holds
+SUMMARY_KEYS = {f.name for f in fields(WalkSummary)} - {"extras"} | {"pushes_survived"}
 
 
 def test_walk_reports_steps_and_writes_figure_and_log(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -23,6 +28,12 @@ def test_walk_reports_steps_and_writes_figure_and_log(tmp_path, capsys) -> None:
     assert out["segments"][0]["setpoint_J"] == 1.0
     rows = out["thesis"]
     assert rows[0]["thesis"] == 0.54 and rows[0]["ours"] is not None
+    assert rows[0]["verdict"] == "measured" and rows[0]["where"].startswith("set point 1")
+    summary = out["summary"]  # the walkers' common summary (walking.walker.WalkSummary)
+    assert set(summary) == SUMMARY_KEYS
+    assert summary["walker"] == "five-mass" and summary["engine"] == "rotto"
+    assert summary["steps"] == out["steps"] and summary["distance_m"] == out["distance_m"]
+    assert summary["speed_m_s"] == out["steady"]["speed_m_s"]
     assert png.stat().st_size > 10_000
     motion = load_motion(h5)
     assert motion.t[-1] > 3.9 and not motion.compliant
@@ -87,6 +98,11 @@ def test_walk_rotto_reports_writes_and_plays(tmp_path, capsys) -> None:  # type:
     assert out["status"] == "walking" and out["engine"] == "rotto" and out["law"] == "reaching"
     assert out["support_changes"] >= 4 and out["duration_s"] == pytest.approx(3.0)
     assert [r["quantity"] for r in out["thesis"]][0] == "step_length_m"
+    summary = out["summary"]
+    assert set(summary) == SUMMARY_KEYS
+    assert summary["walker"] == "rotto" and summary["steps"] == out["forward_steps"]
+    assert summary["pushes"][0]["survived"] is True and summary["pushes_survived"] == 1
+    assert summary["pushes"][0]["direction"] == pytest.approx(math.pi / 2)
     assert png.stat().st_size > 10_000
     assert main(["export-html", str(h5), "-o", str(html)]) == 0
     assert html.stat().st_size > 10_000

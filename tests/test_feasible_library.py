@@ -192,8 +192,8 @@ def test_a_speed_command_takes_the_library_step_of_each_speed(rotto15: Path) -> 
     """``walk rotto --library LIB --speed``: each speed takes the step
     :func:`library_step` gives for that speed over the walk's stance time; the command
     ramps between speeds; the step's angle is the command's length on ROTTO's legs."""
+    from walking.spatial.controller import LEG, step_angle
     from walking.spatial.library_steps import SPEED_RAMP, STANCE_TIME, library_step, speed_plan
-    from walking.spatial.walk import LEG, step_angle
 
     plan = speed_plan(rotto15, "0:0.18, 10:0.24")
     assert plan.times == (0.0, 10.0) and plan.speeds == (0.18, 0.24)

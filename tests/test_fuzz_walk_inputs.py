@@ -191,20 +191,14 @@ def schedule_texts(draw: st.DrawFn) -> str:
     return ",".join(f"{a}:{b}" for a, b in pairs)
 
 
-@pytest.mark.parametrize("walker", ["sagittal", "spatial"])
-def test_a_fuzzed_push_is_refused_or_a_push(walker: str) -> None:
-    """A push that gets past parsing and the run's checks is at a positive time within the
-    walk, finite, and moves the robot's centre of mass by at most MAX_PUSH_SPEED."""
-    if walker == "sagittal":
-        from walking.sagittal.walk import check_run, parse_push
+def test_a_fuzzed_push_is_refused_or_a_push() -> None:
+    """A push that gets past parsing and the run's checks (one parser and one check for
+    every walker) is at a positive time within the walk, finite, and moves the robot's
+    centre of mass by at most MAX_PUSH_SPEED."""
+    from walking.walker import check_walk, parse_push
 
-        def check(p, duration: float, mass: float) -> None:  # type: ignore[no-untyped-def]
-            check_run(duration, [p], mass)
-    else:
-        from walking.spatial.walk import check_pushes, parse_push
-
-        def check(p, duration: float, mass: float) -> None:  # type: ignore[no-untyped-def]
-            check_pushes([p], duration, mass)
+    def check(p, duration: float, mass: float) -> None:  # type: ignore[no-untyped-def]
+        check_walk(duration, [p], mass)
 
     seen = {"refused": 0, "accepted": 0}
     mass, duration = 21.0, 30.0
@@ -224,8 +218,7 @@ def test_a_fuzzed_push_is_refused_or_a_push(walker: str) -> None:
         seen["accepted"] += 1
         assert 0 < p.t < duration and math.isfinite(p.impulse)
         assert abs(p.impulse) / mass <= MAX_PUSH_SPEED
-        if walker == "spatial":
-            assert math.isfinite(p.direction)
+        assert math.isfinite(p.direction)
 
     run()
     assert seen["refused"] > 20 and seen["accepted"] > 5, seen

@@ -21,17 +21,9 @@ from rotto_dyn.analytic.five_mass import FiveMassReference
 from rotto_dyn.hybrid import SimulationSettings, simulate
 from walking.sagittal import constraint as sc
 from walking.sagittal.controller import WalkParameters
-from walking.sagittal.walk import (
-    MODE,
-    Push,
-    Walker,
-    WalkError,
-    family_both_ways,
-    parse_family,
-    parse_push,
-    parse_schedule,
-    walk_cycle,
-)
+from walking.sagittal.family import family_both_ways, parse_family, walk_cycle
+from walking.sagittal.walk import MODE, Walker, parse_schedule
+from walking.walker import Push, WalkError, parse_push
 
 A = math.radians(20.0)
 #: the nominal set point [J] (energy above standing still) of the tests' walk

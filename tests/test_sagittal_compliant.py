@@ -21,7 +21,7 @@ from walking.sagittal.compliant import (
     to_stance,
     torque_to_floating,
 )
-from walking.sagittal.walk import WalkError
+from walking.walker import WalkError
 
 #: coordinates and positions through the two models' kinematics (exact up to rounding)
 KINEMATICS_TOL = 1e-12

@@ -23,12 +23,8 @@ if os.environ.get("CI"):
 else:
     mujoco = pytest.importorskip("mujoco")
 
-from walking.spatial.mujoco_engine import (  # noqa: E402
-    CONTROL_STEP,
-    TIMESTEP,
-    MujocoEngineError,
-    MujocoRotto,
-)
+from walking.spatial.mujoco_engine import CONTROL_STEP, MujocoRotto  # noqa: E402
+from walking.spatial.mujoco_model import TIMESTEP, MujocoEngineError  # noqa: E402
 
 #: the brief's bound on the masses of two models built from the same URDF
 RTOL_MASS = 1e-9
@@ -273,19 +269,22 @@ def test_a_guard_without_reset_ends_the_run(robot: Rotto3D, engine: MujocoRotto)
 
 
 def test_a_push_reaches_mujocos_state(robot: Rotto3D, engine: MujocoRotto) -> None:
-    """A push's guard (walking.spatial.walk.push_guard) sets its velocity change into
+    """A push's guard (walking.spatial.mujoco_engine.push_guard) sets its velocity change into
     MuJoCo's state, once: against the same run unpushed, the centre of mass's velocity is
     the same up to the push and ``P / m`` faster at its sample (the contact's answer to it
     comes in the steps after: 0.3 mm/s vertical in the next step, measured)."""
-    from walking.spatial.walk import Push, push_guard
+    from walking.spatial.mujoco_engine import push_guard
+    from walking.spatial.walk import RottoWalker
+    from walking.walker import Push
 
     ref = robot.posture()
     loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)
-    push = Push(0.02, 2.0, 90.0)
+    push = Push(0.02, 2.0, math.radians(90.0))
+    walker = RottoWalker.of(robot, 1.5)
     q0 = engine.standing_start()
     runs = [
         engine.run(loops, 0.04, q0=q0, guards=guards, dt_log=engine.timestep)
-        for guards in ((push_guard(robot, push),), ())
+        for guards in ((push_guard(walker, push),), ())
     ]
     assert all(log.status == "completed" for log in runs)
     assert [e.guard for e in runs[0].events] == ["push0"]

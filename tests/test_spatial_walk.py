@@ -13,18 +13,12 @@ from rotto_dyn.params import gravity
 from walking.errors import ControllerError
 from walking.setpoints import StepSchedule
 from walking.spatial import Rotto3D
+from walking.spatial.controller import Pacing, StepShape
 from walking.spatial.frontal import FALL_TILT
-from walking.spatial.walk import (
-    Pacing,
-    Push,
-    StepShape,
-    WalkRun,
-    parse_push,
-    pushed,
-    segments,
-    walk,
-)
-from walking.spatial.walk import summary as walk_summary
+from walking.spatial.measures import WalkRun, segments
+from walking.spatial.measures import summary as walk_summary
+from walking.spatial.walk import pushed, walk
+from walking.walker import Push, parse_push
 
 if os.environ.get("CI"):
     import mujoco  # noqa: F401  (a dev dependency: under CI its absence fails the run)
@@ -70,7 +64,7 @@ PUSHES = (Push(PUSH_AT, PUSH),)
 
 def faster_after_the_raise(run: WalkRun) -> None:
     """The energy set point raised, the robot walks faster with longer steps (thesis section
-    5.4.2): over each segment's last 3 s (:func:`walking.spatial.walk.segments`)."""
+    5.4.2): over each segment's last 3 s (:func:`walking.spatial.measures.segments`)."""
     before, after = segments(run)
     assert before["setpoint_J"] == LOW and after["setpoint_J"] == HS
     assert after["speed_m_s"] > before["speed_m_s"] > 0
@@ -148,7 +142,7 @@ def test_a_push_changes_the_momentum_by_its_impulse(robot: Rotto3D) -> None:
     q = robot.equilibrium(robot.bent())
     q[robot.legs] += rng.normal(0.0, 0.05, len(robot.legs))
     v = rng.normal(0.0, 0.2, body.nv)
-    push = Push(1.0, 4.0, 30.0)
+    push = Push(1.0, 4.0, math.radians(30.0))
     P = push.vector(float(q[3]))
     after = pushed(robot, q, v, P)
     h0 = pin.computeCentroidalMomentum(body.model, body.data, q, v).linear.copy()
@@ -159,11 +153,13 @@ def test_a_push_changes_the_momentum_by_its_impulse(robot: Rotto3D) -> None:
     L0, L1 = (body.angular_momentum_about(q, w, point) for w in (v, after))
     np.testing.assert_allclose(L1 - L0, 0.0, atol=1e-9)
     # 90 deg is to the robot's left
-    np.testing.assert_allclose(Push(1.0, 2.0, 90.0).vector(0.0), [0.0, 2.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(
+        Push(1.0, 2.0, math.radians(90.0)).vector(0.0), [0.0, 2.0, 0.0], atol=1e-12
+    )
 
 
 def test_bad_pushes_are_refused(robot: Rotto3D) -> None:
-    assert parse_push("8:3:90") == Push(8.0, 3.0, 90.0)
+    assert parse_push("8:3:90") == Push(8.0, 3.0, math.radians(90.0))
     assert parse_push("8:3") == Push(8.0, 3.0)
     for bad in ("8", "8:x", "1:2:3:4"):
         with pytest.raises(ControllerError, match="T:N"):
@@ -195,11 +191,11 @@ def test_rotto_walks_through_a_forward_push(ours: WalkRun) -> None:
 def test_the_thesis_table_computes_its_verdicts() -> None:
     """Each figure beside section 5.4.2's, its difference and a verdict within 30 %; a known
     reason beside a figure that differs (figures of the 2.1 J walk, as a dict)."""
-    from walking.spatial.walk import thesis_rows
+    from walking.spatial.measures import thesis_rows
 
     m = {"step_length_m": 0.081, "foot_lift_m": 0.034, "knee_deg": 34.0}
     m |= {"support_leg_deg": 6.7, "speed_m_s": 0.134}
-    rows = {r["quantity"]: r for r in thesis_rows(m)}
+    rows = {r.quantity: r.to_dict() for r in thesis_rows(m)}
     assert rows["step_length_m"]["difference"] == pytest.approx(-0.1)
     assert rows["step_length_m"]["verdict"] == "agrees"
     assert rows["foot_lift_m"]["verdict"] == "agrees"  # +13 %
@@ -207,7 +203,7 @@ def test_the_thesis_table_computes_its_verdicts() -> None:
     assert rows["support_leg_deg"]["verdict"] == "differs"  # +123 %
     assert rows["speed_km_h"]["ours"] == pytest.approx(0.4824)
     assert rows["speed_km_h"]["verdict"] == "agrees"  # -3.5 % of the thesis's top speed
-    slow = {r["quantity"]: r for r in thesis_rows(m | {"speed_m_s": 0.05})}
+    slow = {r.quantity: r.to_dict() for r in thesis_rows(m | {"speed_m_s": 0.05})}
     assert slow["speed_km_h"]["verdict"] == "below"
 
 
@@ -224,8 +220,8 @@ def test_the_step_map_cannot_feel_where_the_robot_stands_or_heads(
     ground and its heading are left out because the flat ground cannot feel them. The same
     step from the walk's state moved 0.3 m forward, 0.2 m to the right and turned 0.1 rad
     (its ground velocity turned with it) ends in the same reduced state."""
+    from walking.spatial.controller import controller
     from walking.spatial.stride import StrideMap, section_state
-    from walking.spatial.walk import controller
 
     ctrl = controller(robot, RAISED)
     log = ours.log

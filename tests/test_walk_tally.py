@@ -20,17 +20,11 @@ import pytest
 
 from rotto_dyn.hybrid import SimulationSettings
 from rotto_dyn.logfile import LogWriter, load_log, log_pieces, save_log
+from walking.engines import CHUNK, RottoEngine
 from walking.sagittal import measures as tally_module
 from walking.sagittal.measures import STEADY_STEPS, TAIL_S
-from walking.sagittal.walk import (
-    CHUNK,
-    WALK_METHOD,
-    WALK_TOL,
-    Push,
-    Walker,
-    parse_schedule,
-    run_pieces,
-)
+from walking.sagittal.walk import WALK_METHOD, WALK_TOL, Walker, parse_schedule
+from walking.walker import Push
 
 #: the walk: a set-point step at 6 s and a push between two piece ends (a piece ends there)
 DURATION = 14.0
@@ -143,16 +137,7 @@ def test_the_log_written_as_it_goes_is_the_joined_log(tmp_path: Path) -> None:
         dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
     )
     duration = 4.0
-    joined = run_pieces(
-        walker.modes,
-        "left",
-        walker.standing(),
-        duration,
-        PUSHES,
-        s,
-        walker.controller,
-        walker.push,
-    )
+    joined = RottoEngine(s).run(walker, duration, PUSHES)
     reference = save_log(tmp_path / "joined.h5", joined)
     streamed = tmp_path / "streamed.h5"
     with LogWriter(streamed, name="five-mass walk") as writer:

@@ -156,7 +156,7 @@ def not_comparable(label: str, why: str) -> Verdict:
 
 # --------------------------------------------------------------------------- steps
 @dataclass(frozen=True)
-class Step:
+class SetpointStep:
     """One set-point step of a run, energies in the row's convention [J]."""
 
     t0: float
@@ -177,7 +177,7 @@ def steps(
     transients: Sequence[float | None],
     counts: Sequence[float | None] | None = None,
     offset: float = 0.0,
-) -> list[Step]:
+) -> list[SetpointStep]:
     """The run's set-point steps (where ``res.setpoint`` changes) with the per-step
     ``transients`` and ``counts`` of its metrics; energies less ``offset``."""
     if res.setpoint is None:
@@ -191,7 +191,7 @@ def steps(
         t, e = log.t[a:b], log.energy[a:b] - offset
         late = t >= t[0] + 0.8 * (t[-1] - t[0])
         out.append(
-            Step(
+            SetpointStep(
                 float(t[0]),
                 float(e[0]),
                 float(Hs[a] - offset),
@@ -211,12 +211,12 @@ def swings(res: ScenarioResult, t0: float, t1: float) -> int:
     return int(np.count_nonzero(np.diff(x)))
 
 
-def _step_to(found: Sequence[Step], target: float) -> Step | None:
+def _step_to(found: Sequence[SetpointStep], target: float) -> SetpointStep | None:
     return next((s for s in found if math.isclose(s.target_J, target, rel_tol=1e-6)), None)
 
 
 def step_verdict(
-    found: Sequence[Step],
+    found: Sequence[SetpointStep],
     start: float,
     target: float,
     time_s: float,
@@ -248,17 +248,17 @@ def step_verdict(
     return combine(*parts)
 
 
-def _dp_steps(res: ScenarioResult) -> list[Step]:
+def _dp_steps(res: ScenarioResult) -> list[SetpointStep]:
     m = res.metrics
     return steps(res, m["transient_times_s"], m["transient_swings"])
 
 
-def _frontal_steps(res: ScenarioResult) -> list[Step]:
+def _frontal_steps(res: ScenarioResult) -> list[SetpointStep]:
     s = res.metrics["steps"]
     return steps(res, [x["transient_s"] for x in s], [x["oscillations"] for x in s])
 
 
-def _vlp_steps(res: ScenarioResult) -> list[Step]:
+def _vlp_steps(res: ScenarioResult) -> list[SetpointStep]:
     m = res.metrics
     return steps(res, m["transient_times_per_step_s"], None, m["energy_reference_J"])
 

@@ -9,19 +9,9 @@ import math
 import sys
 from typing import Any
 
-from walking.cli.options import (
-    EXIT_FAILED,
-    EXIT_OK,
-    add_force,
-    add_json,
-    figure_file,
-    jsonable,
-    number,
-    output,
-)
+from walking.cli import walk_options as opt
+from walking.cli.options import EXIT_FAILED, EXIT_OK, figure_file, jsonable, number, output
 from walking.cli.resume import interrupted_walk, keep_interrupted, keep_streamed, walk_progress
-
-CONSTRAINTS = ("reduced", "compass", "linear", "sinusoidal")
 
 
 def _constraint(args: argparse.Namespace, amplitude: float) -> Any:
@@ -102,7 +92,8 @@ _REQUEST = (
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
     from walking.sagittal.controller import KNEE_MAX, WalkParameters
-    from walking.sagittal.walk import Walker, parse_push, parse_schedule
+    from walking.sagittal.walk import Walker, parse_schedule
+    from walking.walker import parse_push
 
     resume = interrupted_walk(args, _REQUEST)
     if resume is None:
@@ -110,7 +101,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     output(args, args.plot, "figure")
     output(args, args.family_plot, "figure")
     if args.family:
-        from walking.sagittal.walk import parse_family
+        from walking.sagittal.family import parse_family
 
         parse_family(args.family)  # bad text fails before the walk
     amplitude = math.radians(args.amplitude)
@@ -153,21 +144,51 @@ def _walk_on(
     resume: Any,
     writer: Any,
 ) -> int:
-    from walking.sagittal.walk import WalkInterrupted, walk_cycle
+    result = _run(args, walker, ground, pushes, resume, writer)
+    m = _measured(args, walker, ground, result)
+    _write(args, walker, ground, result, m, writer)
+    m["summary"] = _summary(m)
+    if args.compare:
+        from walking.sagittal.thesis import rows
+
+        m["thesis"] = [r.to_dict() for r in rows(m)]
+    if args.json:
+        print(json.dumps(jsonable(m), indent=2))
+    else:
+        _report(args, m, result)
+    return EXIT_OK if result.status == "walking" else EXIT_FAILED
+
+
+def _summary(m: dict[str, Any]) -> dict[str, Any]:
+    from walking.sagittal.walk import walk_summary
+
+    return walk_summary(m).to_dict()
+
+
+def _run(
+    args: argparse.Namespace,
+    walker: Any,
+    ground: Any,
+    pushes: list[Any],
+    resume: Any,
+    writer: Any,
+) -> Any:
+    """The walk on rotto's engine, its log written as it goes (rigid ground); an interrupted
+    walk's pieces kept to resume from."""
+    from walking.engines import WalkInterrupted
 
     bar, progress = walk_progress(args)
     try:
         if ground is not None:
-            result = ground.run(args.duration, pushes=pushes, progress=progress)
-        else:
-            result = walker.run(
-                args.duration,
-                pushes=pushes,
-                progress=progress,
-                resume=resume.pieces() if resume is not None else None,
-                tail=True,
-                sink=writer.append if writer is not None else None,
-            )
+            return ground.run(args.duration, pushes=pushes, progress=progress)
+        return walker.run(
+            args.duration,
+            pushes=pushes,
+            progress=progress,
+            resume=resume.pieces() if resume is not None else None,
+            tail=True,
+            sink=writer.append if writer is not None else None,
+        )
     except WalkInterrupted as stop:
         bar.close()
         if writer is not None:
@@ -181,6 +202,11 @@ def _walk_on(
         raise stop.interrupt from None
     finally:
         bar.close()
+
+
+def _measured(args: argparse.Namespace, walker: Any, ground: Any, result: Any) -> dict[str, Any]:
+    """The walk's metrics, with its constraint, the stride map's fixed point (rigid ground,
+    unless ``--no-orbit``) and the family of gaits (``--family``)."""
     m = dict(result.metrics)
     m["constraint"] = {
         "source": walker.constraint.source,
@@ -189,6 +215,8 @@ def _walk_on(
     if ground is not None:
         m["orbit_note"] = "the stride map is computed on the rigid ground only"
     elif not args.no_orbit and result.status == "walking":
+        from walking.sagittal.family import walk_cycle
+
         if not args.json and not args.quiet:
             print("finding the stride map's fixed point ...", file=sys.stderr)
         m.update(walk_cycle(walker, result))
@@ -196,7 +224,7 @@ def _walk_on(
         if ground is not None or result.status != "walking":
             m["family"] = {"message": "a family continues a walk on the rigid ground only"}
         else:
-            from walking.sagittal.walk import family_both_ways, parse_family
+            from walking.sagittal.family import family_both_ways, parse_family
 
             if not args.json and not args.quiet:
                 print("following the gait family ...", file=sys.stderr)
@@ -206,15 +234,19 @@ def _walk_on(
                 from walking.viz.walk import family_figure
 
                 family_figure(family, args.family_plot, "five-mass gaits by energy set point")
+    return m
+
+
+def _write(
+    args: argparse.Namespace, walker: Any, ground: Any, result: Any, m: dict[str, Any], writer: Any
+) -> None:
+    """The figure (``--plot``) and the log (``--save-log``: closed as streamed, or written
+    whole from a compliant ground's world log)."""
     if args.plot:
         from walking.viz.walk import walk_figure
 
-        walk_figure(
-            result,
-            walker,
-            args.plot,
-            f"five-mass walk{'' if ground is None else ' on ' + args.ground}: {result.message}",
-        )
+        where = "" if ground is None else " on " + args.ground
+        walk_figure(result, walker, args.plot, f"five-mass walk{where}: {result.message}")
     if writer is not None:
         log = result.log
         writer.close(log.status, log.message, log.wall_s, log.rhs_evals, jsonable(m), log.extras)
@@ -223,56 +255,58 @@ def _walk_on(
 
         log = result.world_log if result.world_log is not None else result.log
         save_log(args.save_log, log, name=f"five-mass walk on {args.ground}", metrics=jsonable(m))
-    if args.compare:
-        from walking.sagittal.thesis import rows, table
 
-        m["thesis"] = rows(m)
-    if args.json:
-        print(json.dumps(jsonable(m), indent=2))
-    else:
-        width = max(len(k) for k, _ in _rows(m, result))
-        for k, v in _rows(m, result):
-            print(f"{k:<{width}}  {v}")
-        for push in m.get("pushes", ()):
-            detail = (
-                f"recovered after {push['steps']} disturbed steps ({push['time_s']:.2f} s)"
-                if push.get("recovered")
-                else push["message"]
+
+def _report(args: argparse.Namespace, m: dict[str, Any], result: Any) -> None:
+    """The walk's figures as text: its rows, pushes, segments, family, the thesis's table."""
+    rows = _rows(m, result)
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    for push in m.get("pushes", ()):
+        detail = (
+            f"recovered after {push['steps']} disturbed steps ({push['time_s']:.2f} s)"
+            if push.get("recovered")
+            else push["message"]
+        )
+        print(f"  push {push['impulse_N_s']:+g} N s at {push['t_s']:g} s: {detail}")
+    for seg in m["segments"]:
+        if "step_time_s" in seg:
+            print(
+                f"  set point {seg['setpoint_J']:g} J from {seg['from_s']:g} s: step "
+                f"{seg['step_time_s']:.4f} s, {seg['step_length_m']:.4f} m, "
+                f"{seg['speed_m_s']:.4f} m/s (last {seg['steps']} steps)"
             )
-            print(f"  push {push['impulse_N_s']:+g} N s at {push['t_s']:g} s: {detail}")
-        for seg in m["segments"]:
-            if "step_time_s" in seg:
+    _report_family(m.get("family", {}))
+    if args.compare:
+        from walking.sagittal.thesis import table
+
+        print("\nbeside the thesis (section 5.3):\n" + table(m))
+    for what, path in (
+        ("figure", args.plot),
+        ("family figure", args.family_plot if "rows" in m.get("family", {}) else None),
+        ("log", args.save_log),
+    ):
+        if path:
+            print(f"wrote {what} {path}")
+
+
+def _report_family(fam: dict[str, Any]) -> None:
+    if "rows" in fam:
+        print("\ngait family (stride map's fixed point at each set point):")
+        print("  H_s [J]  step [s]  length [m]  speed [m/s]  |lambda|max  mean H [J]  ground")
+        for r in fam["rows"]:
+            if r.get("converged"):
                 print(
-                    f"  set point {seg['setpoint_J']:g} J from {seg['from_s']:g} s: step "
-                    f"{seg['step_time_s']:.4f} s, {seg['step_length_m']:.4f} m, "
-                    f"{seg['speed_m_s']:.4f} m/s (last {seg['steps']} steps)"
+                    f"  {r['setpoint_J']:7.3g}  {r['period_s']:8.4f}"
+                    f"  {r['step_length_m']:10.4f}  {r['speed_m_s']:11.4f}"
+                    f"  {r['spectral_radius']:11.3g}"
+                    f"  {r['mean_energy_J']:10.3g}  {r['ground']}"
                 )
-        fam = m.get("family", {})
-        if "rows" in fam:
-            print("\ngait family (stride map's fixed point at each set point):")
-            print("  H_s [J]  step [s]  length [m]  speed [m/s]  |lambda|max  mean H [J]  ground")
-            for r in fam["rows"]:
-                if r.get("converged"):
-                    print(
-                        f"  {r['setpoint_J']:7.3g}  {r['period_s']:8.4f}"
-                        f"  {r['step_length_m']:10.4f}  {r['speed_m_s']:11.4f}"
-                        f"  {r['spectral_radius']:11.3g}"
-                        f"  {r['mean_energy_J']:10.3g}  {r['ground']}"
-                    )
-                else:
-                    print(f"  {r['setpoint_J']:7.3g}  no gait: {r.get('message', '')}")
-        elif fam:
-            print(fam["message"])
-        if args.compare:
-            print("\nbeside the thesis (section 5.3):\n" + table(m))
-        for what, path in (
-            ("figure", args.plot),
-            ("family figure", args.family_plot if "rows" in m.get("family", {}) else None),
-            ("log", args.save_log),
-        ):
-            if path:
-                print(f"wrote {what} {path}")
-    return EXIT_OK if result.status == "walking" else EXIT_FAILED
+            else:
+                print(f"  {r['setpoint_J']:7.3g}  no gait: {r.get('message', '')}")
+    elif fam:
+        print(fam["message"])
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -286,6 +320,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "rotto --help`). Exit 1 when the robot falls or the set point is out of its reach.",
     )
     walkers = w.add_subparsers(dest="robot", required=True, metavar="ROBOT")
+    _five_mass_parser(walkers)
+    from walking.cli.walk3d import add_parser
+
+    add_parser(walkers)
+
+
+def _five_mass_parser(walkers: argparse._SubParsersAction) -> None:
     five = walkers.add_parser(
         "five-mass",
         help="the five-mass biped of section 5.3, sagittal",
@@ -298,19 +339,35 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "or when the energy stays beyond the law's full lean below the set point (a set "
         "point out of the walker's reach: status 'out of reach').",
     )
-    _step_source(
+    opt.step_source(
         five,
         "a gait file whose step gives the constraint (its stored one, or a fit to its samples: "
         "a step of compass, five_mass or five_link)",
     )
-    _energy(five, "1")
-    five.add_argument(
-        "--law",
-        choices=["thesis", "integral"],
-        default="thesis",
-        help="the thesis's proportional law (4.20), or ours with integral action, which "
+    opt.energy(five, "1")
+    opt.law(
+        five,
+        ["thesis", "integral"],
+        "thesis",
+        "the thesis's proportional law (4.20), or ours with integral action, which "
         "reaches its set point (default thesis)",
     )
+    _five_mass_gait(five)
+    opt.duration(five, 30.0)
+    opt.pushes(
+        five,
+        "T:N[:DEG]",
+        "a horizontal push on the torso of N [N s] at T [s], forward or DEG 180 backward (the "
+        "walk is planar: no other direction) (repeatable)",
+    )
+    opt.outputs(five)
+    _five_mass_after(five)
+    opt.common(five)
+    five.set_defaults(func=cmd_walk)
+
+
+def _five_mass_gait(five: argparse.ArgumentParser) -> None:
+    """The five-mass gait's options: direction, ground, amplitude, swing knee."""
     five.add_argument(
         "--direction",
         choices=["forward", "backward"],
@@ -340,21 +397,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="the swing knee's flexion kappa_max of (4.16) [deg] (default 40 forward, 10 "
         "backward: not given by the thesis; backward, a bent knee slips the stance foot)",
     )
-    _duration(five, 30.0)
-    five.add_argument(
-        "--push",
-        action="append",
-        metavar="T:N",
-        help="a horizontal push on the torso of N [N s] at T [s] (repeatable)",
-    )
-    _outputs(five)
+
+
+def _five_mass_after(five: argparse.ArgumentParser) -> None:
+    """What follows a five-mass walk: its stride map, the thesis's table, the family."""
     five.add_argument(
         "--no-orbit", action="store_true", help="skip the stride map's fixed point (minutes)"
     )
-    five.add_argument(
-        "--compare",
-        action="store_true",
-        help="the thesis's step times and speeds (section 5.3) beside the walk's: its first "
+    opt.compare(
+        five,
+        "the thesis's step times and speeds (section 5.3) beside the walk's: its first "
         "set point against the thesis's first regime, its second against the one after "
         "the increase (use --schedule for both)",
     )
@@ -368,162 +420,3 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     five.add_argument(
         "--family-plot", type=figure_file, metavar="FILE", help="figure of the family"
     )
-    _common(five)
-    five.set_defaults(func=cmd_walk)
-
-    from walking.cli.walk3d import cmd_walk_rotto
-
-    rotto = walkers.add_parser(
-        "rotto",
-        help="ROTTO in 3-D (section 5.4.2), on rotto's ground or MuJoCo's",
-        description="Walk ROTTO in 3-D from standing: it rocks on its soles under a frontal "
-        "energy law and the sagittal step follows the rocking, (4.21)-(4.22). Reports "
-        "steps, step length, foot lift, knee bend, support-leg angle, speed and energy, on "
-        "rotto's ground or MuJoCo's (--engine). Exit 1 when the robot falls.",
-    )
-    _step_source(
-        rotto,
-        "a gait file whose step gives the constraint: a ROTTO step of rotto ballistic ladder "
-        "(its support angle centred), or a planar biped's step (compass, five_mass, "
-        "five_link)",
-        library=True,
-    )
-    _energy(rotto, "1.5, reached along a 3 s ramp")
-    rotto.add_argument(
-        "--law",
-        choices=["thesis", "optimal", "integral"],
-        default="integral",
-        help="the thesis's frontal law (3.83), its optimal frontal law (3.80)-(3.81), or ours "
-        "with integral action, which reaches its set point (default integral)",
-    )
-    rotto.add_argument(
-        "--engine",
-        choices=["rotto", "mujoco"],
-        default="rotto",
-        help="rotto's simulator and ground, or MuJoCo's (the independent cross-check, "
-        "`pip install rotto[mujoco]`) (default rotto)",
-    )
-    rotto.add_argument(
-        "--ground",
-        choices=["wood", "carpet"],
-        default="wood",
-        help="the compliant wood (default) or carpet of urdf/parameters.toml (on rotto's "
-        "carpet it falls within 3 s: one sole there is softer in pitch, 121 N m/rad, than "
-        "gravity topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction "
-        "only)",
-    )
-    rotto.add_argument(
-        "--turn",
-        type=number(-20.0, 20.0),
-        default=0.0,
-        metavar="DEG_PER_S",
-        help="turn at this yaw rate [deg/s], to the left for a positive rate (beyond the "
-        "thesis): each step's swing foot is placed turned by the rate times the 0.5 s "
-        "stance and the support hip turns the pelvis after it (default 0)",
-    )
-    rotto.add_argument(
-        "--slope",
-        type=number(-10.0, 10.0),
-        default=0.0,
-        metavar="DEG",
-        help="the ground rises by DEG ahead (downhill for a negative DEG): gravity tilted, "
-        "the energy's potential the height above the ground (default 0)",
-    )
-    _duration(rotto, 20.0)
-    rotto.add_argument(
-        "--push",
-        action="append",
-        metavar="T:N[:DEG]",
-        help="a horizontal push on the torso of N [N s] at T [s], forward or DEG from the "
-        "heading, 90 to the robot's left (repeatable)",
-    )
-    _outputs(rotto)
-    rotto.add_argument(
-        "--compare",
-        action="store_true",
-        help="the thesis's figures of section 5.4.2 beside the walk's",
-    )
-    _common(rotto)
-    rotto.set_defaults(func=cmd_walk_rotto)
-
-
-def _step_source(p: argparse.ArgumentParser, gait_help: str, library: bool = False) -> None:
-    src = p.add_mutually_exclusive_group()
-    src.add_argument("--gait", metavar="FILE", help=gait_help)
-    if library:
-        src.add_argument(
-            "--library",
-            metavar="LIB",
-            help="take the step from a library of ROTTO's steps (`rotto library build rotto "
-            "--stage 15 --feasible`): the feasible gait nearest --step-length and "
-            "--step-time whose support leg sweeps monotonically, at its own amplitude",
-        )
-        p.add_argument(
-            "--step-length",
-            type=number(0.0, 1.0, lo_open=True),
-            metavar="M",
-            help="with --library: the step length asked [m] (default 0.09, the thesis's)",
-        )
-        p.add_argument(
-            "--step-time",
-            type=number(0.0, 5.0, lo_open=True),
-            metavar="S",
-            help="with --library: the step time asked [s] (default 0.35, the ladder's)",
-        )
-        p.add_argument(
-            "--speed",
-            metavar="T:V,...",
-            help="with --library: walk at forward speeds [m/s] from times [s] on, e.g. "
-            "'0:0.06,15:0.1': each speed takes the library's step of that speed times the "
-            "walk's 0.5 s stance, and a loop on the speed walked scales it",
-        )
-    src.add_argument(
-        "--constraint",
-        choices=CONSTRAINTS,
-        default="reduced",
-        help="the constraint without --gait: the ballistic step of the reduced five-mass "
-        "biped (Fig. 5.14 b, default), the compass's of section 5.2.3, or a plain linear "
-        "or sinusoidal one of the same amplitude",
-    )
-    p.add_argument("--group", help="the gait's group in --gait FILE (when it holds several)")
-
-
-def _energy(p: argparse.ArgumentParser, default: str) -> None:
-    energy = p.add_mutually_exclusive_group()
-    energy.add_argument(
-        "--energy",
-        type=number(0.0, lo_open=True),
-        default=None,
-        metavar="J",
-        help=f"energy set point H_s [J], counted from standing still (default {default})",
-    )
-    energy.add_argument(
-        "--schedule",
-        metavar="T:J,...",
-        help="set points from times on, e.g. '0:1,12:1.5,20:0.5' [s:J]",
-    )
-
-
-def _duration(p: argparse.ArgumentParser, default: float) -> None:
-    p.add_argument(
-        "--duration",
-        type=number(0.0, 3600.0, lo_open=True),
-        default=default,
-        metavar="S",
-        help=f"how long to walk [s] (default {default:g})",
-    )
-
-
-def _outputs(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--plot", type=figure_file, metavar="FILE", help="figure (.png, .svg, .pdf)")
-    p.add_argument(
-        "--save-log",
-        metavar="H5",
-        help="write the walk (HDF5) for `rotto export-html` / `rotto view` / `rotto log show`",
-    )
-
-
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_json(p)
-    add_force(p)

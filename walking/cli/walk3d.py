@@ -9,7 +9,8 @@ import math
 import sys
 from typing import Any
 
-from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, output
+from walking.cli import walk_options as opt
+from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, number, output
 
 #: the options that make a ROTTO walk what it is: a walk resumes only the same request
 _REQUEST = (
@@ -21,17 +22,38 @@ _REQUEST = (
 def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
-    from walking.cli.resume import interrupted_walk, keep_interrupted, walk_progress
-    from walking.sagittal.walk import WalkInterrupted, parse_schedule
-    from walking.spatial import Rotto3D
-    from walking.spatial.walk import parse_push, summary, thesis_rows, walk
+    from walking.cli.resume import interrupted_walk
+    from walking.walker import parse_push
 
     resume = interrupted_walk(args, _REQUEST) if args.engine == "rotto" else None
     if resume is None:
         output(args, args.save_log, "rotto.simlog")
     output(args, args.plot, "figure")
     pushes = [parse_push(p) for p in args.push or ()]
-    law = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}[args.law]
+    walker, step, plan = _walker(args)
+    wall0 = time.perf_counter()
+    run = _run(args, walker, pushes, resume, wall0)
+    m = _metrics(args, run, step, plan, time.perf_counter() - wall0)
+    _write(args, run, m)
+    if args.json:
+        print(json.dumps(jsonable(m), indent=2))
+    else:
+        _print(m, args)
+    return EXIT_OK if m["status"] == "walking" else EXIT_FAILED
+
+
+#: the frontal law of each ``--law``
+LAWS = {"thesis": "intuitive", "optimal": "optimal", "integral": "reaching"}
+
+
+def _walker(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """ROTTO's walker of the request (its step from the library, a speed command, a gait
+    file or a constraint; its turn, ground and slope), the library step and the speed plan
+    (None where not asked for)."""
+    from walking.sagittal.walk import parse_schedule
+    from walking.spatial import Rotto3D
+    from walking.spatial.walk import RottoWalker
+
     energy = 1.5 if args.energy is None else args.energy
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
     plan = _speed_plan(args)
@@ -41,8 +63,8 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     if args.turn:
         from dataclasses import replace
 
+        from walking.spatial.controller import StepShape
         from walking.spatial.frontal import HALF_SWING
-        from walking.spatial.walk import StepShape
 
         turn = math.radians(args.turn) * HALF_SWING  # a step's share of the rate
         shape = replace(shape, turn=turn) if shape is not None else StepShape(turn=turn)
@@ -52,42 +74,36 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
         elif step is not None:
             print(f"{step.describe()} ({_asked(args, step)})", file=sys.stderr)
     robot = Rotto3D(args.ground, slope=math.radians(args.slope))
+    law = LAWS[args.law]
+    walker = RottoWalker.of(robot, setpoint, law=law, constraint=constraint, shape=shape, plan=plan)
+    return walker, step, plan
+
+
+def _run(
+    args: argparse.Namespace, walker: Any, pushes: list[Any], resume: Any, wall0: float
+) -> Any:
+    """The walk on the engine of ``--engine``, measured; an interrupted walk on rotto's
+    engine kept to resume from."""
+    import time
+
+    from walking.cli.resume import keep_interrupted, walk_progress
+    from walking.engines import RottoEngine, WalkInterrupted, engine
+
     if not (args.json or args.quiet):
         print(
             f"walking ROTTO for {args.duration:g} s on {args.engine}'s ground (about "
             f"{5 if args.engine == 'rotto' else 3} s of wall time a second) ...",
             file=sys.stderr,
         )
-    wall0 = time.perf_counter()
     bar, progress = walk_progress(args)
     try:
-        if args.engine == "mujoco":
-            from walking.spatial.mujoco_engine import MujocoRotto
-            from walking.spatial.mujoco_engine import walk as walk_mujoco
-
-            run = walk_mujoco(
-                MujocoRotto(robot),
-                setpoint,
-                args.duration,
-                pushes,
-                law=law,
-                constraint=constraint,
-                shape=shape,
-                plan=plan,
-            )
+        runner = engine(args.engine, walker)
+        if isinstance(runner, RottoEngine):
+            resumed = resume.log() if resume is not None else None
+            log = runner.run(walker, args.duration, pushes, progress, resumed)
         else:
-            run = walk(
-                robot,
-                setpoint,
-                args.duration,
-                law=law,
-                constraint=constraint,
-                shape=shape,
-                pushes=pushes,
-                progress=progress,
-                resume=resume.log() if resume is not None else None,
-                plan=plan,
-            )
+            log = runner.run(walker, args.duration, pushes, progress)
+        return walker.measure(log, pushes)
     except WalkInterrupted as stop:
         bar.close()
         keep_interrupted(args, stop.log, _REQUEST, "ROTTO 3-D walk (rotto)")
@@ -105,8 +121,18 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
         raise
     finally:
         bar.close()
-    m = summary(run, args.engine, time.perf_counter() - wall0)
-    m["law"] = law
+
+
+def _metrics(
+    args: argparse.Namespace, run: Any, step: Any, plan: Any, wall_s: float
+) -> dict[str, Any]:
+    """The walk's measures (:func:`walking.spatial.measures.summary`), with the request's,
+    the library step's and the speed command's, the walkers' common summary and, with
+    ``--compare``, the thesis's table."""
+    from walking.spatial.measures import speed_tracking, summary, thesis_rows, walk_summary
+
+    m = summary(run, args.engine, wall_s)
+    m["law"] = LAWS[args.law]
     m["constraint"] = run.constraint
     if step is not None:
         m["library_step"] = {
@@ -121,14 +147,17 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
             else math.nan,
         }
     if plan is not None:
-        from walking.spatial.walk import speed_tracking
-
         m["speed_command"] = speed_tracking(run, plan)
     m["ground"] = args.ground
     m["slope_deg"] = args.slope
     m["turn_deg_s"] = args.turn
+    m["summary"] = walk_summary(m).to_dict()
     if args.compare:
-        m["thesis"] = thesis_rows(m)
+        m["thesis"] = [r.to_dict() for r in thesis_rows(m)]
+    return m
+
+
+def _write(args: argparse.Namespace, run: Any, m: dict[str, Any]) -> None:
     if args.plot:
         from walking.viz.walk3d import walk3d_figure
 
@@ -139,11 +168,6 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
         save_log(
             args.save_log, run.log, name=f"ROTTO 3-D walk ({args.engine})", metrics=jsonable(m)
         )
-    if args.json:
-        print(json.dumps(jsonable(m), indent=2))
-    else:
-        _print(m, args)
-    return EXIT_OK if m["status"] == "walking" else EXIT_FAILED
 
 
 def _library_step(args: argparse.Namespace) -> Any:
@@ -186,7 +210,7 @@ def _constraint(args: argparse.Namespace) -> Any:
     """The step constraint ``f`` of (4.21): from ``--gait`` (a ROTTO ladder step, or a
     planar biped's step), ``--constraint``, or the default (the walk's own)."""
     from walking.sagittal import constraint as c
-    from walking.spatial.walk import STEP_AMPLITUDE
+    from walking.spatial.controller import STEP_AMPLITUDE
 
     if args.gait:
         from ballistic.gait import Gait
@@ -200,7 +224,8 @@ def _constraint(args: argparse.Namespace) -> Any:
     return c.linear(STEP_AMPLITUDE) if args.constraint == "linear" else c.sinusoidal(STEP_AMPLITUDE)
 
 
-def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
+def _rows(m: dict[str, Any]) -> list[tuple[str, str]]:
+    """The walk's figures as (name, text) rows."""
     rows = [
         ("status", f"{m['status']}: {m['message']}"),
         (
@@ -240,6 +265,12 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
         ),
         ("wall time", f"{m['wall_s']:.1f} s for {m['duration_s']:.1f} s walked"),
     ]
+    return rows + _schedule_rows(m)
+
+
+def _schedule_rows(m: dict[str, Any]) -> list[tuple[str, str]]:
+    """Rows of the set points' segments, the speed command and the pushes."""
+    rows = []
     for g in m.get("segments", ()):
         speed = "-" if g["speed_m_s"] is None else f"{g['speed_m_s']:.4f} m/s"
         step = "-" if g["step_length_m"] is None else f"{100 * g['step_length_m']:.2f} cm"
@@ -279,6 +310,11 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
                 f"the heading: {detail}",
             )
         )
+    return rows
+
+
+def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
+    rows = _rows(m)
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
@@ -296,3 +332,79 @@ def _print(m: dict[str, Any], args: argparse.Namespace) -> None:
     for what, path in (("figure", args.plot), ("log", args.save_log)):
         if path:
             print(f"wrote {what} {path}")
+
+
+def add_parser(walkers: argparse._SubParsersAction) -> None:
+    """``rotto walk rotto``'s parser, under ``rotto walk``'s."""
+    rotto = walkers.add_parser(
+        "rotto",
+        help="ROTTO in 3-D (section 5.4.2), on rotto's ground or MuJoCo's",
+        description="Walk ROTTO in 3-D from standing: it rocks on its soles under a frontal "
+        "energy law and the sagittal step follows the rocking, (4.21)-(4.22). Reports "
+        "steps, step length, foot lift, knee bend, support-leg angle, speed and energy, on "
+        "rotto's ground or MuJoCo's (--engine). Exit 1 when the robot falls.",
+    )
+    opt.step_source(
+        rotto,
+        "a gait file whose step gives the constraint: a ROTTO step of rotto ballistic ladder "
+        "(its support angle centred), or a planar biped's step (compass, five_mass, "
+        "five_link)",
+        library=True,
+    )
+    opt.energy(rotto, "1.5, reached along a 3 s ramp")
+    opt.law(
+        rotto,
+        ["thesis", "optimal", "integral"],
+        "integral",
+        "the thesis's frontal law (3.83), its optimal frontal law (3.80)-(3.81), or ours "
+        "with integral action, which reaches its set point (default integral)",
+    )
+    _where(rotto)
+    opt.duration(rotto, 20.0)
+    opt.pushes(
+        rotto,
+        "T:N[:DEG]",
+        "a horizontal push on the torso of N [N s] at T [s], forward or DEG from the "
+        "heading, 90 to the robot's left (repeatable)",
+    )
+    opt.outputs(rotto)
+    opt.compare(rotto, "the thesis's figures of section 5.4.2 beside the walk's")
+    opt.common(rotto)
+    rotto.set_defaults(func=cmd_walk_rotto)
+
+
+def _where(rotto: argparse.ArgumentParser) -> None:
+    """Where ROTTO walks: the engine, the ground, a turn and a slope."""
+    rotto.add_argument(
+        "--engine",
+        choices=["rotto", "mujoco"],
+        default="rotto",
+        help="rotto's simulator and ground, or MuJoCo's (the independent cross-check, "
+        "`pip install rotto[mujoco]`) (default rotto)",
+    )
+    rotto.add_argument(
+        "--ground",
+        choices=["wood", "carpet"],
+        default="wood",
+        help="the compliant wood (default) or carpet of urdf/parameters.toml (on rotto's "
+        "carpet it falls within 3 s: one sole there is softer in pitch, 121 N m/rad, than "
+        "gravity topples the robot held on it, 132 N m/rad; MuJoCo takes carpet's friction "
+        "only)",
+    )
+    rotto.add_argument(
+        "--turn",
+        type=number(-20.0, 20.0),
+        default=0.0,
+        metavar="DEG_PER_S",
+        help="turn at this yaw rate [deg/s], to the left for a positive rate (beyond the "
+        "thesis): each step's swing foot is placed turned by the rate times the 0.5 s "
+        "stance and the support hip turns the pelvis after it (default 0)",
+    )
+    rotto.add_argument(
+        "--slope",
+        type=number(-10.0, 10.0),
+        default=0.0,
+        metavar="DEG",
+        help="the ground rises by DEG ahead (downhill for a negative DEG): gravity tilted, "
+        "the energy's potential the height above the ground (default 0)",
+    )

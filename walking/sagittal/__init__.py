@@ -1,7 +1,8 @@
 """Sagittal walking of the five-mass biped (thesis section 5.3): the step's virtual
 constraint from a ballistic motion (:mod:`.constraint`), the position loops, knee function
-and energy laws (:mod:`.controller`), the walk itself with its measures, falls and stride
-map (:mod:`.walk`), the same walk on compliant ground (:mod:`.compliant`), and the thesis's
+and energy laws (:mod:`.controller`), the walk itself with its falls and pushes
+(:mod:`.walk`) and its measures (:mod:`.measures`), its stride map and family of gaits
+(:mod:`.family`), the same walk on compliant ground (:mod:`.compliant`), and the thesis's
 figures beside a walk's (:mod:`.thesis`)."""
 
 from walking.sagittal import thesis
@@ -18,16 +19,9 @@ from walking.sagittal.constraint import (
     sinusoidal,
 )
 from walking.sagittal.controller import JointGains, SagittalController, WalkParameters
-from walking.sagittal.walk import (
-    Push,
-    Walker,
-    WalkError,
-    WalkResult,
-    parse_push,
-    parse_schedule,
-    walk_cycle,
-    walk_family,
-)
+from walking.sagittal.family import walk_cycle, walk_family
+from walking.sagittal.walk import Walker, WalkResult, parse_schedule
+from walking.walker import Push, WalkError, parse_push
 
 __all__ = [
     "CompliantWalker",

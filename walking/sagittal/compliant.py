@@ -37,6 +37,7 @@ from rotto_dyn.compliant import Ground, PlanarFloating, planar_floating
 from rotto_dyn.hybrid import Event, Guard, Mode, Reset, SimLog, SimulationSettings
 from rotto_dyn.multibody import Array
 from rotto_dyn.params import gravity
+from walking.engines import RottoEngine
 from walking.sagittal.constraint import StepConstraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
 from walking.sagittal.walk import (
@@ -49,15 +50,12 @@ from walking.sagittal.walk import (
     STOP_STIFFNESS,
     STRIKE_ARM,
     STUMBLE,
-    Push,
     Walker,
-    WalkError,
     WalkResult,
-    check_run,
-    run_pieces,
     torso_push,
 )
 from walking.setpoints import StepSchedule
+from walking.walker import Push, WalkError, WalkStart, check_walk
 
 Side = Literal["left", "right"]
 SURFACES = ("wood", "carpet")
@@ -363,6 +361,28 @@ class CompliantWalker:
         rigid = self.rigid
         return torso_push(self.body, rigid.robot.root_link, rigid.torso_length, q, v, impulse)
 
+    # ------------------------------------------------------------------ as a walker
+    #: the walker's name (:class:`walking.walker.Walker`)
+    name = "five-mass"
+
+    def start(self) -> WalkStart:
+        return WalkStart("left", *self.standing())
+
+    def settings(self) -> SimulationSettings:
+        return SimulationSettings(
+            dt_log=2e-3,
+            rtol=COMPLIANT_TOL,
+            atol=COMPLIANT_TOL,
+            max_events=100_000,
+            method=COMPLIANT_METHOD,
+        )
+
+    def before_piece(self, t0: float, mode: str, z: Array) -> None:
+        self.anchor[mode] = float(z[-1])  # the grip's spring where the foot landed
+
+    def push_velocity(self, q: Array, v: Array, push: Push, mode: str) -> Array:
+        return self.push(q, v, push.along_heading())
+
     # ------------------------------------------------------------------ runs
     def run(
         self,
@@ -373,30 +393,10 @@ class CompliantWalker:
     ) -> WalkResult:
         """Walk for ``duration`` [s] from standing with the ``pushes``; the result in stance
         coordinates, its ``world_log`` the floating model's (module docstring)."""
-        check_run(duration, pushes, self.rigid.stance.total_mass)
-        s = settings or SimulationSettings(
-            dt_log=2e-3,
-            rtol=COMPLIANT_TOL,
-            atol=COMPLIANT_TOL,
-            max_events=100_000,
-            method=COMPLIANT_METHOD,
-        )
-
-        def before(side: str, z: Array) -> None:  # the grip's spring where the foot landed
-            self.anchor[side] = float(z[-1])
-
-        world = run_pieces(
-            self.modes,
-            "left",
-            self.standing(),
-            duration,
-            pushes,
-            s,
-            self.controller,
-            self.push,
-            progress,
-            before,
-        )
+        check_walk(duration, pushes, self.mass)
+        for p in pushes:
+            p.along_heading()  # a sideways push is refused before the walk
+        world = RottoEngine(settings).run(self, duration, pushes, progress)
         H = None
         if self.params.energy == "full":
             H = np.array([self.energy(q, v) for q, v in zip(world.q, world.v, strict=True)])

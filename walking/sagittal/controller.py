@@ -216,8 +216,6 @@ class SagittalController:
         self.model, self.data = stance.model, stance.data
         self._key: tuple[object, ...] | None = None
         self._cached: tuple[Array, float] = (np.zeros(4), 0.0)
-        self.t0 = 0.0
-        """added to the run's time before the set point is read (a walk run in segments)"""
         #: the lag states, and the integral for the set-point-reaching law only (the
         #: thesis's law would carry it as a neutral state: a multiplier 1 of every orbit)
         self.n_lag = 2 * len(ACTUATED) if p.lag is not None else 0
@@ -269,7 +267,7 @@ class SagittalController:
         if H is None:
             H = self.energy(q, v)
         # (4.20) on the set point, or (ours) on the reference the per-step integral sets
-        ref = float(z[-3]) if p.law == "integral" else self.setpoint(t + self.t0)
+        ref = float(z[-3]) if p.law == "integral" else self.setpoint(t)
         sgn = math.tanh(omega1 / SIGN_WIDTH)
         raw = -p.gamma * (H - ref) * p.lean_max * sgn
         u = min(max(raw, -p.lean_max), p.lean_max)
@@ -362,7 +360,7 @@ class SagittalController:
             return z
         R, area, span = z[-3:]
         if span > 0:
-            z[-3] = R + self.params.step_gain * (self.setpoint(t + self.t0) - area / span)
+            z[-3] = R + self.params.step_gain * (self.setpoint(t) - area / span)
         z[-2:] = 0.0
         return z
 

@@ -31,7 +31,8 @@ from rotto_dyn.multibody import Array
 from rotto_dyn.params import gravity
 
 if TYPE_CHECKING:
-    from walking.sagittal.walk import Push, Walker
+    from walking.sagittal.walk import Walker
+    from walking.walker import Push
 
 #: the walk's one hybrid mode (either leg in support: the stance leg first)
 MODE = "left"
@@ -153,17 +154,43 @@ class WalkTally:
         nothing repeated, as a stored log's parts); cut at the ground's first violation.
         ``energy``: ``H`` at the piece's samples [J] (default: the controller's).
         """
-
         if self.ended:
             raise ValueError("the walk ended: no piece can follow")
-        walker = self.walker
-        ctrl, st = walker.controller, walker.stance
+        piece, energy = self._taken(piece, joined, energy)
+        n = piece.t.size
+        if n == 0:
+            return piece
+        ctrl, qs, vs = self.walker.controller, piece.q, piece.v
+        if energy is not None:
+            H = np.asarray(energy, float)
+        else:
+            H = np.array([ctrl.energy(q, v) for q, v in zip(qs, vs, strict=True)])
+        Hs = np.array([self.walker.schedule(t) for t in piece.t])
+        sup = np.array([ctrl.support(q, v) for q, v in zip(qs, vs, strict=True)]).reshape(n, -1)
+        self._touchdowns(piece)
+        foot = self._foot_places(piece)
+        self._integrals(piece, H)
+        big = np.max(np.abs(piece.tau), axis=0)
+        self.max_torque = big if self.max_torque.size == 0 else np.maximum(self.max_torque, big)
+        if self.tail:
+            self._overview(piece, H, Hs)
+        self.samples += n
+        self.kept.append(_Chunk(piece, H, Hs, sup, foot))
+        if self.tail:
+            self._trim()
+        return piece
+
+    def _taken(
+        self, piece: SimLog, joined: bool, energy: Array | None
+    ) -> tuple[SimLog, Array | None]:
+        """The piece's samples that are taken (:meth:`add`) and their energies; its events,
+        times and status counted."""
         if energy is not None and energy.size != piece.t.size:
             energy = None
         if self.samples and not joined and piece.t.size and float(piece.t[0]) not in self.kicks:
             piece = piece.samples(slice(1, None))
             energy = None if energy is None else energy[1:]
-        cut = _ground_violation(walker, piece, self.kicks) if self.check_ground else None
+        cut = _ground_violation(self.walker, piece, self.kicks) if self.check_ground else None
         if cut is not None:
             i, what, why = cut
             # the run's start sample stays: it began there
@@ -177,26 +204,23 @@ class WalkTally:
         self.rhs_evals += piece.rhs_evals
         if cut is None:
             self.status, self.message = piece.status, piece.message
-        n = piece.t.size
-        if n == 0:
-            return piece
-        qs, vs = piece.q, piece.v
-        if energy is not None:
-            H = np.asarray(energy, float)
-        else:
-            H = np.array([ctrl.energy(q, v) for q, v in zip(qs, vs, strict=True)])
-        Hs = np.array([walker.schedule(t) for t in piece.t])
-        sup = np.array([ctrl.support(q, v) for q, v in zip(qs, vs, strict=True)]).reshape(n, -1)
-        # the touchdowns: their instants and where the swing foot lands
+        return piece, energy
+
+    def _touchdowns(self, piece: SimLog) -> None:
+        """The piece's touchdowns: their instants and where the swing foot lands."""
+        st = self.walker.stance
         for ev in piece.events:
             if ev.guard != "touchdown":
                 continue
             hits = np.flatnonzero(piece.t == ev.t)
             if hits.size:
                 self.step_times.append(ev.t)
-                x = st.swing_foot_placement(qs[int(hits[0])]).translation[0]
+                x = st.swing_foot_placement(piece.q[int(hits[0])]).translation[0]
                 self.step_lengths.append(float(x))
-        # the stance foot's place at each sample
+
+    def _foot_places(self, piece: SimLog) -> Array:
+        """The stance foot's world place at each of the piece's samples [m]."""
+        n = piece.t.size
         foot = np.zeros(n)
         times, lengths = self.step_times, self.step_lengths
         for i in range(n):
@@ -211,8 +235,11 @@ class WalkTally:
                 self._place += lengths[self._foot_k]
                 self._foot_k += 1
             foot[i] = self._place
-        # the trapezoids between consecutive samples: the energy's integral over each step,
-        # the joints' power's over the walk
+        return foot
+
+    def _integrals(self, piece: SimLog, H: Array) -> None:
+        """The trapezoids between consecutive samples: the energy's integral over each step
+        (a step's mean once the step is complete), the joints' power's over the walk."""
         power = np.abs(np.sum(piece.tau * piece.v, axis=1))
         t = np.asarray(piece.t, float)
         if self._last is not None:
@@ -222,7 +249,7 @@ class WalkTally:
             Hp, Pp = H, power
         dt = np.diff(t)
         self.work += float(np.sum(0.5 * (Pp[1:] + Pp[:-1]) * dt))
-        T = np.asarray(times)
+        T = np.asarray(self.step_times)
         k = np.searchsorted(T, t[:-1], side="right") - 1
         area = 0.5 * (Hp[1:] + Hp[:-1]) * dt
         for step in np.unique(k[k >= 0]):
@@ -237,15 +264,6 @@ class WalkTally:
             ok = acc[1] > 0 and span > 0
             self.step_means.append(acc[0] / span if ok else float("nan"))
         self._last = (float(piece.t[-1]), float(H[-1]), float(power[-1]))
-        big = np.max(np.abs(piece.tau), axis=0)
-        self.max_torque = big if self.max_torque.size == 0 else np.maximum(self.max_torque, big)
-        if self.tail:
-            self._overview(piece, H, Hs)
-        self.samples += n
-        self.kept.append(_Chunk(piece, H, Hs, sup, foot))
-        if self.tail:
-            self._trim()
-        return piece
 
     def _overview(self, piece: SimLog, H: Array, Hs: Array) -> None:
         """Fold the piece's samples into the overview's bins (the last bin may be open: the
@@ -603,7 +621,7 @@ def push_recovery(res: WalkResult, steps: int = 5) -> list[dict[str, Any]]:
     rows = []
     dt, ends = np.diff(res.step_times), res.step_times[1:]
     for p in res.pushes:
-        row: dict[str, Any] = {"t_s": p.t, "impulse_N_s": p.impulse}
+        row: dict[str, Any] = {"t_s": p.t, "impulse_N_s": p.along_heading()}
         before = np.flatnonzero(ends <= p.t)[-steps:]
         after = np.flatnonzero(ends > p.t)
         if before.size < 2:

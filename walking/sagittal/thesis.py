@@ -11,7 +11,10 @@ difference is reported as measured, not judged against a tolerance chosen here.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
+
+from walking.walker import ThesisRow, thesis_table
 
 #: (quantity, thesis value, unit, which segment of the walk: 0 the first set point, 1 the
 #: second) from section 5.3's text
@@ -24,42 +27,21 @@ THESIS: tuple[tuple[str, float, str, int], ...] = (
 )
 
 
-def rows(metrics: dict[str, Any]) -> list[dict[str, Any]]:
+def rows(metrics: Mapping[str, Any]) -> list[ThesisRow]:
     """The thesis's figures beside the walk's: one row per figure, with the walk's value
-    over the last steps of the matching set-point segment (``metrics["segments"]``) and
-    the relative difference (None where the walk has no such segment or no steps in it)."""
+    over the last steps of the matching set-point segment (``metrics["segments"]``), its
+    verdict ``"measured"`` (the thesis gives no tolerance: the difference is reported as
+    measured) or ``"not measured"`` where the walk has no such segment or no steps in it."""
     segs = metrics.get("segments") or []
     out = []
     for key, thesis, unit, k in THESIS:
         ours = segs[k].get(key) if k < len(segs) else None
-        out.append(
-            {
-                "quantity": key,
-                "segment": k,
-                "setpoint_J": segs[k]["setpoint_J"] if k < len(segs) else None,
-                "thesis": thesis,
-                "ours": ours,
-                "unit": unit,
-                "relative_difference": None if ours is None else (ours - thesis) / thesis,
-            }
-        )
+        where = f"set point {k + 1}" + (f", {segs[k]['setpoint_J']:g} J" if k < len(segs) else "")
+        verdict = "not measured" if ours is None else "measured"
+        out.append(ThesisRow(key, thesis, ours, unit, verdict, where))
     return out
 
 
-def table(metrics: dict[str, Any]) -> str:
+def table(metrics: Mapping[str, Any]) -> str:
     """:func:`rows` as a Markdown table."""
-    lines = [
-        "| quantity | set point [J] | thesis | ours | difference |",
-        "|---|---|---|---|---|",
-    ]
-    for r in rows(metrics):
-        ours = "-" if r["ours"] is None else f"{r['ours']:.3f} {r['unit']}"
-        diff = (
-            "-" if r["relative_difference"] is None else f"{100 * r['relative_difference']:+.1f} %"
-        )
-        hs = "-" if r["setpoint_J"] is None else f"{r['setpoint_J']:g}"
-        lines.append(
-            f"| {r['quantity']} (set point {r['segment'] + 1}) | {hs} | {r['thesis']:g} "
-            f"{r['unit']} | {ours} | {diff} |"
-        )
-    return "\n".join(lines)
+    return thesis_table(rows(metrics), "5.3")

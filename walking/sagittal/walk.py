@@ -23,29 +23,26 @@ again. A run ends early -- a fall -- when
   the instants of impulses: :func:`_ground_violation`).
 
 Every run reports its steps (times, lengths, speed), how the energy tracks its set point,
-the torques and the cost of transport; :func:`walk_cycle` gives the stride map's fixed
-point and Floquet multipliers with the controller in the loop.
+the torques and the cost of transport; :func:`walking.sagittal.family.walk_cycle` gives the
+stride map's fixed point and Floquet multipliers with the controller in the loop.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from rotto_dyn.hybrid import Guard, Mode, Reset, RunEndedError, SimLog, SimulationSettings, simulate
+from rotto_dyn.hybrid import Guard, Mode, Reset, RunEndedError, SimLog, SimulationSettings
 from rotto_dyn.impact import SwingImpact
 from rotto_dyn.model import RobotModel, load_model
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.orbit import StepError
 from rotto_dyn.params import gravity, parameters
-from walking.errors import ControllerError
-from walking.orbits import NEUTRAL_TOL
-from walking.pushes import push_problem
+from walking.engines import RottoEngine, WalkInterrupted, resume_point
 from walking.sagittal.constraint import StepConstraint, reduced_constraint
 from walking.sagittal.controller import SagittalController, WalkParameters, swap_states
 from walking.sagittal.measures import (
@@ -55,11 +52,10 @@ from walking.sagittal.measures import (
     MODE,
     STUMBLE,
     WalkResult,
-    _ground_violation,
-    _truncated,
     ground_force,
 )
 from walking.setpoints import StepSchedule, time_pairs
+from walking.walker import Push, PushOutcome, WalkError, WalkStart, WalkSummary, check_walk
 
 MODEL = "five_mass"
 #: the touchdown guard is armed this fraction of the leg ahead of the stance foot
@@ -85,15 +81,6 @@ WALK_METHOD = "RK45"
 START_REFERENCE = 0.5
 #: the support leg's rate at the standing start [rad/s]
 START_RATE = 0.3
-#: a walk is simulated in pieces of this many seconds (progress, pushes) [s]
-CHUNK = 1.0
-#: integration tolerance of the stride map (Newton stops at 100 times it; the differenced
-#: monodromy's noise is about it over :data:`walking.orbits.FD_STEP`)
-CYCLE_TOL = 1e-8
-
-
-class WalkError(ControllerError):
-    """A walk that cannot be set up (bad set point, duration, push, model)."""
 
 
 class FallError(StepError, RunEndedError):
@@ -102,38 +89,6 @@ class FallError(StepError, RunEndedError):
     def __init__(self, message: str) -> None:
         StepError.__init__(self, message)
         RunEndedError.__init__(self, message)
-
-
-class WalkInterrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM during a walk: ``log`` holds the pieces walked to the end (every
-    :data:`CHUNK` seconds and at each push), from which :meth:`Walker.run` resumes; None
-    if not one piece was done; ``interrupt`` the KeyboardInterrupt it stands for (a
-    command line's SIGTERM is a subclass of its own, and says so in its exit code)."""
-
-    def __init__(
-        self,
-        log: SimLog | None,
-        interrupt: KeyboardInterrupt | None = None,
-        t: float | None = None,
-    ) -> None:
-        super().__init__()
-        self.log = log
-        self.interrupt = interrupt if interrupt is not None else self
-        self.t = float(log.t[-1]) if t is None and log is not None else t
-        """the time walked to the end of the last piece [s] (None: not one piece)"""
-
-
-@dataclass(frozen=True)
-class Push:
-    """A horizontal impulse [N s] on the torso at its centre of mass at time ``t`` [s]
-    (positive forward)."""
-
-    t: float
-    impulse: float
-
-    def __post_init__(self) -> None:
-        if not (self.t > 0 and math.isfinite(self.t) and math.isfinite(self.impulse)):
-            raise WalkError(f"push at t = {self.t} s of {self.impulse} N s: need t > 0, finite")
 
 
 class Walker:
@@ -294,6 +249,28 @@ class Walker:
         (stance coordinates; the stance foot held by the ground)."""
         return torso_push(self.stance, self.robot.root_link, self.torso_length, q, v, impulse)
 
+    # ------------------------------------------------------------------ as a walker
+    #: the walker's name (:class:`walking.walker.Walker`)
+    name = "five-mass"
+
+    @property
+    def mass(self) -> float:
+        return float(self.stance.total_mass)
+
+    def start(self) -> WalkStart:
+        return WalkStart(MODE, *self.standing())
+
+    def settings(self) -> SimulationSettings:
+        return SimulationSettings(
+            dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
+        )
+
+    def before_piece(self, t0: float, mode: str, z: Array) -> None:
+        pass
+
+    def push_velocity(self, q: Array, v: Array, push: Push, mode: str) -> Array:
+        return self.push(q, v, push.along_heading())
+
     # ------------------------------------------------------------------ runs
     def run(
         self,
@@ -307,7 +284,8 @@ class Walker:
         sink: Callable[[SimLog], None] | None = None,
     ) -> WalkResult:
         """Walk for ``duration`` [s] from ``start`` (default :meth:`standing`), with the
-        ``pushes``; ``progress(t)`` is called every :data:`CHUNK` simulated seconds.
+        ``pushes``; ``progress(t)`` is called every :data:`~walking.engines.CHUNK` simulated
+        seconds (and at each push).
 
         The walk is measured piece by piece as it goes (:class:`~walking.sagittal.measures.
         WalkTally`) and each piece's samples are passed to ``sink`` (a
@@ -326,12 +304,12 @@ class Walker:
         """
         from walking.sagittal.measures import WalkTally
 
-        check_run(duration, pushes, self.stance.total_mass)
-        s = settings or SimulationSettings(
-            dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
-        )
+        check_walk(duration, pushes, self.mass)
+        for p in pushes:
+            p.along_heading()  # a sideways push is refused before the walk
         tally = WalkTally(self, pushes, tail=tail)
-        state, mode, t0 = start if start is not None else self.standing(), MODE, 0.0
+        begin = WalkStart(MODE, *(start if start is not None else self.standing()))
+        t0 = 0.0
         if resume is not None:
             last = None
             for part in [resume] if isinstance(resume, SimLog) else resume:
@@ -339,16 +317,11 @@ class Walker:
                 if sink is not None and taken.t.size:
                     sink(taken)
                 last = part
-            if last is None or not last.t.size:
-                raise WalkError("the walk to resume has no samples")
-            t0 = resumable(last, duration, pushes)
-            state, mode = (last.q[-1], last.v[-1], last.z[-1]), last.mode[-1]
+            t0, begin = resume_point(last, duration, pushes)
             if progress is not None:
                 progress(t0)
         try:
-            for piece in walk_pieces(
-                self.modes, mode, state, t0, duration, pushes, s, self.controller, self.push
-            ):
+            for piece in RottoEngine(settings).pieces(self, duration, pushes, t0, begin):
                 taken = tally.add(piece)
                 if sink is not None and taken.t.size:
                     sink(taken)
@@ -360,121 +333,6 @@ class Walker:
             t = tally.t if tally.kept else None
             raise WalkInterrupted(None if tail else tally.joined(), stop, t) from None
         return tally.result(reached=duration)
-
-
-def check_run(duration: float, pushes: Sequence[Push], mass: float | None = None) -> None:
-    """A walk's duration [s] and pushes must make sense (on a robot of ``mass`` [kg], if
-    given, no push beyond :data:`walking.pushes.MAX_PUSH_SPEED`)."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise WalkError(f"duration {duration} s must be positive and finite")
-    for p in pushes:
-        if p.t >= duration:
-            raise WalkError(f"push at t = {p.t} s is after the walk's end ({duration} s)")
-        why = push_problem(p.impulse, mass) if mass is not None else None
-        if why is not None:
-            raise WalkError(why)
-
-
-def piece_ends(duration: float, pushes: Sequence[Push]) -> list[float]:
-    """Where the pieces of a walk of ``duration`` [s] end: every :data:`CHUNK` seconds and
-    at each push."""
-    return sorted({*(p.t for p in pushes), *np.arange(CHUNK, duration, CHUNK).tolist(), duration})
-
-
-def resumable(log: SimLog, duration: float, pushes: Sequence[Push]) -> float:
-    """The time [s] an interrupted walk's ``log`` goes on from: the end of one of the walk's
-    pieces, reached as the simulation went.
-
-    Raises:
-        WalkError: it ends elsewhere, or not as a completed piece does.
-    """
-    t0 = float(log.t[-1])
-    if t0 not in piece_ends(duration, pushes) or log.status != "completed" or t0 >= duration:
-        raise WalkError(
-            f"the walk to resume ends at t = {t0:g} s ({log.status}), not at the end "
-            f"of a piece of this walk (every {CHUNK:g} s and at each push)"
-        )
-    return t0
-
-
-def walk_pieces(
-    modes: dict[str, Mode],
-    mode: str,
-    start: tuple[Array, Array, Array],
-    t0: float,
-    duration: float,
-    pushes: Sequence[Push],
-    settings: SimulationSettings,
-    controller: SagittalController,
-    push: Callable[[Array, Array, float], Array],
-    before: Callable[[str, Array], None] | None = None,
-) -> Iterator[SimLog]:
-    """The pieces of a walk of ``modes`` from ``start`` in ``mode`` at ``t0`` (0, or the end
-    of a piece of this walk: :func:`piece_ends`; a push there is given first) to
-    ``duration`` [s], each simulated in turn (``push(q, v, impulse)`` gives the velocity
-    after a push, ``before(mode, z)`` is called before each piece), until one does not
-    complete."""
-    q, v, z = start
-    kicks = {p.t: p.impulse for p in pushes}
-    if t0 in kicks:
-        v = push(q, v, kicks[t0])
-    try:
-        for t_end in (c for c in piece_ends(duration, pushes) if c > t0):
-            controller.t0 = t0
-            if before is not None:
-                before(mode, z)
-            log = _shifted(simulate(modes, mode, q, v, t_end - t0, z, settings), t0)
-            yield log
-            if log.status != "completed" or t_end >= duration:
-                return
-            q, v, z, mode = log.q[-1], log.v[-1], log.z[-1], log.mode[-1]
-            if t_end in kicks:
-                v = push(q, v, kicks[t_end])
-            t0 = t_end
-    finally:
-        controller.t0 = 0.0
-
-
-def run_pieces(
-    modes: dict[str, Mode],
-    mode: str,
-    start: tuple[Array, Array, Array],
-    duration: float,
-    pushes: Sequence[Push],
-    settings: SimulationSettings,
-    controller: SagittalController,
-    push: Callable[[Array, Array, float], Array],
-    progress: Callable[[float], None] | None = None,
-    before: Callable[[str, Array], None] | None = None,
-    resume: SimLog | None = None,
-) -> SimLog:
-    """Simulate ``modes`` from ``start`` in ``mode`` for ``duration`` [s] in pieces
-    (:func:`walk_pieces`), calling ``progress(t)`` after each; the pieces joined into one
-    log. ``resume``: the pieces of an interrupted run, to go on from
-    (:class:`WalkInterrupted` carries them)."""
-    check_run(duration, pushes)
-    kicks = {p.t for p in pushes}
-    logs: list[SimLog] = []
-    t0 = 0.0
-    if resume is not None:
-        t0 = resumable(resume, duration, pushes)
-        logs.append(resume)
-        start, mode = (resume.q[-1], resume.v[-1], resume.z[-1]), resume.mode[-1]
-        if progress is not None:
-            progress(t0)
-    try:
-        for log in walk_pieces(
-            modes, mode, start, t0, duration, pushes, settings, controller, push, before
-        ):
-            logs.append(log)
-            if progress is not None:
-                progress(float(log.t[-1]))
-    except KeyboardInterrupt as stop:
-        raise WalkInterrupted(_joined(logs, kicks) if logs else None, stop) from None
-    log = _joined(logs, kicks)
-    if log.status == "completed":
-        log = replace(log, message=f"reached t = {duration:g} s")
-    return log
 
 
 def torso_push(
@@ -541,218 +399,31 @@ def parse_schedule(text: str) -> StepSchedule:
     return _schedule(StepSchedule(values, times))
 
 
-def parse_push(text: str) -> Push:
-    """``"T:N"``: a push of ``N`` [N s] at ``T`` [s]."""
-    try:
-        t, n = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise WalkError(
-            f"push {text!r}: write 'T:N' (time [s], impulse [N s]), e.g. '12:8'"
-        ) from None
-    return Push(t, n)
-
-
-def _shifted(log: SimLog, t0: float) -> SimLog:
-    if t0 == 0.0:
-        return log
-    events = [replace(e, t=e.t + t0) for e in log.events]
-    return replace(log, t=log.t + t0, events=events)
-
-
-def _joined(logs: list[SimLog], kicks: Collection[float] = ()) -> SimLog:
-    """One log of consecutive pieces; a piece's first sample repeats the last one of the
-    piece before, and is dropped unless a push changed the velocity there."""
-    if len(logs) == 1:
-        return logs[0]
-    keep = [np.ones(logs[0].t.size, bool)]
-    for lg in logs[1:]:
-        k = np.ones(lg.t.size, bool)
-        if lg.t.size and float(lg.t[0]) not in kicks:
-            k[0] = False
-        keep.append(k)
-    last = logs[-1]
-    return replace(
-        last,
-        t=np.concatenate([lg.t[k] for lg, k in zip(logs, keep, strict=True)]),
-        q=np.vstack([lg.q[k] for lg, k in zip(logs, keep, strict=True)]),
-        v=np.vstack([lg.v[k] for lg, k in zip(logs, keep, strict=True)]),
-        tau=np.vstack([lg.tau[k] for lg, k in zip(logs, keep, strict=True)]),
-        z=np.vstack([lg.z[k] for lg, k in zip(logs, keep, strict=True)]),
-        energy=np.concatenate([lg.energy[k] for lg, k in zip(logs, keep, strict=True)]),
-        mode=[
-            m
-            for lg, k in zip(logs, keep, strict=True)
-            for m, kk in zip(lg.mode, k, strict=True)
-            if kk
-        ],
-        events=[e for lg in logs for e in lg.events],
-        wall_s=sum(lg.wall_s for lg in logs),
-        rhs_evals=sum(lg.rhs_evals for lg in logs),
+def walk_summary(m: Mapping[str, Any], engine: str = "rotto") -> WalkSummary:
+    """The common measures of a five-mass walk from its metrics ``m`` (``result.metrics``,
+    with :func:`~walking.sagittal.family.walk_cycle`'s ``orbit`` where computed); ``m``
+    itself the extras. A push is survived when the walk did not fall after it."""
+    st, en = m.get("steady") or {}, m.get("energy") or {}
+    mult = (m.get("orbit") or {}).get("multipliers")
+    T, fell = m["duration_s"], m["status"] == "fell"
+    pushes = tuple(
+        PushOutcome(p["t_s"], p["impulse_N_s"], 0.0, None if p["t_s"] >= T else not fell)
+        for p in m.get("pushes", ())
     )
-
-
-def walk_cycle(walker: Walker, result: WalkResult, tolerance: float = CYCLE_TOL) -> dict[str, Any]:
-    """The stride map's fixed point and Floquet multipliers at the walk's last set point,
-    with the controller in the loop (the map from right after one touchdown to right after
-    the next), from the run's state right after its last touchdown: :func:`walk_family` at
-    that one set point, as ``periodic_orbit`` (found and orbitally stable) and ``orbit``
-    (the figures :func:`walking.orbits.describe` prints)."""
-    if result.step_times.size < 3:
-        return {
-            "periodic_orbit": False,
-            "orbit": {"converged": False, "message": "fewer than 3 steps"},
-        }
-    row = walk_family(walker, result, [float(walker.schedule.values[-1])], tolerance, 0.0)[0]
-    orbit = {k: v for k, v in row.items() if k != "setpoint_J"}
-    if row.get("converged"):
-        rho = row["spectral_radius"]
-        orbit.update(
-            stable=rho < 1.0 - NEUTRAL_TOL,
-            neutral=abs(rho - 1.0) <= NEUTRAL_TOL,
-            margin=1.0 - rho,
-            method="fd",
-            section="touchdown",
-        )
-    return {"periodic_orbit": bool(orbit.get("stable", False)), "orbit": orbit}
-
-
-def cycle_walker(walker: Walker, setpoint: float) -> tuple[SagittalController, Mode]:
-    """The walker's controller and mode with the set point held at ``setpoint`` [J]."""
-    ctrl = SagittalController(walker.stance, walker.constraint, lambda t: setpoint, walker.params)
-    return ctrl, walker._mode(ctrl)
-
-
-def walk_family(
-    walker: Walker,
-    result: WalkResult,
-    setpoints: Sequence[float],
-    tolerance: float = CYCLE_TOL,
-    settle: float = 8.0,
-) -> list[dict[str, Any]]:
-    """The family of gaits over ``setpoints`` [J] (the thesis law's or ours, as the walker's
-    parameters say): at each set point in turn the walk goes on from the last gait's state
-    for ``settle`` seconds with that set point held, and the stride map's fixed point is
-    found by Newton from its last touchdown (Newton from the neighbour's fixed point alone
-    fails already 0.2 J away: the knee strikes come and go along the family and the map is
-    only piecewise smooth). Per set point: whether a fixed point was found, its period (the
-    step time) [s], step length [m] and speed [m/s], the mean energy over the step [J], the
-    multipliers and their largest modulus, and whether the rigid ground holds the gait
-    (the ground check of one period). Where Newton fails, the walk settles as long again and
-    Newton tries once more; a set point without a fixed point is reported as such and the
-    family goes on from the walk's state (with ``settle = 0``: it stops there). The family
-    stops at the first set point where the walk falls."""
-    from rotto_dyn.orbit import find_orbit
-    from walking.orbits import CHORD, FD_STEP, NEWTON_FACTOR, Cycle
-
-    if result.step_times.size < 3:
-        raise WalkError("the walk has fewer than 3 steps: no gait to continue from")
-    log = result.log
-    i = int(np.flatnonzero(log.t == float(result.step_times[-1]))[-1])
-    x = np.concatenate([log.q[i], log.v[i], log.z[i]])
-    period = float(np.mean(np.diff(result.step_times)[-3:]))
-    rows: list[dict[str, Any]] = []
-    for hs in setpoints:
-        ctrl, mode = cycle_walker(walker, float(hs))
-        row: dict[str, Any] = {"setpoint_J": float(hs)}
-        orbit = None
-        # at most two tries: settle, Newton; if Newton fails, settle as long again and retry
-        for _attempt in range(2 if settle > 0 else 1):
-            if settle > 0:
-                walk = simulate(
-                    {MODE: mode}, MODE, x[:5], x[5:10], settle, x[10:], _cycle_settings()
-                )
-                tds = [e.t for e in walk.events if e.guard == "touchdown"]
-                if walk.status != "completed" or len(tds) < 3:
-                    row.update(converged=False, message=f"the walk at {hs:g} J: {walk.message}")
-                    rows.append(row)
-                    return rows  # the walk fell: the family ends here
-                j = int(np.flatnonzero(walk.t == tds[-1])[-1])
-                x = np.concatenate([walk.q[j], walk.v[j], walk.z[j]])
-                period = float(np.mean(np.diff(tds)[-3:]))
-            cyc = Cycle({MODE: mode}, MODE, "touchdown", x, period=period, tolerance=tolerance)
-            try:
-                orbit = find_orbit(
-                    cyc.step_map(),
-                    x,
-                    tol=NEWTON_FACTOR * tolerance,
-                    max_iterations=20,
-                    monodromy="fd",
-                    fd_step=FD_STEP,
-                    fd_order=2,
-                    chord_refresh=CHORD,
-                )
-            except StepError as exc:
-                row.update(converged=False, message=str(exc))
-                orbit = None
-                continue
-            row.update(
-                converged=orbit.converged,
-                message=orbit.message,
-                residual=orbit.residual,
-                iterations=orbit.iterations,
-                state=orbit.x.tolist(),
-            )
-            if orbit.converged:
-                break
-        if orbit is None or not orbit.converged:
-            # no fixed point found here (the map is only piecewise smooth where knee strikes
-            # come and go); the walk goes on from where it settled to the next set point
-            rows.append(row)
-            if settle > 0:
-                continue
-            break
-        x, period = orbit.x, orbit.period
-        q, v, z = x[:5], x[5:10], x[10:]
-        one = simulate({MODE: mode}, MODE, q, v, 1.2 * period, z, _cycle_settings())
-        td = [e for e in one.events if e.guard == "touchdown"]
-        k = int(np.flatnonzero(one.t == td[0].t)[0]) if td else -1
-        length = float(walker.stance.swing_foot_placement(one.q[k]).translation[0])
-        cut = _ground_violation(walker, _truncated(one, k + 1)) if td else None
-        energies = [ctrl.energy(qq, vv) for qq, vv in zip(one.q[:k], one.v[:k], strict=True)]
-        row.update(
-            period_s=period,
-            step_length_m=length,
-            speed_m_s=length / period,
-            spectral_radius=orbit.floquet.spectral_radius,
-            stable=bool(orbit.floquet.spectral_radius < 1.0),
-            multipliers=[[float(m.real), float(m.imag)] for m in orbit.floquet.multipliers],
-            ground=cut[2] if cut else "held",
-            mean_energy_J=float(np.mean(energies)) if energies else None,
-        )
-        rows.append(row)
-    return rows
-
-
-def family_both_ways(
-    walker: Walker, result: WalkResult, setpoints: Sequence[float], settle: float = 8.0
-) -> list[dict[str, Any]]:
-    """:func:`walk_family` over ``setpoints`` [J] from the walk's last set point: downwards
-    through those below it, then upwards through the others (each way from the walk's own
-    gait); the rows sorted by set point."""
-    here = float(walker.schedule.values[-1])
-    down = sorted((h for h in setpoints if h < here), reverse=True)
-    up = sorted(h for h in setpoints if h >= here)
-    rows: list[dict[str, Any]] = []
-    for part in (down, up):
-        if part:
-            rows += walk_family(walker, result, part, settle=settle)
-    return sorted(rows, key=lambda r: r["setpoint_J"])
-
-
-def parse_family(text: str) -> list[float]:
-    """``"A:B:STEP"`` (energies [J], ``A <= B``, ``STEP > 0``) as the set points from ``A`` to
-    ``B``."""
-    try:
-        a, b, step = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise WalkError(f"family {text!r}: write 'A:B:STEP' [J], e.g. '0:1.6:0.2'") from None
-    if not (0 <= a <= b and step > 0 and math.isfinite(b) and (b - a) / step <= 100):
-        raise WalkError(f"family {text!r}: need 0 <= A <= B and STEP > 0, at most 100 points")
-    n = int(math.floor((b - a) / step + 1e-9)) + 1
-    return [round(a + k * step, 12) for k in range(n)]
-
-
-def _cycle_settings() -> SimulationSettings:
-    return SimulationSettings(
-        dt_log=1e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100, method=WALK_METHOD
+    return WalkSummary(
+        walker=Walker.name,
+        engine=engine,
+        status=m["status"],
+        message=m["message"],
+        duration_s=T,
+        wall_s=m["wall_s"],
+        steps=m["steps"],
+        distance_m=m["distance_m"],
+        step_length_m=st.get("step_length_m"),
+        step_time_s=st.get("step_time_s"),
+        speed_m_s=st.get("speed_m_s"),
+        mean_energy_J=en.get("mean_J"),
+        pushes=pushes,
+        multipliers=None if not mult else tuple(complex(a, b) for a, b in mult),
+        extras=dict(m),
     )

@@ -1,24 +1,29 @@
 """3-D motion of ROTTO (thesis section 5.4): the robot's legs on a compliant ground with
 position loops (:mod:`.robot`), its frontal swinging (:mod:`.frontal`; the optimal law on
-its two-link reduction, :mod:`.reduction`), its 3-D walk (:mod:`.walk`) and the same
-controllers on MuJoCo (:mod:`.mujoco_engine`, loaded on first use:
-``pip install rotto[mujoco]``)."""
+its two-link reduction, :mod:`.reduction`), its 3-D walk (the walker and its run,
+:mod:`.walk`; its controller, :mod:`.controller`; its measures, :mod:`.measures`; its stride
+map, :mod:`.stride`) and MuJoCo's engine for the same walker (:mod:`.mujoco_engine`,
+loaded on first use: ``pip install rotto[mujoco]``)."""
 
 from typing import Any
 
 from walking.spatial.frontal import FrontalLaw, SwingRun, frontal_law, swing
+from walking.spatial.measures import WalkRun, summary, thesis_rows
 from walking.spatial.reduction import EdgeReduction
 from walking.spatial.robot import LegGains, LegLoops, Rotto3D, stand
-from walking.spatial.walk import Push, WalkRun, summary, thesis_rows, walk
+from walking.spatial.walk import RottoWalker, walk
+from walking.walker import Push
 
 __all__ = [
     "EdgeReduction",
     "FrontalLaw",
     "LegGains",
     "LegLoops",
+    "MujocoEngine",
     "MujocoRotto",
     "Push",
     "Rotto3D",
+    "RottoWalker",
     "SwingRun",
     "WalkRun",
     "frontal_law",
@@ -32,11 +37,15 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """``MujocoRotto`` and ``walk_mujoco`` import MuJoCo, an optional dependency."""
+    """``MujocoRotto``, ``MujocoEngine`` and ``walk_mujoco`` import MuJoCo (optional)."""
     if name == "MujocoRotto":
         from walking.spatial.mujoco_engine import MujocoRotto
 
         return MujocoRotto
+    if name == "MujocoEngine":
+        from walking.spatial.mujoco_engine import MujocoEngine
+
+        return MujocoEngine
     if name == "walk_mujoco":
         from walking.spatial.mujoco_engine import walk as walk_mujoco
 

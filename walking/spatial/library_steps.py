@@ -8,7 +8,7 @@ inter-leg angle is a function of it, :func:`walking.sagittal.constraint.rotto_st
 the nearest to the commanded step length and step time, each measured in its grid's spacing.
 The walk then takes that step's shape as its constraint (4.21) at the step's own amplitude
 (:attr:`LibraryStep.shape`): with ``r = 1`` its support leg sweeps the step's angle, not
-:data:`walking.spatial.walk.STEP_AMPLITUDE`.
+:data:`walking.spatial.controller.STEP_AMPLITUDE`.
 
 A stored step is a zero-torque motion between two double-support postures; the walk is
 the frontal rocking paced (4.22), which sets how far the legs actually sweep (``r``): the
@@ -55,7 +55,7 @@ class LibraryStep:
 
     def shape(self) -> Any:
         """The walk's step shape at this step's own amplitude (the rest as default)."""
-        from walking.spatial.walk import StepShape
+        from walking.spatial.controller import StepShape
 
         return StepShape(amplitude=self.constraint.amplitude)
 
@@ -125,15 +125,15 @@ class SpeedPlan:
     library's step nearest ``v_k`` :data:`STANCE_TIME` long (:func:`library_step`): its
     shape is the walk's constraint (4.21) from the first support change in the segment.
     The step's size is the command's: ``v_k`` times the stance time the walk expects (its
-    clock's, :class:`walking.spatial.walk.WalkController`), as an inter-leg angle
-    (:func:`walking.spatial.walk.step_angle`), times a scale ``g`` that an integral loop on
+    clock's, :class:`walking.spatial.controller.WalkController`), as an inter-leg angle
+    (:func:`walking.spatial.controller.step_angle`), times a scale ``g`` that an integral loop on
     the speed walked moves: ``g' = SPEED_RATE (v_k - v) / v_k`` once the robot steps
     (``v`` the pelvis's forward speed low-passed over ``SPEED_TIME``, ``g`` in
     ``SCALE_RANGE``, from 1; the loop runs from ``LOOP_START``: the constants of
     :mod:`walking.spatial.walk`, whose controller runs the loop). A change of speed is
     made along a ramp (:data:`SPEED_RAMP`) and each stance takes the command at its start.
     The walk's ``r`` of (4.22) then only brings the step in
-    while the rocking starts (:data:`walking.spatial.walk.STEPPING`): the legs sweep what
+    while the rocking starts (:data:`walking.spatial.controller.STEPPING`): the legs sweep what
     the command asks, not what the rocking's size would."""
 
     times: tuple[float, ...]

@@ -9,40 +9,7 @@ is the ground (MuJoCo's soft contact constraints on two sole boxes, not rotto's
 spring-damper points of :class:`rotto_dyn.contact3d.SoleContact`) and the time stepping
 (MuJoCo's fixed step, not an adaptive ODE solver).
 
-The model (:func:`mujoco_model`):
-
-* the robot's URDF (``urdf/rotto.urdf``) with the joints rotto locks
-  (:data:`walking.spatial.robot.UPPER_BODY`, at 0) turned into fixed joints before
-  compiling: a fixed joint holds its child at the joint's origin, the placement at 0;
-* masses and inertias from ``<inertial>`` only, every link its own body, the URDF's visual
-  geometry dropped (the compiler options of ``tests/test_urdf_simulators.py``);
-* a free joint on the root link (the pelvis);
-* joint limits off: rotto's dynamics has none;
-* rotto's gravity (``rotto_dyn.params.gravity()`` along ``-z``, tilted on a slope:
-  :class:`walking.spatial.robot.Rotto3D`); no armature, damping or joint friction;
-* a ground plane ``z = 0`` and, on each sole frame, a box over the sole of
-  :func:`rotto_dyn.contact3d.sole_points` (``foot_length`` by ``foot_width``, centred
-  ``foot_forward`` ahead of the ankle), its bottom face the sole plane, reaching
-  ``2 SOLE_HALF_THICKNESS`` up into the foot. Only sole-plane pairs can collide
-  (``contype``/``conaffinity``): the soles pass through each other, as in rotto. MuJoCo
-  puts a contact at each box corner below the plane, the points rotto's sole uses;
-* Coulomb friction ``mu`` on an elliptic cone (:data:`CONE`), the one departure from
-  MuJoCo's defaults: rotto's friction cap ``|F_t| <= mu F_n`` is a circle in the ground
-  plane, which the elliptic cone is and MuJoCo's default pyramidal cone only
-  approximates;
-* everything else MuJoCo's defaults: ``solref = (0.02, 1)`` (a contact time constant of
-  20 ms, critically damped), ``solimp = (0.9, 0.95, 0.001, 0.5, 2)``, ``impratio = 1``,
-  the Newton solver. They are left alone on purpose: this engine cross-checks rotto's
-  ground with a contact model that owes it nothing, so none of its numbers is tuned to
-  rotto's. Measured on the standing robot: the soles sink 3.7 mm at the heel and 1.6 mm
-  at the toe, where rotto's wood sinks them 3.0 and 1.3 mm.
-
-Measured with the pyramidal cone (``cone="pyramidal"``), everything else the same: the
-contact is stiffer (the soles sink 1.9 and 0.9 mm), the frontal rocking of
-``tests/test_spatial_mujoco.py`` has a period of 0.885 s against 1.03 s with the elliptic
-cone and 1.02-1.05 s in rotto, the robot hops (both feet off) twice in the first 0.35 s,
-and it turns by 3.5 deg and creeps 77 mm backwards in 6 s (elliptic cone 0.1 deg and
-16 mm, rotto 0.02 deg and 10 mm).
+The model is :func:`walking.spatial.mujoco_model.mujoco_model`'s.
 
 A run (:meth:`MujocoRotto.run`) calls the controller on the state mapped to rotto's
 coordinates and advances its states ``z`` by explicit Euler between calls. A controller of
@@ -57,7 +24,6 @@ integrator were chosen by measurement (:data:`TIMESTEP`, :data:`CONTROL_STEP`).
 from __future__ import annotations
 
 import math
-import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -66,42 +32,28 @@ from typing import TYPE_CHECKING, Any, cast
 import mujoco
 import numpy as np
 
-from rotto_dyn.contact3d import sole_points
-from rotto_dyn.hybrid import Controller, Event, Guard, SimLog, Status
+from rotto_dyn.hybrid import Controller, Event, Guard, Reset, SimLog, Status
 from rotto_dyn.multibody import Array
-from walking.errors import ControllerError
 from walking.spatial.frontal import FALL_HEIGHT, FALL_TILT, loop_torques
-from walking.spatial.robot import FEET, SIDES, LoopController, Rotto3D
+from walking.spatial.mujoco_model import (
+    CONE,
+    CONES,
+    INTEGRATOR,
+    INTEGRATORS,
+    ROOT_JOINT,
+    TIMESTEP,
+    MujocoEngineError,
+    body_rates,
+    euler_rates,
+    mujoco_model,
+    quat_zyx,
+)
+from walking.spatial.robot import SIDES, LoopController, Rotto3D
 
 if TYPE_CHECKING:
-    from walking.spatial.walk import Push, WalkRun
+    from walking.spatial.measures import WalkRun
+    from walking.walker import Push
 
-#: MuJoCo's URDF extension: every link a body of its own, masses and inertias from
-#: ``<inertial>`` alone and unaltered, the visual geometry dropped
-COMPILER = (
-    '<mujoco><compiler discardvisual="true" fusestatic="false" inertiafromgeom="false"'
-    ' balanceinertia="false"/></mujoco>'
-)
-#: the name of the free joint on the root link
-ROOT_JOINT = "root"
-#: half the thickness of the sole boxes [m] (only the bottom face meets the ground; 5 mm
-#: keeps the top face above any sinking)
-SOLE_HALF_THICKNESS = 5e-3
-#: the sole boxes' torsional and rolling friction, MuJoCo's defaults (unused: the contacts
-#: have three dimensions, normal and two tangential)
-SPIN_ROLL = (0.005, 0.0001)
-#: MuJoCo's step [s]. The leg loops enter as forces held over a step, so their damping is
-#: explicit: on a foot off the ground (0.5 kg, 9.2e-4 kg m^2 about the ankle roll axis) a
-#: step above ``2 J / K_D = 9.2e-5 s`` is unstable. Measured on the frontal rocking from
-#: standing, logging every step: at 9e-5, 1e-4 and 1.2e-4 s the lifted foot's loops fall
-#: into a two-step cycle (torques jumping between +100 and -100 N m at every step), with
-#: Euler and RK4 alike (RK4 evaluates MuJoCo's forces four times a step, but the loops'
-#: torque stays the one of the step's start); at 8e-5 s stable, at 6e-5 and 5e-5 s clean
-#: (the torques' second differences below 0.01 N m in 99 % of the steps). Six seconds of
-#: rocking at 2.5e-5, 5e-5 and 8e-5 s agreed to 2 ms in the period, 0.01 deg in the
-#: amplitude and 5 mJ in the cycles' mean energy. 5e-5 s keeps a factor 1.8 from the
-#: limit.
-TIMESTEP = 5e-5
 #: how often a controller of the leg loops' set points is called [s]: MuJoCo runs the
 #: loops themselves at every step (:func:`mujoco_model`'s position servos) on set points held
 #: between calls. Measured on 6 s of frontal rocking at 1.5 J (the reaching law): called
@@ -109,151 +61,11 @@ TIMESTEP = 5e-5
 #: every step (5e-5 s) within 0.003 deg and 3 mJ, at a quarter of the wall time; every 1 ms
 #: the robot hops (both soles off the ground) 45 ms after the start
 CONTROL_STEP = 5e-4
-#: MuJoCo's integrator: Euler (MuJoCo's semi-implicit default). Implicitfast gave the same
-#: states (to 3e-8 rad over 2 s of rocking: it treats implicitly only velocity-dependent
-#: forces MuJoCo knows of, and there are none here); RK4 the same figures at 1.4 times the
-#: wall time, with the same step limit (:data:`TIMESTEP`). Wall time at 5e-5 s on one
-#: core: about 1.0-1.2 s per simulated second standing, 2-3 s rocking (the controller's Python,
-#: mostly its energy, costs more than MuJoCo's 27 us a step).
-INTEGRATOR = "euler"
-INTEGRATORS = {
-    "euler": mujoco.mjtIntegrator.mjINT_EULER,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-}
-#: the friction cone (module docstring)
-CONE = "elliptic"
-CONES = {
-    "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
-    "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
-}
 #: the time MuJoCo's contacts get to settle under the standing robot [s]. Measured: from
 #: :meth:`MujocoRotto.standing_start` the pelvis drops 3.7 mm within 0.1 s, then the robot
 #: rocks fore and aft on its soles (the pelvis 0.3 mm from its final place at 2 s, 0.1 mm
 #: at 3 s, 2e-3 mm at 5 s)
 SETTLE = 3.0
-
-
-class MujocoEngineError(ControllerError):
-    """A MuJoCo run that cannot be set up: a bad step, friction, cone, integrator, duration
-    or log interval, states of the wrong size, a controller that pushes on the base."""
-
-
-def mujoco_model(
-    robot: Rotto3D,
-    timestep: float = TIMESTEP,
-    friction: float | None = None,
-    integrator: str = INTEGRATOR,
-    cone: str = CONE,
-) -> mujoco.MjModel:
-    """MuJoCo's model of ``robot`` (module docstring), compiled.
-
-    Raises:
-        MujocoEngineError: a step or friction that is not finite and positive, an unknown
-            integrator or cone, a locked joint not held at 0 or missing from the URDF.
-    """
-    if not (isinstance(timestep, int | float) and math.isfinite(timestep) and timestep > 0):
-        raise MujocoEngineError(f"MuJoCo time step {timestep!r} s must be finite and positive")
-    mu = robot.ground.friction if friction is None else friction
-    if not (isinstance(mu, int | float) and math.isfinite(mu) and mu > 0):
-        raise MujocoEngineError(f"contact friction {mu!r} must be finite and positive")
-    if integrator not in INTEGRATORS:
-        raise MujocoEngineError(
-            f"unknown MuJoCo integrator {integrator!r}; choose one of {list(INTEGRATORS)}"
-        )
-    if cone not in CONES:
-        raise MujocoEngineError(f"unknown friction cone {cone!r}; choose one of {list(CONES)}")
-    text = robot.robot.urdf_text
-    for name, value in robot.robot.locked.items():
-        if value != 0.0:
-            raise MujocoEngineError(f"{name} is locked at {value}, a fixed joint holds it at 0")
-        text, n = re.subn(
-            rf'(<joint\s+name="{re.escape(name)}"\s+type=")(revolute|continuous|prismatic)(")',
-            r"\1fixed\3",
-            text,
-        )
-        if n != 1:
-            raise MujocoEngineError(f"the URDF has no movable joint {name!r} to fix")
-    text = re.sub(r"(<robot[^>]*>)", lambda m: m.group(1) + COMPILER, text, count=1)
-    spec = mujoco.MjSpec.from_string(text)
-    spec.option.timestep = float(timestep)
-    spec.option.integrator = INTEGRATORS[integrator]
-    spec.option.cone = CONES[cone]
-    spec.option.gravity = [float(x) for x in robot.body.model.gravity.linear]  # a slope's tilt
-    for joint in spec.joints:
-        joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-    spec.body(robot.robot.root_link).add_freejoint(name=ROOT_JOINT)
-    spec.worldbody.add_geom(
-        name="ground",
-        type=mujoco.mjtGeom.mjGEOM_PLANE,
-        size=[0.0, 0.0, 1.0],
-        friction=[mu, *SPIN_ROLL],
-        contype=0,
-        conaffinity=1,
-    )
-    g = robot.gains
-    for name in robot.leg_names:  # the leg loops (3.74)-(3.75) as position servos
-        spec.add_actuator(
-            name=f"{name}_loop",
-            target=name,
-            trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-            gainprm=[g.K_p] + [0.0] * 9,
-            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-            biasprm=[0.0, -g.K_p, -g.K_D] + [0.0] * 7,
-            forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            forcerange=[-g.M_max, g.M_max],
-            ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
-        )
-    corners = sole_points()
-    lo, hi = corners.min(axis=0), corners.max(axis=0)
-    half, centre = 0.5 * (hi - lo), 0.5 * (hi + lo)
-    for side in SIDES:
-        spec.body(FEET[side]).add_geom(
-            name=f"{side}_sole_box",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[half[0], half[1], SOLE_HALF_THICKNESS],
-            pos=[centre[0], centre[1], SOLE_HALF_THICKNESS],
-            friction=[mu, *SPIN_ROLL],
-            contype=1,
-            conaffinity=0,
-        )
-    return spec.compile()
-
-
-def _quat_zyx(yaw: float, pitch: float, roll: float) -> tuple[float, float, float, float]:
-    """The unit quaternion ``(w, x, y, z)`` of ``Rz(yaw) Ry(pitch) Rx(roll)``."""
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    return (
-        cy * cp * cr + sy * sp * sr,
-        cy * cp * sr - sy * sp * cr,
-        cy * sp * cr + sy * cp * sr,
-        sy * cp * cr - cy * sp * sr,
-    )
-
-
-def _body_rates(
-    pitch: float, roll: float, rates: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """The root's angular velocity in its own axes from the Euler rates
-    ``(yaw', pitch', roll')``: ``w = Rx^T Ry^T e_z yaw' + Rx^T e_y pitch' + e_x roll'``."""
-    dyaw, dpitch, droll = rates
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    sr, cr = math.sin(roll), math.cos(roll)
-    return (droll - sp * dyaw, cr * dpitch + sr * cp * dyaw, -sr * dpitch + cr * cp * dyaw)
-
-
-def _euler_rates(
-    pitch: float, roll: float, w: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """The inverse of :func:`_body_rates`: ``(yaw', pitch', roll')`` from the root's
-    angular velocity ``w`` in its own axes (singular at a pitch of 90 deg)."""
-    p, q, r = w
-    sr, cr = math.sin(roll), math.cos(roll)
-    dyaw = (q * sr + r * cr) / math.cos(pitch)
-    return dyaw, q * cr - r * sr, p + math.sin(pitch) * dyaw
 
 
 @dataclass
@@ -265,6 +77,28 @@ class _Log:
     z: list[Array] = field(default_factory=list)
     energy: list[float] = field(default_factory=list)
     normal: list[Array] = field(default_factory=list)
+
+    def add(
+        self, t: float, q: Array, v: Array, tau: Array, z: Array, energy: float, normal: Array
+    ) -> None:
+        self.t.append(t)
+        self.q.append(q)
+        self.v.append(v)
+        self.tau.append(tau)
+        self.z.append(z)
+        self.energy.append(energy)
+        self.normal.append(normal)
+
+
+def _stopped(q: Array, v: Array, z: Array, t: float, fall: bool) -> tuple[Status, str] | None:
+    """Why a run ends at the state after a step at ``t`` [s] (None: it goes on): a
+    non-finite state, or with ``fall`` the robot fallen (module docstring of
+    :meth:`MujocoRotto.run`)."""
+    if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(z).all()):
+        return "diverged", f"non-finite state at t = {t:.5f} s"
+    if fall and (q[2] < FALL_HEIGHT or max(abs(q[4]), abs(q[5])) > FALL_TILT):
+        return "terminated", f"fell at t = {t:.4f} s"
+    return None
 
 
 class MujocoRotto:
@@ -334,9 +168,9 @@ class MujocoRotto:
         q, v = self._check(q, "q"), self._check(v, "v")
         a, b = self._root_q, self._root_v
         d.qpos[a : a + 3] = q[0:3]
-        d.qpos[a + 3 : a + 7] = _quat_zyx(q[3], q[4], q[5])
+        d.qpos[a + 3 : a + 7] = quat_zyx(q[3], q[4], q[5])
         d.qvel[b : b + 3] = v[0:3]
-        d.qvel[b + 3 : b + 6] = _body_rates(q[4], q[5], (v[3], v[4], v[5]))
+        d.qvel[b + 3 : b + 6] = body_rates(q[4], q[5], (v[3], v[4], v[5]))
         d.qpos[self._leg_q] = q[self._legs]
         d.qvel[self._leg_v] = v[self._legs]
 
@@ -361,7 +195,7 @@ class MujocoRotto:
         n = self.robot.body.nq
         q, v = np.empty(n), np.empty(n)
         q[0:6] = x, y, z, yaw, pitch, roll
-        v[0:6] = (dx, dy, dz, *_euler_rates(pitch, roll, (wx, wy, wz)))
+        v[0:6] = (dx, dy, dz, *euler_rates(pitch, roll, (wx, wy, wz)))
         q[self._legs] = d.qpos[self._leg_q]
         v[self._legs] = d.qvel[self._leg_v]
         return q, v
@@ -481,7 +315,7 @@ class MujocoRotto:
         state), else ``completed``.
 
         ``guards`` are rotto's :class:`rotto_dyn.hybrid.Guard` that a controller needs (the
-        latches of :class:`walking.spatial.walk.WalkController`): each is checked after
+        latches of :class:`walking.spatial.controller.WalkController`): each is checked after
         every step, a crossing in its direction found at the step (no root finding), then
         its reset's ``z`` replaces the controller's states and its ``q``, ``v`` MuJoCo's
         state where they differ (its mode is ignored: MuJoCo has one model); a guard
@@ -495,49 +329,29 @@ class MujocoRotto:
             raise MujocoEngineError(f"duration {duration} s must be finite and positive")
         if not (math.isfinite(dt_log) and dt_log > 0):
             raise MujocoEngineError(f"log interval {dt_log} s must be finite and positive")
-        robot, m, d, h = self.robot, self.model, self.data, self.timestep
+        h = self.timestep
         servo = self._servo(controller)
         sub = self.substeps if servo else 1  # MuJoCo steps per controller call
-        if servo:
-            m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
-        else:
-            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         every = max(1, round(dt_log / (sub * h)))
-        n_ticks = max(1, round(duration / (sub * h)))
-        if q0 is None:
-            q, v = self.standing()
-        else:
-            q, v = self._check(q0, "q0").copy(), np.zeros(robot.body.nv)
-        if v0 is not None:
-            v = self._check(v0, "v0").copy()
-        z = _initial_states(controller, z0)
-        mujoco.mj_resetData(m, d)
-        self.from_rotto(q, v, d)
-        mujoco.mj_forward(m, d)
+        q, v, z = self._begin(controller, servo, q0, v0, z0)
+        d = self.data
         bad = mujoco.mjtWarning.mjWARN_BADQACC
         warned = int(d.warning[bad].number)
-        log = _Log()
-        events: list[Event] = []
+        log, events = _Log(), list[Event]()
         last = [float(g.fn(0.0, q, v, z)) for g in guards]
         status: Status = "completed"
         message = f"ran {duration} s"
         steps = 0
         start = time.perf_counter()
-        for k in range(n_ticks):
+        for k in range(max(1, round(duration / (sub * h)))):
             t = k * sub * h
             tau = self._drive(controller, servo, t, q, v, z, log=k % every == 0)
             dz = np.asarray(controller.dz(t, q, v, z), dtype=float)
-            mujoco.mj_step(m, d)
+            mujoco.mj_step(self.model, d)
             if k % every == 0:  # the sample at the step's start, with that step's forces
-                log.t.append(t)
-                log.q.append(q)
-                log.v.append(v)
-                log.tau.append(tau)
-                log.z.append(z)
-                log.energy.append(robot.energy(q, v))
-                log.normal.append(self.sole_forces(d))
+                log.add(t, q, v, tau, z, self.robot.energy(q, v), self.sole_forces(d))
             for _ in range(sub - 1):
-                mujoco.mj_step(m, d)
+                mujoco.mj_step(self.model, d)
             steps += sub
             z = z + sub * h * dz
             t_next = (k + 1) * sub * h
@@ -545,27 +359,64 @@ class MujocoRotto:
                 status, message = "diverged", f"MuJoCo's accelerations blew up at t = {t:.5f} s"
                 break
             q, v = self.to_rotto(d, yaw_near=float(q[3]))
-            if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(z).all()):
-                status, message = "diverged", f"non-finite state at t = {t_next:.5f} s"
-                break
-            if fall and (q[2] < FALL_HEIGHT or max(abs(q[4]), abs(q[5])) > FALL_TILT):
-                status, message = "terminated", f"fell at t = {t_next:.4f} s"
-                break
-            if guards:
+            stop = _stopped(q, v, z, t_next, fall)
+            if stop is None and guards:
                 q, v, z, ended = self._guards(guards, last, t_next, q, v, z, events)
                 if ended is not None:
-                    status, message = "terminated", f"guard {ended} at t = {t_next:.5f} s"
-                    break
+                    stop = "terminated", f"guard {ended} at t = {t_next:.5f} s"
+            if stop is not None:
+                status, message = stop
+                break
         wall = time.perf_counter() - start
         if status != "diverged":
             self._log_final(log, controller, steps * h, q, v, z)
-        n, nv = len(log.t), robot.body.nv
+        return self._sim_log(log, len(z), events, status, message, wall, steps)
+
+    def _begin(
+        self,
+        controller: Controller,
+        servo: bool,
+        q0: Array | None,
+        v0: Array | None,
+        z0: Array | None,
+    ) -> tuple[Array, Array, Array]:
+        """The run's start (:meth:`run`'s defaults), set into MuJoCo's data; the servos
+        on for a controller of the loops' set points, off for one of torques."""
+        m, d = self.model, self.data
+        if servo:
+            m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        else:
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        if q0 is None:
+            q, v = self.standing()
+        else:
+            q, v = self._check(q0, "q0").copy(), np.zeros(self.robot.body.nv)
+        if v0 is not None:
+            v = self._check(v0, "v0").copy()
+        z = _initial_states(controller, z0)
+        mujoco.mj_resetData(m, d)
+        self.from_rotto(q, v, d)
+        mujoco.mj_forward(m, d)
+        return q, v, z
+
+    def _sim_log(
+        self,
+        log: _Log,
+        nz: int,
+        events: list[Event],
+        status: Status,
+        message: str,
+        wall: float,
+        steps: int,
+    ) -> SimLog:
+        """The run's samples as rotto's log (:meth:`run`)."""
+        m, n, nv = self.model, len(log.t), self.robot.body.nv
         return SimLog(
             t=np.array(log.t),
             q=np.array(log.q).reshape(n, nv),
             v=np.array(log.v).reshape(n, nv),
             tau=np.array(log.tau).reshape(n, nv),
-            z=np.array(log.z).reshape(n, len(z)),
+            z=np.array(log.z).reshape(n, nz),
             energy=np.array(log.energy),
             mode=["mujoco"] * n,
             events=events,
@@ -576,7 +427,7 @@ class MujocoRotto:
             extras={
                 "normal": np.array(log.normal).reshape(n, 2),
                 "mj_steps": steps,
-                "timestep": h,
+                "timestep": self.timestep,
                 "integrator": _name(INTEGRATORS, m.opt.integrator),
                 "cone": _name(CONES, m.opt.cone),
             },
@@ -673,13 +524,8 @@ class MujocoRotto:
         scratch.ctrl[:] = self.data.ctrl
         scratch.qfrc_applied[:] = self.data.qfrc_applied
         mujoco.mj_forward(self.model, scratch)
-        log.t.append(t)
-        log.q.append(q)
-        log.v.append(v)
-        log.tau.append(tau.reshape(self.robot.body.nv))
-        log.z.append(z)
-        log.energy.append(self.robot.energy(q, v))
-        log.normal.append(self.sole_forces(scratch))
+        tau = tau.reshape(self.robot.body.nv)
+        log.add(t, q, v, tau, z, self.robot.energy(q, v), self.sole_forces(scratch))
 
 
 def _name(table: dict[str, Any], value: Any) -> str:
@@ -705,6 +551,82 @@ def _initial_states(controller: Controller, z0: Array | None) -> Array:
     return z
 
 
+def push_guard(walker: Any, push: Push, k: int = 0, mode: str = "walk") -> Guard:
+    """A guard at ``push.t`` whose reset is the walker's push
+    (:meth:`walking.walker.Walker.push_velocity`), named ``push<k>``; once fired it stays
+    positive. MuJoCo's engine checks guards once a control step, so the push lands within a
+    step of its instant. Build one per run."""
+    fired = [False]
+
+    def fn(t: float, q: Array, v: Array, z: Array) -> float:
+        return 1.0 if fired[0] else push.t - t
+
+    def reset(t: float, q: Array, v: Array, z: Array) -> Reset:
+        fired[0] = True
+        return Reset(mode, q, walker.push_velocity(q, v, push, mode), z)
+
+    return Guard(f"push{k}", fn, direction=-1.0, reset=reset)
+
+
+class MujocoEngine:
+    """MuJoCo's engine as a :class:`walking.walker.Engine`: runs a walker of ROTTO in 3-D
+    (:class:`walking.spatial.walk.RottoWalker`: one mode, a ``posture`` to stand in) on
+    ``sim``, standing first on MuJoCo's ground; the walker's guards (its fall, its latches)
+    and its pushes checked once a control step, its contact model replaced by MuJoCo's."""
+
+    name = "mujoco"
+
+    def __init__(self, sim: MujocoRotto) -> None:
+        self.sim = sim
+
+    @classmethod
+    def for_walker(cls, walker: Any) -> MujocoEngine:
+        """The engine on the walker's own robot.
+
+        Raises:
+            MujocoEngineError: the walker is not ROTTO in 3-D.
+        """
+        robot = getattr(walker, "robot", None)
+        if not isinstance(robot, Rotto3D) or not hasattr(walker, "posture"):
+            raise MujocoEngineError(
+                f"MuJoCo's engine walks ROTTO in 3-D; walker {getattr(walker, 'name', walker)!r}"
+                " is not: run it on rotto's engine"
+            )
+        return cls(MujocoRotto(robot))
+
+    def run(
+        self,
+        walker: Any,
+        duration: float,
+        pushes: Sequence[Push] = (),
+        progress: Callable[[float], None] | None = None,
+    ) -> SimLog:
+        """The walker's walk from MuJoCo's standing (rotto's equilibrium in the walker's
+        posture let settle on MuJoCo's contacts) for ``duration`` [s]; ``progress`` is
+        called once, at the end (a MuJoCo walk is one run)."""
+        from walking.walker import check_walk
+
+        check_walk(duration, pushes, walker.mass)
+        if walker.robot is not self.sim.robot:
+            raise MujocoEngineError("the walker's robot is not this engine's")
+        modes = list(walker.modes.values())
+        if len(modes) != 1 or modes[0].controller is None:
+            raise MujocoEngineError(
+                f"MuJoCo's engine runs a walker of one mode with a controller; "
+                f"{walker.name!r} has modes {list(walker.modes)}"
+            )
+        mode = modes[0]
+        q0, v0 = self.sim.standing(walker.posture())
+        kicks = tuple(push_guard(walker, p, k, mode.name) for k, p in enumerate(pushes))
+        # the walker's own guards, its fall among them (MuJoCo's own fall check off: one
+        # fall rule, the walker's); its contact model is MuJoCo's ground here
+        guards = (*mode.guards, *kicks)
+        log = self.sim.run(mode.controller, duration, q0=q0, v0=v0, fall=False, guards=guards)
+        if progress is not None:
+            progress(float(log.t[-1]))
+        return log
+
+
 def walk(
     engine: MujocoRotto,
     Hs: float | Callable[[float], float],
@@ -712,17 +634,13 @@ def walk(
     pushes: Sequence[Push] = (),
     **options: Any,
 ) -> WalkRun:
-    """The 3-D walk of :func:`walking.spatial.walk.walk` on MuJoCo: the same controller
-    (``options`` as there), latches and pushes (the velocity change computed on rotto's
-    model, set into MuJoCo's state), MuJoCo's ground; measured with
-    :func:`walking.spatial.walk.measure` on MuJoCo's own vertical reactions."""
-    from walking.spatial.walk import check_pushes, controller, measure, push_guard
+    """The 3-D walk of :func:`walking.spatial.walk.walk` on MuJoCo: the same walker
+    (:class:`~walking.spatial.walk.RottoWalker`, ``options`` as its arguments), latches and
+    pushes (the velocity change computed on rotto's model, set into MuJoCo's state),
+    MuJoCo's ground; measured with :func:`walking.spatial.measures.measure` on MuJoCo's own
+    vertical reactions."""
+    from walking.spatial.walk import RottoWalker
 
-    if not duration > 0:
-        raise MujocoEngineError(f"duration {duration} s must be positive")
-    check_pushes(pushes, duration, engine.robot.mass)
-    ctrl = controller(engine.robot, Hs, **options)
-    q0, v0 = engine.standing(ctrl.shape.posture(engine.robot))
-    kicks = tuple(push_guard(engine.robot, p, k) for k, p in enumerate(pushes))
-    log = engine.run(ctrl, duration, q0=q0, v0=v0, guards=(*ctrl.guards(), *kicks))
-    return measure(engine.robot, log, ctrl, pushes)
+    walker = RottoWalker.of(engine.robot, Hs, **options)
+    log = MujocoEngine(engine).run(walker, duration, pushes)
+    return walker.measure(log, pushes)

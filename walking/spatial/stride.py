@@ -1,7 +1,7 @@
 """The 3-D walk's stride map and its Floquet multipliers (project issue 27).
 
 The walk of :mod:`walking.spatial.walk` is a hybrid system whose support guard (the frontal
-angle passing :data:`walking.spatial.walk.SWAP` beyond zero) marks its steps. Its return
+angle passing :data:`walking.spatial.controller.SWAP` beyond zero) marks its steps. Its return
 map ``P`` takes the state a fixed :data:`DELAY` after a support change to the state the
 same delay after the support change two steps later (a stride: a left and a right step,
 so that no mirror of the robot is assumed). The delay is the flow's own (a fixed-time map,
@@ -18,7 +18,7 @@ controller reads the heading only to tell forward from sideways). The controller
 discrete states (the support side and the lean's side, fixed along the orbit) and the time
 of the last support change (the delay before the section) are left out too, and so are
 states that do not move in the walk at hand (the speed loop without a speed command, the
-stance the clock expects when it is fixed, :data:`walking.spatial.walk.STANCE_WEIGHT`).
+stance the clock expects when it is fixed, :data:`walking.spatial.controller.STANCE_WEIGHT`).
 Time enters the walk through its energy set point's start-up
 ramp and a speed command's schedule: the map is taken from a time ``t0`` after the ramp,
 with a constant command, where the walk is autonomous.
@@ -43,18 +43,18 @@ import numpy as np
 from rotto_dyn.hybrid import Guard, Mode, Reset, SimLog, SimulationSettings, simulate
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
+from walking.spatial.controller import STANCE_WEIGHT, WalkController
 from walking.spatial.frontal import default_settings, fall_guard
 from walking.spatial.robot import Rotto3D
-from walking.spatial.walk import STANCE_WEIGHT, WalkController
 
 #: the section lies this long after a support change [s]: the shortest stance
-#: (:data:`walking.spatial.walk.STANCE`), when the legs have taken up their new programs.
+#: (:data:`walking.spatial.controller.STANCE`), when the legs have taken up their new programs.
 #: Right at the change the set points jump and the legs' velocities change by thousands of
 #: rad/s^2 times any shift of the change's instant: the integrator's error in that instant
 #: (~1e-6 s) made the map's differences noise there
 DELAY = 0.2
 #: a stride that has not ended after this long failed [s] (two steps of at most
-#: :data:`walking.spatial.walk.STANCE`'s longest stance)
+#: :data:`walking.spatial.controller.STANCE`'s longest stance)
 MAX_STRIDE = 2.5
 #: the positions' step of the central differences [rad, m] (rates and states: ten times it)
 FD_STEP = 1e-4

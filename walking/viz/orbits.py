@@ -15,7 +15,7 @@ from rotto_dyn.basin import OUTCOMES, Basin
 from rotto_dyn.bifurcation import Branch
 from rotto_dyn.multibody import Array
 from rotto_dyn.orbit import StepMap
-from walking.viz.plots import _styled, _target
+from walking.viz.plots.style import _styled, _target
 
 OUTCOME_COLOURS = {"converges": "C2", "falls": "C3", "other": "C7"}
 BIFURCATION_MARKERS = {"fold": "s", "period_doubling": "D", "neimark_sacker": "o"}

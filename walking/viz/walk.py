@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rotto_dyn.multibody import Array
-from walking.viz.plots import FOOT_COLOUR, ROBOT_COLOUR, _styled, save
+from walking.viz.plots.style import FOOT_COLOUR, ROBOT_COLOUR, _styled, save
 
 JOINTS = ("stance knee", "stance hip", "swing hip", "swing knee")
 #: the stick figures show the walk's last this many seconds [s]
@@ -58,19 +58,31 @@ def _band(ax: Any, t: Array, lo: Array, hi: Array, label: str) -> None:
 @_styled
 def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> Path:
     """The walk's figure (module docstring), written to ``path``."""
-    log = result.log
     fig = Figure(figsize=(11, 8.5), layout="constrained")
     axs = fig.subplots(3, 2)
     # the whole walk's time series: every sample of the log, or of a walk measured as it
     # went (only its end kept) the overview's envelope, bin by bin (a curve through every
     # sample of a long walk would only fill that band, at a cost in memory by the sample)
     view = getattr(result, "overview", None)
-    t = log.t
-    ax = axs[0, 0]
+    _energy_panel(axs[0, 0], result, view)
+    _steps_panel(axs[0, 1], result)
+    _phase_panel(axs[1, 0], result)
+    _torque_panel(axs[1, 1], result, view)
+    gs = axs[2, 0].get_gridspec()
+    for a in axs[2]:
+        a.remove()
+    _stick_panel(fig.add_subplot(gs[2, :]), result, walker)
+    fig.suptitle(title or "five-mass sagittal walk")
+    return save(fig, path)
+
+
+def _energy_panel(ax: Any, result: Any, view: Any) -> None:
+    """Energy against its set point over the whole walk, the mean over each step and the
+    touchdowns."""
     label = "H (energy above standing still)"
     if view is None:
-        ax.plot(t, result.H, lw=0.6, label=label)
-        ax.plot(t, result.Hs, "--", label="set point H_s")
+        ax.plot(result.log.t, result.H, lw=0.6, label=label)
+        ax.plot(result.log.t, result.Hs, "--", label="set point H_s")
     else:
         _band(ax, view.t, view.H_min, view.H_max, label=label)
         ax.plot(view.t, view.Hs, "--", label="set point H_s")
@@ -91,7 +103,10 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.set_ylabel("energy [J]")
     ax.set_title("energy and its set point (grey: touchdowns)")
     ax.legend()
-    ax = axs[0, 1]
+
+
+def _steps_panel(ax: Any, result: Any) -> None:
+    """Step time, speed and step length at each touchdown."""
     if result.step_times.size > 1:
         T = np.diff(result.step_times)
         L = result.step_lengths[1:]
@@ -101,7 +116,11 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
         ax.legend()
     ax.set_xlabel("t [s] (at each touchdown)")
     ax.set_title("steps")
-    ax = axs[1, 0]
+
+
+def _phase_panel(ax: Any, result: Any) -> None:
+    """The support leg's phase portrait over the steady steps (the whole walk if none)."""
+    t = result.log.t
     steady = result.metrics.get("steady")
     t0 = steady["from_s"] if steady else t[0]
     late = t >= t0
@@ -111,20 +130,26 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.set_xlabel("support-leg angle phi1 [deg]")
     ax.set_ylabel("omega1 [deg/s]")
     ax.set_title(f"phase portrait from t = {t0:.1f} s")
-    ax = axs[1, 1]
+
+
+def _torque_panel(ax: Any, result: Any, view: Any) -> None:
+    """The joint torques over the whole walk (:data:`JOINTS`)."""
     for j, name in enumerate(JOINTS):
         if view is None:
-            ax.plot(t, log.tau[:, j + 1], lw=0.8, label=name)
+            ax.plot(result.log.t, result.log.tau[:, j + 1], lw=0.8, label=name)
         else:
             _band(ax, view.t, view.tau_min[:, j + 1], view.tau_max[:, j + 1], label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
     ax.set_title("joint torques (the loops' commands)")
     ax.legend(ncol=2)
-    gs = axs[2, 0].get_gridspec()
-    for a in axs[2]:
-        a.remove()
-    ax = fig.add_subplot(gs[2, :])
+
+
+def _stick_panel(ax: Any, result: Any, walker: Any) -> None:
+    """The walk's last :data:`STICK_SECONDS` as stick figures every 0.1 s over the ground,
+    with the footprints and the centre of mass's path."""
+    log = result.log
+    t = log.t
     every = max(1, int(round(0.1 / max(float(np.median(np.diff(t))), 1e-6))))
     shown = np.flatnonzero(t >= t[-1] - STICK_SECONDS)
     for i in range(int(shown[0]) if shown.size else 0, t.size, every):
@@ -147,8 +172,6 @@ def walk_figure(result: Any, walker: Any, path: str | Path, title: str = "") -> 
     ax.set_ylabel("z [m]")
     ax.set_title(f"the walk's last {STICK_SECONDS:g} s, every 0.1 s")
     ax.legend(loc="upper right")
-    fig.suptitle(title or "five-mass sagittal walk")
-    return save(fig, path)
 
 
 def family_figure(rows: list[dict[str, Any]], path: str | Path, title: str = "") -> Path:

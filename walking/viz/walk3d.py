@@ -12,12 +12,12 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from walking.viz.plots import _styled, save
+from walking.viz.plots.style import _styled, save
 
 
 @_styled
 def walk3d_figure(run: Any, path: str | Path, title: str = "") -> Path:
-    """Write the figure of ``run`` (:class:`walking.spatial.walk.WalkRun`) to ``path``."""
+    """Write the figure of ``run`` (:class:`walking.spatial.measures.WalkRun`) to ``path``."""
     log = run.log
     t = log.t
     body = log.bodies[log.mode[0]] if log.mode else None
