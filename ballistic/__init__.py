@@ -58,7 +58,7 @@ from ballistic.linear import LinearisedModel
 from ballistic.posture import PostureError, boundary_posture
 from ballistic.problem import RESIDUAL_TOL, BVPResult, LinearCondition, StepProblem
 from ballistic.shooting import MultipleShooting, ShootingSettings, solve_lm
-from ballistic.solve import STRATEGIES, solve_step
+from ballistic.solve import STRATEGIES, SolveSettings, solve_step
 from ballistic.virtual import VirtualConstraints
 from ballistic.virtual import fit as fit_virtual_constraints
 
@@ -89,6 +89,7 @@ __all__ = [
     "RunSettings",
     "STRATEGIES",
     "ShootingSettings",
+    "SolveSettings",
     "Stage",
     "StepProblem",
     "THESIS_V0",

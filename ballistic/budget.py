@@ -1,9 +1,10 @@
 """A wall-clock budget shared by every stage of one solve.
 
-``rotto ballistic solve --timeout S`` (``solve_step(timeout_s=S)``) bounds the whole solve:
-IPOPT, the replays and the LM polish after it, the fallbacks of ``auto``, every solve of a
-continuation. One :class:`Budget` is made when the solve starts and handed down, so that a
-stage started late gets only what is left, never a fresh budget of its own.
+``rotto ballistic solve --timeout S`` (``solve_step(settings=SolveSettings(timeout_s=S))``)
+bounds the whole solve: IPOPT, the replays and the LM polish after it, the fallbacks of
+``auto``, every solve of a continuation. One :class:`Budget` is made when the solve starts
+and handed down, so that a stage started late gets only what is left, never a fresh budget
+of its own.
 """
 
 from __future__ import annotations

@@ -300,12 +300,7 @@ def continue_branch(
             first applies).
     """
     c = continuation or ContinuationSettings()
-    final_settings = settings or ShootingSettings(segments=4)
-    if final_settings.segments < 2:
-        final_settings = replace(final_settings, segments=2)
-    s = final_settings
-    if c.path_rtol is not None:
-        s = replace(s, rtol=max(c.path_rtol, s.rtol), atol=max(c.path_rtol, s.atol))
+    final_settings, s = _branch_settings(settings, c)
     t_start = time.perf_counter()
     budget = Budget.of(s.timeout_s, budget)
     record = {**s.as_dict(), **c.as_dict()}
@@ -329,30 +324,7 @@ def continue_branch(
         tr = _Tracker(sys_, c, first)
     except SolveTimeoutError as exc:
         return stopped(None, f"stopped at l = 0: {exc}")
-    message, done, steps = f"no l = 1 after {c.max_steps} steps", False, 0
-    while steps < c.max_steps:
-        steps += 1
-        direction = tr.direction()
-        y_pred = tr.y + tr.ds * direction
-        njev0 = ms.count.njev
-        try:
-            corrected = tr.correct(y_pred, direction)
-        except SolveTimeoutError as exc:
-            message = f"stopped at l = {tr.lam:.4g}: {exc}"
-            break
-        if corrected is None:
-            tr.failed += 1
-            tr.ds /= 2
-            if tr.ds < c.ds_min:
-                message = f"step size below {c.ds_min} at l = {tr.lam:.4g}"
-                break
-            continue
-        point = tr.accept(*corrected, used=ms.count.njev - njev0)
-        if progress is not None:
-            progress(point)
-        if point.lam >= 1.0:
-            done = True
-            break
+    message, done, steps = _follow(tr, c, progress)
     final = None
     if done:
         final = _land(hom, tr.branch[-2], tr.branch[-1], final_settings, budget)
@@ -377,6 +349,54 @@ def continue_branch(
         settings=record,
         iteration_s=iteration_s(),
     )
+
+
+def _branch_settings(
+    settings: ShootingSettings | None, c: ContinuationSettings
+) -> tuple[ShootingSettings, ShootingSettings]:
+    """The settings of the final solve at ``l = 1`` (at least 2 segments) and of the
+    branch (integration tolerances no tighter than ``c.path_rtol``)."""
+    final_settings = settings or ShootingSettings(segments=4)
+    if final_settings.segments < 2:
+        final_settings = replace(final_settings, segments=2)
+    s = final_settings
+    if c.path_rtol is not None:
+        s = replace(s, rtol=max(c.path_rtol, s.rtol), atol=max(c.path_rtol, s.atol))
+    return final_settings, s
+
+
+def _follow(
+    tr: _Tracker, c: ContinuationSettings, progress: Callable[[BranchPoint], None] | None
+) -> tuple[str, bool, int]:
+    """Predict and correct along the branch until it passes ``l = 1``, the step size falls
+    below ``c.ds_min``, the budget is spent or ``c.max_steps`` are taken: returns the
+    message, whether ``l = 1`` was passed, and the steps taken."""
+    ms = tr.sys.ms
+    message, done, steps = f"no l = 1 after {c.max_steps} steps", False, 0
+    while steps < c.max_steps:
+        steps += 1
+        direction = tr.direction()
+        y_pred = tr.y + tr.ds * direction
+        njev0 = ms.count.njev
+        try:
+            corrected = tr.correct(y_pred, direction)
+        except SolveTimeoutError as exc:
+            message = f"stopped at l = {tr.lam:.4g}: {exc}"
+            break
+        if corrected is None:
+            tr.failed += 1
+            tr.ds /= 2
+            if tr.ds < c.ds_min:
+                message = f"step size below {c.ds_min} at l = {tr.lam:.4g}"
+                break
+            continue
+        point = tr.accept(*corrected, used=ms.count.njev - njev0)
+        if progress is not None:
+            progress(point)
+        if point.lam >= 1.0:
+            done = True
+            break
+    return message, done, steps
 
 
 def _land(

@@ -21,3 +21,7 @@ class GaitError(RottoError):
 class SolveTimeoutError(IntegrationError):
     """A solve that spent its wall-clock budget (:class:`ballistic.budget.Budget`: ``timeout_s``,
     ``--timeout``)."""
+
+
+class LibraryError(RottoError):
+    """A library that cannot be built, read or queried as asked."""

@@ -436,20 +436,8 @@ def _wrench(
     budget: Budget | None,
 ) -> dict[str, Any]:
     N = len(gait.t)
-    fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
-    cop, moments = np.empty((N, 3)), np.empty((N, 3))
-    residual = 0.0
+    fz, ratio, margin, cop, moments, residual = _wrench_samples(stance, gait, budget)
     flat = stance.contact == "flat"
-    sole = stance.sole_polygon()
-    zero = np.zeros(stance.nv)
-    for i, (q, v) in enumerate(zip(gait.q, gait.v, strict=True)):
-        _check(budget, "the ground wrench")
-        # ballistic: the acceleration of zero torque (the solver's own dynamics)
-        w = ground_wrench(stance, q, v, stance.aba(q, v, zero))
-        fz[i], ratio[i], cop[i], moments[i] = w.normal_force, w.friction_ratio, w.cop, w.moment
-        residual = max(residual, w.joint_torque_residual)
-        if flat:
-            margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
     # friction and the CoP mean something only where the ground pushes; a sample where it
     # would pull fails the normal-force check (and counts as inf / -inf in the arrays)
     pushing = fz > 0.0
@@ -485,23 +473,7 @@ def _wrench(
         "point_moment_axes": None,
     }
     if not flat:
-        held = [a for a in PIVOT_AXES if a not in stance.pivot_axes]
-        axes = np.array([PIVOT_AXES[a] for a in held]).reshape(-1, 3)
-        moment = np.linalg.norm(moments @ axes.T, axis=1) if held else np.zeros(N)
-        i_m = int(np.argmax(moment))
-        out |= {
-            "point_moment": float(moment[i_m]),
-            "point_moment_time": float(gait.t[i_m]),
-            "point_moment_axes": held,
-        }
-        if moment[i_m] > s.point_moment_tol:
-            failures.add(
-                "point-foot moment",
-                f"stance foot {stance.foot}: a point foot carries no moment, but this step needs "
-                f"{moment[i_m]:.4g} N m from the ground about {', '.join(held)} at "
-                f"{_at(gait, i_m)} (its pivot turns only about {', '.join(stance.pivot_axes)}: "
-                "free more axes, a later ladder stage)",
-            )
+        out |= _point_moment(stance, gait, moments, s, failures)
     if flat:
         i_c = int(np.argmin(np.where(pushing, margin, math.inf))) if pushing.any() else i_f
         out |= {"cop_margin": float(margin[i_c]), "cop_time": float(gait.t[i_c]), "cop": cop[i_c]}
@@ -514,6 +486,59 @@ def _wrench(
             )
     out["samples"] = {"normal_force": fz, "friction_ratio": ratio, "cop": cop, "moment": moments}
     return out
+
+
+def _wrench_samples(
+    stance: StanceModel, gait: Gait, budget: Budget | None
+) -> tuple[Array, Array, Array, Array, Array, float]:
+    """The ground wrench at every sample of zero torque: normal force [N], friction ratio,
+    CoP margin inside the sole [m] (a flat foot; -inf where the ground would pull, nan for
+    a point foot), CoP [m], moment [N m], and the largest joint-torque residual [N m]."""
+    N = len(gait.t)
+    fz, ratio, margin = np.empty(N), np.empty(N), np.full(N, math.nan)
+    cop, moments = np.empty((N, 3)), np.empty((N, 3))
+    residual = 0.0
+    flat = stance.contact == "flat"
+    sole = stance.sole_polygon()
+    zero = np.zeros(stance.nv)
+    for i, (q, v) in enumerate(zip(gait.q, gait.v, strict=True)):
+        _check(budget, "the ground wrench")
+        # ballistic: the acceleration of zero torque (the solver's own dynamics)
+        w = ground_wrench(stance, q, v, stance.aba(q, v, zero))
+        fz[i], ratio[i], cop[i], moments[i] = w.normal_force, w.friction_ratio, w.cop, w.moment
+        residual = max(residual, w.joint_torque_residual)
+        if flat:
+            margin[i] = polygon_margin(sole, cop[i]) if fz[i] > 0.0 else -math.inf
+    return fz, ratio, margin, cop, moments, residual
+
+
+def _point_moment(
+    stance: StanceModel,
+    gait: Gait,
+    moments: Array,
+    s: FeasibilitySettings,
+    failures: _Failures,
+) -> dict[str, Any]:
+    """A point foot's check: the ground's moment about the axes its pivot does not turn
+    about, at most ``s.point_moment_tol``."""
+    N = len(gait.t)
+    held = [a for a in PIVOT_AXES if a not in stance.pivot_axes]
+    axes = np.array([PIVOT_AXES[a] for a in held]).reshape(-1, 3)
+    moment = np.linalg.norm(moments @ axes.T, axis=1) if held else np.zeros(N)
+    i_m = int(np.argmax(moment))
+    if moment[i_m] > s.point_moment_tol:
+        failures.add(
+            "point-foot moment",
+            f"stance foot {stance.foot}: a point foot carries no moment, but this step needs "
+            f"{moment[i_m]:.4g} N m from the ground about {', '.join(held)} at "
+            f"{_at(gait, i_m)} (its pivot turns only about {', '.join(stance.pivot_axes)}: "
+            "free more axes, a later ladder stage)",
+        )
+    return {
+        "point_moment": float(moment[i_m]),
+        "point_moment_time": float(gait.t[i_m]),
+        "point_moment_axes": held,
+    }
 
 
 def _impact(impact_map: ImpactMap, gait: Gait, failures: _Failures) -> dict[str, Any]:

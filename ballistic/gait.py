@@ -49,16 +49,20 @@ from typing import Any, Literal, cast
 
 import h5py
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ballistic.budget import Budget
 from ballistic.errors import GaitError, IntegrationError
 from ballistic.flow import ZeroTorqueFlow
 from ballistic.problem import RESIDUAL_TOL, BVPResult, StepProblem
+from ballistic.replay import REPLAY_METHOD as REPLAY_METHOD
+from ballistic.replay import REPLAY_TOL as REPLAY_TOL
+from ballistic.replay import measure, replay_solution
+from ballistic.replay import replay_deviation as replay_deviation
+from ballistic.replay import required_torque as required_torque
 from rotto_dyn.errors import RottoError
 from rotto_dyn.files import check_output, package_version, temporary_beside
 from rotto_dyn.model import SIDES, RobotModel, Side, load_model
-from rotto_dyn.multibody import Array, MultiBody
+from rotto_dyn.multibody import Array
 from rotto_dyn.spec import RobotSpec
 from rotto_dyn.stance import StanceModel
 
@@ -68,12 +72,6 @@ from rotto_dyn.stance import StanceModel
 #: 4: the robot itself, its spec and URDF text, and the stance pivot's axes)
 FORMAT = "rotto.gait"
 FORMAT_VERSION = 4
-#: integrator of :func:`replay_deviation`, and its ``rtol = atol``: a multistep method
-#: (Adams / BDF), where the solvers use an explicit Runge-Kutta one (DOP853). Measured on
-#: the five-link steps against DOP853 at rtol 2.3e-14: LSODA at 1e-13 agrees to 4e-9 rad
-#: in 0.05 s (Radau to 2e-10 rad, but in 2-3 s)
-REPLAY_METHOD = "LSODA"
-REPLAY_TOL = 1e-13
 
 #: array fields -> unit (the ``unit`` attribute of their datasets)
 _ARRAYS: dict[str, str] = {
@@ -258,9 +256,7 @@ class Gait:
                 conditions by more than ``tol`` (one shot: the step is too unstable to be
                 replayed from ``v(0)``), unless ``allow_unconverged``.
         """
-        body = problem.body
-        if not isinstance(body, StanceModel):
-            raise GaitError(f"a gait is a step of a stance model; {body.name} is not one")
+        body = _stance_of(problem)
         if samples < 3:
             raise GaitError(
                 f"samples = {samples}: a gait needs at least 3 samples (its required torque "
@@ -273,55 +269,18 @@ class Gait:
                 "better guess, or pass allow_unconverged=True to keep it anyway"
             )
         s = result.settings
-        flow = ZeroTorqueFlow(
-            body,
-            rtol=float(s.get("rtol", 1e-12)),
-            atol=float(s.get("atol", 1e-12)),
-            method=str(s.get("method", "DOP853")),
-        )
-        flow.budget = budget
-        n = body.nv
-        T = float(result.T)
-        v0 = np.asarray(result.v0, dtype=float)
         tol = float(s.get("tol", RESIDUAL_TOL))
-        starts = [np.concatenate([problem.q0, v0])]
-        nodes = result.extras.get("nodes")
-        k = int(np.sum(problem.free))
-        inner = [] if nodes is None else list(np.reshape(np.asarray(nodes, float)[k:], (-1, 2 * n)))
-        # (no dense output when the samples will come from the segments anyway)
-        one_shot = flow.integrate(starts[0], T, dense=not (replay == "segments" and inner))
-        pieces = [one_shot]
-        xT = one_shot.xT
-        replay_residual = float(np.max(np.abs(problem.residual_from(xT[:n], xT[n:], v0))))
-        single_miss = replay_residual
-        segmented = replay == "segments" or (replay == "auto" and replay_residual > tol)
-        if segmented and inner:
-            starts += inner
-            h = T / len(starts)
-            pieces = [flow.integrate(x, h, dense=True) for x in starts]
-            defects = [abs(p.xT - x) for p, x in zip(pieces, starts[1:], strict=False)]
-            xT = pieces[-1].xT
-            end = np.abs(problem.residual_from(xT[:n], xT[n:], v0))
-            replay_residual = float(np.max(np.concatenate([end, *defects])))
-            samples = len(starts) * -(-(samples - 1) // len(starts)) + 1
-        if result.converged and replay_residual > tol and not allow_unconverged:
-            how = "from v(0)" if len(starts) == 1 else f"by {len(starts)} segments"
+        shot = replay_solution(problem, result, replay, tol, budget)
+        if result.converged and shot.residual > tol and not allow_unconverged:
+            how = "from v(0)" if len(shot.starts) == 1 else f"by {len(shot.starts)} segments"
             raise GaitError(
                 f"the replay of {result.solver}'s solution {how} misses the boundary "
-                f"conditions by {replay_residual:.3g} rad > tol = {tol:g}: the step is too "
+                f"conditions by {shot.residual:.3g} rad > tol = {tol:g}: the step is too "
                 "unstable to replay by single shooting; tighten rtol, shorten T or solve by "
                 "multiple shooting and replay='auto'"
             )
-        t = np.linspace(0.0, T, samples)
-        per = (samples - 1) // len(starts)
-        restarts = [i * per for i in range(len(starts))]
-        x = np.empty((samples, 2 * n))
-        for i, (first, piece) in enumerate(zip(restarts, pieces, strict=True)):
-            last = samples if i == len(starts) - 1 else first + per
-            assert piece.sol is not None
-            local = np.clip(t[first:last] - t[first], 0.0, T / len(starts))
-            x[first:last] = piece.sol(local).T
-            x[first] = starts[i]
+        t, x, restarts = shot.samples(samples)
+        n, T = body.nv, shot.T
         return cls._of_samples(
             body,
             t,
@@ -329,12 +288,12 @@ class Gait:
             x[:, n:],
             name=name or f"{body.floating.name}_{body.side}_T{T:.4g}",
             residual_norm=float(result.residual_norm),
-            replay_residual=replay_residual,
+            replay_residual=shot.residual,
             converged=bool(result.converged),
             solver=result.solver,
             settings=dict(s),
             extras=dict(extras or {})
-            | ({} if len(restarts) == 1 else {"single_shot_residual": single_miss}),
+            | ({} if len(restarts) == 1 else {"single_shot_residual": shot.single_miss}),
             restarts=restarts,
             budget=budget,
         )
@@ -351,8 +310,9 @@ class Gait:
         **fields: Any,
     ) -> Gait:
         """The gait of samples ``t, q, v`` of ``body``: the robot's identity, the sampled
-        energy, centre of mass and swing foot, and the measured checks (:func:`_measure`)
-        filled in; ``fields`` the rest (name, residuals, solver, ...)."""
+        energy, centre of mass and swing foot, and the measured checks
+        (:func:`ballistic.replay.measure`) filled in; ``fields`` the rest (name, residuals,
+        solver, ...)."""
         energy = np.array([body.total_energy(a, b) for a, b in zip(q, v, strict=True)])
         com = np.array([body.com(a) for a in q])
         swing = np.array([body.swing_foot_placement(a).translation for a in q])
@@ -373,7 +333,7 @@ class Gait:
             energy=energy,
             com=com,
             swing_foot=swing,
-            **_measure(body, t, q, v, restarts, budget),
+            **measure(body, t, q, v, restarts, budget),
             package_version=package_version(),
             created=datetime.now(UTC).isoformat(timespec="seconds"),
             restarts=list(restarts),
@@ -402,9 +362,7 @@ class Gait:
         Raises:
             GaitError: not a stance model, or samples that do not fit.
         """
-        body = problem.body
-        if not isinstance(body, StanceModel):
-            raise GaitError(f"a gait is a step of a stance model; {body.name} is not one")
+        body = _stance_of(problem)
         t, q, v = (np.asarray(x, float) for x in (t, q, v))
         n = body.nv
         flow = ZeroTorqueFlow(body)
@@ -467,7 +425,7 @@ class Gait:
         Raises:
             GaitError: as :meth:`stance_model`.
         """
-        return replace(self, **_measure(self.stance_model(), self.t, self.q, self.v, self.restarts))
+        return replace(self, **measure(self.stance_model(), self.t, self.q, self.v, self.restarts))
 
     def robot(self) -> RobotModel:
         """The robot the gait was solved on (its variant with the gait's locks): rebuilt
@@ -621,6 +579,18 @@ class Gait:
         return _from_version_1(values, f"{path}:{group}") if found == 1 else cls(**values)
 
 
+def _stance_of(problem: StepProblem) -> StanceModel:
+    """The problem's body, which a gait needs to be a stance model.
+
+    Raises:
+        GaitError: it is not one.
+    """
+    body = problem.body
+    if not isinstance(body, StanceModel):
+        raise GaitError(f"a gait is a step of a stance model; {body.name} is not one")
+    return body
+
+
 def _from_version_1(values: dict[str, Any], where: str) -> Gait:
     """The gait of a version-1 group's ``values``: its measured fields computed from its
     samples (version 1 stored ``torque = RNEA(q, v, ABA(q, v, 0))``, which proves nothing)."""
@@ -653,103 +623,6 @@ def _embedded_robot(spec_json: str, urdf_text: str) -> RobotModel:
         return RobotModel(spec, text=urdf_text)
     except RottoError as exc:
         raise GaitError(f"the gait's embedded robot does not load: {exc}") from None
-
-
-def required_torque(body: MultiBody, t: Array, q: Array) -> Array:
-    """Joint torques [N m] that the sampled motion ``q(t)`` needs, at ``t[1:-1]``.
-
-    ``tau_i = RNEA(q_i, v_i, a_i)``: inverse dynamics ``M(q) a + C(q, v) v + g(q)`` with
-    ``v_i, a_i`` the derivatives at ``t_i`` of the parabola through the samples
-    ``i - 1, i, i + 1`` (central differences ``(q_{i+1} - q_{i-1}) / 2h`` and
-    ``(q_{i+1} - 2 q_i + q_{i-1}) / h^2`` on an equally spaced grid). There their errors
-    are ``h^2 q^(3) / 6`` and ``h^2 q^(4) / 12``: the torque of a ballistic motion is
-    O(h^2), falling 4 times when the samples double, and that of any other motion tends to
-    the torque applied. It uses ``q`` alone, neither the sampled ``v`` nor the forward
-    dynamics (ABA) that produced the samples.
-
-    Args:
-        body: the model of the samples (``nq == nv``).
-        t: sample times [s], ``(N,)``, increasing, ``N >= 3``.
-        q: configurations [rad], ``(N, n)``.
-
-    Returns:
-        ``(N - 2, n)`` torques [N m].
-    """
-    t, q = np.asarray(t, float), np.asarray(q, float)
-    h = np.diff(t)[:, None]
-    hm, hp = h[:-1], h[1:]
-    qm, qi, qp = q[:-2], q[1:-1], q[2:]
-    den = hm * hp * (hm + hp)
-    v = (hm**2 * qp - hp**2 * qm + (hp**2 - hm**2) * qi) / den
-    a = 2.0 * (hm * qp - (hm + hp) * qi + hp * qm) / den
-    return np.array([body.rnea(*x) for x in zip(qi, v, a, strict=True)]).reshape(qi.shape)
-
-
-def replay_deviation(
-    body: MultiBody,
-    t: Array,
-    q: Array,
-    v: Array,
-    restarts: Sequence[int] = (0,),
-    budget: Budget | None = None,
-) -> tuple[float, float]:
-    """How far an independent zero-torque replay from ``(q[0], v[0])`` leaves the samples.
-
-    The replay shares only the model with the solvers' flow (:mod:`ballistic.flow`,
-    DOP853 on ABA): it integrates ``q'' = -M(q)^-1 (C(q, q') q' + g(q))``, ``M`` from CRBA
-    and ``C q' + g`` from RNEA, by the multistep method :data:`REPLAY_METHOD` at
-    ``rtol = atol =`` :data:`REPLAY_TOL`, read at the times ``t``. For a ballistic gait the
-    deviation is the two integrators' error, amplified by the step's instability; it
-    flags samples of another motion (a torque applied, another model, another ``v(0)``).
-    With ``restarts`` ``[0, i_1, ...]`` it starts again from the samples ``i_k`` and runs to
-    the next restart (the last piece to the end). ``budget``: checked at every right-hand
-    side; once it is spent the replay stops (:class:`~ballistic.errors.SolveTimeoutError`).
-
-    Returns:
-        ``(max |q - q_replay| [rad], max |v - v_replay| [rad/s])``; ``(inf, inf)`` when the
-        replay fails (blows up).
-    """
-    t, q, v = (np.asarray(x, float) for x in (t, q, v))
-    n = q.shape[1]
-
-    def f(_t: float, x: Array) -> Array:
-        if budget is not None:
-            budget.check("replaying the gait independently")
-        a = np.linalg.solve(body.mass_matrix(x[:n]), -body.nonlinear_effects(x[:n], x[n:]))
-        return np.concatenate([x[n:], a])
-
-    dq = dv = 0.0
-    bounds = [*restarts, t.size - 1]
-    for first, last in zip(bounds, bounds[1:], strict=False):
-        tt = t[first : last + 1]
-        x0 = np.concatenate([q[first], v[first]])
-        sol = solve_ivp(
-            f, (tt[0], tt[-1]), x0, REPLAY_METHOD, t_eval=tt, rtol=REPLAY_TOL, atol=REPLAY_TOL
-        )
-        if sol.status != 0 or sol.y.shape[1] != tt.size or not np.all(np.isfinite(sol.y)):
-            return math.inf, math.inf
-        x = sol.y.T
-        # up to and including the next restart's sample: the node defects count too
-        dq = max(dq, float(np.max(np.abs(x[:, :n] - q[first : last + 1]))))
-        dv = max(dv, float(np.max(np.abs(x[:, n:] - v[first : last + 1]))))
-    return dq, dv
-
-
-def _measure(
-    body: MultiBody,
-    t: Array,
-    q: Array,
-    v: Array,
-    restarts: Sequence[int] = (0,),
-    budget: Budget | None = None,
-) -> dict[str, Any]:
-    """The measured fields of a gait with samples ``t, q, v`` of ``body``."""
-    dq, dv = replay_deviation(body, t, q, v, restarts, budget)
-    return {
-        "required_torque": required_torque(body, t, q),
-        "replay_deviation_q": dq,
-        "replay_deviation_v": dv,
-    }
 
 
 def list_gaits(path: str | Path) -> list[str]:

@@ -411,9 +411,10 @@ def seed_step(
         f"IPOPT found no zero-torque step within the joint limits and clearance "
         f"({seed.extras.get('ipopt_status')}, max |tau| = {tau:.3g} N m)"
     )
-    from ballistic.solve import solve_step
+    from ballistic.solve import SolveSettings, solve_step
 
-    res = solve_step(problem, "auto", segments=s.segments, max_nfev=s.max_nfev, budget=budget)
+    settings = SolveSettings(segments=s.segments, max_nfev=s.max_nfev)
+    res = solve_step(problem, "auto", settings, budget=budget)
     res.extras["seed"] = {"solver": "auto", "ipopt": why}
     res.extras["iteration_s"] = seed.extras["iteration_s"] + res.extras["iteration_s"]
     if not res.converged:
@@ -446,67 +447,22 @@ def run_ladder(
     stages_done: list[Stage] = []
 
     def done(stage: Stage) -> bool:
-        if stage.converged:
-            try:
-                gait = Gait.from_solution(
-                    stage.problem,
-                    stage.result,
-                    name=stage.name,
-                    extras={"stage": stage.name, "dofs": stage.dofs},
-                    replay="auto",
-                    budget=budget,
-                )
-                report = feasibility(gait, budget=budget)
-            except SolveTimeoutError as exc:  # no gait and no report: the ladder ends
-                stage.result.message = f"converged, but not replayed and checked: {exc}"
-            else:
-                stage.gait, stage.report = gait, report
-                gait.extras["feasibility"] = report.as_dict()
-                if not report.kinematically_feasible:
-                    stage.result.message = (
-                        "no feasible ballistic step at this stage on the knee-forward branch: "
-                        + "; ".join(report.failures)
-                    )
+        _replay_and_check(stage, budget)
         stages_done.append(stage)
         if progress is not None:
             progress(stage)
         return stage.on_branch
 
-    st5, dofs5 = p.stance, names[0][1]
-    planar = [
-        ("2d-step", "short sagittal step, knee-forward branch (IPOPT with bounds + LM)",
-         _problem(st5, p.posture(p.start, 0.0), p.T)),
-        ("2d-length", "step length increased stepwise",
-         _problem(st5, p.posture(p.goal, 0.0), p.T)),
-        ("2d-bending", "body bending increased stepwise",
-         _problem(st5, p.posture(p.goal, p.bending), p.T)),
-    ]  # fmt: skip
     prev: StepProblem | None = None
-    v0 = np.zeros(st5.nv)
-    for name, text, target in planar:
-        t0 = time.perf_counter()
-        earlier = resume(name, target) if resume is not None else None
-        if earlier is not None:
-            stage = Stage(
-                name, dofs5, text, target, earlier, time.perf_counter() - t0, resumed=True
-            )
-        elif prev is None:
-            seed = seed_step(target, g, s, budget)
-            stage = Stage(name, dofs5, text, target, seed, time.perf_counter() - t0)
-        else:
-            cont = continue_branch(Homotopy(prev, target), v0, s, budget=budget)
-            res = cont.final or _failed(target, cont.message)
-            res.extras["iteration_s"] = cont.iteration_s + res.extras.get("iteration_s", [])
-            stage = Stage(
-                name, dofs5, text, target, res, time.perf_counter() - t0, cont.turning_points,
-                cont.steps,
-            )  # fmt: skip
+    v0 = np.zeros(p.stance.nv)
+    for name, text, target in _planar_targets(p):
+        stage = _planar_stage(name, names[0][1], text, target, prev, v0, g, s, resume, budget)
         if not done(stage):
             return stages_done
         prev, v0 = target, stage.result.v0
     # the later stages, each seeded by the previous solution
     assert prev is not None
-    prev_st, prev_p = st5, prev
+    prev_st, prev_p = p.stance, prev
     by_dofs = stage_dofs(robot)
     for name, dofs in names[len(PLANAR) :]:
         t0 = time.perf_counter()
@@ -525,6 +481,77 @@ def run_ladder(
             return stages_done
         prev_st, prev_p = st, target
     return stages_done
+
+
+def _replay_and_check(stage: Stage, budget: Budget | None) -> None:
+    """A converged stage's gait (replayed, ``replay="auto"``) and feasibility report; its
+    message says why when the step is not feasible, or when the budget ran out before the
+    gait was replayed and checked (no gait and no report then: the ladder ends)."""
+    if not stage.converged:
+        return
+    try:
+        gait = Gait.from_solution(
+            stage.problem,
+            stage.result,
+            name=stage.name,
+            extras={"stage": stage.name, "dofs": stage.dofs},
+            replay="auto",
+            budget=budget,
+        )
+        report = feasibility(gait, budget=budget)
+    except SolveTimeoutError as exc:  # no gait and no report: the ladder ends
+        stage.result.message = f"converged, but not replayed and checked: {exc}"
+    else:
+        stage.gait, stage.report = gait, report
+        gait.extras["feasibility"] = report.as_dict()
+        if not report.kinematically_feasible:
+            stage.result.message = (
+                "no feasible ballistic step at this stage on the knee-forward branch: "
+                + "; ".join(report.failures)
+            )
+
+
+def _planar_targets(p: Plan) -> list[tuple[str, str, StepProblem]]:
+    """The planar stages: name, description and step problem."""
+    st5 = p.stance
+    return [
+        ("2d-step", "short sagittal step, knee-forward branch (IPOPT with bounds + LM)",
+         _problem(st5, p.posture(p.start, 0.0), p.T)),
+        ("2d-length", "step length increased stepwise",
+         _problem(st5, p.posture(p.goal, 0.0), p.T)),
+        ("2d-bending", "body bending increased stepwise",
+         _problem(st5, p.posture(p.goal, p.bending), p.T)),
+    ]  # fmt: skip
+
+
+def _planar_stage(
+    name: str,
+    dofs: int,
+    text: str,
+    target: StepProblem,
+    prev: StepProblem | None,
+    v0: Array,
+    g: LadderGoals,
+    s: ShootingSettings,
+    resume: Resume | None,
+    budget: Budget | None,
+) -> Stage:
+    """A planar stage: resumed, the ladder's seed (the first), or by continuation from the
+    previous stage's step ``prev`` and its ``v(0)``."""
+    t0 = time.perf_counter()
+    earlier = resume(name, target) if resume is not None else None
+    if earlier is not None:
+        return Stage(name, dofs, text, target, earlier, time.perf_counter() - t0, resumed=True)
+    if prev is None:
+        seed = seed_step(target, g, s, budget)
+        return Stage(name, dofs, text, target, seed, time.perf_counter() - t0)
+    cont = continue_branch(Homotopy(prev, target), v0, s, budget=budget)
+    res = cont.final or _failed(target, cont.message)
+    res.extras["iteration_s"] = cont.iteration_s + res.extras.get("iteration_s", [])
+    return Stage(
+        name, dofs, text, target, res, time.perf_counter() - t0, cont.turning_points,
+        cont.steps,
+    )  # fmt: skip
 
 
 def contact_evidence(stage: Stage, intervals: int = 30, max_iter: int = 300) -> BVPResult:

@@ -21,154 +21,68 @@ A branch can be kept as it grows: ``checkpoint`` receives the branch so far afte
 accepted point, :func:`save_branches` writes it to a branch file (HDF5, format
 ``rotto.branch``: every point with its tangent and multipliers, the bifurcations located, the
 step size the next point would take), and a branch read back with :func:`load_branches` is
-given as ``resume`` to go on from its last point, exactly as if it had not stopped.
+given as ``resume`` to go on from its last point, exactly as if it had not stopped. The
+branch's types are in :mod:`rotto_dyn.branch`, its files in :mod:`rotto_dyn.branch_file`; this
+module exports both.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
-import json
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
-from typing import Literal, cast
+from collections.abc import Callable
 
-import h5py
 import numpy as np
 
-from rotto_dyn.files import atomic, package_version
-from rotto_dyn.multibody import Array
-from rotto_dyn.orbit import (
-    Floquet,
-    OrbitError,
-    StepError,
-    StepMap,
-    StepSettings,
-    WithMultipliers,
-    find_orbit,
-    floquet,
+from rotto_dyn.branch import (
+    FINAL,
+    Bifurcation,
+    Branch,
+    BranchPoint,
+    ContinuationSettings,
+    Kind,
+    Status,
 )
+from rotto_dyn.branch_file import (
+    BRANCH_FORMAT,
+    BRANCH_FORMAT_VERSION,
+    RESUMABLE,
+    BranchFile,
+    BranchRecord,
+    FileStatus,
+    Scalar,
+    load_branches,
+    save_branches,
+)
+from rotto_dyn.multibody import Array
+from rotto_dyn.orbit import Floquet, OrbitError, StepError, StepMap, find_orbit, floquet
+
+__all__ = [
+    "BRANCH_FORMAT",
+    "BRANCH_FORMAT_VERSION",
+    "FINAL",
+    "RESUMABLE",
+    "Bifurcation",
+    "Branch",
+    "BranchFile",
+    "BranchPoint",
+    "BranchRecord",
+    "ContinuationSettings",
+    "Family",
+    "FileStatus",
+    "Kind",
+    "Scalar",
+    "Status",
+    "continue_orbits",
+    "load_branches",
+    "period_two_branch",
+    "save_branches",
+]
 
 Family = Callable[[float], StepMap]
-Kind = Literal["fold", "period_doubling", "neimark_sacker"]
-Status = Literal["completed", "max_points", "failed", "running", "interrupted"]
-#: a branch with one of these statuses is final; the others go on when resumed
-FINAL: tuple[Status, ...] = ("completed", "max_points", "failed")
 
 #: a multiplier whose imaginary part is below this counts as real
 REAL_TOL = 1e-9
-
-
-@dataclass(frozen=True)
-class ContinuationSettings:
-    """Step-size and accuracy rules of :func:`continue_orbits`."""
-
-    ds: float = 0.02
-    """first arclength step (in the units of ``(x, p)``: rad, rad/s and the parameter's)"""
-    ds_min: float = 1e-5
-    ds_max: float = 0.1
-    max_points: int = 200
-    tol: float = 1e-11
-    """corrector tolerance on ``|P(x) - x|`` (max norm)"""
-    max_corrector: int = 8
-    dp: float = 1e-6
-    """difference step of ``dP/dp`` (in the parameter's unit)"""
-    locate_tol: float = 1e-9
-    """a bifurcation is located when its test multiplier is this close to the critical value"""
-
-    def __post_init__(self) -> None:
-        if not (0 < self.ds_min <= self.ds <= self.ds_max):
-            raise OrbitError(
-                f"step sizes ds_min = {self.ds_min}, ds = {self.ds}, ds_max = {self.ds_max}: "
-                "need 0 < ds_min <= ds <= ds_max"
-            )
-        if self.max_points < 2 or self.max_corrector < 1 or not self.tol > 0 or not self.dp > 0:
-            raise OrbitError("max_points >= 2, max_corrector >= 1, tol > 0 and dp > 0 needed")
-
-
-@dataclass
-class BranchPoint(WithMultipliers):
-    """One orbit of a family."""
-
-    p: float
-    x: Array
-    period: float
-    floquet: Floquet
-    residual: float
-    tangent: Array = field(repr=False, default_factory=lambda: np.zeros(0))
-
-
-@dataclass
-class Bifurcation:
-    """A point of a branch where the orbit changes its stability."""
-
-    kind: Kind
-    p: float
-    x: Array
-    period: float
-    multipliers: Array
-    vector: Array
-    """the critical multiplier's eigenvector (full state; real for a fold or a doubling)"""
-    test: float
-    """distance of the critical multiplier(s) from their critical value at the located point"""
-
-    def describe(self, parameter: str = "p", unit: str = "", scale: float = 1.0) -> str:
-        names = {
-            "fold": "fold (a multiplier at +1)",
-            "period_doubling": "period doubling (a multiplier at -1)",
-            "neimark_sacker": "Neimark-Sacker (a complex pair on the unit circle)",
-        }
-        return (
-            f"{names[self.kind]} at {parameter} = {self.p * scale:.8g}{unit} "
-            f"(|test| = {self.test:.2g})"
-        )
-
-
-@dataclass
-class Branch:
-    """A followed family of orbits (the result convention: ``status``, :attr:`converged`,
-    ``message``, ``wall_s``)."""
-
-    returns: int
-    points: list[BranchPoint]
-    bifurcations: list[Bifurcation]
-    status: Status
-    """final (:data:`FINAL`), or ``"running"`` (a checkpoint), ``"interrupted"``"""
-    message: str
-    wall_s: float
-    steps: int = 0
-    """step-map evaluations"""
-    ds: float = 0.0
-    """the arclength step the next point is sought with (where a resumed branch goes on)"""
-
-    @property
-    def converged(self) -> bool:
-        return self.status in ("completed", "max_points")
-
-    @property
-    def finished(self) -> bool:
-        return self.status in FINAL
-
-    @property
-    def p(self) -> Array:
-        return np.array([pt.p for pt in self.points])
-
-    @property
-    def x(self) -> Array:
-        return np.array([pt.x for pt in self.points])
-
-    @property
-    def period(self) -> Array:
-        return np.array([pt.period for pt in self.points])
-
-    @property
-    def stable(self) -> Array:
-        return np.array([pt.stable for pt in self.points])
-
-    def spectral_radius(self) -> Array:
-        return np.array([pt.floquet.spectral_radius for pt in self.points])
 
 
 class _Tracker:
@@ -423,19 +337,7 @@ def _follow(
             continue
         pt = tr.point(y_new[:N], float(y_new[N]), M, period, res)
         pt.tangent = _tangent(M, Pp, last.tangent, direction)
-        before, after = _tests(last.floquet), _tests(pt.floquet)
-        kinds: tuple[Kind, ...] = ("fold", "period_doubling", "neimark_sacker")
-        for k in kinds:
-            changed = (
-                before[k] != after[k]
-                if k == "neimark_sacker"
-                else math.copysign(1.0, before[k]) != math.copysign(1.0, after[k])
-            )
-            if changed:
-                try:
-                    bifurcations.append(_locate(tr, k, last, pt, s))
-                except (StepError, np.linalg.LinAlgError):
-                    pass
+        bifurcations += _located(tr, last, pt, s)
         points.append(pt)
         if not past(pt) and its <= 3:
             ds = min(ds * 1.5, s.ds_max)
@@ -444,6 +346,29 @@ def _follow(
             status, message = "completed", f"reached p = {pt.p:.8g} past {p_end:g}"
             break
     return so_far(status, message)
+
+
+def _located(
+    tr: _Tracker, last: BranchPoint, pt: BranchPoint, s: ContinuationSettings
+) -> list[Bifurcation]:
+    """The bifurcations whose test changes sign (or, for Neimark-Sacker, count) between the
+    consecutive points ``last`` and ``pt``, each located between them (one that cannot be
+    located is left out)."""
+    before, after = _tests(last.floquet), _tests(pt.floquet)
+    kinds: tuple[Kind, ...] = ("fold", "period_doubling", "neimark_sacker")
+    found = []
+    for k in kinds:
+        changed = (
+            before[k] != after[k]
+            if k == "neimark_sacker"
+            else math.copysign(1.0, before[k]) != math.copysign(1.0, after[k])
+        )
+        if changed:
+            try:
+                found.append(_locate(tr, k, last, pt, s))
+            except (StepError, np.linalg.LinAlgError):
+                pass
+    return found
 
 
 def period_two_branch(
@@ -492,237 +417,3 @@ def period_two_branch(
     pt.tangent = _tangent(M, Pp, away, direction)
     first = Branch(2, [pt], [], "running", "", 0.0, ds=s.ds)
     return _follow(tr, first, p_end, s, wall0, progress, checkpoint, fresh=True)
-
-
-# ------------------------------------------------------------------------- branch files
-BRANCH_FORMAT = "rotto.branch"
-BRANCH_FORMAT_VERSION = 1
-#: a value of a request (what the caller asked for, in its own terms)
-Scalar = str | float | int | bool | None
-#: ``running``: a checkpoint (the run was still going when it was written, or was killed);
-#: ``interrupted``: stopped on purpose (Ctrl-C, SIGTERM); ``completed``/``failed``: the request
-#: ran to its end (each branch's own status says how it ended)
-FileStatus = Literal["running", "interrupted", "completed", "failed"]
-RESUMABLE: tuple[FileStatus, ...] = ("running", "interrupted")
-
-
-@dataclass(frozen=True)
-class BranchRecord:
-    """What a branch file was computed for: a rerun with an equal record resumes it."""
-
-    model: str
-    parameters_hash: str
-    """:attr:`~rotto_dyn.model.RobotModel.parameters_hash` of the family's model"""
-    parameter: str
-    """the family's parameter with its unit, e.g. ``"slope [rad]"``"""
-    request: Mapping[str, Scalar]
-    """the request as its caller states it (``rotto orbit continue``: its options)"""
-    settings: ContinuationSettings
-    step_settings: StepSettings
-
-    def differences(self, other: BranchRecord) -> list[str]:
-        """What differs from ``other`` (the file's record first), one phrase each."""
-        out = []
-        if self.model != other.model:
-            out.append(f"model {self.model} in the file, {other.model} asked")
-        if self.parameters_hash != other.parameters_hash:
-            out.append(
-                f"parameters hash {self.parameters_hash} in the file, {other.parameters_hash} "
-                "now (the model changed since)"
-            )
-        if self.parameter != other.parameter:
-            out.append(f"parameter {self.parameter} in the file, {other.parameter} asked")
-        for key in dict.fromkeys([*self.request, *other.request]):
-            a, b = self.request.get(key), other.request.get(key)
-            if a != b:
-                out.append(f"{key} {_shown(a)} in the file, {_shown(b)} asked")
-        for what, mine, theirs in (
-            ("setting", asdict(self.settings), asdict(other.settings)),
-            ("step setting", asdict(self.step_settings), asdict(other.step_settings)),
-        ):
-            for key in mine:
-                if mine[key] != theirs[key]:
-                    out.append(f"{what} {key} {mine[key]!r} in the file, {theirs[key]!r} now")
-        return out
-
-
-def _shown(value: Scalar) -> str:
-    if value is None or value is False:
-        return "not given"
-    return "given" if value is True else str(value)
-
-
-@dataclass
-class BranchFile:
-    """A branch file read back (:func:`load_branches`)."""
-
-    record: BranchRecord
-    branches: list[tuple[str, Branch]]
-    """each branch with its label (``"period 1"``, ``"period 2"``), in the order followed"""
-    status: FileStatus
-    message: str
-    package_version: str
-    created: str
-
-    @property
-    def resumable(self) -> bool:
-        return self.status in RESUMABLE
-
-    def branch(self, label: str) -> Branch | None:
-        return next((br for name, br in self.branches if name == label), None)
-
-
-def save_branches(
-    path: str | Path,
-    record: BranchRecord,
-    branches: Sequence[tuple[str, Branch]],
-    status: FileStatus,
-    message: str,
-) -> Path:
-    """Write ``branches`` (labelled) to a branch file, atomically: a temporary file renamed
-    over ``path``, so a write that is itself interrupted leaves the previous file. The
-    caller claims ``path`` first (:func:`rotto_dyn.files.claim_output`)."""
-    path = Path(path)
-    with atomic(path) as tmp, h5py.File(tmp, "w") as f:
-        f.attrs["format"] = BRANCH_FORMAT
-        f.attrs["format_version"] = BRANCH_FORMAT_VERSION
-        f.attrs["status"] = status
-        f.attrs["message"] = message
-        f.attrs["model"] = record.model
-        f.attrs["parameters_hash"] = record.parameters_hash
-        f.attrs["parameter"] = record.parameter
-        f.attrs["request"] = json.dumps(dict(record.request))
-        f.attrs["settings"] = json.dumps(asdict(record.settings))
-        f.attrs["step_settings"] = json.dumps(asdict(record.step_settings))
-        f.attrs["package_version"] = package_version()
-        f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-        f.attrs["branches"] = len(branches)
-        for k, (label, br) in enumerate(branches):
-            _write_branch(f.create_group(f"branch_{k}"), label, br)
-    return path
-
-
-def _write_branch(g: h5py.Group, label: str, br: Branch) -> None:
-    for key, value in (
-        ("label", label),
-        ("returns", br.returns),
-        ("status", br.status),
-        ("message", br.message),
-        ("wall_s", br.wall_s),
-        ("steps", br.steps),
-        ("ds", br.ds),
-        ("points", len(br.points)),
-    ):
-        g.attrs[key] = value
-    pts = br.points
-    if pts:
-        for name, data, unit in (
-            ("p", [pt.p for pt in pts], "the parameter's"),
-            ("x", [pt.x for pt in pts], "rad, rad/s"),
-            ("period", [pt.period for pt in pts], "s"),
-            ("residual", [pt.residual for pt in pts], "rad, rad/s"),
-            ("tangent", [pt.tangent for pt in pts], ""),
-            ("multipliers", [pt.floquet.multipliers.astype(complex) for pt in pts], ""),
-            ("vectors", [pt.floquet.vectors.astype(complex) for pt in pts], ""),
-            ("flow_residual", [pt.floquet.flow_residual for pt in pts], ""),
-        ):
-            g.create_dataset(name, data=np.array(data))
-            g[name].attrs["unit"] = unit
-    bif = g.create_group("bifurcations")
-    bif.attrs["kinds"] = json.dumps([b.kind for b in br.bifurcations])
-    if br.bifurcations:
-        for name, values in (
-            ("p", [b.p for b in br.bifurcations]),
-            ("x", [b.x for b in br.bifurcations]),
-            ("period", [b.period for b in br.bifurcations]),
-            ("multipliers", [b.multipliers.astype(complex) for b in br.bifurcations]),
-            ("vector", [b.vector.astype(complex) for b in br.bifurcations]),
-            ("test", [b.test for b in br.bifurcations]),
-        ):
-            bif.create_dataset(name, data=np.array(values))
-
-
-def _as_computed(z: Array) -> Array:
-    """A stored complex array as :func:`numpy.linalg.eig` returned it: real when every
-    imaginary part is zero (eig returns a real array then, a complex one otherwise)."""
-    return z.real.copy() if not np.any(z.imag) else z
-
-
-def _read_branch(g: h5py.Group) -> tuple[str, Branch]:
-    a = g.attrs
-    n = int(a["points"])
-    points = []
-    if n:
-        p, x, period, res, tangent = (g[k][()] for k in ("p", "x", "period", "residual", "tangent"))
-        lam, vec, flow = (g[k][()] for k in ("multipliers", "vectors", "flow_residual"))
-        for i in range(n):
-            fq = Floquet(_as_computed(lam[i]), _as_computed(vec[i]), float(flow[i]))
-            points.append(
-                BranchPoint(float(p[i]), x[i], float(period[i]), fq, float(res[i]), tangent[i])
-            )
-    bifurcations = []
-    b = g["bifurcations"]
-    for i, kind in enumerate(json.loads(b.attrs["kinds"])):
-        vector = b["vector"][i]
-        bifurcations.append(
-            Bifurcation(
-                kind,
-                float(b["p"][i]),
-                b["x"][i],
-                float(b["period"][i]),
-                _as_computed(b["multipliers"][i]),
-                vector if kind == "neimark_sacker" else vector.real.copy(),
-                float(b["test"][i]),
-            )
-        )
-    branch = Branch(
-        returns=int(a["returns"]),
-        points=points,
-        bifurcations=bifurcations,
-        status=cast(Status, str(a["status"])),
-        message=str(a["message"]),
-        wall_s=float(a["wall_s"]),
-        steps=int(a["steps"]),
-        ds=float(a["ds"]),
-    )
-    return str(a["label"]), branch
-
-
-def load_branches(path: str | Path) -> BranchFile:
-    """Read a file written by :func:`save_branches`: its points as they were computed (the
-    same numbers, bit for bit), so that a resumed branch goes on exactly.
-
-    Raises:
-        OrbitError: not a readable branch file, or one of a newer format.
-    """
-    path = Path(path)
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != BRANCH_FORMAT:
-                raise OrbitError(f"{path} is not a rotto branch file (format {BRANCH_FORMAT})")
-            found = int(f.attrs["format_version"])
-            if found > BRANCH_FORMAT_VERSION:
-                raise OrbitError(
-                    f"{path} has branch format version {found}; this rotto reads up to "
-                    f"{BRANCH_FORMAT_VERSION}: upgrade rotto"
-                )
-            a = f.attrs
-            record = BranchRecord(
-                model=str(a["model"]),
-                parameters_hash=str(a["parameters_hash"]),
-                parameter=str(a["parameter"]),
-                request=json.loads(a["request"]),
-                settings=ContinuationSettings(**json.loads(a["settings"])),
-                step_settings=StepSettings(**json.loads(a["step_settings"])),
-            )
-            branches = [_read_branch(f[f"branch_{k}"]) for k in range(int(a["branches"]))]
-            return BranchFile(
-                record=record,
-                branches=branches,
-                status=cast(FileStatus, str(a["status"])),
-                message=str(a["message"]),
-                package_version=str(a["package_version"]),
-                created=str(a["created"]),
-            )
-    except (OSError, KeyError, ValueError, TypeError) as exc:
-        raise OrbitError(f"{path} is not a readable rotto branch file: {exc}") from None

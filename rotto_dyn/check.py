@@ -136,6 +136,12 @@ def _uniform(low: Array, high: Array) -> Callable[[np.random.Generator], Array]:
 
 def pairings() -> Iterator[Pairing]:
     """Every thesis model (and example-robot-data's double pendulum) with its reference."""
+    yield from _pendulum_pairings()
+    yield from _walker_pairings()
+
+
+def _pendulum_pairings() -> Iterator[Pairing]:
+    """The pendulums of chapters 2-3 and the frontal mechanism, with their references."""
     vlp_p = parameters("vlp")
     vlp = load_model("vlp")
     yield Pairing(
@@ -178,6 +184,10 @@ def pairings() -> Iterator[Pairing]:
         _uniform(-np.full(2, 1.0), np.full(2, 1.0)),
         "(3.49)-(3.50); alpha = body_roll + gamma1",
     )
+
+
+def _walker_pairings() -> Iterator[Pairing]:
+    """The sagittal walkers of chapter 4 on either stance foot, in absolute angles."""
     order = ["{st}_shank", "{st}_thigh", "torso", "{sw}_thigh", "{sw}_shank"]
     for name in ("five_link", "five_mass"):
         robot = load_model(name)

@@ -227,13 +227,7 @@ class LogWriter:
             if missing:
                 raise LogFileError(f"no model given for the log's modes {missing}")
             bodies = {m: self.bodies[m] for m in self.modes}
-            robots: dict[str, RobotModel] = {}
-            keys = {}
-            for m, b in bodies.items():
-                robot = _robot(b)
-                key = next((k for k, r in robots.items() if r is robot), f"robot_{len(robots)}")
-                robots[key] = robot
-                keys[m] = key
+            robots, keys = _robot_keys(bodies)
             modes = {m: ModeBody.of(b, keys[m]).__dict__ for m, b in bodies.items()}
             f = self._file
             for key in (*_ARRAYS, "mode"):  # an append interrupted half-way is dropped
@@ -256,12 +250,7 @@ class LogWriter:
             f.attrs["extras"] = json.dumps(dict(extras or {}), default=_jsonable)
             f.attrs["package_version"] = package_version()
             f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-            group = f.create_group("robots")
-            for key, robot in robots.items():
-                r = group.create_group(key)
-                r.attrs["spec"] = json.dumps(robot.spec.as_dict(), sort_keys=True)
-                raw = np.frombuffer(robot.urdf_text.encode(), dtype=np.uint8)
-                r.create_dataset("urdf", data=raw, compression="gzip", compression_opts=9)
+            _write_robots(f.create_group("robots"), robots)
             if extra is not None:
                 extra(f)
             f.close()
@@ -317,6 +306,30 @@ def _robot(body: MultiBody) -> RobotModel:
     if not isinstance(robot, RobotModel):
         raise LogFileError(f"{body.name} is not built from a URDF")
     return robot
+
+
+def _robot_keys(
+    bodies: Mapping[str, MultiBody],
+) -> tuple[dict[str, RobotModel], dict[str, str]]:
+    """The robots the modes' bodies are built from, each once under a key ``robot_<k>``,
+    and each mode's key."""
+    robots: dict[str, RobotModel] = {}
+    keys = {}
+    for m, b in bodies.items():
+        robot = _robot(b)
+        key = next((k for k, r in robots.items() if r is robot), f"robot_{len(robots)}")
+        robots[key] = robot
+        keys[m] = key
+    return robots, keys
+
+
+def _write_robots(group: h5py.Group, robots: Mapping[str, RobotModel]) -> None:
+    """Each robot as a subgroup: its spec and its URDF text (gzipped bytes)."""
+    for key, robot in robots.items():
+        r = group.create_group(key)
+        r.attrs["spec"] = json.dumps(robot.spec.as_dict(), sort_keys=True)
+        raw = np.frombuffer(robot.urdf_text.encode(), dtype=np.uint8)
+        r.create_dataset("urdf", data=raw, compression="gzip", compression_opts=9)
 
 
 def _jsonable(x: Any) -> Any:

@@ -15,6 +15,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -264,22 +265,45 @@ def check_mujoco(
         import mujoco
     except ImportError:
         return skipped("mujoco is not installed (pip install mujoco)")
-    path = urdf if urdf is not None else getattr(robot, "path", None)
-    text = None if urdf is not None else getattr(robot, "urdf_text", None)
-    if mujoco_model_factory is not None:
-        m, notes = mujoco_model_factory(), ["MuJoCo model from the caller's factory"]
-    elif path is not None or text:
-        m, notes = mujoco_from_urdf(path, robot.model, text)
-    else:
+    made = _mujoco_model(robot, urdf, mujoco_model_factory)
+    if made is None:
         return skipped(
             "no URDF known for this model: pass urdf= (the file it was built from) "
             "or mujoco_model_factory="
         )
+    m, notes = made
     notes += _prepare(m, robot.model)
     try:
         maps, locked = _joint_maps(m, robot)
     except _NotComparableError as exc:
         return skipped(str(exc))
+    notes += _mapping_notes(maps, locked)
+    M_got, M_want, tau_got, tau_want = _sampled(mujoco, m, maps, locked, robot, states)
+    note = "; ".join(notes)
+    rows = [
+        compared(robot, quantities[0], M_got, M_want, RTOL_MUJOCO, note, t0),
+        compared(robot, quantities[1], tau_got, tau_want, RTOL_MUJOCO, note, t0),
+    ]
+    return [replace(r, wall_s=r.wall_s / 2) for r in rows]
+
+
+def _mujoco_model(
+    robot: MultiBody, urdf: str | Path | None, factory: MujocoFactory | None
+) -> tuple[mujoco.MjModel, list[str]] | None:
+    """MuJoCo's model of ``robot`` from ``factory()`` or its URDF, with notes on how it was
+    made; None when no URDF is known."""
+    path = urdf if urdf is not None else getattr(robot, "path", None)
+    text = None if urdf is not None else getattr(robot, "urdf_text", None)
+    if factory is not None:
+        return factory(), ["MuJoCo model from the caller's factory"]
+    if path is not None or text:
+        return mujoco_from_urdf(path, robot.model, text)
+    return None
+
+
+def _mapping_notes(maps: list[_JointMap], locked: dict[int, float]) -> list[str]:
+    """What a row should say of how MuJoCo's joints were mapped to Pinocchio's."""
+    notes = []
     if any(jm.kind == "free" for jm in maps):
         notes.append(
             "full floating-base M and RNEA in Pinocchio's coordinates (MuJoCo's free-joint "
@@ -289,25 +313,33 @@ def check_mujoco(
         notes.append("continuous joints: angle = atan2(sin, cos)")
     if locked:
         notes.append(f"{len(locked)} locked joints held in MuJoCo")
-    d = mujoco.MjData(m)
+    return notes
+
+
+def _sampled(
+    mj: ModuleType,
+    m: mujoco.MjModel,
+    maps: list[_JointMap],
+    locked: dict[int, float],
+    robot: MultiBody,
+    states: list[State],
+) -> tuple[list[Array], list[Array], list[Array], list[Array]]:
+    """MuJoCo's ``M`` (got) and Pinocchio's (want), then MuJoCo's RNEA and Pinocchio's, at
+    each state, in Pinocchio's coordinates (``mj``: the ``mujoco`` module)."""
+    d = mj.MjData(m)
     M_mj = np.zeros((m.nv, m.nv))
     M_got, M_want, tau_got, tau_want = [], [], [], []
     for s in states:
         d.qpos[:], d.qvel[:], qacc, T = _to_mujoco(maps, locked, m, robot.model, s)
-        mujoco.mj_forward(m, d)  # its forward dynamics overwrite qacc
-        mujoco.mj_fullM(m, d, M_mj)
+        mj.mj_forward(m, d)  # its forward dynamics overwrite qacc
+        mj.mj_fullM(m, d, M_mj)
         d.qacc[:] = qacc
-        mujoco.mj_inverse(m, d)
+        mj.mj_inverse(m, d)
         M_got.append(T.T @ M_mj @ T)
         M_want.append(robot.mass_matrix(s.q))
         tau_got.append(T.T @ d.qfrc_inverse)
         tau_want.append(robot.rnea(s.q, s.v, s.a))
-    note = "; ".join(notes)
-    rows = [
-        compared(robot, quantities[0], M_got, M_want, RTOL_MUJOCO, note, t0),
-        compared(robot, quantities[1], tau_got, tau_want, RTOL_MUJOCO, note, t0),
-    ]
-    return [replace(r, wall_s=r.wall_s / 2) for r in rows]
+    return M_got, M_want, tau_got, tau_want
 
 
 # ============================================================================ the battery

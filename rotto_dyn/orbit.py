@@ -1,538 +1,57 @@
-"""Step (Poincare) maps of hybrid systems, their periodic orbits and Floquet multipliers.
+"""Periodic orbits of step (Poincare) maps and their Floquet multipliers.
 
-A *step* starts in a mode of a hybrid system (:mod:`rotto_dyn.hybrid`) at a state
-``x = [q, v, z]`` and ends right after the ``returns``-th firing of the *section* guard
-whose reset leads back to the start mode (the impact of a walker, with its support swap);
-the step map is ``P(x)``, the state after that reset. Other guards may fire on the way
-(their resets are applied, their saltation matrices enter the Jacobian); a guard without a
-reset (a fall) ends the step with :class:`StepError`.
-
-The section's coordinates. ``P`` is defined on the whole state space around an orbit (flow
-to the section, then reset), so no chart of the section is needed and none can be singular.
-Its Jacobian ``DP`` (the monodromy of the step) has the flow direction ``f(x)`` in its
-kernel -- starting a little further along the orbit reaches the same impact -- and, in the
-basis ``[f, Q]`` with ``Q`` an orthonormal basis of ``f``'s complement, it is block
-triangular with the blocks ``0`` and ``Q^T DP Q``: the eigenvalues of ``Q^T DP Q`` are the
-orbit's Floquet multipliers, exactly, with no trivial or spurious one among them (a step
-that starts on the guard of its own section is not special: its first crossing is the next
-impact). A guard that is zero where a segment starts (the literature's compass gait
-touchdown, ``th1 + th2 = 0``, holds right after the impact too) is armed only once the motion
-has left it, so it cannot fire again at once. ``P(x) - x = 0`` is regular at an isolated
-orbit: ``DP - I`` has the eigenvalues ``-1`` and ``lambda_i - 1``.
-
-The exact monodromy is the product, along the step, of the variational flows
-``Phi' = A(x) Phi`` (``A`` from ``pin.computeABADerivatives`` and the controller's torque
-Jacobian), the saltation matrices of the events passed on the way,
-``S = DR + (f+ - DR f-) grad(g)^T / (grad(g) . f-)``, and at the section the reset's
-Jacobian composed with the projection along the flow onto the guard,
-``DR (I - f- grad(g)^T / (grad(g) . f-))``. The guards' gradients and the resets'
-Jacobians come from the guards (:class:`rotto_dyn.hybrid.Guard`); where a guard does not
-give them, or a controller gives no torque Jacobian, central differences of those algebraic
-maps are used and :attr:`Step.exact` is False. :meth:`StepMap.monodromy_fd` differences the
-whole step map instead (the baseline).
-
-Time restarts at 0 at every step: the modes' controllers should not depend on the clock
-(a step map of a clocked system is not autonomous). A clocked system (a forcing of period
-``T``) has instead the fixed-period map: ``StepMap(modes, mode, None, period=T)`` maps the
-state to the state ``T`` later, through any events; its multipliers are all the eigenvalues
-of its monodromy (no flow direction is in the kernel).
+The step map ``P`` of a hybrid system (:class:`StepMap`, :mod:`rotto_dyn.step_map`, whose
+names this module exports too) is defined on the whole state space around an orbit, so no
+chart of the section is needed and none can be singular. Its Jacobian ``DP`` (the monodromy
+of the step) has the flow direction ``f(x)`` in its kernel -- starting a little further along
+the orbit reaches the same impact -- and, in the basis ``[f, Q]`` with ``Q`` an orthonormal
+basis of ``f``'s complement, it is block triangular with the blocks ``0`` and ``Q^T DP Q``:
+the eigenvalues of ``Q^T DP Q`` are the orbit's Floquet multipliers, exactly, with no trivial
+or spurious one among them (a step that starts on the guard of its own section is not
+special: its first crossing is the next impact). ``P(x) - x = 0`` is regular at an isolated
+orbit: ``DP - I`` has the eigenvalues ``-1`` and ``lambda_i - 1``. A fixed-period map of a
+clocked system has no flow direction in its kernel: its multipliers are all the eigenvalues
+of its monodromy.
 """
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import pinocchio as pin
-from scipy.integrate import solve_ivp
 
-from rotto_dyn.errors import RottoError
-from rotto_dyn.hybrid import Guard, Mode, joint_torque
 from rotto_dyn.multibody import Array
+from rotto_dyn.step_map import (
+    OrbitError,
+    Step,
+    StepError,
+    StepEvent,
+    StepMap,
+    StepSettings,
+)
 
-#: relative step of the central differences of algebraic maps (guards, resets, controllers)
-#: where no exact derivative is given: the error is ~ 1e-14 / h + h^2 ~ 1e-9
-ALGEBRAIC_FD_STEP = 1e-6
-#: a guard within this of zero at a segment's start (the state a reset left on it) ...
-ON_GUARD = 1e-12
-#: ... is armed only after this time [s], when the motion has left it
-ARM_TIME = 1e-9
+__all__ = [
+    "CHORD_REFRESH",
+    "Floquet",
+    "Monodromy",
+    "Orbit",
+    "OrbitError",
+    "OrbitStatus",
+    "Step",
+    "StepError",
+    "StepEvent",
+    "StepMap",
+    "StepSettings",
+    "WithMultipliers",
+    "find_orbit",
+    "floquet",
+]
+
 #: the differenced monodromy is taken again at the orbit when it lies farther than this
 #: from where Newton took it
 CHORD_REFRESH = 1e-6
-#: a crossing with |grad(g) . f| below this (relative to |grad(g)| |f|) grazes the guard
-GRAZING = 1e-9
-
-
-class OrbitError(RottoError):
-    """A step map or periodic orbit that cannot be computed (bad sizes, no orbit found)."""
-
-
-class StepError(OrbitError):
-    """A step that does not reach its section: a fall (a terminal guard), a blow-up, a
-    grazing contact, no section crossing within the time limit."""
-
-
-@dataclass(frozen=True)
-class StepSettings:
-    """How a step is integrated and when it is given up."""
-
-    rtol: float = 1e-13
-    """relative tolerance of the integrator (DOP853) for the state and the variational flow"""
-    atol: float = 1e-13
-    """absolute tolerance of the integrator"""
-    max_time: float = 10.0
-    """a step that has not reached its section after this time [s] fails"""
-    max_events: int = 100
-    """a step with more events than this fails (Zeno)"""
-    max_speed: float = 1e4
-    """a rate above this [rad/s] means the step blew up"""
-    method: str = "DOP853"
-    """the ``scipy.integrate.solve_ivp`` method (``LSODA`` for a stiff system such as a
-    compliant ground; the exact monodromy's variational flow is integrated with it too)"""
-    min_time: float = 1e-6
-    """the section does not fire within this time [s] of a step's start: a start a hair
-    before it (a Newton iterate) then returns after a whole period, not at once, so the map
-    is continuous across its section; the mode's other guards fire as in a run"""
-
-    def __post_init__(self) -> None:
-        if not (0.0 <= self.min_time < self.max_time):
-            raise OrbitError(f"min_time = {self.min_time!r} s: must be in [0, max_time)")
-        for name in ("rtol", "atol", "max_time", "max_speed"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise OrbitError(f"step setting {name} = {value!r}: must be positive and finite")
-        if self.max_events < 1:
-            raise OrbitError(f"max_events = {self.max_events}: must be at least 1")
-
-
-@dataclass(frozen=True)
-class StepEvent:
-    t: float
-    """time since the step's start [s]"""
-    guard: str
-    mode_from: str
-    mode_to: str
-    x_before: Array = field(repr=False, default_factory=lambda: np.zeros(0))
-    """the state just before the event (in ``mode_from``)"""
-
-
-@dataclass
-class Step:
-    """One application of the step map."""
-
-    x: Array
-    """the state after the step (in the start mode)"""
-    duration: float
-    """the step's time [s]"""
-    events: list[StepEvent]
-    monodromy: Array | None = None
-    """``dP/dx`` (None unless asked for)"""
-    exact: bool = True
-    """the monodromy used no finite differences (every guard and controller gave its
-    derivatives)"""
-    nfev: int = 0
-    """right-hand-side evaluations"""
-
-
-# --------------------------------------------------------------------- flows of modes
-class _ModeFlow:
-    """``x' = F(x)`` of a mode and its Jacobian ``A = dF/dx``, ``x = [q, v, z]``."""
-
-    def __init__(self, mode: Mode) -> None:
-        self.mode = mode
-        body = mode.body
-        if body.nq != body.nv:
-            raise OrbitError(f"mode {mode.name}: nq != nv; use a stance or fixed-base model")
-        self.n = body.nv
-        self.nz = mode.controller.n_states if mode.controller is not None else 0
-        self.size = 2 * self.n + self.nz
-        c = mode.controller
-        self.exact = (c is None or hasattr(c, "jacobian")) and mode.external is None
-
-    def split(self, x: Array) -> tuple[Array, Array, Array]:
-        n = self.n
-        return x[:n], x[n : 2 * n], x[2 * n :]
-
-    def f(self, t: float, x: Array) -> Array:
-        q, v, z = self.split(x)
-        m = self.mode
-        a = pin.aba(m.body.model, m.body.data, q, v, joint_torque(m, t, q, v, z))
-        dz = m.controller.dz(t, q, v, z) if (m.controller is not None and self.nz) else z * 0.0
-        return np.concatenate([v, a, dz])
-
-    def _torque_jacobian(self, t: float, x: Array) -> tuple[Array, Array]:
-        """``d tau / dx`` (n x N) and ``d z' / dx`` (nz x N) of the controller, the external
-        forces and the friction."""
-        m, n, nz = self.mode, self.n, self.nz
-        dtau = np.zeros((n, self.size))
-        ddz = np.zeros((nz, self.size))
-        if np.any(m.friction):
-            dtau[:, n : 2 * n] -= np.diag(np.broadcast_to(np.asarray(m.friction, float), (n,)))
-        c = m.controller
-        if c is not None and hasattr(c, "jacobian"):
-            q, v, z = self.split(x)
-            jt, jz = c.jacobian(t, q, v, z)
-            dtau += np.asarray(jt, float).reshape(n, self.size)
-            ddz += np.asarray(jz, float).reshape(nz, self.size)
-        if (c is not None and not hasattr(c, "jacobian")) or m.external is not None:
-            # the controller's and external forces' own part, by central differences
-            def parts(y: Array) -> Array:
-                q, v, z = self.split(y)
-                tau = np.zeros(n)
-                if c is not None and not hasattr(c, "jacobian"):
-                    tau = tau + c.torque(t, q, v, z)
-                if m.external is not None:
-                    tau = tau + m.external(t, q, v)
-                dz = c.dz(t, q, v, z) if (c is not None and nz) else np.zeros(nz)
-                if c is not None and hasattr(c, "jacobian"):
-                    dz = np.zeros(nz)
-                return np.concatenate([tau, dz])
-
-            jac = _central(parts, x)
-            dtau += jac[:n]
-            ddz += jac[n:]
-        return dtau, ddz
-
-    def jacobian(self, t: float, x: Array) -> Array:
-        m, n = self.mode, self.n
-        q, v, z = self.split(x)
-        tau = joint_torque(m, t, q, v, z)
-        da_dq, da_dv, minv = pin.computeABADerivatives(m.body.model, m.body.data, q, v, tau)
-        A = np.zeros((self.size, self.size))
-        A[:n, n : 2 * n] = np.eye(n)
-        A[n : 2 * n, :n] = da_dq
-        A[n : 2 * n, n : 2 * n] = da_dv
-        if m.controller is not None or m.external is not None or np.any(m.friction):
-            minv = np.triu(minv) + np.triu(minv, 1).T
-            dtau, ddz = self._torque_jacobian(t, x)
-            A[n : 2 * n] += minv @ dtau
-            A[2 * n :] = ddz
-        return A
-
-
-def _central(fn: Callable[[Array], Array], x: Array, rel: float = ALGEBRAIC_FD_STEP) -> Array:
-    """Central differences of an algebraic map (the baseline where no derivative is given)."""
-    x = np.asarray(x, float)
-    cols = []
-    for i in range(x.size):
-        h = rel * max(1.0, abs(x[i]))
-        e = np.zeros(x.size)
-        e[i] = h
-        cols.append((np.asarray(fn(x + e)) - np.asarray(fn(x - e))) / (2.0 * h))
-    return np.array(cols).T
-
-
-# ------------------------------------------------------------------------ step map
-class StepMap:
-    """The step map of a hybrid system (see the module docstring).
-
-    Args:
-        modes: the modes by name (their guards and resets).
-        mode: the mode a step starts and ends in.
-        section: the name of the guard whose firing ends a step (when its reset returns
-            to ``mode``).
-        returns: steps per map application: 2 for an orbit over both legs of a walker
-            whose steps alternate between two modes, or for a period-2 orbit.
-        settings: integration and give-up rules (:class:`StepSettings`).
-    """
-
-    def __init__(
-        self,
-        modes: Mapping[str, Mode],
-        mode: str,
-        section: str | None,
-        returns: int = 1,
-        settings: StepSettings | None = None,
-        period: float | None = None,
-    ) -> None:
-        if mode not in modes:
-            raise OrbitError(f"unknown mode {mode!r}; the modes are {sorted(modes)}")
-        if section is None:
-            if period is None or not (math.isfinite(period) and period > 0):
-                raise OrbitError(
-                    f"a map without a section needs a fixed period > 0 [s], not {period!r}"
-                )
-        elif period is not None:
-            raise OrbitError("give a section or a fixed period, not both")
-        elif not any(g.name == section for m in modes.values() for g in m.guards):
-            names = sorted({g.name for m in modes.values() for g in m.guards})
-            raise OrbitError(f"no guard is named {section!r}; the guards are {names}")
-        if returns < 1:
-            raise OrbitError(f"returns = {returns}: a step map returns at least once")
-        self.modes = dict(modes)
-        self.mode = mode
-        self.section = section
-        self.returns = returns
-        self.period = period
-        """the fixed period [s] of a map without a section (a clocked system: ``P(x)`` is
-        the state after ``returns`` periods, whatever events happen on the way)"""
-        self.settings = settings or StepSettings()
-        self._flows = {name: _ModeFlow(m) for name, m in self.modes.items()}
-        self.size = self._flows[mode].size
-        """the size of the state ``x = [q, v, z]`` of the start mode"""
-
-    def repeated(self, k: int) -> StepMap:
-        """``P^k``: the same system's map applied ``k`` times (``k * returns`` returns)."""
-        return StepMap(
-            self.modes, self.mode, self.section, k * self.returns, self.settings, self.period
-        )
-
-    def state(self, q: Array, v: Array, z: Array | None = None) -> Array:
-        """``x = [q, v, z]`` of the start mode (``z`` default zeros)."""
-        fl = self._flows[self.mode]
-        body = self.modes[self.mode].body
-        parts = [body.check_q(q), body.check_v(v), np.zeros(fl.nz) if z is None else z]
-        return np.concatenate([np.asarray(p, float) for p in parts])
-
-    def split(self, x: Array) -> tuple[Array, Array, Array]:
-        return self._flows[self.mode].split(self._check(x))
-
-    def vector_field(self, x: Array) -> Array:
-        """``f(x)`` of the start mode at the step's start (t = 0)."""
-        return self._flows[self.mode].f(0.0, self._check(x))
-
-    def _check(self, x: Array) -> Array:
-        x = np.asarray(x, float)
-        if x.shape != (self.size,):
-            raise OrbitError(
-                f"a state of mode {self.mode} has {self.size} entries [q, v, z]; got shape "
-                f"{x.shape}"
-            )
-        if not np.all(np.isfinite(x)):
-            raise OrbitError(f"non-finite state {x}")
-        return x
-
-    def __call__(self, x: Array) -> Array:
-        return self.step(x).x
-
-    def step(self, x: Array, monodromy: bool = False) -> Step:
-        """One application of the map from ``x``; with ``monodromy`` also ``dP/dx``."""
-        x = self._check(x).copy()
-        s = self.settings
-        name, t, returns, nfev = self.mode, 0.0, 0, 0
-        events: list[StepEvent] = []
-        Phi = np.eye(self.size) if monodromy else None
-        exact = True
-        while True:
-            if len(events) >= s.max_events:
-                raise StepError(
-                    f"{len(events)} events in one step by t = {t:.6g} s without the section "
-                    f"{self.section!r} (StepSettings.max_events)"
-                )
-            flow = self._flows[name]
-            exact = exact and flow.exact
-            t, x_minus, Phi, guard, n_eval = self._segment(flow, t, x, Phi)
-            nfev += n_eval
-            mode = self.modes[name]
-            if guard is None:  # a fixed-period map at its period
-                if name != self.mode:
-                    raise StepError(
-                        f"after the period {t:.6g} s the system is in mode {name}, not in "
-                        f"the start mode {self.mode}: no fixed-period map there"
-                    )
-                return Step(x_minus, t, events, Phi, exact and monodromy, nfev)
-            if guard.reset is None:
-                raise StepError(
-                    f"the step ends at guard {guard.name!r} of mode {name} at t = {t:.6g} s "
-                    "(a terminal guard: the walker fell)"
-                )
-            q, v, z = flow.split(x_minus)
-            r = guard.reset(t, q, v, z)
-            if r.mode not in self.modes:
-                raise OrbitError(f"guard {guard.name} resets to unknown mode {r.mode!r}")
-            new = self._flows[r.mode]
-            x_plus = np.concatenate(
-                [
-                    np.asarray(r.q, float),
-                    np.asarray(r.v, float),
-                    z if r.z is None else np.asarray(r.z, float),
-                ]
-            )
-            closing = guard.name == self.section and r.mode == self.mode
-            final = closing and returns + 1 == self.returns
-            if Phi is not None:
-                S, algebraic_exact = self._event_matrix(
-                    mode, flow, new, guard, t, x_minus, x_plus, final
-                )
-                exact = exact and algebraic_exact
-                Phi = S @ Phi
-            events.append(StepEvent(t, guard.name, name, r.mode, x_minus))
-            if closing:
-                returns += 1
-            if final:
-                return Step(x_plus, t, events, Phi, exact and monodromy, nfev)
-            name, x = r.mode, x_plus
-
-    def _segment(
-        self, flow: _ModeFlow, t0: float, x0: Array, Phi: Array | None
-    ) -> tuple[float, Array, Array | None, Guard | None, int]:
-        """Integrate in one mode to its next guard crossing (with the variational flow
-        when ``Phi`` is given); a fixed-period map also stops at its period (guard None)."""
-        s, N = self.settings, flow.size
-        mode = flow.mode
-        t_end = s.max_time if self.period is None else self.period * self.returns
-        if t0 >= t_end:
-            raise StepError(f"no section crossing within {t_end:g} s (StepSettings.max_time)")
-        events: list[Callable[..., float]] = []
-        for g in mode.guards:
-
-            def ev(tt: float, y: Array, g: Guard = g) -> float:
-                q, v, z = flow.split(y[:N])
-                return float(g.fn(tt, q, v, z))
-
-            ev.terminal = True  # type: ignore[attr-defined]
-            ev.direction = g.direction  # type: ignore[attr-defined]
-            events.append(ev)
-
-        def blow_up(tt: float, y: Array) -> float:
-            rate = float(np.max(np.abs(y[flow.n : 2 * flow.n]))) if flow.n else 0.0
-            return s.max_speed - rate if math.isfinite(rate) else -1.0
-
-        blow_up.terminal = True  # type: ignore[attr-defined]
-        events.append(blow_up)
-        rhs: Callable[[float, Array], Array]
-        if Phi is None:
-            y0, rhs = x0, flow.f
-        else:
-            k = Phi.shape[1]
-
-            def variational(tt: float, y: Array) -> Array:
-                xx = y[:N]
-                P = y[N:].reshape(N, k)
-                return np.concatenate([flow.f(tt, xx), (flow.jacobian(tt, xx) @ P).ravel()])
-
-            y0, rhs = np.concatenate([x0, Phi.ravel()]), variational
-        nfev = 0
-        q0, v0, z0 = flow.split(x0)
-        on_guard = [g for g in mode.guards if abs(float(g.fn(t0, q0, v0, z0))) <= ON_GUARD]
-        if on_guard or (t0 == 0.0 and s.min_time > 0.0):
-            # a segment that starts on a guard (the state a reset left there: the event just
-            # happened, or the section a step starts on) steps off it before the guard is
-            # armed, so it cannot fire again at once, whichever way the motion leaves it
-            pre = solve_ivp(rhs, (t0, t0 + ARM_TIME), y0, method=s.method, rtol=s.rtol, atol=s.atol)
-            nfev += int(pre.nfev)
-            t0, y0 = t0 + ARM_TIME, pre.y[:, -1]
-        if t0 < s.min_time and self.section is not None:
-            # before min_time only the section is disarmed: the mode's other guards (a knee
-            # striking its stop early in the step) fire and reset as they do in a walk
-            early = [
-                ev for ev, g in zip(events, mode.guards, strict=False) if g.name != self.section
-            ]
-            kept = [g for g in mode.guards if g.name != self.section]
-            pre = solve_ivp(
-                rhs, (t0, s.min_time), y0, method=s.method, rtol=s.rtol, atol=s.atol,
-                events=[*early, blow_up],
-            )  # fmt: skip
-            nfev += int(pre.nfev)
-            if pre.status == -1:
-                raise StepError(
-                    f"integration failed in mode {mode.name} at t = {t0:.6g} s: {pre.message}"
-                )
-            if pre.t_events[-1].size or not np.all(np.isfinite(pre.y[:, -1])):
-                raise StepError(
-                    f"the state blew up in mode {mode.name} at t = {float(pre.t[-1]):.6g} s "
-                    f"(a rate above {s.max_speed:g})"
-                )
-            if pre.status == 1:  # a guard other than the section fired
-                y_end = pre.y[:, -1]
-                Phi_end = None if Phi is None else y_end[N:].reshape(N, Phi.shape[1])
-                fired = next(i for i, te in enumerate(pre.t_events[:-1]) if te.size)
-                return float(pre.t[-1]), y_end[:N].copy(), Phi_end, kept[fired], nfev
-            t0, y0 = s.min_time, pre.y[:, -1]
-        sol = solve_ivp(
-            rhs, (t0, t_end), y0, method=s.method, rtol=s.rtol, atol=s.atol, events=events
-        )
-        if sol.status == -1:
-            raise StepError(
-                f"integration failed in mode {mode.name} at t = {t0:.6g} s: {sol.message}"
-            )
-        y_end = sol.y[:, -1]
-        if sol.t_events[-1].size or not np.all(np.isfinite(y_end)):
-            raise StepError(
-                f"the state blew up in mode {mode.name} at t = {float(sol.t[-1]):.6g} s "
-                f"(a rate above {s.max_speed:g})"
-            )
-        Phi_end = None if Phi is None else y_end[N:].reshape(N, Phi.shape[1])
-        if sol.status == 0:
-            if self.period is not None:
-                return float(sol.t[-1]), y_end[:N].copy(), Phi_end, None, nfev + int(sol.nfev)
-            raise StepError(
-                f"no guard of mode {mode.name} fired within {t_end:g} s of the step's start "
-                "(StepSettings.max_time): the motion never reaches its section"
-            )
-        fired = next(i for i, te in enumerate(sol.t_events[:-1]) if te.size)
-        return float(sol.t[-1]), y_end[:N].copy(), Phi_end, mode.guards[fired], nfev + int(sol.nfev)
-
-    def _event_matrix(
-        self,
-        mode: Mode,
-        flow: _ModeFlow,
-        new: _ModeFlow,
-        guard: Guard,
-        t: float,
-        x_minus: Array,
-        x_plus: Array,
-        final: bool,
-    ) -> tuple[Array, bool]:
-        """The saltation matrix of an event (or, at the section, the reset's Jacobian
-        composed with the projection along the flow onto the guard); whether it is exact."""
-        exact = True
-        q, v, z = flow.split(x_minus)
-        if guard.gradient is not None:
-            grad = np.asarray(guard.gradient(t, q, v, z), float).reshape(flow.size)
-        else:
-            exact = False
-            grad = _central(lambda y: np.array([guard.fn(t, *flow.split(y))]), x_minus)[0]
-        assert guard.reset is not None
-        if guard.reset_jacobian is not None:
-            DR = np.asarray(guard.reset_jacobian(t, q, v, z), float).reshape(new.size, flow.size)
-        else:
-            exact = False
-            reset = guard.reset
-
-            def mapped(y: Array) -> Array:
-                qq, vv, zz = flow.split(y)
-                r = reset(t, qq, vv, zz)
-                return np.concatenate([r.q, r.v, zz if r.z is None else r.z])
-
-            DR = _central(mapped, x_minus)
-        f_minus = flow.f(t, x_minus)
-        rate = float(grad @ f_minus)
-        if abs(rate) <= GRAZING * np.linalg.norm(grad) * np.linalg.norm(f_minus):
-            raise StepError(
-                f"the motion grazes guard {guard.name!r} of mode {mode.name} at t = {t:.6g} s "
-                f"(d g/dt = {rate:.3g}): the step map is not differentiable there"
-            )
-        if final:
-            S = DR @ (np.eye(flow.size) - np.outer(f_minus, grad) / rate)
-        else:
-            f_plus = new.f(t, x_plus)
-            S = DR + np.outer(f_plus - DR @ f_minus, grad) / rate
-        return S, exact
-
-    def monodromy_fd(self, x: Array, h: float = 1e-4, order: Literal[2, 4] = 4) -> Array:
-        """``dP/dx`` by central differences of the whole map (the baseline): fourth order,
-        ``(-P(x+2h) + 8 P(x+h) - 8 P(x-h) + P(x-2h)) / 12h`` for each coordinate (4 N steps,
-        truncation ~ h^4), or second order (2 N steps, ~ h^2); the integrator's noise is
-        ~ tol / h."""
-        x = self._check(x)
-        cols = []
-        for i in range(self.size):
-            e = np.zeros(self.size)
-            e[i] = h
-            if order == 2:
-                cols.append((self(x + e) - self(x - e)) / (2.0 * h))
-            else:
-                cols.append(
-                    (-self(x + 2 * e) + 8 * self(x + e) - 8 * self(x - e) + self(x - 2 * e))
-                    / (12.0 * h)
-                )
-        return np.array(cols).T
 
 
 # -------------------------------------------------------------------- multipliers
@@ -591,6 +110,7 @@ def floquet(monodromy: Array, flow: Array | None) -> Floquet:
 
 # ------------------------------------------------------------------------- orbits
 Monodromy = Literal["exact", "fd"]
+OrbitStatus = Literal["converged", "max_iterations", "step_failed", "singular"]
 
 
 class WithMultipliers:
@@ -631,7 +151,7 @@ class Orbit(WithMultipliers):
     """"exact" (variational equations, saltation, the resets' Jacobians), "exact flow"
     (some guard or controller derivative differenced) or "fd" (the whole map differenced)"""
     events: list[StepEvent]
-    status: Literal["converged", "max_iterations", "step_failed", "singular"]
+    status: OrbitStatus
     message: str
     wall_s: float
     steps: int = 0
@@ -653,6 +173,98 @@ def _monodromy(
         return st, st.monodromy, "exact" if st.exact else "exact flow", 1
     st = smap.step(x)
     return st, smap.monodromy_fd(x, fd_step, fd_order), "fd", 1 + fd_order * smap.size
+
+
+@dataclass(frozen=True)
+class _Newton:
+    """How :func:`find_orbit` takes a step and its monodromy."""
+
+    smap: StepMap
+    monodromy: Monodromy
+    fd_step: float
+    fd_order: Literal[2, 4]
+
+    @property
+    def chord(self) -> bool:
+        """The differenced monodromy costs 2-4 N steps: it is kept (a chord method) and taken
+        again at the end only if the orbit lies far from where it was taken."""
+        return self.monodromy == "fd"
+
+    def at(self, x: Array) -> tuple[Step, Array, str, int]:
+        return _monodromy(self.smap, x, self.monodromy, self.fd_step, self.fd_order)
+
+
+@dataclass
+class _Iterate:
+    """Newton's current point: the state, the step from it, the monodromy in use (and its
+    method's name), and the steps spent so far."""
+
+    x: Array
+    step: Step
+    M: Array
+    method: str
+    steps: int
+
+    @property
+    def r(self) -> Array:
+        return self.step.x - self.x
+
+    @property
+    def res(self) -> float:
+        """``|P(x) - x|`` (max norm)"""
+        return float(np.max(np.abs(self.r)))
+
+
+def _damped_step(newton: _Newton, it: _Iterate, dx: Array) -> bool:
+    """Move ``it`` by ``dx``, halved while the step fails or raises the residual (at most
+    12 times; at 1/1024 of it the step is taken whatever the residual); False if none was
+    taken."""
+    lam, res = 1.0, it.res
+    for _ in range(12):
+        trial = it.x + lam * dx
+        try:
+            if newton.chord:
+                st, M, used = newton.smap.step(trial), it.M, 1
+            else:
+                st, M, it.method, used = newton.at(trial)
+        except StepError:
+            lam /= 2.0
+            it.steps += 1
+            continue
+        it.steps += used
+        if float(np.max(np.abs(st.x - trial))) < res or lam < 1.0 / 1024:
+            it.x, it.step, it.M = trial, st, M
+            return True
+        lam /= 2.0
+    return False
+
+
+def _iterate(
+    newton: _Newton, it: _Iterate, tol: float, max_iterations: int
+) -> tuple[OrbitStatus, str, int]:
+    """Newton on ``P(x) - x`` from ``it`` until the residual is below ``tol``: the status,
+    its message and the iterations taken."""
+    status: OrbitStatus = "max_iterations"
+    message = ""
+    k = 0
+    while it.res > tol:
+        if k >= max_iterations:
+            message = f"|P(x) - x| = {it.res:.3g} after {k} Newton iterations (tol {tol:g})"
+            break
+        k += 1
+        try:
+            dx = np.linalg.solve(it.M - np.eye(newton.smap.size), -it.r)
+        except np.linalg.LinAlgError:
+            status, message = "singular", "DP - I is singular: a multiplier is 1 (a fold)"
+            break
+        if not _damped_step(newton, it, dx):
+            status = "step_failed"
+            message = f"no Newton step from |P(x) - x| = {it.res:.3g} could be taken"
+            break
+    if it.res <= tol:
+        status = "converged"
+        message = f"|P(x) - x| = {it.res:.3g} after {k} Newton iterations"
+    return status, message, k
 
 
 def find_orbit(
@@ -685,69 +297,27 @@ def find_orbit(
         raise OrbitError(f"tol = {tol} and max_iterations = {max_iterations} must be positive")
     wall0 = time.perf_counter()
     x = smap._check(x0).copy()
-    st, M, method, steps = _monodromy(smap, x, monodromy, fd_step, fd_order)
-    # the differenced monodromy costs 2-4 N steps: keep it (a chord method) and take it
-    # again at the end only if the orbit lies far from where it was taken
-    chord, x_M = monodromy == "fd", x.copy()
-    r = st.x - x
-    res = float(np.max(np.abs(r)))
-    status: Literal["converged", "max_iterations", "step_failed", "singular"] = "max_iterations"
-    message = ""
-    it = 0
-    while res > tol:
-        if it >= max_iterations:
-            message = f"|P(x) - x| = {res:.3g} after {it} Newton iterations (tol {tol:g})"
-            break
-        it += 1
-        try:
-            dx = np.linalg.solve(M - np.eye(smap.size), -r)
-        except np.linalg.LinAlgError:
-            status, message = "singular", "DP - I is singular: a multiplier is 1 (a fold)"
-            break
-        lam, taken = 1.0, False
-        for _ in range(12):
-            trial = x + lam * dx
-            try:
-                if chord:
-                    st_t, M_t, used = smap.step(trial), M, 1
-                else:
-                    st_t, M_t, method, used = _monodromy(smap, trial, monodromy, fd_step, fd_order)
-            except StepError:
-                lam /= 2.0
-                steps += 1
-                continue
-            steps += used
-            res_t = float(np.max(np.abs(st_t.x - trial)))
-            if res_t < res or lam < 1.0 / 1024:
-                x, st, M, res, taken = trial, st_t, M_t, res_t, True
-                r = st.x - x
-                break
-            lam /= 2.0
-        if not taken:
-            status = "step_failed"
-            message = f"no Newton step from |P(x) - x| = {res:.3g} could be taken"
-            break
-    if res <= tol:
-        status = "converged"
-        message = f"|P(x) - x| = {res:.3g} after {it} Newton iterations"
-    if chord and float(np.max(np.abs(x - x_M))) > chord_refresh:
-        _, M, method, used = _monodromy(smap, x, monodromy, fd_step, fd_order)
-        steps += used
-    fq = floquet(M, None if smap.period is not None else smap.vector_field(x))
+    newton = _Newton(smap, monodromy, fd_step, fd_order)
+    it = _Iterate(x, *newton.at(x))
+    status, message, iterations = _iterate(newton, it, tol, max_iterations)
+    if newton.chord and float(np.max(np.abs(it.x - x))) > chord_refresh:
+        _, it.M, it.method, used = newton.at(it.x)
+        it.steps += used
+    fq = floquet(it.M, None if smap.period is not None else smap.vector_field(it.x))
     return Orbit(
-        x=x,
+        x=it.x,
         mode=smap.mode,
         section=smap.section,
         returns=smap.returns,
-        period=st.duration,
-        residual=res,
-        iterations=it,
-        monodromy=M,
+        period=it.step.duration,
+        residual=it.res,
+        iterations=iterations,
+        monodromy=it.M,
         floquet=fq,
-        monodromy_method=method,
-        events=st.events,
+        monodromy_method=it.method,
+        events=it.step.events,
         status=status,
         message=message,
         wall_s=time.perf_counter() - wall0,
-        steps=steps,
+        steps=it.steps,
     )

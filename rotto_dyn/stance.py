@@ -74,34 +74,14 @@ class StanceModel(MultiBody):
         """the first pivot axis (the planar models' one)"""
         # continuous joints as angles (RobotModel.chart): one coordinate per DOF
         chart_graph, chart_ff, chart_info = floating.chart()
-        if contact.kind == "point":
-            self.pivot: str | None = f"{side}_foot_pivot"
-            if len(self.axes) == 1:
-                root_joint = G.JointRevolute(self.axis)
-            else:
-                root_joint = G.JointComposite(
-                    [G.JointRevolute(a) for a in self.axes], [pin.SE3.Identity()] * len(self.axes)
-                )
-            model, info = G.buildModelWithBuildInfo(
-                chart_graph, self.foot, pin.SE3.Identity(), root_joint, self.pivot
-            )
-        else:
-            self.pivot = None
-            model, info = G.buildModelWithBuildInfo(chart_graph, self.foot, pin.SE3.Identity())
+        self.pivot: str | None = f"{side}_foot_pivot" if contact.kind == "point" else None
+        model, info = _rooted(chart_graph, self.foot, self.axes, self.pivot)
         rebuild_inertias(model, floating.link_inertias)
         model.gravity = floating.model.gravity
         model.name = f"{floating.name}/{side}_stance"
         super().__init__(model, model.name)
         self.build_info = info
-        # Links welded to the world (the stance foot of a flat-foot robot) move with the
-        # universe, which Pinocchio's energies and centre of mass leave out: keep their
-        # mass and centre of mass to add the constant they contribute.
-        fixed = pin.Inertia.Zero()
-        for frame in model.frames:
-            if frame.type == pin.FrameType.BODY and frame.parentJoint == 0:
-                fixed += frame.placement.act(
-                    floating.link_inertias.get(frame.name, pin.Inertia.Zero())
-                )
+        fixed = _welded_inertia(model, floating.link_inertias)
         self.fixed_mass = float(fixed.mass)
         self.fixed_com = np.array(fixed.lever)
         self._fixed_potential = -self.fixed_mass * float(model.gravity.linear @ self.fixed_com)
@@ -369,6 +349,32 @@ class StanceModel(MultiBody):
             v_ff = self._to_ff.convertTangentVector(q0, eye[self.idx_v(name)])
             out[name] = (name, float(np.sign(v_ff[fl.idx_v(name)])))
         return out
+
+
+def _rooted(graph: object, foot: str, axes: Array, pivot: str | None) -> tuple[pin.Model, object]:
+    """The model of ``graph`` rooted at the frame ``foot``: through a pivot joint ``pivot``
+    about ``axes`` (one revolute joint, or a composite of one per axis) for a point foot,
+    welded to the world for a flat one (``pivot`` None); with its build info."""
+    if pivot is None:
+        return G.buildModelWithBuildInfo(graph, foot, pin.SE3.Identity())
+    if len(axes) == 1:
+        root_joint = G.JointRevolute(axes[0])
+    else:
+        root_joint = G.JointComposite(
+            [G.JointRevolute(a) for a in axes], [pin.SE3.Identity()] * len(axes)
+        )
+    return G.buildModelWithBuildInfo(graph, foot, pin.SE3.Identity(), root_joint, pivot)
+
+
+def _welded_inertia(model: pin.Model, link_inertias: dict[str, pin.Inertia]) -> pin.Inertia:
+    """The inertia of the links welded to the world (the stance foot of a flat-foot robot):
+    they move with the universe, which Pinocchio's energies and centre of mass leave out, so
+    their mass and centre of mass are kept to add the constant they contribute."""
+    fixed = pin.Inertia.Zero()
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == 0:
+            fixed += frame.placement.act(link_inertias.get(frame.name, pin.Inertia.Zero()))
+    return fixed
 
 
 def sole_tilt(placement: pin.SE3) -> float:

@@ -479,6 +479,33 @@ def compare_dynamics(
         DimensionError: ``S``, ``offset`` or a function's result of the wrong shape.
     """
     body = as_robot(robot)
+    _check_request(M, Cv, C, g, states, rtol)
+    coords = _coordinates(body, joints, S, offset, coordinate_names)
+    checks = _user_checks(M, Cv, C, g, len(coords.joints), coords.names)
+    yours, theirs, q_users, v_users = _sample(body, coords, checks, int(states), seed)
+    worst = [_worst(k, yours[k], theirs[k], coords, q_users, v_users, float(rtol)) for k in yours]
+    return DynamicsReport(
+        body.name,
+        coords.names,
+        int(states),
+        int(seed),
+        float(rtol),
+        worst,
+        _notes(body, coords, C is not None),
+    )
+
+
+def _check_request(
+    M: UserFunction | None,
+    Cv: UserFunction | None,
+    C: UserFunction | None,
+    g: UserFunction | None,
+    states: int,
+    rtol: float,
+) -> None:
+    """Raise :class:`ParameterError` unless :func:`compare_dynamics` was given something to
+    compare, not both ``Cv`` and ``C``, a positive whole number of states and a finite
+    positive tolerance."""
     if M is None and Cv is None and C is None and g is None:
         raise ParameterError("give at least one of M=, Cv= (or C=), g= to compare")
     if Cv is not None and C is not None:
@@ -487,15 +514,23 @@ def compare_dynamics(
         raise ParameterError(f"states = {states!r}: give a positive whole number")
     if not (isinstance(rtol, int | float) and math.isfinite(rtol) and rtol > 0):
         raise ParameterError(f"rtol = {rtol!r}: give a finite positive tolerance")
-    coords = _coordinates(body, joints, S, offset, coordinate_names)
-    n = len(coords.joints)
-    checks = _user_checks(M, Cv, C, g, n, coords.names)
+
+
+def _sample(
+    body: MultiBody,
+    coords: _Coordinates,
+    checks: list[tuple[str, Evaluate]],
+    states: int,
+    seed: int,
+) -> tuple[dict[str, list[Array]], dict[str, list[Array]], list[Array], list[Array]]:
+    """Your values and Pinocchio's of each quantity at ``states`` random states (seeded), and
+    those states ``q_user``, ``v_user`` in your coordinates."""
     model, data = body.model, body.model.createData()
     rng = np.random.default_rng(seed)
     yours: dict[str, list[Array]] = {quantity: [] for quantity, _ in checks}
     theirs: dict[str, list[Array]] = {quantity: [] for quantity, _ in checks}
     q_users, v_users = [], []
-    for _ in range(int(states)):
+    for _ in range(states):
         q, v, theta, theta_dot = _draw(model, coords, rng)
         q_user, v_user = coords.S @ theta + coords.offset, coords.S @ theta_dot
         q_users.append(q_user)
@@ -504,7 +539,11 @@ def compare_dynamics(
         for quantity, evaluate in checks:
             yours[quantity].append(evaluate(q_user, v_user))
             theirs[quantity].append(pinocchio[quantity])
-    worst = [_worst(k, yours[k], theirs[k], coords, q_users, v_users, float(rtol)) for k in yours]
+    return yours, theirs, q_users, v_users
+
+
+def _notes(body: MultiBody, coords: _Coordinates, matrix_C: bool) -> list[str]:
+    """What the report should say of how the comparison was made."""
     notes = []
     held = [name for name in body.joint_names if name not in coords.joints]
     if held:
@@ -512,13 +551,12 @@ def compare_dynamics(
             f"held at their neutral configuration (a free flyer: the identity placement), "
             f"at rest: {held}"
         )
+    n = len(coords.joints)
     if not np.array_equal(coords.S, np.eye(n)) or np.any(coords.offset):
         notes.append("your coordinates q_user = S q + offset; Pinocchio's values mapped by W^T")
-    if C is not None:
+    if matrix_C:
         notes.append("C compared as C(q, v) v (the matrix C is not unique)")
-    return DynamicsReport(
-        body.name, coords.names, int(states), int(seed), float(rtol), worst, notes
-    )
+    return notes
 
 
 def assert_dynamics_match(

@@ -11,7 +11,8 @@ about that point.
 The files load in yourdfpy, Pinocchio and MuJoCo alike. MuJoCo is the strict one: it
 rejects a body a movable joint carries unless its mass and all three principal moments
 exceed ``mjMINVAL = 1e-15`` (and, as physics demands, the moments satisfy the triangle
-inequality). :meth:`Robot.xml` enforces that rule, which the generator meets in two ways:
+inequality). :meth:`Robot.xml` (:mod:`rotto_dyn.urdf_builder`) enforces that rule, which the
+generator meets in two ways:
 
 * Rods get the inertia of the cylinder they are drawn as, radius > 0. Where a thesis gives
   a rod's transverse inertia (the double pendulums, (3.17) and (3.31)), that value stays and
@@ -27,211 +28,67 @@ inequality). :meth:`Robot.xml` enforces that rule, which the generator meets in 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 
-from rotto_dyn.errors import URDFError
 from rotto_dyn.params import ParameterSet, parameters, urdf_dir
+from rotto_dyn.urdf_builder import (
+    BLUE,
+    DARK,
+    GREY,
+    RED,
+    TINY_INERTIA,
+    TINY_MASS,
+    TINY_MOMENTS,
+    X_AXIS,
+    Y_AXIS,
+    Z_AXIS,
+    Axis,
+    Joint,
+    Link,
+    Rgba,
+    Robot,
+    Vec,
+    Visual,
+    box_inertia,
+    cylinder_inertia,
+    joint_chain,
+    mass_visual,
+    rod_visual,
+    urdf_float,
+)
 
-Vec = Sequence[float]
-
-GREY = (0.6, 0.6, 0.65, 1.0)
-BLUE = (0.25, 0.45, 0.85, 1.0)
-RED = (0.85, 0.3, 0.25, 1.0)
-DARK = (0.2, 0.2, 0.2, 1.0)
-
-#: Mass [kg] of a link that the thesis leaves massless although a movable joint carries it
-#: (a joint housing, the variable-length pendulum's rod): MuJoCo rejects a moving body
-#: without mass. A housing's centre of mass is the point where the joints of its chain meet,
-#: fixed in the heavy parent link, so it acts as 1e-10 kg added to that link at that point:
-#: ROTTO's 12 housings add 1.2e-9 kg to its 21.8 kg (6e-11 relative, in weight as in the
-#: free-flyer's block of the mass matrix). The pendulum's rod has its centre of mass at the
-#: pivot O, where mass changes neither the mass matrix nor gravity.
-TINY_MASS = 1e-10
-#: Principal moments [kg m^2] of those links and of the variable-length pendulum's point
-#: mass: a uniform ball of :data:`TINY_MASS` and radius 5 cm (0.4 m r^2), 100 times MuJoCo's
-#: lower bound. Each such body changes an entry of the joint-space mass matrix by at most
-#: ``TINY_MASS d^2 + TINY_INERTIA``, d the distance of its centre of mass from a joint axis
-#: above it (d < 2 m in every bundled model), so by < 5e-10 kg m^2; in the variable-length
-#: pendulum the rod and the point mass add 2e-13 kg m^2 to ``M[phi, phi] = m l^2 >= 0.125``
-#: (1.6e-12 relative, far below the 1e-9 of ``rotto check``).
-TINY_INERTIA = 1e-13
-TINY_MOMENTS = (TINY_INERTIA, TINY_INERTIA, TINY_INERTIA)
-
-
-def _f(x: float) -> str:
-    """Number formatting that is stable across platforms (so --check is byte-exact)."""
-    s = repr(float(x))  # shortest text that reads back to the same double
-    s = s[:-2] if s.endswith(".0") else s
-    return "0" if s == "-0" else s
-
-
-def _v(xs: Vec) -> str:
-    return " ".join(_f(x) for x in xs)
-
-
-@dataclass
-class Visual:
-    kind: str  # box | cylinder | sphere
-    size: tuple[float, ...]  # box: (x, y, z); cylinder: (radius, length); sphere: (radius,)
-    xyz: Vec = (0.0, 0.0, 0.0)
-    rpy: Vec = (0.0, 0.0, 0.0)
-    rgba: tuple[float, float, float, float] = GREY
-
-    def xml(self) -> str:
-        if self.kind == "box":
-            geom = f'<box size="{_v(self.size)}"/>'
-        elif self.kind == "cylinder":
-            geom = f'<cylinder radius="{_f(self.size[0])}" length="{_f(self.size[1])}"/>'
-        else:
-            geom = f'<sphere radius="{_f(self.size[0])}"/>'
-        return (
-            f'    <visual>\n      <origin xyz="{_v(self.xyz)}" rpy="{_v(self.rpy)}"/>\n'
-            f"      <geometry>{geom}</geometry>\n"
-            f'      <material name="c{_v(self.rgba).replace(" ", "_")}">'
-            f'<color rgba="{_v(self.rgba)}"/></material>\n    </visual>\n'
-        )
-
-
-@dataclass
-class Link:
-    name: str
-    mass: float = 0.0
-    com: Vec = (0.0, 0.0, 0.0)
-    inertia: Vec = (0.0, 0.0, 0.0)  # principal moments about the CoM along x, y, z
-    visuals: list[Visual] = field(default_factory=list)
-
-    def xml(self) -> str:
-        out = f'  <link name="{self.name}">\n'
-        if self.mass > 0.0:
-            ixx, iyy, izz = self.inertia
-            out += (
-                f'    <inertial>\n      <origin xyz="{_v(self.com)}" rpy="0 0 0"/>\n'
-                f'      <mass value="{_f(self.mass)}"/>\n'
-                f'      <inertia ixx="{_f(ixx)}" ixy="0" ixz="0" iyy="{_f(iyy)}" iyz="0"'
-                f' izz="{_f(izz)}"/>\n    </inertial>\n'
-            )
-        for vis in self.visuals:
-            out += vis.xml()
-        return out + "  </link>\n"
-
-
-@dataclass
-class Joint:
-    name: str
-    kind: str  # revolute | prismatic | fixed
-    parent: str
-    child: str
-    xyz: Vec = (0.0, 0.0, 0.0)
-    axis: Vec = (0.0, 1.0, 0.0)
-    lower: float = -math.pi
-    upper: float = math.pi
-    effort: float = 100.0
-    velocity: float = 20.0
-    rpy: Vec = (0.0, 0.0, 0.0)
-
-    def xml(self) -> str:
-        out = (
-            f'  <joint name="{self.name}" type="{self.kind}">\n'
-            f'    <parent link="{self.parent}"/>\n    <child link="{self.child}"/>\n'
-            f'    <origin xyz="{_v(self.xyz)}" rpy="{_v(self.rpy)}"/>\n'
-        )
-        if self.kind != "fixed":
-            out += (
-                f'    <axis xyz="{_v(self.axis)}"/>\n'
-                f'    <limit lower="{_f(self.lower)}" upper="{_f(self.upper)}"'
-                f' effort="{_f(self.effort)}" velocity="{_f(self.velocity)}"/>\n'
-            )
-        return out + "  </joint>\n"
-
-
-@dataclass
-class Robot:
-    name: str
-    comment: str
-    links: list[Link] = field(default_factory=list)
-    joints: list[Joint] = field(default_factory=list)
-
-    def link(self, *args: object, **kw: object) -> Link:
-        lk = Link(*args, **kw)  # type: ignore[arg-type]
-        self.links.append(lk)
-        return lk
-
-    def joint(self, *args: object, **kw: object) -> Joint:
-        jt = Joint(*args, **kw)  # type: ignore[arg-type]
-        self.joints.append(jt)
-        return jt
-
-    def check_loadable(self) -> None:
-        """Raise :class:`URDFError` unless every link a movable joint carries has a positive
-        mass and positive principal moments satisfying the triangle inequality (MuJoCo's
-        conditions for a moving body; Pinocchio and yourdfpy accept any)."""
-        links = {lk.name: lk for lk in self.links}
-        for jt in self.joints:
-            if jt.kind == "fixed":
-                continue
-            lk = links[jt.child]
-            a, b, c = lk.inertia
-            if lk.mass <= 0.0 or min(a, b, c) <= 0.0 or max(a, b, c) > (a + b + c) / 2:
-                raise URDFError(
-                    f"{self.name}: link {lk.name!r} (moved by joint {jt.name!r}) has mass "
-                    f"{lk.mass} kg and principal moments {tuple(lk.inertia)} kg m^2; give it a "
-                    "positive mass and positive moments of which none exceeds the sum of the "
-                    "other two (a massless link gets TINY_MASS and TINY_MOMENTS)"
-                )
-
-    def xml(self) -> str:
-        self.check_loadable()
-        head = (
-            '<?xml version="1.0"?>\n'
-            "<!-- GENERATED by rotto_dyn/urdfgen.py from urdf/parameters.toml: do not edit.\n"
-            f"     {self.comment} -->\n"
-            f'<robot name="{self.name}">\n'
-        )
-        return (
-            head
-            + "".join(lk.xml() for lk in self.links)
-            + "".join(jt.xml() for jt in self.joints)
-            + "</robot>\n"
-        )
-
-
-# ----------------------------------------------------------------------------- helpers
-def cylinder_inertia(mass: float, length: float, radius: float) -> tuple[float, float, float]:
-    """Uniform solid cylinder along z: m (3 r^2 + l^2) / 12 about x and y, m r^2 / 2 about z."""
-    j = mass * (3.0 * radius**2 + length**2) / 12.0
-    return (j, j, mass * radius**2 / 2.0)
-
-
-def box_inertia(mass: float, size: Vec) -> tuple[float, float, float]:
-    x, y, z = size
-    return (
-        mass * (y * y + z * z) / 12.0,
-        mass * (x * x + z * z) / 12.0,
-        mass * (x * x + y * y) / 12.0,
-    )
-
-
-def rod_visual(
-    length: float,
-    rgba: tuple[float, float, float, float],
-    down: bool = True,
-    radius: float = 0.015,
-    axis: str = "z",
-) -> Visual:
-    """A cylinder from a link's origin along -z (down) or +z, or along +-y."""
-    s = -1.0 if down else 1.0
-    if axis == "y":
-        return Visual(
-            "cylinder", (radius, length), (0.0, s * length / 2, 0.0), (math.pi / 2, 0.0, 0.0), rgba
-        )
-    return Visual("cylinder", (radius, length), (0.0, 0.0, s * length / 2), rgba=rgba)
-
-
-def mass_visual(xyz: Vec, mass: float, rgba: tuple[float, float, float, float]) -> Visual:
-    """A sphere at a centre of mass, its radius growing with the cube root of the mass."""
-    return Visual("sphere", (0.02 + 0.02 * mass ** (1.0 / 3.0),), xyz, rgba=rgba)
+__all__ = [
+    "GENERATORS",
+    "TINY_INERTIA",
+    "TINY_MASS",
+    "TINY_MOMENTS",
+    "Axis",
+    "Joint",
+    "Link",
+    "Robot",
+    "Vec",
+    "Visual",
+    "box_inertia",
+    "compass",
+    "compass_gait",
+    "cylinder_inertia",
+    "double_pendulum",
+    "five_link",
+    "five_mass",
+    "frontal",
+    "generate",
+    "joint_chain",
+    "mass_visual",
+    "planar_biped",
+    "rimless_wheel",
+    "rod_visual",
+    "rotto",
+    "simplest_walker",
+    "vlp",
+    "vlp_experimental",
+    "write_all",
+]
 
 
 # ----------------------------------------------------------------------------- models
@@ -548,7 +405,8 @@ def simplest_walker(p: ParameterSet) -> Robot:
     m = beta * m_hip
     robot = Robot(
         "simplest_walker",
-        p.title + f". beta = m / M = {_f(beta)}. Rooted at the left leg; q = [hip_pitch] about +y;"
+        p.title
+        + f". beta = m / M = {urdf_float(beta)}. Rooted at the left leg; q = [hip_pitch] about +y;"
         " legs down at zero",
     )
     foot = (0.0, 0.0, -leg)
@@ -577,39 +435,6 @@ def simplest_walker(p: ParameterSet) -> Robot:
     return robot
 
 
-Axis = tuple[float, float, float]
-X_AXIS: Axis = (1.0, 0.0, 0.0)
-Y_AXIS: Axis = (0.0, 1.0, 0.0)
-Z_AXIS: Axis = (0.0, 0.0, 1.0)
-
-
-def joint_chain(
-    r: Robot,
-    parent: str,
-    child: str,
-    joints: Sequence[tuple[str, Axis, float, float]],
-    xyz: Vec = (0.0, 0.0, 0.0),
-) -> None:
-    """Revolute joints in series from ``parent`` to ``child`` meeting in one point ``xyz``
-    (of the parent); the housings between them are links ``<joint>_link`` of
-    :data:`TINY_MASS` centred on that point."""
-    links = [f"{name}_link" for name, *_ in joints[:-1]]
-    for link in links:
-        r.link(link, mass=TINY_MASS, inertia=TINY_MOMENTS)
-    ends = [parent, *links, child]
-    for k, (name, axis, lower, upper) in enumerate(joints):
-        r.joint(
-            name,
-            "revolute",
-            ends[k],
-            ends[k + 1],
-            xyz=xyz if k == 0 else (0, 0, 0),
-            axis=axis,
-            lower=lower,
-            upper=upper,
-        )
-
-
 def rotto(p: ParameterSet) -> Robot:
     """ROTTO: 8 heavy links (pelvis, torso, thighs, shanks, feet), light arms and head.
 
@@ -618,14 +443,19 @@ def rotto(p: ParameterSet) -> Robot:
     With a free-flyer at the pelvis: 30 DOF (section 5.1).
     """
     r = Robot("rotto", p.title)
+    _rotto_trunk(r, p)
+    for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
+        _rotto_arm(r, p, side, s, rgba)
+        _rotto_leg(r, p, side, s, rgba)
+    return r
+
+
+def _rotto_trunk(r: Robot, p: ParameterSet) -> None:
+    """ROTTO's pelvis, torso and head, with the torso's and the neck's joints."""
     g1, ob = p["gamma1"], p["OB"]
-    half_hip = ob * math.sin(g1)
     leg = p["l_thigh"] + p["l_shank"]
     # B (the pelvis joint of the frontal model (3.82)) stands OB cos(gamma1) above the sole.
     b_above_hips = ob * math.cos(g1) - leg
-    ha, lt, ls = p["ankle_height"], p["l_thigh"], p["l_shank"]
-    j_leg = (p["J_leg_roll"], p["J_leg_pitch"], p["J_leg_yaw"])
-
     ps, ts, th = p.vector("pelvis_size"), p.vector("torso_size"), p["torso_height"]
     r.link(
         "pelvis",
@@ -665,96 +495,105 @@ def rotto(p: ParameterSet) -> Robot:
         [("neck_yaw", Z_AXIS, -1.2, 1.2), ("neck_pitch", Y_AXIS, -0.6, 0.6)],
         xyz=(0, 0, th + p["neck_height"]),
     )
+
+
+def _rotto_arm(r: Robot, p: ParameterSet, side: str, s: float, rgba: Rgba) -> None:
+    """One of ROTTO's arms (``s``: +1 on the left, -1 on the right): its upper arm and
+    forearm, with the shoulder's and the elbow's joints."""
     ua, fa, mu, mf = p["l_upper_arm"], p["l_forearm"], p["m_upper_arm"], p["m_forearm"]
     rua, rfa = p["r_upper_arm"], p["r_forearm"]
+    r.link(
+        f"{side}_upper_arm",
+        mass=mu,
+        com=(0, 0, -ua / 2),
+        inertia=cylinder_inertia(mu, ua, rua),
+        visuals=[rod_visual(ua, rgba, radius=rua)],
+    )
+    r.link(
+        f"{side}_forearm",
+        mass=mf,
+        com=(0, 0, -fa / 2),
+        inertia=cylinder_inertia(mf, fa, rfa),
+        visuals=[rod_visual(fa, rgba, radius=rfa)],
+    )
+    joint_chain(
+        r,
+        "torso",
+        f"{side}_upper_arm",
+        [
+            (f"{side}_shoulder_pitch", Y_AXIS, -3.0, 3.0),
+            (f"{side}_shoulder_roll", X_AXIS, -1.5, 1.5),
+            (f"{side}_shoulder_yaw", Z_AXIS, -1.5, 1.5),
+        ],
+        xyz=(0, s * p["shoulder_half_width"], p["torso_height"]),
+    )
+    joint_chain(
+        r,
+        f"{side}_upper_arm",
+        f"{side}_forearm",
+        [(f"{side}_elbow_pitch", Y_AXIS, -2.5, 0.0)],
+        xyz=(0, 0, -ua),
+    )
+
+
+def _rotto_leg(r: Robot, p: ParameterSet, side: str, s: float, rgba: Rgba) -> None:
+    """One of ROTTO's legs (``s``: +1 on the left, -1 on the right): thigh, shank, foot and
+    sole frame, with the hip's, the knee's and the ankle's joints."""
+    half_hip = p["OB"] * math.sin(p["gamma1"])
+    ha, lt, ls = p["ankle_height"], p["l_thigh"], p["l_shank"]
+    j_leg = (p["J_leg_roll"], p["J_leg_pitch"], p["J_leg_yaw"])
     mt, ms, mfo = p["m_thigh"], p["m_shank"], p["m_foot"]
     foot_box = (p["foot_length"], p["foot_width"], ha)
     fc = (p["foot_forward"], 0.0, -ha / 2)
-    for side, s, rgba in (("left", 1.0, BLUE), ("right", -1.0, RED)):
-        # arm
-        r.link(
-            f"{side}_upper_arm",
-            mass=mu,
-            com=(0, 0, -ua / 2),
-            inertia=cylinder_inertia(mu, ua, rua),
-            visuals=[rod_visual(ua, rgba, radius=rua)],
-        )
-        r.link(
-            f"{side}_forearm",
-            mass=mf,
-            com=(0, 0, -fa / 2),
-            inertia=cylinder_inertia(mf, fa, rfa),
-            visuals=[rod_visual(fa, rgba, radius=rfa)],
-        )
-        joint_chain(
-            r,
-            "torso",
-            f"{side}_upper_arm",
-            [
-                (f"{side}_shoulder_pitch", Y_AXIS, -3.0, 3.0),
-                (f"{side}_shoulder_roll", X_AXIS, -1.5, 1.5),
-                (f"{side}_shoulder_yaw", Z_AXIS, -1.5, 1.5),
-            ],
-            xyz=(0, s * p["shoulder_half_width"], th),
-        )
-        joint_chain(
-            r,
-            f"{side}_upper_arm",
-            f"{side}_forearm",
-            [(f"{side}_elbow_pitch", Y_AXIS, -2.5, 0.0)],
-            xyz=(0, 0, -ua),
-        )
-        # leg
-        r.link(
-            f"{side}_thigh",
-            mass=mt,
-            com=(0, 0, -lt / 2),
-            inertia=j_leg,
-            visuals=[rod_visual(lt, rgba, radius=0.035)],
-        )
-        # section 5.3: the shank's 0.35 m runs from the knee to the ground, CoM mid-way.
-        r.link(
-            f"{side}_shank",
-            mass=ms,
-            com=(0, 0, -ls / 2),
-            inertia=j_leg,
-            visuals=[rod_visual(ls - ha, rgba, radius=0.03)],
-        )
-        r.link(
-            f"{side}_foot",
-            mass=mfo,
-            com=fc,
-            inertia=box_inertia(mfo, foot_box),
-            visuals=[Visual("box", foot_box, fc, rgba=DARK)],
-        )
-        r.link(f"{side}_sole")
-        joint_chain(
-            r,
-            "pelvis",
-            f"{side}_thigh",
-            [
-                (f"{side}_hip_yaw", Z_AXIS, -0.8, 0.8),
-                (f"{side}_hip_roll", X_AXIS, -0.6, 0.6),
-                (f"{side}_hip_pitch", Y_AXIS, -1.6, 1.0),
-            ],
-            xyz=(0, s * half_hip, 0),
-        )
-        joint_chain(
-            r,
-            f"{side}_thigh",
-            f"{side}_shank",
-            [(f"{side}_knee_pitch", Y_AXIS, 0.0, 2.2)],
-            xyz=(0, 0, -lt),
-        )
-        joint_chain(
-            r,
-            f"{side}_shank",
-            f"{side}_foot",
-            [(f"{side}_ankle_pitch", Y_AXIS, -1.0, 1.0), (f"{side}_ankle_roll", X_AXIS, -0.6, 0.6)],
-            xyz=(0, 0, -(ls - ha)),
-        )
-        r.joint(f"{side}_sole_fixed", "fixed", f"{side}_foot", f"{side}_sole", xyz=(0, 0, -ha))
-    return r
+    r.link(
+        f"{side}_thigh",
+        mass=mt,
+        com=(0, 0, -lt / 2),
+        inertia=j_leg,
+        visuals=[rod_visual(lt, rgba, radius=0.035)],
+    )
+    # section 5.3: the shank's 0.35 m runs from the knee to the ground, CoM mid-way.
+    r.link(
+        f"{side}_shank",
+        mass=ms,
+        com=(0, 0, -ls / 2),
+        inertia=j_leg,
+        visuals=[rod_visual(ls - ha, rgba, radius=0.03)],
+    )
+    r.link(
+        f"{side}_foot",
+        mass=mfo,
+        com=fc,
+        inertia=box_inertia(mfo, foot_box),
+        visuals=[Visual("box", foot_box, fc, rgba=DARK)],
+    )
+    r.link(f"{side}_sole")
+    joint_chain(
+        r,
+        "pelvis",
+        f"{side}_thigh",
+        [
+            (f"{side}_hip_yaw", Z_AXIS, -0.8, 0.8),
+            (f"{side}_hip_roll", X_AXIS, -0.6, 0.6),
+            (f"{side}_hip_pitch", Y_AXIS, -1.6, 1.0),
+        ],
+        xyz=(0, s * half_hip, 0),
+    )
+    joint_chain(
+        r,
+        f"{side}_thigh",
+        f"{side}_shank",
+        [(f"{side}_knee_pitch", Y_AXIS, 0.0, 2.2)],
+        xyz=(0, 0, -lt),
+    )
+    joint_chain(
+        r,
+        f"{side}_shank",
+        f"{side}_foot",
+        [(f"{side}_ankle_pitch", Y_AXIS, -1.0, 1.0), (f"{side}_ankle_roll", X_AXIS, -0.6, 0.6)],
+        xyz=(0, 0, -(ls - ha)),
+    )
+    r.joint(f"{side}_sole_fixed", "fixed", f"{side}_foot", f"{side}_sole", xyz=(0, 0, -ha))
 
 
 #: model name -> (parameter set, generator)

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ballistic import ProblemError, ShootingSettings, StepProblem, solve_step
+from ballistic import ProblemError, ShootingSettings, SolveSettings, StepProblem, solve_step
 from rotto_dyn import (
     ImpactError,
     ImpactMap,
@@ -330,7 +330,7 @@ def test_python_lists_work_where_arrays_do() -> None:
 
 def test_a_solve_over_its_budget_stops_and_says_so() -> None:
     t0 = time.perf_counter()
-    res = solve_step(_step(), "ms", timeout_s=0.05)
+    res = solve_step(_step(), "ms", SolveSettings(timeout_s=0.05))
     assert time.perf_counter() - t0 < TIME_BOUND_S
     assert not res.converged
     assert "time budget" in res.message

@@ -20,7 +20,7 @@ from ballistic.fivelink import branch_feasibility, knee_motion
 from ballistic.gait import Gait
 from ballistic.ladder import LadderGoals, bent_knee_posture, run_ladder, swing_ankle_lock
 from ballistic.problem import StepProblem
-from ballistic.solve import solve_step
+from ballistic.solve import SolveSettings, solve_step
 from rotto_dyn.mirror import leg_swapped
 from rotto_dyn.stance import StanceModel
 from tests.conftest import model
@@ -60,13 +60,13 @@ def test_bent_knee_posture_has_both_soles_flat_and_the_knees_forward(stance: Sta
 def test_feasible_solve_finds_a_zero_torque_step_inside_the_limits(stance: StanceModel) -> None:
     q0 = bent_knee_posture(stance, math.radians(7.0), TILT, 0.0)
     p = StepProblem(stance, q0, leg_swapped(stance, q0), 0.35)
-    res = solve_step(p, feasible=True)
+    res = solve_step(p, settings=SolveSettings(feasible=True))
     assert res.converged, res.message
     assert res.extras["ipopt"]["max_abs_tau"] < 1e-6  # IPOPT's optimum needs no torque: ballistic
     r = feasibility(Gait.from_solution(p, res))
     assert r.kinematically_feasible, r.failures
     # a clearance the leg cannot give: the least-torque step needs torque, so no result
-    high = solve_step(p, feasible=True, clearance=0.12)
+    high = solve_step(p, settings=SolveSettings(feasible=True, clearance=0.12))
     assert not high.converged
     assert "needs max |tau|" in high.message
 

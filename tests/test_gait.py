@@ -372,10 +372,10 @@ UNSTABLE_STEP_LENGTH, UNSTABLE_T = 0.3, 0.7
 @pytest.fixture(scope="module")
 def unstable() -> tuple[StepProblem, BVPResult]:
     from ballistic.library import family
-    from ballistic.solve import solve_step
+    from ballistic.solve import SolveSettings, solve_step
 
     p = family("five_link").problem({"step_length": UNSTABLE_STEP_LENGTH, "T": UNSTABLE_T})
-    res = solve_step(p, "auto", segments=4)
+    res = solve_step(p, "auto", SolveSettings(segments=4))
     assert res.converged and "nodes" in res.extras, res.message
     return p, res
 

@@ -366,10 +366,10 @@ def test_lookup_and_interpolation_in_a_grid_cell(library: Path) -> None:
 
 def test_node_states_are_the_samples_at_the_nodes() -> None:
     from ballistic.gait import Gait
-    from ballistic.solve import solve_step
+    from ballistic.solve import SolveSettings, solve_step
 
     p = family("five_link").problem({"step_length": 0.2, "T": 0.4})
-    res = solve_step(p, "auto", segments=4)
+    res = solve_step(p, "auto", SolveSettings(segments=4))
     g = Gait.from_solution(p, res, samples=201)
     x = node_states(g, 4)
     for k, i in enumerate((0, 50, 100, 150, 200)):

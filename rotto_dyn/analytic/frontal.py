@@ -351,6 +351,31 @@ def simulate(
     return _Simulation(rd, law, Hs, gamma, t_end, max_impacts, rtol, atol).run()
 
 
+#: a terminal event of ``solve_ivp``, ``g(t, x)``
+_Event = Callable[[float, Array], float]
+
+
+@dataclass
+class _Course:
+    """A run as it goes: the time [s], the state, the stance side (+1, -1), whether in
+    double support, and the samples and impacts so far."""
+
+    x: Array
+    t: float = 0.0
+    side: float = 1.0
+    in_ds: bool = False
+    ts: list[Array] = field(default_factory=list)
+    xs: list[Array] = field(default_factory=list)
+    sides: list[Array] = field(default_factory=list)
+    impacts: list[Impact] = field(default_factory=list)
+
+    def record(self, sol: Any) -> None:
+        """Keep the samples of an integration segment, on the current side."""
+        self.ts.append(sol.t)
+        self.xs.append(sol.y.T)
+        self.sides.append(np.full(sol.t.size, self.side))
+
+
 class _Simulation:
     def __init__(
         self,
@@ -410,7 +435,28 @@ class _Simulation:
 
     # ---- hybrid loop
     def run(self) -> Run:
-        rd = self.rd
+        stance_events, double_support_events = self._events()
+        c = _Course(np.array([PHI0, self.rd.alpha_zero, 0.0, 0.0, 0.0, 0.0]))
+        status = "completed"
+        idle = 0
+        while c.t < self.t_end:
+            t_start = c.t
+            if c.in_ds:
+                ended = self._double_support_phase(c, double_support_events)
+            else:
+                ended = self._stance_phase(c, stance_events)
+            if ended:
+                status = ended
+                break
+            idle = idle + 1 if c.t - t_start < 1e-12 else 0
+            if idle > MAX_IDLE:
+                status = "stalled"
+                break
+        return self._result(c, status)
+
+    def _events(self) -> tuple[tuple[_Event, ...], tuple[_Event, ...]]:
+        """The loop's terminal events: in single support the swing foot's touchdown and a
+        fall; in double support the lift of O, of F, and a fall."""
 
         def touchdown(t: float, x: Array) -> float:
             return float(x[0])
@@ -428,78 +474,56 @@ class _Simulation:
         fall.terminal = True  # type: ignore[attr-defined]
         lift_o.terminal, lift_o.direction = True, 1  # type: ignore[attr-defined]
         lift_f.terminal, lift_f.direction = True, 1  # type: ignore[attr-defined]
+        return (touchdown, fall), (lift_o, lift_f, fall)
 
-        x = np.array([PHI0, rd.alpha_zero, 0.0, 0.0, 0.0, 0.0])
-        t, side = 0.0, 1.0
-        ts: list[Array] = []
-        xs: list[Array] = []
-        sides: list[Array] = []
-        impacts: list[Impact] = []
-        status = "completed"
-        in_ds = False
-        idle = 0
+    def _double_support_phase(self, c: _Course, events: tuple[_Event, ...]) -> str | None:
+        """Both feet down: lift O or F at once if its acceleration says so, else integrate
+        until one lifts (or the run ends: its status)."""
+        if self.blocked:
+            return "rest"  # the welded mechanism has come to rest
+        a_o, a_f = self.lift_accelerations(c.t, c.x)
+        if a_o > 0:
+            c.in_ds = False
+        elif a_f > 0:
+            c.x, c.side, c.in_ds = _swap(self.rd, c.x), -c.side, False
+        else:
+            span = (c.t, self.t_end)
+            sol = solve_ivp(self.double_support, span, c.x, events=events, **self.ivp)
+            c.record(sol)
+            c.t, c.x = float(sol.t[-1]), sol.y[:, -1].copy()
+            c.x[0] = c.x[2] = 0.0
+            ended = _end_status(sol, fall_event=2)
+            if ended:
+                return ended
+            if sol.status == 1 and sol.t_events[1].size:
+                c.x, c.side = _swap(self.rd, c.x), -c.side
+            c.in_ds = False
+        return None
 
-        def record(sol: Any) -> None:
-            ts.append(sol.t)
-            xs.append(sol.y.T)
-            sides.append(np.full(sol.t.size, side))
+    def _stance_phase(self, c: _Course, events: tuple[_Event, ...]) -> str | None:
+        """One foot down: integrate to the touchdown and apply its impact(s); double support
+        follows a chatter of impacts (the run's status if it ends)."""
+        sol = solve_ivp(self.stance, (c.t, self.t_end), c.x, events=events, **self.ivp)
+        c.record(sol)
+        c.t, c.x = float(sol.t[-1]), sol.y[:, -1].copy()
+        ended = _end_status(sol, fall_event=1)
+        if ended:
+            return ended
+        if sol.status == 1 and sol.t_events[0].size:
+            c.side, c.in_ds = self._impacts(c.t, c.x, c.side, c.impacts)
+            if len(c.impacts) >= self.max_impacts:
+                return "max_impacts"
+            if len(c.impacts) >= 10 and c.impacts[-1].t - c.impacts[-10].t < ZENO_WINDOW:
+                c.in_ds = True
+                c.x[2] = 0.0
+        return None
 
-        while t < self.t_end:
-            t_start = t
-            if in_ds:
-                if self.blocked:
-                    status = "rest"  # the welded mechanism has come to rest
-                    break
-                a_o, a_f = self.lift_accelerations(t, x)
-                if a_o > 0:
-                    in_ds = False
-                elif a_f > 0:
-                    x, side, in_ds = _swap(rd, x), -side, False
-                else:
-                    sol = solve_ivp(
-                        self.double_support,
-                        (t, self.t_end),
-                        x,
-                        events=(lift_o, lift_f, fall),
-                        **self.ivp,
-                    )
-                    record(sol)
-                    t, x = float(sol.t[-1]), sol.y[:, -1].copy()
-                    x[0] = x[2] = 0.0
-                    ended = _end_status(sol, fall_event=2)
-                    if ended:
-                        status = ended
-                        break
-                    if sol.status == 1 and sol.t_events[1].size:
-                        x, side = _swap(rd, x), -side
-                    in_ds = False
-            else:
-                sol = solve_ivp(
-                    self.stance, (t, self.t_end), x, events=(touchdown, fall), **self.ivp
-                )
-                record(sol)
-                t, x = float(sol.t[-1]), sol.y[:, -1].copy()
-                ended = _end_status(sol, fall_event=1)
-                if ended:
-                    status = ended
-                    break
-                if sol.status == 1 and sol.t_events[0].size:
-                    side, in_ds = self._impacts(t, x, side, impacts)
-                    if len(impacts) >= self.max_impacts:
-                        status = "max_impacts"
-                        break
-                    if len(impacts) >= 10 and impacts[-1].t - impacts[-10].t < ZENO_WINDOW:
-                        in_ds = True
-                        x[2] = 0.0
-            idle = idle + 1 if t - t_start < 1e-12 else 0
-            if idle > MAX_IDLE:
-                status = "stalled"
-                break
-        t_all = np.concatenate(ts) if ts else np.array([0.0])
-        x_all = np.vstack(xs) if xs else x[None, :]
-        H = energy(rd, x_all[:, 0], x_all[:, 1], x_all[:, 2], x_all[:, 3])
+    def _result(self, c: _Course, status: str) -> Run:
+        t_all = np.concatenate(c.ts) if c.ts else np.array([0.0])
+        x_all = np.vstack(c.xs) if c.xs else c.x[None, :]
+        H = energy(self.rd, x_all[:, 0], x_all[:, 1], x_all[:, 2], x_all[:, 3])
         return Run(
-            rd,
+            self.rd,
             self.law,
             t_all,
             x_all[:, 0],
@@ -507,9 +531,9 @@ class _Simulation:
             x_all[:, 2],
             x_all[:, 3],
             x_all[:, 4],
-            np.concatenate(sides) if sides else np.array([1.0]),
+            np.concatenate(c.sides) if c.sides else np.array([1.0]),
             H,
-            impacts,
+            c.impacts,
             status,
         )
 

@@ -2,7 +2,9 @@
 
 * :mod:`walking.cli.models`: ``models``, ``check``, ``urdf``, ``reference frontal``;
 * :mod:`walking.cli.robot`: ``robot list|show|init``;
-* :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``, ``gait show``, ``demo``;
+* :mod:`walking.cli.ballistic`: ``ballistic solve|ladder``;
+* :mod:`walking.cli.gait`: ``gait show``;
+* :mod:`walking.cli.demo`: ``demo``, the main job;
 * :mod:`walking.cli.simulate`: ``simulate``, ``log show``;
 * :mod:`walking.cli.orbit`: ``orbit find|continue|basin``;
 * :mod:`walking.cli.walk`: ``walk five-mass``, ``walk rotto``;
@@ -26,7 +28,18 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from rotto_dyn.errors import RottoError
-from walking.cli import ballistic, library, models, orbit, robot, simulate, view, walk
+from walking.cli import (
+    ballistic,
+    demo,
+    gait,
+    library,
+    models,
+    orbit,
+    robot,
+    simulate,
+    view,
+    walk,
+)
 from walking.cli.options import EXIT_CODES, EXIT_INPUT, Terminated
 
 
@@ -39,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXIT_CODES,
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (models, robot, ballistic, library, simulate, orbit, walk, view):
+    for group in (models, robot, ballistic, gait, demo, library, simulate, orbit, walk, view):
         group.add_commands(sub)
     _finish(ap)
     return ap

@@ -1,4 +1,4 @@
-"""``rotto ballistic solve|ladder``, ``rotto gait show`` and ``rotto demo``."""
+"""``rotto ballistic solve|ladder``: a ballistic step, and the DOF ladder."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ import numpy as np
 
 from ballistic.dofsets import stage_stance
 from ballistic.gait import FORMAT as GAIT_FORMAT
-from rotto_dyn.errors import OutputError, RottoError
-from rotto_dyn.files import check_input, check_output
+from rotto_dyn.errors import RottoError
+from rotto_dyn.files import check_output
 from rotto_dyn.stance import StanceModel
 from walking.cli.options import (
     EXIT_FAILED,
@@ -25,9 +25,7 @@ from walking.cli.options import (
     add_output,
     add_robot,
     add_side,
-    figure_file,
     number,
-    output,
     output_gait,
     robot_from_args,
     same_command,
@@ -35,8 +33,11 @@ from walking.cli.options import (
 
 if TYPE_CHECKING:
     from ballistic.budget import Budget
+    from ballistic.feasibility import FeasibilityReport
+    from ballistic.gait import Gait
     from ballistic.ladder import Stage
-    from ballistic.problem import StepProblem
+    from ballistic.problem import BVPResult, StepProblem
+    from ballistic.solve import SolveSettings
 
 
 def _angles(text: str | None, n: int, what: str) -> np.ndarray | None:
@@ -155,9 +156,6 @@ def _bent_knee_problem(args: argparse.Namespace, robot: Any) -> StepProblem:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from ballistic.budget import Budget
-    from ballistic.errors import SolveTimeoutError
-    from ballistic.feasibility import feasibility
-    from ballistic.gait import Gait
     from ballistic.solve import solve_step
 
     # the budget runs from here: building the problem is part of the command's time
@@ -176,9 +174,33 @@ def cmd_solve(args: argparse.Namespace) -> int:
             f"coordinates {problem.body.coordinate_names}",
             file=sys.stderr,
         )
-    res = solve_step(
-        problem,
-        args.solver,
+    res = solve_step(problem, args.solver, _solve_settings(args), budget=budget)
+    gait, report, unchecked = _replay_and_check(problem, res, budget)
+    ok = res.converged and not unchecked
+    summary = _solve_summary(args, problem, res, report, unchecked)
+    if ok and args.output:
+        assert gait is not None
+        group = gait.save(args.output, overwrite=True)
+        summary.update(
+            output=str(args.output),
+            group=group,
+            energy_J=float(gait.energy[0]),
+            energy_drift=gait.energy_drift(),
+        )
+    # the command's time, with the gait's replay, its feasibility report and the file
+    summary["command_wall_s"] = budget.elapsed()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_solve(args, problem, res, report, unchecked, summary, budget)
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def _solve_settings(args: argparse.Namespace) -> SolveSettings:
+    """The solver settings of ``rotto ballistic solve``'s options."""
+    from ballistic.solve import SolveSettings
+
+    return SolveSettings(
         segments=args.segments,
         jacobian=args.jacobian,
         max_nfev=args.max_nfev,
@@ -186,21 +208,39 @@ def cmd_solve(args: argparse.Namespace) -> int:
         feasible=args.feasible,
         clearance=args.clearance,
         contact=args.contact,
-        budget=budget,
     )
-    report = None
-    unchecked = ""  # why a solution found was not replayed and checked: the budget ran out
-    if res.converged:
-        try:
-            gait = Gait.from_solution(problem, res, name="step", replay="auto", budget=budget)
-            report = feasibility(gait, budget=budget)
-        except SolveTimeoutError as exc:
-            unchecked = f"{exc}: the solution found was not replayed and checked"
-        else:
-            gait.extras["feasibility"] = report.as_dict()
+
+
+def _replay_and_check(
+    problem: StepProblem, res: BVPResult, budget: Budget
+) -> tuple[Gait | None, FeasibilityReport | None, str]:
+    """The gait of a converged solution and its feasibility report, or (the budget ran out
+    while it was replayed and checked) None and why: ``(gait, report, unchecked)``."""
+    from ballistic.errors import SolveTimeoutError
+    from ballistic.feasibility import feasibility
+    from ballistic.gait import Gait
+
+    if not res.converged:
+        return None, None, ""
+    try:
+        gait = Gait.from_solution(problem, res, name="step", replay="auto", budget=budget)
+        report = feasibility(gait, budget=budget)
+    except SolveTimeoutError as exc:
+        return None, None, f"{exc}: the solution found was not replayed and checked"
+    gait.extras["feasibility"] = report.as_dict()
+    return gait, report, ""
+
+
+def _solve_summary(
+    args: argparse.Namespace,
+    problem: StepProblem,
+    res: BVPResult,
+    report: FeasibilityReport | None,
+    unchecked: str,
+) -> dict[str, Any]:
+    """What ``rotto ballistic solve --json`` prints (but the file written and the
+    command's time)."""
     spent = bool(res.extras["budget"]["spent"]) or bool(unchecked)
-    ok = res.converged and not unchecked
-    longest = float(res.extras["budget"]["longest_iteration_s"])
     summary = {
         "converged": res.converged,
         "feasible": None if report is None else report.feasible,
@@ -212,7 +252,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         "wall_s": res.wall_s,
         "budget_s": args.timeout,
         "budget_spent": spent,
-        "longest_iteration_s": longest,
+        "longest_iteration_s": float(res.extras["budget"]["longest_iteration_s"]),
         "nfev": res.nfev,
         "njev": res.njev,
         "solver": res.solver,
@@ -227,52 +267,54 @@ def cmd_solve(args: argparse.Namespace) -> int:
         summary["v0_absolute_rad_s"] = dict(zip(_ABSOLUTE, absolute.tolist(), strict=True))
     if report is not None:
         summary["feasibility"] = report.as_dict()
-    if ok and args.output:
-        group = gait.save(args.output, overwrite=True)
-        summary.update(
-            output=str(args.output),
-            group=group,
-            energy_J=float(gait.energy[0]),
-            energy_drift=gait.energy_drift(),
-        )
-    # the command's time, with the gait's replay, its feasibility report and the file
-    summary["command_wall_s"] = budget.elapsed()
-    if args.json:
-        print(json.dumps(summary, indent=2))
-    else:
-        state = "converged" if res.converged else "NOT converged"
-        if spent and not res.converged:
-            state += " within the time budget"
-        # with the longest iteration once the budget stopped a solve: how much of a
-        # longer budget one more iteration takes
-        took = f"budget {args.timeout:g} s" + (
-            f", longest solver iteration {longest:.3g} s" if spent else ""
-        )
-        print(
-            f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
-            f"{res.njev} Jacobian evaluations ({res.solver}), in {budget.elapsed():.2f} s "
-            f"({took})"
-        )
-        print(
-            "v(0), joint rates of the stance model:",
-            _vector(res.v0, problem.body.coordinate_names, "rad/s"),
-        )
-        if summary["step_length_m"] is not None:
-            print(f"step length (the swing foot's travel): {summary['step_length_m']:.4f} m")
-        if "v0_absolute_rad_s" in summary:
-            absolute = np.array(list(summary["v0_absolute_rad_s"].values()))
-            print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
-        if report is not None:
-            print(report.summary())
-        if not ok:
-            print(f"reason: {summary['message']}")
-            if unchecked:
-                print("nothing written; a longer --timeout leaves time to check it")
-            elif spent:
-                print("a longer --timeout may find one")
-        elif args.output:
-            print(f"gait written to {args.output} (group {summary['group']})")
-    return EXIT_OK if ok else EXIT_FAILED
+    return summary
+
+
+def _print_solve(
+    args: argparse.Namespace,
+    problem: StepProblem,
+    res: BVPResult,
+    report: FeasibilityReport | None,
+    unchecked: str,
+    summary: dict[str, Any],
+    budget: Budget,
+) -> None:
+    """``rotto ballistic solve``'s report for a reader (``unchecked``: why a solution found
+    was not replayed and checked)."""
+    spent, longest = summary["budget_spent"], summary["longest_iteration_s"]
+    ok = res.converged and not unchecked
+    state = "converged" if res.converged else "NOT converged"
+    if spent and not res.converged:
+        state += " within the time budget"
+    # with the longest iteration once the budget stopped a solve: how much of a
+    # longer budget one more iteration takes
+    took = f"budget {args.timeout:g} s" + (
+        f", longest solver iteration {longest:.3g} s" if spent else ""
+    )
+    print(
+        f"{state}: residual {res.residual_norm:.2e} rad, {res.nfev} residual and "
+        f"{res.njev} Jacobian evaluations ({res.solver}), in {budget.elapsed():.2f} s "
+        f"({took})"
+    )
+    print(
+        "v(0), joint rates of the stance model:",
+        _vector(res.v0, problem.body.coordinate_names, "rad/s"),
+    )
+    if summary["step_length_m"] is not None:
+        print(f"step length (the swing foot's travel): {summary['step_length_m']:.4f} m")
+    if "v0_absolute_rad_s" in summary:
+        absolute = np.array(list(summary["v0_absolute_rad_s"].values()))
+        print("v(0), absolute link rates (Fig. 5.5):", _vector(absolute, _ABSOLUTE, "rad/s"))
+    if report is not None:
+        print(report.summary())
+    if not ok:
+        print(f"reason: {summary['message']}")
+        if unchecked:
+            print("nothing written; a longer --timeout leaves time to check it")
+        elif spent:
+            print("a longer --timeout may find one")
+    elif args.output:
+        print(f"gait written to {args.output} (group {summary['group']})")
 
 
 def _yes(flag: bool | None) -> str:
@@ -383,34 +425,16 @@ def cmd_ladder(args: argparse.Namespace) -> int:
     longest = max((s.longest_iteration_s for s in stages), default=0.0)
     saved = sum(s.gait is not None for s in stages)
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "robot": robot.name,
-                    "converged": ok,
-                    "wall_s": wall,
-                    "budget_s": args.timeout,
-                    "budget_spent": spent,
-                    "longest_iteration_s": longest,
-                    "stages": [
-                        {
-                            "name": s.name,
-                            "dofs": s.dofs,
-                            "converged": s.converged,
-                            "residual_norm": s.result.residual_norm,
-                            "wall_s": s.wall_s,
-                            "longest_iteration_s": s.longest_iteration_s,
-                            "resumed": s.resumed,
-                            "message": s.result.message,
-                            "feasible": s.feasible,
-                            "feasibility": None if s.report is None else s.report.as_dict(),
-                        }
-                        for s in stages
-                    ],
-                },
-                indent=2,
-            )
-        )
+        summary = {
+            "robot": robot.name,
+            "converged": ok,
+            "wall_s": wall,
+            "budget_s": args.timeout,
+            "budget_spent": spent,
+            "longest_iteration_s": longest,
+            "stages": [_stage_json(s) for s in stages],
+        }
+        print(json.dumps(summary, indent=2))
     else:
         if ok:
             state = f"reached {names[-1][1]} DOF"
@@ -427,80 +451,20 @@ def cmd_ladder(args: argparse.Namespace) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
-def cmd_gait_show(args: argparse.Namespace) -> int:
-    from ballistic.feasibility import feasibility
-    from ballistic.gait import Gait, list_gaits
-
-    check_input(args.file)
-    found = list_gaits(args.file)
-    if not found:
-        raise RottoError(
-            f"no gaits in {args.file}"
-            + (" (it is a simulation log: rotto log show)" if _is_log(args.file) else "")
-        )
-    if args.group and args.group not in found:
-        raise RottoError(f"{args.file} has no gait {args.group!r}; its gaits are {found}")
-    groups = [args.group] if args.group else found
-    output(args, args.plot, "figure", inputs=[args.file])
-    rows: list[dict[str, Any]] = []
-    summaries: list[str] = []
-    for group in groups:
-        g = Gait.load(args.file, group)
-        swing_height = float(np.max(g.swing_foot[:, 2]))
-        report = feasibility(g)
-        rows.append(
-            {
-                "group": group,
-                "model": g.model,
-                "stance_side": g.stance_side,
-                "T_s": g.T,
-                "joints": list(g.joint_names),
-                "converged": g.converged,
-                "residual_norm": g.residual_norm,
-                "energy_J": float(g.energy[0]),
-                "energy_drift": g.energy_drift(),
-                "required_torque_Nm": g.max_torque(),
-                "fd_step_s": g.fd_step,
-                "replay_deviation_rad": g.replay_deviation_q,
-                "replay_deviation_rad_s": g.replay_deviation_v,
-                "max_swing_foot_height_m": swing_height,
-                "solver": g.solver,
-                "parameters_hash": g.parameters_hash,
-                "package_version": g.package_version,
-                "feasibility": report.as_dict(),
-            }
-        )
-        summaries.append(report.summary())
-        if args.plot:
-            from walking.viz.plots import gait_report
-
-            path = Path(args.plot)
-            if len(groups) > 1:
-                path = path.with_name(f"{path.stem}_{group}{path.suffix}")
-            gait_report(g, path)
-            rows[-1]["plot"] = str(path)
-    if args.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        for r, summary in zip(rows, summaries, strict=True):
-            print(
-                f"[{r['group']}] {r['model']} {r['stance_side']} stance, T = {r['T_s']} s, "
-                f"{len(r['joints'])} DOF, residual {r['residual_norm']:.1e} rad, "
-                f"H = {r['energy_J']:.4f} J (drift {r['energy_drift']:.1e}), "
-                f"torque the samples need {r['required_torque_Nm']:.1e} N m (RNEA on "
-                f"finite differences, h = {1e3 * r['fd_step_s']:.2g} ms), independent replay "
-                f"within {r['replay_deviation_rad']:.1e} rad, swing foot up to "
-                f"{r['max_swing_foot_height_m']:.3f} m"
-                + (f"; plot {r['plot']}" if "plot" in r else "")
-            )
-            print(summary)
-    return EXIT_OK
-
-
-def _is_log(path: str) -> bool:
-    from rotto_dyn.logfile import is_log_file
-
-    return is_log_file(path)
+def _stage_json(s: Stage) -> dict[str, Any]:
+    """A ladder stage in ``rotto ballistic ladder --json``."""
+    return {
+        "name": s.name,
+        "dofs": s.dofs,
+        "converged": s.converged,
+        "residual_norm": s.result.residual_norm,
+        "wall_s": s.wall_s,
+        "longest_iteration_s": s.longest_iteration_s,
+        "resumed": s.resumed,
+        "message": s.result.message,
+        "feasible": s.feasible,
+        "feasibility": None if s.report is None else s.report.as_dict(),
+    }
 
 
 def add_restart(p: argparse.ArgumentParser) -> None:
@@ -512,193 +476,12 @@ def add_restart(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _robot_demo(args: argparse.Namespace, out: Path) -> int:
-    """``rotto demo --robot ROBOT``: the thesis's method on another robot: its DOF ladder,
-    each stage's feasibility, and an HTML animation of the last step it reached."""
-    from ballistic.ladder import stage_names
-
-    robot = robot_from_args(args)
-    names = stage_names(robot)
-    print(
-        f"rotto demo on {robot.name}: its DOF ladder, {' -> '.join(str(n) for _, n in names[2:])}"
-    )
-    print(f"   {robot.spec.sources.get('ladder', '')}")
-    stages, wall = _run_ladder(out / "ladder", args.side, robot, restart=args.restart)
-    ok = bool(stages) and stages[-1].name == names[-1][0] and stages[-1].on_branch
-    if stages and not stages[-1].on_branch:
-        print(f"\nthe ladder stopped at {stages[-1].name}: {stages[-1].result.message}")
-    shown = next((s for s in reversed(stages) if s.gait is not None), None)
-    if shown is not None:
-        from walking.viz.motion import Motion
-        from walking.viz.viewer import export_html
-
-        assert shown.gait is not None
-        html = out / f"{robot.name}_gait.html"
-        size = export_html(Motion.from_gait(shown.gait, duration=2.0), html)
-        print(
-            f"\nthe {shown.name} step ({shown.dofs} DOF) walked for 2 s: {html} "
-            f"({size / 1e6:.1f} MB)"
-        )
-    print(
-        f"\nladder {'reached ' + str(names[-1][1]) + ' DOF' if ok else 'stopped'} in {wall:.1f} s;"
-        f" gaits in {out / 'ladder'}/"
-    )
-    return EXIT_OK if ok else EXIT_FAILED
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    from ballistic.fivelink import THESIS_HALF_ANGLE, THESIS_T, THESIS_V0, FiveLinkStep
-    from ballistic.solve import solve_step
-
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"{out} is a file; `rotto demo -o` names the folder it writes into")
-    if args.model is not None and args.model != "rotto":
-        return _robot_demo(args, out)
-    print("rotto demo: ballistic (zero-torque) steps, section 5.2 of the thesis\n")
-    print(
-        f"1. five-link biped (section 5.2.1): T = {THESIS_T} s, half inter-leg angle "
-        f"{math.degrees(THESIS_HALF_ANGLE):.0f} deg"
-    )
-    step = FiveLinkStep()
-    p = step.problem()
-    res = solve_step(p, "continuation")
-    alt = solve_step(p, "ipopt")
-    for label, r in (
-        ("linearised guess at T = 0.15 s + continuation in T", res),
-        ("IPOPT collocation from a straight line + LM polish", alt),
-    ):
-        print(
-            f"   {label}: {'converged' if r.converged else 'NOT converged'}, residual "
-            f"{r.residual_norm:.1e} rad, {r.wall_s:.2f} s"
-        )
-    if res.converged and alt.converged:
-        print(f"   the two agree to {float(np.max(np.abs(res.v0 - alt.v0))):.1e} rad/s")
-    if not res.converged and alt.converged:
-        res = alt
-    print(
-        "   v(0), absolute link rates (Fig. 5.5):",
-        _vector(step.to_absolute(res.v0), _ABSOLUTE, "rad/s"),
-    )
-    print("   v(0), joint rates of the stance model:", _vector(res.v0, p.body.joint_names, "rad/s"))
-    print(
-        f"   velocity jump over the step {step.velocity_jump(p, res.v0):.1e} rad/s (the "
-        "symmetric step); the thesis's symmetric step reads",
-        np.array2string(THESIS_V0["symmetric"], precision=4),
-        "(not reproduced under any reading of its conventions: ballistic.fivelink)",
-    )
-    if res.converged:
-        from ballistic.gait import Gait
-
-        out.mkdir(parents=True, exist_ok=True)
-        Gait.from_solution(p, res, name="five_link_12deg").save(
-            out / "five_link.h5", overwrite=True
-        )
-    from ballistic.fivelink import branch_feasibility
-
-    print("   the three five-link branches (section 5.2.1) and whether the robot could walk them:")
-    for b in branch_feasibility(step):
-        print(f"   - {b.name}: the swing knee {b.knees}; {b.report.summary()}")
-    from ballistic.ladder import contact_evidence, stage_names
-    from rotto_dyn.model import load_model
-
-    rotto = load_model("rotto")
-    names = stage_names(rotto)
-
-    print(
-        "\n2. the DOF ladder of section 5.2.2 on ROTTO, 5 -> 14 DOF (the thesis's stages), "
-        "then 15 DOF"
-    )
-    print(
-        "   (+ the stance ankle roll, passive), on bent-knee, flat-foot boundaries; every "
-        "stage's step is checked against what the robot can do"
-    )
-    stages, wall = _run_ladder(out / "ladder", "left", rotto, restart=args.restart)
-    last_name, last_dofs = names[-1]
-    ok = bool(stages) and stages[-1].name == last_name and stages[-1].on_branch
-    if stages and not stages[-1].on_branch:
-        print(f"\nthe ladder stopped at {stages[-1].name}: {stages[-1].result.message}")
-    done = {s.name: s for s in stages if s.gait is not None}
-    for name in ("3d-arms", last_name):
-        if name in done:
-            print("\n" + _step_summary(done[name]))
-    first3d = done.get("3d-pelvis-roll")
-    if first3d is not None and first3d.report is not None and not first3d.report.feasible:
-        ev = contact_evidence(first3d)
-        tau = float(ev.extras["max_abs_tau"])
-        joints = first3d.problem.body.joint_names
-        worst = joints[int(np.argmax(np.abs(ev.extras["tau"]).max(axis=0)))]
-        verdict = (
-            "a zero-torque step meets them: the locked stance ankle roll is not what fails"
-            if tau <= 1e-6
-            else "no ballistic step of this DOF set near the ladder's keeps the foot flat on "
-            "the ground: the stance ankle roll must be passive too (stage 3d-ankle-roll)"
-        )
-        print(
-            f"\nevidence, {first3d.name} ({first3d.dofs} DOF, stance ankle roll locked): IPOPT "
-            f"with the joint limits, sole clearance, friction and the CoP inside the sole as "
-            f"constraints ({ev.extras['ipopt_status']}, {ev.wall_s:.0f} s): the least-torque "
-            f"step needs max |tau| = {tau:.2f} N m (at {worst}); {verdict}"
-        )
-    k = len(names)
-    final = out / "ladder" / f"{k:02d}_{last_name}.h5"
-    if ok:
-        from walking.viz.motion import Motion
-        from walking.viz.viewer import export_html
-
-        gait = done[last_name].gait
-        assert gait is not None
-        html = out / "rotto_gait.html"
-        size = export_html(Motion.from_gait(gait, duration=2.0), html)
-        print(
-            f"\n3. the {last_dofs}-DOF step walked for 2 s, as one HTML animation that plays "
-            f"offline: {html} ({size / 1e6:.1f} MB; live: rotto view {final})"
-        )
-    print(
-        f"\nladder {'reached ' + str(last_dofs) + ' DOF' if ok else 'stopped'} in {wall:.1f} s; "
-        f"gaits in {out}/ (see them: rotto gait show {final} --plot step.png)"
-    )
-    return EXIT_OK if (ok and res.converged) else EXIT_FAILED
-
-
-def _step_summary(stage: Stage) -> str:
-    """Fig. 5.10-5.11 measured on a ladder stage's step, its knees and its feasibility."""
-    from ballistic.ladder import step_features
-
-    g, rep = stage.gait, stage.report
-    assert g is not None and rep is not None
-    st = g.stance_model()
-    f = step_features(st, g.q, g.com)
-    knees = {
-        n: (math.degrees(float(g.q[:, k].min())), math.degrees(float(g.q[:, k].max())))
-        for k, n in enumerate(g.joint_names)
-        if "knee" in n
-    }
-    cop, sole = rep.samples["cop"], st.sole_polygon()
-    return (
-        f"{stage.dofs}-DOF step ({stage.name}; Fig. 5.10-5.11): pelvis yaw up to "
-        f"{math.degrees(f.pelvis_yaw_amplitude):.1f} deg, shoulders "
-        f"{math.degrees(f.shoulder_yaw_amplitude):.1f} deg (torso-yaw joint vs pelvis yaw: "
-        f"correlation {f.torso_pelvis_yaw_correlation:+.3f}); pelvis roll up to "
-        f"{math.degrees(f.pelvis_roll_amplitude):.1f} deg; CoM projection outside the "
-        f"stance sole {100 * f.com_outside_foot:.0f} % of the step (by at least "
-        f"{100 * f.com_min_distance_outside:.1f} cm)\n"
-        "   knees (stance-model angles, limits from the URDF): "
-        + ", ".join(f"{n} {lo:.1f} to {hi:.1f} deg" for n, (lo, hi) in knees.items())
-        + f"; worst joint-limit margin {math.degrees(rep.limit_margin):.2f} deg "
-        f"({rep.limit_joint}); swing sole at least {100 * rep.clearance:.1f} cm above the "
-        f"ground between the end windows; CoP x {cop[:, 0].min():.3f} to "
-        f"{cop[:, 0].max():.3f} m, y {cop[:, 1].min():.3f} to {cop[:, 1].max():.3f} m (sole "
-        f"x {sole[:, 0].min():.3f} to {sole[:, 0].max():.3f}, y {sole[:, 1].min():.3f} to "
-        f"{sole[:, 1].max():.3f} m); normal force at least {rep.min_normal_force:.1f} N, "
-        f"friction ratio up to {rep.max_friction_ratio:.2f}\n"
-        f"   {rep.summary()}"
-    )
-
-
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    from ballistic.solve import STRATEGIES
+    _add_ballistic(sub)
 
+
+def _add_ballistic(sub: argparse._SubParsersAction) -> None:
+    """``rotto ballistic solve|ladder``."""
     b = sub.add_parser(
         "ballistic",
         help="ballistic (zero-torque) steps: solve, ladder",
@@ -706,6 +489,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "for the zero-torque single-support motion.",
     )
     bsub = b.add_subparsers(dest="ballistic_command", required=True, metavar="COMMAND")
+    _add_solve(bsub)
+    _add_ladder(bsub)
+
+
+def _add_solve(bsub: argparse._SubParsersAction) -> None:
     s = bsub.add_parser(
         "solve",
         help="solve one step",
@@ -717,6 +505,26 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_robot(s)
     add_side(s)
+    _add_stage_options(s)
+    _add_posture_options(s)
+    _add_strategy_options(s)
+    _add_lm_options(s)
+    _add_timeout(
+        s,
+        600.0,
+        "wall-clock budget of the command [s] (default 600), one for every solver, "
+        "every stage and the replay and feasibility check of what they find (each stops "
+        "within one evaluation of its model): a solve still running then stops, exit 1, "
+        "nothing written; the time taken is printed with the result",
+    )
+    add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
+    add_force(s)
+    add_json(s)
+    s.set_defaults(func=cmd_solve)
+
+
+def _add_stage_options(s: argparse.ArgumentParser) -> None:
+    """``--dofs`` and ``--T``: the stance model and the step time of a step problem."""
     s.add_argument(
         "--dofs",
         default=None,
@@ -732,6 +540,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="step time [s], in (0, 10] (default 0.5 with --q0; without, the ladder's: "
         "1.4 sqrt(h / g) for a pelvis standing h high)",
     )
+
+
+def _add_posture_options(s: argparse.ArgumentParser) -> None:
+    """The boundary postures of a step problem: given (``--q0``, ``--qT``, ``--absolute``)
+    or the ladder's (``--step-length``, ``--height``, ``--bent-knee``)."""
     s.add_argument(
         "--q0",
         help="start configuration [deg], e.g. '0 -12 12 -12 12'; without it (and without "
@@ -767,6 +580,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="q0/qT are the thesis's [psi, alpha1, alpha2, beta1, beta2] of Fig. 5.5; "
         "v(0) is printed in both coordinates",
     )
+
+
+def _add_strategy_options(s: argparse.ArgumentParser) -> None:
+    """``--solver`` and the constraints of the feasible route (``--feasible``,
+    ``--contact``, ``--clearance``)."""
+    from ballistic.solve import STRATEGIES
+
     s.add_argument(
         "--solver",
         default="auto",
@@ -796,6 +616,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="with --feasible: height [m] of the swing sole's corners (of a point foot: its "
         "frame) between 10 %% and 90 %% of the step (default 0.01)",
     )
+
+
+def _add_lm_options(s: argparse.ArgumentParser) -> None:
+    """The shooting solves' ``--segments``, ``--jacobian`` and ``--max-nfev``."""
     s.add_argument(
         "--segments",
         type=number(1, 200, integer=True),
@@ -814,20 +638,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=200,
         help="residual evaluations allowed to LM, 1 to 100000 (default 200)",
     )
-    s.add_argument(
+
+
+def _add_timeout(p: argparse.ArgumentParser, default: float | None, help_text: str) -> None:
+    """``--timeout S``: a command's wall-clock budget [s], up to a day."""
+    p.add_argument(
         "--timeout",
         type=number(0.0, 86400.0, lo_open=True),
-        default=600.0,
+        default=default,
         metavar="S",
-        help="wall-clock budget of the command [s] (default 600), one for every solver, "
-        "every stage and the replay and feasibility check of what they find (each stops "
-        "within one evaluation of its model): a solve still running then stops, exit 1, "
-        "nothing written; the time taken is printed with the result",
+        help=help_text,
     )
-    add_output(s, "gait file (HDF5) to write on success, as the gait 'step'")
-    add_force(s)
-    add_json(s)
-    s.set_defaults(func=cmd_solve)
+
+
+def _add_ladder(bsub: argparse._SubParsersAction) -> None:
     la = bsub.add_parser(
         "ladder",
         help="a robot's DOF ladder (ROTTO's: 5 -> 14, section 5.2.2, -> 15)",
@@ -842,49 +666,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_robot(la, default="rotto")
     add_side(la)
     add_restart(la)
-    la.add_argument(
-        "--timeout",
-        type=number(0.0, 86400.0, lo_open=True),
-        default=None,
-        metavar="S",
-        help="wall-clock budget of the whole ladder [s], one budget shared by all stages, "
+    _add_timeout(
+        la,
+        None,
+        "wall-clock budget of the whole ladder [s], one budget shared by all stages, "
         "not one per stage (default: none; each solve still stops after 600 s): the stage "
         "running when it is spent stops, the stages done before stay saved, exit 1, and "
         "the time taken is printed",
     )
     add_json(la)
     la.set_defaults(func=cmd_ladder)
-    g = sub.add_parser("gait", help="gait files: show", description="Inspect gait files.")
-    gsub = g.add_subparsers(dest="gait_command", required=True, metavar="COMMAND")
-    gs = gsub.add_parser(
-        "show",
-        help="summary and plots of a gait file",
-        description="Print each gait of a gait file: model, stance, step time, residual, "
-        "energy and its drift, the swing foot's height. Exit 3 if the file holds no gait.",
-    )
-    gs.add_argument("file", metavar="FILE", help="gait file (.h5)")
-    gs.add_argument("--group", help="gait group (default: all in the file)")
-    gs.add_argument(
-        "--plot",
-        type=figure_file,
-        metavar="FILE",
-        help="figure (.png, .svg or .pdf): joint angles, stick figures, CoM, phase plots",
-    )
-    add_json(gs)
-    add_force(gs)
-    gs.set_defaults(func=cmd_gait_show)
-    d = sub.add_parser(
-        "demo",
-        help="the main job: five-link step and the ladder to 14 and 15 DOF, with feasibility "
-        "(--robot: another robot's ladder)",
-        description="Solve the thesis's five-link step (12 deg, 0.5 s) and check its "
-        "three branches; run ROTTO's DOF ladder to the thesis's 14 DOF and on to 15 (the "
-        "stance ankle roll passive); print a summary table with each step's feasibility "
-        "(joint limits, swing clearance, ground wrench, impact) and write an HTML "
-        "animation of the last step. Exit 1 if the ladder stops.",
-    )
-    add_output(d, "folder for the gait files and the HTML animation", default="rotto-demo")
-    add_robot(d, default=None)
-    d.set_defaults(side="left")
-    add_restart(d)
-    d.set_defaults(func=cmd_demo)

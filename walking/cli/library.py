@@ -10,7 +10,7 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,10 +28,12 @@ from walking.cli.options import (
     robot_from_args,
 )
 
+if TYPE_CHECKING:
+    from ballistic.library import LibraryInfo
+
 
 def cmd_build(args: argparse.Namespace) -> int:
     from ballistic.library import (
-        BuildInterrupted,
         BuildSettings,
         RunSettings,
         build,
@@ -56,8 +58,6 @@ def cmd_build(args: argparse.Namespace) -> int:
             ),
             flush=True,
         )
-    from walking.cli.options import Terminated  # (rotto's main raises it for SIGTERM)
-
     try:
         report = build(
             fam.ref,
@@ -72,20 +72,7 @@ def cmd_build(args: argparse.Namespace) -> int:
             ),
         )
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, the count and the resume
-        stop = exc.interrupt if isinstance(exc, BuildInterrupted) else exc
-        signum = signal.SIGTERM if isinstance(stop, Terminated) else signal.SIGINT
-        stored = ""
-        if isinstance(exc, BuildInterrupted):  # (else: interrupted again in its clean-up)
-            r = exc.report
-            stored = (
-                f": {r.stored} of {r.total} grid points stored in {r.path} (computed "
-                f"{r.computed} new, reused {r.already})"
-            )
-        print(
-            f"rotto: interrupted ({signum.name}){stored}; resume with: {_resume_command(args)}",
-            file=sys.stderr,
-        )
-        return 128 + int(signum)
+        return _interrupted(args, exc)
     summary = {
         "library": str(report.path),
         "grid_points": report.total,
@@ -106,6 +93,28 @@ def cmd_build(args: argparse.Namespace) -> int:
             + ", ".join(f"{n} {s}" for s, n in sorted(report.statuses.items()))
         )
     return EXIT_OK if report.statuses.get("missing", 0) == 0 else EXIT_FAILED
+
+
+def _interrupted(args: argparse.Namespace, exc: KeyboardInterrupt) -> int:
+    """A build stopped by Ctrl-C or SIGTERM: one line on stderr with what is stored and the
+    command that resumes it; returns the exit code, 128 + the signal."""
+    from ballistic.library import BuildInterrupted
+    from walking.cli.options import Terminated  # (rotto's main raises it for SIGTERM)
+
+    stop = exc.interrupt if isinstance(exc, BuildInterrupted) else exc
+    signum = signal.SIGTERM if isinstance(stop, Terminated) else signal.SIGINT
+    stored = ""
+    if isinstance(exc, BuildInterrupted):  # (else: interrupted again in its clean-up)
+        r = exc.report
+        stored = (
+            f": {r.stored} of {r.total} grid points stored in {r.path} (computed "
+            f"{r.computed} new, reused {r.already})"
+        )
+    print(
+        f"rotto: interrupted ({signum.name}){stored}; resume with: {_resume_command(args)}",
+        file=sys.stderr,
+    )
+    return 128 + int(signum)
 
 
 def _resume_command(args: argparse.Namespace) -> str:
@@ -163,7 +172,6 @@ _MARK = {
 def cmd_info(args: argparse.Namespace) -> int:
     output(args, args.plot, "figure", inputs=[args.file])
     from ballistic.library import verify_library
-    from ballistic.problem import RESIDUAL_TOL
 
     info = verify_library(args.file)
     rows = info.rows
@@ -179,24 +187,19 @@ def cmd_info(args: argparse.Namespace) -> int:
             f"a map needs two grid axes that vary; this library varies {varying or 'none'}"
         )
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "family": info.family,
-                    "model": info.model,
-                    "parameters_hash": info.parameters_hash,
-                    "settings": info.settings,
-                    "package_version": info.package_version,
-                    "points": len(rows),
-                    "statuses": counts,
-                    "feasible": feasible,
-                    "failed_checks": info.failed_checks,
-                    "index": rows,
-                },
-                indent=2,
-                default=float,
-            )
-        )
+        summary = {
+            "family": info.family,
+            "model": info.model,
+            "parameters_hash": info.parameters_hash,
+            "settings": info.settings,
+            "package_version": info.package_version,
+            "points": len(rows),
+            "statuses": counts,
+            "feasible": feasible,
+            "failed_checks": info.failed_checks,
+            "index": rows,
+        }
+        print(json.dumps(summary, indent=2, default=float))
     else:
         print(
             f"{args.file}: library of {info.family} (model {info.model}, parameters "
@@ -204,40 +207,54 @@ def cmd_info(args: argparse.Namespace) -> int:
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
             + f"; {feasible} feasible"
         )
-        if info.failed_checks:
-            print(
-                f"not feasible ({sum(1 for r in rows if r.get('feasible') == 0)} converged "
-                "gaits), by failed check: "
-                + ", ".join(f"{c} {n}" for c, n in sorted(info.failed_checks.items()))
-            )
-        tol = RESIDUAL_TOL
-        unstable = sum(1 for r in rows if float(r.get("single_shot_residual", 0.0)) > tol)
-        if unstable:
-            print(
-                f"{unstable} converged gaits are too unstable to replay by one shot from v(0) "
-                f"(it misses their end by more than {tol:g} rad); every gait is sampled "
-                "segment by segment from its shooting nodes"
-            )
+        _print_health(info)
         if len(varying) >= 1:
-            x = varying[0]
-            y = varying[1] if len(varying) > 1 else None
-            legend = ", ".join(f"{m} {s}" for s, m in _MARK.items())
-            print(f"coverage ({legend}; upper case: feasible):")
-            if y is None:
-                print("  " + " ".join(_mark(r) for r in sorted(rows, key=lambda r: r[x])))
-            else:
-                xs, ys, grid = _coverage(rows, x, y)
-                labels = [f"{v:.3g}" for v in xs]
-                print(f"  {y:>8s} \\ {x}: " + " ".join(labels))
-                pad = " " * (len(x) + 3)
-                for j, yv in enumerate(ys):
-                    marks = (_mark(grid[j, i]).ljust(len(labels[i])) for i in range(len(xs)))
-                    print(f"  {yv:8.4g}  {pad}" + " ".join(marks))
+            _print_coverage(rows, varying)
     if args.plot:
         _heat_map(info, varying, args.plot, args.quantity)
         if not args.json:
             print(f"map of {args.quantity} written to {args.plot}")
     return EXIT_OK
+
+
+def _print_health(info: LibraryInfo) -> None:
+    """How many converged gaits fail which check of feasibility, and how many are too
+    unstable to replay by one shot."""
+    from ballistic.problem import RESIDUAL_TOL
+
+    rows = info.rows
+    if info.failed_checks:
+        print(
+            f"not feasible ({sum(1 for r in rows if r.get('feasible') == 0)} converged "
+            "gaits), by failed check: "
+            + ", ".join(f"{c} {n}" for c, n in sorted(info.failed_checks.items()))
+        )
+    tol = RESIDUAL_TOL
+    unstable = sum(1 for r in rows if float(r.get("single_shot_residual", 0.0)) > tol)
+    if unstable:
+        print(
+            f"{unstable} converged gaits are too unstable to replay by one shot from v(0) "
+            f"(it misses their end by more than {tol:g} rad); every gait is sampled "
+            "segment by segment from its shooting nodes"
+        )
+
+
+def _print_coverage(rows: list[dict[str, Any]], varying: list[str]) -> None:
+    """A mark per grid point (:data:`_MARK`) over the first one or two axes that vary."""
+    x = varying[0]
+    y = varying[1] if len(varying) > 1 else None
+    legend = ", ".join(f"{m} {s}" for s, m in _MARK.items())
+    print(f"coverage ({legend}; upper case: feasible):")
+    if y is None:
+        print("  " + " ".join(_mark(r) for r in sorted(rows, key=lambda r: r[x])))
+        return
+    xs, ys, grid = _coverage(rows, x, y)
+    labels = [f"{v:.3g}" for v in xs]
+    print(f"  {y:>8s} \\ {x}: " + " ".join(labels))
+    pad = " " * (len(x) + 3)
+    for j, yv in enumerate(ys):
+        marks = (_mark(grid[j, i]).ljust(len(labels[i])) for i in range(len(xs)))
+        print(f"  {yv:8.4g}  {pad}" + " ".join(marks))
 
 
 def _mark(row: dict[str, Any] | None) -> str:
@@ -327,8 +344,6 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    from ballistic.library import EXPORT_FORMATS, FAMILIES
-
     lib = sub.add_parser(
         "library",
         help="gait libraries: build, info, get, export",
@@ -336,6 +351,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "body bending, built on a Dask cluster, stored so that a crash loses nothing.",
     )
     lsub = lib.add_subparsers(dest="library_command", required=True, metavar="COMMAND")
+    _add_build(lsub)
+    _add_info(lsub)
+    _add_get(lsub)
+    _add_export(lsub)
+
+
+def _add_build(lsub: argparse._SubParsersAction) -> None:
     b = lsub.add_parser(
         "build",
         help="build or complete a library",
@@ -348,6 +370,25 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "time per file (it holds FILE.lock; a lock its dead holder left is taken over). Exit "
         "1 if a point ends without any record.",
     )
+    _add_family_options(b)
+    b.add_argument(
+        "--grid",
+        required=True,
+        help="axes as name=lo:hi:n (n values, ends included) or name=value, comma-separated: "
+        "step_length [m], T [s], bending [rad] and, for a --stage family of a robot other "
+        "than ROTTO, height (the pelvis's, a fraction of its standing height); e.g. "
+        "'step_length=0.1:0.4:16, T=0.35:0.7:15'",
+    )
+    add_output(b, "library file (HDF5)", required=True)
+    _add_run_options(b)
+    add_json(b)
+    b.set_defaults(func=cmd_build)
+
+
+def _add_family_options(b: argparse.ArgumentParser) -> None:
+    """The family a build solves: the robot, its ladder ``--stage`` and ``--feasible``."""
+    from ballistic.library import FAMILIES
+
     b.add_argument(
         "model",
         metavar="ROBOT",
@@ -373,15 +414,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "follow their neighbour (default: the unconstrained strategies of `ballistic solve "
         "--solver auto`)",
     )
-    b.add_argument(
-        "--grid",
-        required=True,
-        help="axes as name=lo:hi:n (n values, ends included) or name=value, comma-separated: "
-        "step_length [m], T [s], bending [rad] and, for a --stage family of a robot other "
-        "than ROTTO, height (the pelvis's, a fraction of its standing height); e.g. "
-        "'step_length=0.1:0.4:16, T=0.35:0.7:15'",
-    )
-    add_output(b, "library file (HDF5)", required=True)
+
+
+def _add_run_options(b: argparse.ArgumentParser) -> None:
+    """How a build runs: ``--workers``, ``--scheduler``, its seconds (:data:`BUILD_SECONDS`)
+    and ``--quiet``."""
     b.add_argument(
         "--workers",
         type=number(1, 256, integer=True),
@@ -403,8 +440,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
             help=f"{what} [s] (default {default:g})",
         )
     b.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_json(b)
-    b.set_defaults(func=cmd_build)
+
+
+def _add_info(lsub: argparse._SubParsersAction) -> None:
     i = lsub.add_parser(
         "info",
         help="what a library holds: coverage map, statuses, an optional heat map",
@@ -436,6 +474,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_json(i)
     add_force(i)
     i.set_defaults(func=cmd_info)
+
+
+def _add_get(lsub: argparse._SubParsersAction) -> None:
     g = lsub.add_parser(
         "get",
         help="the gait at a point of a library's grid",
@@ -448,6 +489,21 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "is refused. Exit 1 if the polish fails.",
     )
     g.add_argument("file", help="library file")
+    _add_point_options(g)
+    g.add_argument(
+        "--interpolate",
+        action="store_true",
+        help="blend the stored gaits around the point instead of solving there (fast, "
+        "approximate; needs all corners of the point's grid cell converged)",
+    )
+    add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
+    add_json(g)
+    add_force(g)
+    g.set_defaults(func=cmd_get)
+
+
+def _add_point_options(g: argparse.ArgumentParser) -> None:
+    """A point of a library's grid: ``--step-length``, ``--T``, ``--bending``."""
     for flag, lo, hi, lo_open, unit, what in (
         ("--step-length", 0.0, 10.0, True, "M", "step length [m]"),
         ("--T", 0.0, 10.0, True, "S", "step time [s]"),
@@ -459,16 +515,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
             metavar=unit,
             help=f"{what} (needed when the library's grid varies it)",
         )
-    g.add_argument(
-        "--interpolate",
-        action="store_true",
-        help="blend the stored gaits around the point instead of solving there (fast, "
-        "approximate; needs all corners of the point's grid cell converged)",
-    )
-    add_output(g, "gait file (HDF5) to write, as the gait 'gait'")
-    add_json(g)
-    add_force(g)
-    g.set_defaults(func=cmd_get)
+
+
+def _add_export(lsub: argparse._SubParsersAction) -> None:
+    from ballistic.library import EXPORT_FORMATS
+
     x = lsub.add_parser(
         "export",
         help="a library as CSV (the index), .npz or MATLAB .mat (the index and every gait)",

@@ -133,6 +133,13 @@ def _readings() -> list[str]:
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
+    _add_models(sub)
+    _add_check(sub)
+    _add_urdf(sub)
+    _add_reference(sub)
+
+
+def _add_models(sub: argparse._SubParsersAction) -> None:
     m = sub.add_parser(
         "models",
         help="list the bundled models (name, nq, nv, mass, joints)",
@@ -141,6 +148,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_json(m)
     m.set_defaults(func=cmd_models)
+
+
+def _add_check(sub: argparse._SubParsersAction) -> None:
     c = sub.add_parser(
         "check",
         help="compare Pinocchio with the analytic references; --robot: any robot's battery",
@@ -163,6 +173,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="random states per comparison (default 100; with --robot 20)",
     )
     c.set_defaults(func=cmd_check)
+
+
+def _add_urdf(sub: argparse._SubParsersAction) -> None:
     u = sub.add_parser(
         "urdf",
         help="regenerate the bundled URDFs from urdf/parameters.toml",
@@ -175,6 +188,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="write nothing; exit 1 if any URDF differs from the parameters",
     )
     u.set_defaults(func=cmd_urdf)
+
+
+def _add_reference(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser(
         "reference",
         help="independent analytic re-simulations (frontal mechanism)",

@@ -1,5 +1,10 @@
 """``rotto orbit find|continue|basin``: periodic orbits of passive walkers and of the thesis's
-controlled oscillations, their Floquet multipliers, families and basins."""
+controlled oscillations, their Floquet multipliers, families and basins.
+
+Angles are in degrees on the command line (options, tables, JSON fields named ``_deg``) and
+in radians everywhere below it: :func:`_radians` and :func:`_degrees` (with
+:data:`DEG_PER_RAD`, the scale of a table or plot in degrees) are the one place they are
+converted."""
 
 from __future__ import annotations
 
@@ -7,8 +12,7 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -24,9 +28,29 @@ from walking.cli.options import (
     output,
     robot_from_args,
 )
+from walking.cli.orbit_branches import (
+    BranchKeeper,
+    branch_record,
+    continue_outputs,
+    continue_request,
+    resumable,
+    resume_command,
+)
 
-if TYPE_CHECKING:
-    from rotto_dyn.bifurcation import FileStatus
+#: degrees per radian
+DEG_PER_RAD = math.degrees(1.0)
+
+_Angle = TypeVar("_Angle", float, np.ndarray)
+
+
+def _radians(deg: float) -> float:
+    """An angle the user gave [deg] in the library's unit [rad]."""
+    return math.radians(deg)
+
+
+def _degrees(rad: _Angle) -> _Angle:
+    """An angle (or an array of them) of the library [rad] as the user reads it [deg]."""
+    return rad * DEG_PER_RAD
 
 
 def _walker_map(args: argparse.Namespace, slope_deg: float, period: int) -> Any:
@@ -36,7 +60,7 @@ def _walker_map(args: argparse.Namespace, slope_deg: float, period: int) -> Any:
 
     spec_args = argparse.Namespace(**vars(args))
     spec_args.model = args.target
-    robot = robot_from_args(spec_args).on_slope(math.radians(slope_deg))
+    robot = robot_from_args(spec_args).on_slope(_radians(slope_deg))
     return PassiveWalker(robot).step_map(returns=period)
 
 
@@ -101,7 +125,7 @@ def _print_orbit(orbit: Any, smap: Any, title: str) -> None:
     for name, value in zip(_state_names(smap), orbit.x, strict=True):
         k = _state_names(smap).index(name)
         unit = "deg" if k < n else "deg/s" if k < 2 * n else ""
-        scale = math.degrees(1.0) if k < 2 * n else 1.0
+        scale = DEG_PER_RAD if k < 2 * n else 1.0
         print(f"  {name:>22} = {value * scale:+.6f} {unit}")
     print(f"  period {orbit.period:.6f} s over {orbit.returns} step(s)")
     print("  Floquet multipliers (the trivial one along the flow left out):")
@@ -120,7 +144,7 @@ def _rimless_check(args: argparse.Namespace, orbit: Any) -> dict[str, Any] | Non
 
     p = parameters("rimless_wheel")
     omega, lam = rimless_wheel_fixed_point(
-        int(p["spokes"]), p["leg"], math.radians(args.slope), gravity()
+        int(p["spokes"]), p["leg"], _radians(args.slope), gravity()
     )
     d_omega = abs(float(orbit.x[1]) - omega)
     d_lam = float(np.max(np.abs(orbit.multipliers - lam)))
@@ -216,120 +240,12 @@ def _progress(total: int, quiet: bool, unit: str, initial: int = 0) -> Any:
     )
 
 
-class _BranchKeeper:
-    """The branch file of ``orbit continue -o``: rewritten (atomically) after each accepted
-    point, with the branches followed so far; without ``-o`` it keeps them in memory only."""
-
-    def __init__(self, path: Path | None, record: Any, saved: Any) -> None:
-        self.path = path
-        self.record = record
-        self.branches: dict[str, Any] = dict(saved.branches) if saved is not None else {}
-        #: points each branch had in the file it resumes
-        self.resumed = {label: len(br.points) for label, br in self.branches.items()}
-        #: points each branch found in this run
-        self.computed: dict[str, int] = {}
-
-    def progress(self, label: str, bar: Any) -> Any:
-        """The progress callback of the branch ``label``: its bar, and the count of the
-        points this run found."""
-
-        def found(pt: Any) -> None:
-            bar.update(1)
-            self.computed[label] = self.computed.get(label, 0) + 1
-
-        return found
-
-    def keep(self, label: str, branch: Any) -> None:
-        """``branch`` so far (or finished) as the branch ``label``, written at once."""
-        self.branches[label] = branch
-        self.write("running", f"{label}: {branch.message}")
-
-    def checkpoint(self, label: str) -> Any:
-        return (lambda branch: self.keep(label, branch)) if self.path is not None else None
-
-    def write(self, status: FileStatus, message: str) -> None:
-        if self.path is not None:
-            from rotto_dyn.bifurcation import save_branches
-
-            save_branches(self.path, self.record, list(self.branches.items()), status, message)
-
-    @property
-    def points(self) -> int:
-        return sum(len(br.points) for br in self.branches.values())
-
-    def interrupted(self) -> None:
-        """Mark the branch being followed interrupted and write the file so."""
-        from dataclasses import replace
-
-        message = f"interrupted after {self.points} points"
-        for label, br in self.branches.items():
-            if not br.finished:
-                self.branches[label] = replace(br, status="interrupted", message=message)
-        self.write("interrupted", message)
-
-
-def _continue_request(args: argparse.Namespace, guess: np.ndarray) -> dict[str, Any]:
-    """What ``orbit continue`` was asked, by its options: a rerun with the same request
-    resumes its branch file."""
-    return {
-        "target": args.target,
-        "--slope": float(args.slope),
-        "--to": float(args.to),
-        "--ds": float(args.ds),
-        "--max-points": int(args.max_points),
-        "--period-two": bool(args.period_two),
-        "--guess": None if args.guess is None else ",".join(repr(float(g)) for g in guess),
-    }
-
-
-def _resume_command(args: argparse.Namespace, request: dict[str, Any]) -> str:
-    """The command line that resumes the branch file (without ``--force``, which would start
-    it afresh); ``--option=value``, so that a value such as ``-0.3,1.2`` stays a value."""
-    import shlex
-
-    words = ["rotto", "orbit", "continue", str(request["target"])]
-    for key, value in request.items():
-        if key != "target" and value is not None and value is not False:
-            words.append(key if value is True else f"{key}={value}")
-    words += ["-o", str(args.output)]
-    if args.plot:
-        words += ["--plot", args.plot]
-    words += [flag for flag, on in (("--quiet", args.quiet), ("--json", args.json)) if on]
-    return shlex.join(words)
-
-
-def _resumable(args: argparse.Namespace, path: Path | None, record: Any) -> Any:
-    """The branch file at ``path`` to resume (None: start afresh), refused when it holds
-    a finished run or another request's, unless ``--force``."""
-    if path is None or args.force or not path.exists():
-        return None
-    from rotto_dyn.bifurcation import load_branches
-    from rotto_dyn.errors import OutputError
-    from rotto_dyn.orbit import OrbitError
-
-    try:
-        saved = load_branches(path)
-    except OrbitError as exc:
-        raise OutputError(f"{exc}; pass --force to replace it") from None
-    if not saved.resumable:
-        raise OutputError(
-            f"{path} exists and holds a {saved.status} run; pass --force to replace it"
-        )
-    differs = saved.record.differences(record)
-    if differs:
-        raise OutputError(
-            f"{path} holds an interrupted run of another request ({'; '.join(differs)}): rerun "
-            "that request to resume it, or pass --force to start afresh"
-        )
-    return saved
-
-
 def _follow_branches(
     args: argparse.Namespace,
     family: Any,
     guess: np.ndarray,
     settings: Any,
-    keeper: _BranchKeeper,
+    keeper: BranchKeeper,
 ) -> list[tuple[str, Any]]:
     """The period-1 branch and (``--period-two``) the period-2 one, each resumed from the
     keeper's file where it stopped, or taken as it is there when it was finished."""
@@ -351,8 +267,8 @@ def _follow_branches(
         keeper.keep(label, branch)
         return branch
 
-    p_end = math.radians(args.to)
-    p0 = math.radians(args.slope)
+    p_end = _radians(args.to)
+    p0 = _radians(args.slope)
     one = followed("period 1", partial(continue_orbits, family, guess, p0, p_end, 1, settings))
     branches = [("period 1", one)]
     doublings = [b for b in one.bifurcations if b.kind == "period_doubling"]
@@ -364,20 +280,11 @@ def _follow_branches(
 
 
 def cmd_continue(args: argparse.Namespace) -> int:
-    from rotto_dyn.bifurcation import BRANCH_FORMAT, BranchRecord, ContinuationSettings
-    from rotto_dyn.errors import OutputError, ParameterError, RottoError
-    from rotto_dyn.model import MODELS, load_model
+    from rotto_dyn.bifurcation import ContinuationSettings
+    from rotto_dyn.model import load_model
 
-    output(args, args.plot, "figure")
-    path = output(args, args.output, BRANCH_FORMAT, adds_to=True)
-    if path is not None and args.plot and Path(args.plot).resolve() == path.resolve():
-        raise OutputError(f"{path}: the branch file and the --plot figure need two files")
-    if args.target not in MODELS:
-        raise ParameterError(
-            f"{args.target}: continuation in slope is for a bundled walker ({', '.join(MODELS)})"
-        )
-    start = args.slope
-    smap0 = _walker_map(args, start, 1)
+    path = continue_outputs(args)
+    smap0 = _walker_map(args, args.slope, 1)
     guess = _guess(args, smap0.size)
 
     def family(s: float) -> Any:
@@ -388,24 +295,50 @@ def cmd_continue(args: argparse.Namespace) -> int:
     settings = ContinuationSettings(
         ds=args.ds, ds_max=max(args.ds, 5 * args.ds), max_points=args.max_points
     )
-    request = _continue_request(args, guess)
-    record = BranchRecord(
-        model=args.target,
-        parameters_hash=load_model(args.target).parameters_hash,
-        parameter="slope [rad]",
-        request=request,
-        settings=settings,
-        step_settings=smap0.settings,
+    request = continue_request(args, guess)
+    record = branch_record(args.target, request, settings, smap0.settings)
+    keeper = BranchKeeper(path, record, resumable(args, path, record))
+    branches = _follow_keeping(args, family, guess, settings, keeper, request)
+    branch = branches[0][1]
+    keeper.write(
+        "completed" if branch.converged else "failed",
+        "; ".join(f"{label}: {br.message}" for label, br in branches),
     )
-    keeper = _BranchKeeper(path, record, _resumable(args, path, record))
-    try:
-        branches = _follow_branches(args, family, guess, settings, keeper)
-    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (main raises a KeyboardInterrupt for it)
+    if args.json:
+        out = [_branch_json(label, br, keeper) for label, br in branches]
+        summary: dict[str, Any] = {"model": args.target, "parameter": "slope", "branches": out}
         if path is not None:
+            summary["output"] = str(path)
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_branches(args.target, branches, keeper)
+    if args.plot:
+        _plot_branches(args.plot, branches, family)
+        if not args.json:
+            print(f"bifurcation diagram written to {args.plot}")
+    return EXIT_OK if branch.converged else EXIT_FAILED
+
+
+def _follow_keeping(
+    args: argparse.Namespace,
+    family: Any,
+    guess: np.ndarray,
+    settings: Any,
+    keeper: BranchKeeper,
+    request: dict[str, Any],
+) -> list[tuple[str, Any]]:
+    """:func:`_follow_branches`, the branch file marked interrupted (with the command that
+    resumes it) on Ctrl-C or SIGTERM, or failed when the continuation raises."""
+    from rotto_dyn.errors import RottoError
+
+    try:
+        return _follow_branches(args, family, guess, settings, keeper)
+    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (main raises a KeyboardInterrupt for it)
+        if keeper.path is not None:
             keeper.interrupted()
             print(
-                f"rotto: {keeper.points} points stored in {path}; resume with: "
-                f"{_resume_command(args, request)}",
+                f"rotto: {keeper.points} points stored in {keeper.path}; resume with: "
+                f"{resume_command(args, request)}",
                 file=sys.stderr,
                 flush=True,
             )
@@ -414,72 +347,65 @@ def cmd_continue(args: argparse.Namespace) -> int:
         if keeper.branches:
             keeper.write("failed", str(exc))
         raise
-    branch = branches[0][1]
-    keeper.write(
-        "completed" if branch.converged else "failed",
-        "; ".join(f"{label}: {br.message}" for label, br in branches),
-    )
-    out = []
-    for label, br in branches:
-        out.append(
-            {
-                "branch": label,
-                "status": br.status,
-                "message": br.message,
-                "points": len(br.points),
-                "resumed_points": keeper.resumed.get(label, 0),
-                "computed_points": keeper.computed.get(label, 0),
-                "steps": br.steps,
-                "wall_s": br.wall_s,
-                "slope_deg": np.degrees(br.p).tolist(),
-                "period_s": br.period.tolist(),
-                "spectral_radius": br.spectral_radius().tolist(),
-                "stable": br.stable.tolist(),
-                "bifurcations": [
-                    {
-                        "kind": b.kind,
-                        "slope_deg": math.degrees(b.p),
-                        "test": b.test,
-                        "multipliers": _multipliers(b.multipliers),
-                    }
-                    for b in br.bifurcations
-                ],
-            }
-        )
-    if args.json:
-        summary: dict[str, Any] = {"model": args.target, "parameter": "slope", "branches": out}
-        if path is not None:
-            summary["output"] = str(path)
-        print(json.dumps(summary, indent=2))
-    else:
-        for label, br in branches:
-            print(
-                f"{args.target}, {label} branch: {len(br.points)} orbits, {br.message} "
-                f"({br.wall_s:.1f} s, {br.steps} steps)"
-            )
-            every = max(1, len(br.points) // 12)
-            print(f"  {'slope deg':>10} {'period s':>10} {'max|mult|':>10}  stable")
-            for pt in br.points[::every]:
-                print(
-                    f"  {math.degrees(pt.p):10.5f} {pt.period:10.5f} "
-                    f"{pt.floquet.spectral_radius:10.5f}  {'yes' if pt.stable else 'no'}"
-                )
-            for b in br.bifurcations:
-                print(f"  {b.describe('slope', ' deg', math.degrees(1.0))}")
-        if path is not None:
-            resumed = sum(keeper.resumed.values())
-            tail = f", {resumed} of them resumed from the file" if resumed else ""
-            print(f"branch file written to {path}: {keeper.points} points{tail}")
-    if args.plot:
-        from walking.viz.orbits import bifurcation_diagram, branch_curve
-        from walking.viz.plots import save
 
-        curves = [branch_curve(br, family, label) for label, br in branches]
-        fig = bifurcation_diagram(curves, "slope [deg]", "stance leg angle after the impact [deg]")
-        save(fig, args.plot)
-        if not args.json:
-            print(f"bifurcation diagram written to {args.plot}")
-    return EXIT_OK if branch.converged else EXIT_FAILED
+
+def _branch_json(label: str, br: Any, keeper: BranchKeeper) -> dict[str, Any]:
+    """One branch in ``orbit continue --json``."""
+    return {
+        "branch": label,
+        "status": br.status,
+        "message": br.message,
+        "points": len(br.points),
+        "resumed_points": keeper.resumed.get(label, 0),
+        "computed_points": keeper.computed.get(label, 0),
+        "steps": br.steps,
+        "wall_s": br.wall_s,
+        "slope_deg": _degrees(br.p).tolist(),
+        "period_s": br.period.tolist(),
+        "spectral_radius": br.spectral_radius().tolist(),
+        "stable": br.stable.tolist(),
+        "bifurcations": [
+            {
+                "kind": b.kind,
+                "slope_deg": _degrees(b.p),
+                "test": b.test,
+                "multipliers": _multipliers(b.multipliers),
+            }
+            for b in br.bifurcations
+        ],
+    }
+
+
+def _print_branches(target: str, branches: list[tuple[str, Any]], keeper: BranchKeeper) -> None:
+    """The branches as tables (a dozen of their orbits each) and their bifurcations."""
+    for label, br in branches:
+        print(
+            f"{target}, {label} branch: {len(br.points)} orbits, {br.message} "
+            f"({br.wall_s:.1f} s, {br.steps} steps)"
+        )
+        every = max(1, len(br.points) // 12)
+        print(f"  {'slope deg':>10} {'period s':>10} {'max|mult|':>10}  stable")
+        for pt in br.points[::every]:
+            print(
+                f"  {_degrees(pt.p):10.5f} {pt.period:10.5f} "
+                f"{pt.floquet.spectral_radius:10.5f}  {'yes' if pt.stable else 'no'}"
+            )
+        for b in br.bifurcations:
+            print(f"  {b.describe('slope', ' deg', DEG_PER_RAD)}")
+    if keeper.path is not None:
+        resumed = sum(keeper.resumed.values())
+        tail = f", {resumed} of them resumed from the file" if resumed else ""
+        print(f"branch file written to {keeper.path}: {keeper.points} points{tail}")
+
+
+def _plot_branches(plot: str, branches: list[tuple[str, Any]], family: Any) -> None:
+    """The bifurcation diagram of the branches, written to ``plot``."""
+    from walking.viz.orbits import bifurcation_diagram, branch_curve
+    from walking.viz.plots import save
+
+    curves = [branch_curve(br, family, label) for label, br in branches]
+    fig = bifurcation_diagram(curves, "slope [deg]", "stance leg angle after the impact [deg]")
+    save(fig, plot)
 
 
 def _coords(text: str, names: list[str]) -> tuple[int, int]:
@@ -533,49 +459,58 @@ def cmd_basin(args: argparse.Namespace) -> int:
     )
     bar.close()
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "model": args.target,
-                    "slope_deg": args.slope,
-                    "orbit": orbit.x.tolist(),
-                    "coordinates": [names[i], names[j]],
-                    "scale": args.scale,
-                    "seed": args.seed,
-                    "samples": args.samples,
-                    "fractions": b.fractions,
-                    "wall_s": b.wall_s,
-                    "perturbations": b.perturbations.tolist(),
-                    "outcomes": b.outcomes,
-                },
-                indent=2,
-            )
-        )
+        print(json.dumps(_basin_json(args, orbit, b, [names[i], names[j]]), indent=2))
     else:
         print(f"{args.target} on a {args.slope:g} deg slope: {b.summary()} ({b.wall_s:.1f} s)")
     if args.plot:
-        from walking.viz.orbits import basin_plot
-        from walking.viz.plots import save
-
-        def unit(k: int) -> tuple[str, float]:
-            return ("deg", math.degrees(1.0)) if k < n else ("deg/s", math.degrees(1.0))
-
-        (ui, si), (uj, sj) = unit(i), unit(j)
-        fig = basin_plot(
-            b,
-            (float(orbit.x[i]), float(orbit.x[j])),
-            (f"{names[i]} [{ui}]", f"{names[j]} [{uj}]"),
-            (si, sj),
-        )
-        save(fig, args.plot)
+        _plot_basin(args.plot, b, orbit, names, (i, j), n)
         if not args.json:
             print(f"basin written to {args.plot}")
     return EXIT_OK
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
-    from rotto_dyn.model import MODELS
+def _basin_json(
+    args: argparse.Namespace, orbit: Any, b: Any, coordinates: list[str]
+) -> dict[str, Any]:
+    """``orbit basin --json``: the orbit, the perturbations and where each one went."""
+    return {
+        "model": args.target,
+        "slope_deg": args.slope,
+        "orbit": orbit.x.tolist(),
+        "coordinates": coordinates,
+        "scale": args.scale,
+        "seed": args.seed,
+        "samples": args.samples,
+        "fractions": b.fractions,
+        "wall_s": b.wall_s,
+        "perturbations": b.perturbations.tolist(),
+        "outcomes": b.outcomes,
+    }
 
+
+def _plot_basin(
+    plot: str, b: Any, orbit: Any, names: list[str], ij: tuple[int, int], n: int
+) -> None:
+    """The basin on the coordinates ``ij`` (angles and rates in degrees), written to
+    ``plot``; ``n`` joint angles come first in the state."""
+    from walking.viz.orbits import basin_plot
+    from walking.viz.plots import save
+
+    def unit(k: int) -> tuple[str, float]:
+        return ("deg", DEG_PER_RAD) if k < n else ("deg/s", DEG_PER_RAD)
+
+    i, j = ij
+    (ui, si), (uj, sj) = unit(i), unit(j)
+    fig = basin_plot(
+        b,
+        (float(orbit.x[i]), float(orbit.x[j])),
+        (f"{names[i]} [{ui}]", f"{names[j]} [{uj}]"),
+        (si, sj),
+    )
+    save(fig, plot)
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
     orb = sub.add_parser(
         "orbit",
         help="periodic orbits: fixed points, multipliers, families, basins",
@@ -585,26 +520,49 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "folds and period doublings, and basins of attraction.",
     )
     osub = orb.add_subparsers(dest="orbit_command", required=True, metavar="COMMAND")
+    _add_find(osub)
+    _add_continue(osub)
+    _add_basin(osub)
+
+
+# ---------------------------------------------------------------- option families
+def _add_walker_options(p: argparse.ArgumentParser) -> None:
+    """``--slope`` and ``--guess``: the walker's ground and its start."""
+    p.add_argument(
+        "--slope",
+        type=number(-60.0, 60.0),
+        default=3.0,
+        metavar="DEG",
+        help="the ground's inclination [deg], descending forward (default 3; the rimless "
+        "wheel's reference case is 0.08 rad = 4.584 deg)",
+    )
+    p.add_argument(
+        "--guess",
+        metavar="X",
+        help="comma-separated start [q, v] right after an impact, rad and rad/s (default "
+        "the walker's reference guess)",
+    )
+
+
+def _add_quiet(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_plot(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--plot", type=figure_file, help=what)
+
+
+def _add_bundled_target(p: argparse.ArgumentParser) -> None:
+    p.add_argument("target", help="a bundled walker model")
+
+
+# ---------------------------------------------------------------------- commands
+def _add_find(osub: argparse._SubParsersAction) -> None:
+    from rotto_dyn.model import MODELS
+
     walkers = ", ".join(
         m for m in MODELS if m in ("rimless_wheel", "compass_gait", "simplest_walker")
     )
-
-    def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument(
-            "--slope",
-            type=number(-60.0, 60.0),
-            default=3.0,
-            metavar="DEG",
-            help="the ground's inclination [deg], descending forward (default 3; the rimless "
-            "wheel's reference case is 0.08 rad = 4.584 deg)",
-        )
-        p.add_argument(
-            "--guess",
-            metavar="X",
-            help="comma-separated start [q, v] right after an impact, rad and rad/s (default "
-            "the walker's reference guess)",
-        )
-
     f = osub.add_parser(
         "find",
         help="the orbit of a walker or of a scenario, with its multipliers",
@@ -619,7 +577,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--robot takes (a URDF, a spec file; give --guess)",
     )
     add_spec_options(f)
-    common(f)
+    _add_walker_options(f)
     f.add_argument(
         "--period",
         type=number(1, 8, integer=True),
@@ -643,6 +601,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_force(f)
     f.set_defaults(func=cmd_find)
 
+
+def _add_continue(osub: argparse._SubParsersAction) -> None:
     c = osub.add_parser(
         "continue",
         help="follow a walker's orbits in slope through folds and period doublings",
@@ -650,9 +610,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "to --to, with folds, period doublings and Neimark-Sacker points located; "
         "--period-two follows the period-2 family born at the first doubling.",
     )
-    c.add_argument("target", help="a bundled walker model")
-    common(c)
-    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_bundled_target(c)
+    _add_walker_options(c)
+    _add_quiet(c)
     c.add_argument(
         "--to", type=number(-60.0, 60.0), required=True, metavar="DEG", help="end slope [deg]"
     )
@@ -673,7 +633,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also follow the period-2 branch from the first period doubling",
     )
-    c.add_argument("--plot", type=figure_file, help="bifurcation diagram (.png/.svg/.pdf)")
+    _add_plot(c, "bifurcation diagram (.png/.svg/.pdf)")
     add_output(
         c,
         "branch file (HDF5, rotto.branch): rewritten after each orbit found; after Ctrl-C or "
@@ -683,15 +643,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_force(c)
     c.set_defaults(func=cmd_continue)
 
+
+def _add_basin(osub: argparse._SubParsersAction) -> None:
     b = osub.add_parser(
         "basin",
         help="which perturbations of a walker's orbit return to it",
         description="Seeded perturbations of two state coordinates of the orbit's start, "
         "uniform within +-scale, each walked step by step: converges, falls, or other.",
     )
-    b.add_argument("target", help="a bundled walker model")
-    common(b)
-    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_bundled_target(b)
+    _add_walker_options(b)
+    _add_quiet(b)
     b.add_argument(
         "--coords", help="two state coordinates by name or index (default the two first rates)"
     )
@@ -716,7 +678,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=40,
         help="steps a start may take to return (default 40)",
     )
-    b.add_argument("--plot", type=figure_file, help="the basin on the two coordinates")
+    _add_plot(b, "the basin on the two coordinates")
     add_json(b)
     add_force(b)
     b.set_defaults(func=cmd_basin)

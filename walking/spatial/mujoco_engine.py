@@ -345,15 +345,8 @@ class MujocoRotto:
         start = time.perf_counter()
         for k in range(max(1, round(duration / (sub * h)))):
             t = k * sub * h
-            tau = self._drive(controller, servo, t, q, v, z, log=k % every == 0)
-            dz = np.asarray(controller.dz(t, q, v, z), dtype=float)
-            mujoco.mj_step(self.model, d)
-            if k % every == 0:  # the sample at the step's start, with that step's forces
-                log.add(t, q, v, tau, z, self.robot.energy(q, v), self.sole_forces(d))
-            for _ in range(sub - 1):
-                mujoco.mj_step(self.model, d)
+            z = self._call(controller, servo, sub, t, q, v, z, log if k % every == 0 else None)
             steps += sub
-            z = z + sub * h * dz
             t_next = (k + 1) * sub * h
             if int(d.warning[bad].number) > warned:
                 status, message = "diverged", f"MuJoCo's accelerations blew up at t = {t:.5f} s"
@@ -371,6 +364,29 @@ class MujocoRotto:
         if status != "diverged":
             self._log_final(log, controller, steps * h, q, v, z)
         return self._sim_log(log, len(z), events, status, message, wall, steps)
+
+    def _call(
+        self,
+        controller: Controller,
+        servo: bool,
+        sub: int,
+        t: float,
+        q: Array,
+        v: Array,
+        z: Array,
+        log: _Log | None,
+    ) -> Array:
+        """One controller call at ``t``: MuJoCo's inputs set, ``sub`` steps taken, the
+        sample at the call's start logged (with the first step's forces) into ``log`` if
+        given; the controller's states after the steps (explicit Euler)."""
+        tau = self._drive(controller, servo, t, q, v, z, log=log is not None)
+        dz = np.asarray(controller.dz(t, q, v, z), dtype=float)
+        mujoco.mj_step(self.model, self.data)
+        if log is not None:
+            log.add(t, q, v, tau, z, self.robot.energy(q, v), self.sole_forces(self.data))
+        for _ in range(sub - 1):
+            mujoco.mj_step(self.model, self.data)
+        return z + sub * self.timestep * dz
 
     def _begin(
         self,
