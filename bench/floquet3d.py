@@ -1,10 +1,10 @@
 """The stability certificate of ROTTO's 3-D walk: its stride map's multipliers, checked
 against the walk itself.
 
-The walk (:func:`walking.spatial.walk.walk` on rotto's engine, from standing, at
+The walk (:func:`walking.walkers.spatial.walk.walk` on rotto's engine, from standing, at
 ``--energy``; its step from ``--library`` as ``rotto walk rotto --library`` takes it, or a
 speed command through it with ``--speed``, else the walk's default constraint) is walked
-for ``--walk`` seconds; from there its stride map (:mod:`walking.spatial.stride`) is taken
+for ``--walk`` seconds; from there its stride map (:mod:`walking.walkers.spatial.stride`) is taken
 at its section, its fixed point found by chord steps and ``DP`` taken by central
 differences (``2 N + 1`` strides on ``--workers`` processes). Then the walk itself is
 walked from the point found and from that point moved along the leading eigenvector by
@@ -51,23 +51,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", type=Path, metavar="NPZ", help="keep the map's point and DP")
     args = ap.parse_args(argv)
 
-    from walking.spatial import Rotto3D
-    from walking.spatial.controller import StepShape, controller
-    from walking.spatial.stride import StrideMap, fixed_point, section_state
-    from walking.spatial.walk import walk
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.controller import StepShape, controller
+    from walking.walkers.spatial.stride import StrideMap, fixed_point, section_state
+    from walking.walkers.spatial.walk import walk
 
     if args.quick:
         args.walk, args.chord, args.strides = 7.0, 0, 2
     robot = Rotto3D("wood")
     constraint, shape, plan, what = None, None, None, "the default step"
     if args.library and args.speed:
-        from walking.spatial.library_steps import speed_plan
+        from walking.walkers.spatial.library_steps import speed_plan
 
         plan = speed_plan(args.library, f"0:{args.speed}")
         shape = StepShape(amplitude=plan.steps[0].constraint.amplitude)
         what = f"{args.speed:g} m/s through {args.library}"
     elif args.library:
-        from walking.spatial.library_steps import library_step
+        from walking.walkers.spatial.library_steps import library_step
 
         step = library_step(args.library)
         constraint, shape, what = step.constraint, step.shape(), step.describe()

@@ -1,6 +1,7 @@
 """ROTTO's 3-D walk pushed: which pushes it walks through, by size, direction and phase.
 
-Each walk (:func:`walking.spatial.walk.walk` on rotto's engine, from standing, at ``--energy``;
+Each walk (:func:`walking.walkers.spatial.walk.walk` on rotto's engine, from standing, at
+``--energy``;
 the step from ``--library`` as ``rotto walk rotto --library`` takes it, or the walk's default
 constraint) is pushed once at the torso's centre of mass, at one of ``--phases`` instants
 spread over a nominal step after ``--at`` seconds, and walked on for ``--after`` seconds. The
@@ -36,14 +37,14 @@ STEP_S = 0.5
 
 
 def _walk(job: dict[str, Any]) -> dict[str, Any]:
-    from walking.spatial import Rotto3D
-    from walking.spatial.measures import push_outcomes
-    from walking.spatial.walk import walk
-    from walking.walker import Push
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.measures import push_outcomes
+    from walking.walkers.spatial.walk import walk
+    from walking.walkers.walker import Push
 
     constraint = shape = None
     if job["library"]:
-        from walking.spatial.library_steps import library_step
+        from walking.walkers.spatial.library_steps import library_step
 
         step = library_step(job["library"])
         constraint, shape = step.constraint, step.shape()

@@ -18,7 +18,8 @@ first (the goal of the issue: >= 20x real time for two-DOF systems with impacts)
   before they start to accumulate (there rotto ends "zeno" while the reference enters
   double support, so the two stop counting alike);
 * ``vlp-feedback`` (2 DOF, slide jumps): the variable-length pendulum ``q = [phi, l]``
-  under the energy feedback (2.44)-(2.46) (:func:`walking.vlp.controllers.run_energy_feedback`:
+  under the energy feedback (2.44)-(2.46)
+  (:func:`walking.oscillators.vlp.controllers.run_energy_feedback`:
   the slide is a coordinate, held still between the switches at ``phi = 0`` and
   ``phi' = 0``, where it jumps with (2.12)); the baseline integrates the point-mass
   pendulum's two coordinates with the same law object;
@@ -33,7 +34,7 @@ And the five-DOF walk, its own goal (the issue: five-mass walking on rigid groun
 real time, with the same walk's analytic baseline in the same run as the ratio to beat):
 
 * ``five-mass-walk`` (5 DOF, touchdowns and knee strikes): the nominal walk of
-  :class:`walking.sagittal.walk.Walker` (``Walker(1.0)``: the thesis's law, 1 J set point)
+  :class:`walking.walkers.sagittal.walk.Walker` (``Walker(1.0)``: the thesis's law, 1 J set point)
   from standing, 10 s (``--quick``: 3 s), at the walk's own integrator and tolerances
   (``WALK_METHOD``, ``WALK_TOL``: RK45 at 1e-7). rotto is
   :func:`rotto_dyn.hybrid.simulate` on the walker's mode (the simulation alone, in one
@@ -74,8 +75,8 @@ from rotto_dyn.analytic import frontal as frontal_reference  # noqa: E402
 from rotto_dyn.hybrid import Mode, SimulationSettings, simulate  # noqa: E402
 from rotto_dyn.model import load_model  # noqa: E402
 from rotto_dyn.params import gravity, parameters  # noqa: E402
-from walking.vlp.controllers import EnergyFeedback, run_energy_feedback  # noqa: E402
-from walking.vlp.relay import run_relay  # noqa: E402
+from walking.oscillators.vlp.controllers import EnergyFeedback, run_energy_feedback  # noqa: E402
+from walking.oscillators.vlp.relay import run_relay  # noqa: E402
 
 RTOL = ATOL = 1e-10
 """tolerances of the families that run at the simulator's defaults"""
@@ -177,7 +178,7 @@ def frontal_blocked_baseline(phi0: float, t_end: float, times: list[float] | Non
 def dp_speed_gradient_baseline(q0: np.ndarray, t_end: float) -> int:
     """(3.3)-(3.5) in closed form (``TwoLinkPendulum``) driven by the same controller."""
     from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
-    from walking.double_pendulum.controllers import SpeedGradientControl
+    from walking.oscillators.double_pendulum.controllers import SpeedGradientControl
 
     ref = TwoLinkPendulum.double_pendulum("double_pendulum")
     ctrl = SpeedGradientControl(ref, 0.1, lambda t: 6.0)
@@ -195,7 +196,7 @@ def dp_speed_gradient_baseline(q0: np.ndarray, t_end: float) -> int:
 
 def dp_speed_gradient_rotto(q0: np.ndarray, t_end: float) -> int:
     from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
-    from walking.double_pendulum.controllers import SpeedGradientControl
+    from walking.oscillators.double_pendulum.controllers import SpeedGradientControl
 
     ctrl = SpeedGradientControl(
         TwoLinkPendulum.double_pendulum("double_pendulum"), 0.1, lambda t: 6.0
@@ -214,7 +215,7 @@ def dp_speed_gradient_rotto(q0: np.ndarray, t_end: float) -> int:
 
 # ------------------------------------------------------------------ rotto
 def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
-    from walking.frontal.scenarios import frontal_modes
+    from walking.oscillators.frontal.scenarios import frontal_modes
 
     log = simulate(
         frontal_modes(blocked=True),
@@ -229,7 +230,7 @@ def frontal_blocked_rotto(phi0: float, t_end: float) -> int:
 
 def frontal_pd_rotto(t_end: float) -> tuple[int, float]:
     """Scenario ``frontal-pd``'s modes, released at 3 deg at rest in the right stance."""
-    from walking.frontal.scenarios import PHI0, _pd_modes
+    from walking.oscillators.frontal.scenarios import PHI0, _pd_modes
 
     log = simulate(
         _pd_modes(),
@@ -270,7 +271,8 @@ def vlp_feedback_baseline(
     phi0: float, t_end: float, times: list[float] | None = None
 ) -> tuple[int, float]:
     """The point mass on a slide, ``y = [phi, l, phi', l']``: (2.7) for ``phi`` with the
-    slide held (``l'' = 0``), and the switches of :func:`walking.vlp.controllers.feedback_modes`
+    slide held (``l'' = 0``), and the switches of
+    :func:`walking.oscillators.vlp.controllers.feedback_modes`
     written out: at ``phi = 0`` ("outward") and at ``phi' = 0`` ("inward") the slide jumps to
     (2.44)-(2.46) for the energy before the switch, ``phi'`` scaled by (2.12). The switch
     times are appended to ``times`` (tests/test_bench.py compares them with rotto's)."""
@@ -308,8 +310,8 @@ def vlp_feedback_baseline(
 
 # ------------------------------------------------------------------ five-mass walk
 def _walk_settings() -> SimulationSettings:
-    """The settings :meth:`walking.sagittal.walk.Walker.run` walks with."""
-    from walking.sagittal.walk import WALK_METHOD, WALK_TOL
+    """The settings :meth:`walking.walkers.sagittal.walk.Walker.run` walks with."""
+    from walking.walkers.sagittal.walk import WALK_METHOD, WALK_TOL
 
     return SimulationSettings(
         dt_log=2e-3, rtol=WALK_TOL, atol=WALK_TOL, max_events=100_000, method=WALK_METHOD
@@ -320,10 +322,10 @@ def five_mass_walk_rotto(
     walker: Any, t_end: float, times: list[float] | None = None, status: list[str] | None = None
 ) -> tuple[int, float]:
     """The simulation of the nominal walk alone: :func:`rotto_dyn.hybrid.simulate` on the
-    walker's mode from :meth:`~walking.sagittal.walk.Walker.standing`, in one piece, with
-    :meth:`~walking.sagittal.walk.Walker.run`'s settings. The touchdown times are put in
+    walker's mode from :meth:`~walking.walkers.sagittal.walk.Walker.standing`, in one piece, with
+    :meth:`~walking.walkers.sagittal.walk.Walker.run`'s settings. The touchdown times are put in
     ``times``, the run's status in ``status``."""
-    from walking.sagittal.walk import MODE
+    from walking.walkers.sagittal.walk import MODE
 
     q, v, z = walker.standing()
     log = simulate(walker.modes, MODE, q, v, t_end, z, _walk_settings())
@@ -337,8 +339,8 @@ def five_mass_walk_rotto(
 def five_mass_walk_run(
     walker: Any, t_end: float, times: list[float] | None = None, status: list[str] | None = None
 ) -> tuple[int, float]:
-    """The whole :meth:`walking.sagittal.walk.Walker.run`: the simulation in pieces of
-    :data:`~walking.engines.CHUNK`, then the metrics (the ground-force check over
+    """The whole :meth:`walking.walkers.sagittal.walk.Walker.run`: the simulation in pieces of
+    :data:`~walking.walkers.engines.CHUNK`, then the metrics (the ground-force check over
     every sample, the steps, the energy, the torques)."""
     res = walker.run(t_end)
     if times is not None:
@@ -354,14 +356,14 @@ def five_mass_walk_baseline(
     """The same walk on the hand-written Lagrangian model
     (:class:`rotto_dyn.analytic.five_mass.FiveMassReference`: ``rhs`` and the impact with
     the support swap), ``y = [q, v, z]``, driven by the walker's own controller object with
-    the knees' stops (:func:`~walking.sagittal.walk.knee_stops`) added, the same integrator
+    the knees' stops (:func:`~walking.walkers.sagittal.walk.knee_stops`) added, the same integrator
     and tolerances. The guards and resets of ``Walker._mode`` written out:
 
     * touchdown, ``z_F + max(0, ARM l - x_F)`` crossing down (``F`` the swing foot, ``l``
       the leg, the reference's hip height standing): the impact, then the stance knee's stop
       (:func:`_knee_stop`), the controller's states swapped and updated for the step;
     * knee strike, the stance knee ``-q1`` or the swing knee ``q4`` crossing down through
-      :data:`~walking.sagittal.walk.STRIKE_ARM` (once bent): that knee set straight and its
+      :data:`~walking.walkers.sagittal.walk.STRIKE_ARM` (once bent): that knee set straight and its
       rate zeroed by the inelastic projection.
 
     Where two guards cross in one step the first in that order fires, as in
@@ -369,8 +371,8 @@ def five_mass_walk_baseline(
     does not fall (:func:`five_mass_walk_rotto` reports its status). The touchdown times
     are put in ``times``."""
     from rotto_dyn.analytic.five_mass import FiveMassReference
-    from walking.sagittal.controller import swap_states
-    from walking.sagittal.walk import ARM, STRIKE_ARM, WALK_METHOD, WALK_TOL, knee_stops
+    from walking.walkers.sagittal.controller import swap_states
+    from walking.walkers.sagittal.walk import ARM, STRIKE_ARM, WALK_METHOD, WALK_TOL, knee_stops
 
     ref, ctrl = FiveMassReference(), walker.controller
     sgn = walker.direction
@@ -427,11 +429,11 @@ def five_mass_walk_baseline(
 
 
 def _knee_stop(ref: Any, q: np.ndarray, v: np.ndarray, j: int) -> np.ndarray:
-    """:func:`walking.sagittal.walk.knee_stop` on the reference's mass matrix: knee ``j``
-    (1 stance, 4 swing) within :data:`~walking.sagittal.walk.KNEE_STOP_TOL` of straight or
+    """:func:`walking.walkers.sagittal.walk.knee_stop` on the reference's mass matrix: knee ``j``
+    (1 stance, 4 swing) within :data:`~walking.walkers.sagittal.walk.KNEE_STOP_TOL` of straight or
     beyond, moving into hyper-extension (``+q1``, ``-q4``), loses its rate to an impulsive
     moment at the knee: ``v+ = v - M^-1 e_j v_j / (M^-1)_jj``."""
-    from walking.sagittal.walk import KNEE_STOP_TOL
+    from walking.walkers.sagittal.walk import KNEE_STOP_TOL
 
     sign = 1.0 if j == 1 else -1.0
     if sign * q[j] < -KNEE_STOP_TOL or sign * v[j] <= 0.0:
@@ -483,7 +485,7 @@ def five_mass_walk_family(t_end: float) -> Family:
     ``t_end`` [s]; rotto's simulation alone, the baseline, and the whole ``Walker.run``
     (``rotto_run``), all on one walker (built here, not timed: its controller drives the
     baseline too). The check compares the touchdowns of the last runs."""
-    from walking.sagittal.walk import Walker
+    from walking.walkers.sagittal.walk import Walker
 
     walker = Walker(WALK_SETPOINT)
     ours: list[float] = []

@@ -1,6 +1,6 @@
 """ROTTO's 3-D walk: simulated seconds per wall second, rotto's simulator against MuJoCo.
 
-The same walk (:func:`walking.spatial.walk.walk`: the frontal reaching law at 1.5 J, the
+The same walk (:func:`walking.walkers.spatial.walk.walk`: the frontal reaching law at 1.5 J, the
 sagittal step paced by the rocking, from standing) runs on two engines, each two ways, in
 one process, interleaved (round after round, each variant once a round) so that the shared
 machine's noise hits all alike; the minimum wall time of each is kept (all are in the JSON):
@@ -9,9 +9,9 @@ machine's noise hits all alike; the minimum wall time of each is kept (all are i
   sole contact of :mod:`rotto_dyn.contact3d`, BDF at 1e-7) with the model's Jacobian
   (:func:`rotto_dyn.hybrid.flow_jacobian`); ``rotto-differences``: the same with scipy's
   finite differences of the right-hand side for the Jacobian (the baseline);
-* ``mujoco``: :class:`walking.spatial.mujoco_engine.MujocoRotto` (its own contact, Euler
+* ``mujoco``: :class:`walking.walkers.spatial.mujoco_engine.MujocoRotto` (its own contact, Euler
   at 5e-5 s), the same controller object, its set points on MuJoCo's servos every
-  :data:`walking.spatial.mujoco_engine.CONTROL_STEP`; ``mujoco-every-step``: the
+  :data:`walking.walkers.spatial.mujoco_engine.CONTROL_STEP`; ``mujoco-every-step``: the
   controller called at every MuJoCo step (the baseline).
 
 The goal is issue 29's, 10x real time. Each run also reports what it walked (forward
@@ -62,12 +62,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from dataclasses import replace
 
-    from walking.engines import RottoEngine
-    from walking.spatial import MujocoRotto, Rotto3D, RottoWalker
-    from walking.spatial.frontal import default_settings
-    from walking.spatial.mujoco_engine import MujocoEngine
-    from walking.spatial.mujoco_model import TIMESTEP
-    from walking.walker import Engine
+    from walking.walkers.engines import RottoEngine
+    from walking.walkers.spatial import MujocoRotto, Rotto3D, RottoWalker
+    from walking.walkers.spatial.frontal import default_settings
+    from walking.walkers.spatial.mujoco_engine import MujocoEngine
+    from walking.walkers.spatial.mujoco_model import TIMESTEP
+    from walking.walkers.walker import Engine
 
     robot = Rotto3D("wood")
     engine = MujocoRotto(robot)
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     for e in (engine, every_step):  # MuJoCo's settling, once, outside the timing
         e.standing(robot.bent())
     differences = replace(default_settings(), jacobian="differences")
-    # the same walker on each engine, through the engine interface (walking.walker.Engine)
+    # the same walker on each engine, through the engine interface (walking.walkers.walker.Engine)
     engines: dict[str, Engine] = {
         "rotto": RottoEngine(),
         "rotto-differences": RottoEngine(differences),

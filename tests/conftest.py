@@ -170,12 +170,12 @@ ROCKING_HS, ROCKING_S = 1.5, 6.0
 @pytest.fixture(scope="session")
 def rotto_rocking() -> object:
     """ROTTO rocking from standing under the reaching law at :data:`ROCKING_HS` for
-    :data:`ROCKING_S` on wood (:func:`walking.spatial.frontal.swing`), run once per session:
+    :data:`ROCKING_S` on wood (:func:`walking.walkers.spatial.frontal.swing`), run once per session:
     tests/test_spatial_frontal.py checks it, tests/test_spatial_mujoco.py sets MuJoCo's
     rocking beside it (both files in the xdist group :data:`ROTTO_ROCKING`, so one worker
     runs it)."""
-    from walking.spatial import Rotto3D
-    from walking.spatial.frontal import swing
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.frontal import swing
 
     return swing(Rotto3D("wood"), ROCKING_HS, ROCKING_S, law="reaching")
 
@@ -188,7 +188,7 @@ FRONTAL_RUNS = "frontal-runs"
 def blocked() -> object:
     """``frontal-blocked`` (short), run once per session (tests/test_frontal_scenarios.py and
     tests/test_frontal_reference.py, both in the xdist group :data:`FRONTAL_RUNS`)."""
-    import walking.frontal.scenarios  # noqa: F401  (registers the scenarios)
+    import walking.oscillators.frontal.scenarios  # noqa: F401  (registers the scenarios)
     from walking import run_scenario
 
     return run_scenario("frontal-blocked", True)
@@ -197,7 +197,7 @@ def blocked() -> object:
 @pytest.fixture(scope="session")
 def pd() -> object:
     """``frontal-pd`` (short), run once per session (as :func:`blocked`)."""
-    import walking.frontal.scenarios  # noqa: F401
+    import walking.oscillators.frontal.scenarios  # noqa: F401
     from walking import run_scenario
 
     return run_scenario("frontal-pd", True)

@@ -67,9 +67,9 @@ def test_simulation_benchmark_quick(tmp_path: Path) -> None:
 
 def test_vlp_feedback_baseline_switches_when_rotto_does() -> None:
     """The bench's two-DOF VLP baseline is the same system: the slide switches of
-    :func:`walking.vlp.controllers.run_energy_feedback` happen at the same instants."""
+    :func:`walking.oscillators.vlp.controllers.run_energy_feedback` happen at the same instants."""
     from rotto_dyn.model import load_model
-    from walking.vlp.controllers import run_energy_feedback
+    from walking.oscillators.vlp.controllers import run_energy_feedback
 
     bench = _bench()
     times: list[float] = []

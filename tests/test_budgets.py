@@ -167,7 +167,7 @@ WATCHDOG = SimulationSettings(timeout_s=10.0)
 def _pendulum(t_end: float, **mode: Any) -> SimLog:
     """The frontal mechanism with its pelvis joint blocked, one rigid body rocking on a foot
     (1 DOF), falling from 3 deg in a mode of ``mode``'s guards or external force."""
-    from walking.frontal.scenarios import frontal_modes
+    from walking.oscillators.frontal.scenarios import frontal_modes
 
     body = frontal_modes(blocked=True)["right"].body
     m = Mode("m", body, **mode)

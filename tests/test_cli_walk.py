@@ -11,8 +11,8 @@ import pytest
 
 from walking.cli import main
 from walking.cli.view import load_motion
-from walking.sagittal.constraint import reduced_step
-from walking.walker import WalkSummary
+from walking.walkers.sagittal.constraint import reduced_step
+from walking.walkers.walker import WalkSummary
 
 #: what both walkers' ``summary`` holds
 SUMMARY_KEYS = {f.name for f in fields(WalkSummary)} - {"extras"} | {"pushes_survived"}
@@ -29,7 +29,7 @@ def test_walk_reports_steps_and_writes_figure_and_log(tmp_path, capsys) -> None:
     rows = out["thesis"]
     assert rows[0]["thesis"] == 0.54 and rows[0]["ours"] is not None
     assert rows[0]["verdict"] == "measured" and rows[0]["where"].startswith("set point 1")
-    summary = out["summary"]  # the walkers' common summary (walking.walker.WalkSummary)
+    summary = out["summary"]  # the walkers' common summary (walking.walkers.walker.WalkSummary)
     assert set(summary) == SUMMARY_KEYS
     assert summary["walker"] == "five-mass" and summary["engine"] == "rotto"
     assert summary["steps"] == out["steps"] and summary["distance_m"] == out["distance_m"]

@@ -12,8 +12,8 @@ import pytest
 
 from rotto_dyn.hybrid import Event, SimLog
 from walking import all_scenarios, run_scenario
-from walking.comparison import ROWS, SIM_TIME_RTOL, comparison, markdown
-from walking.scenarios import ScenarioResult
+from walking.oscillators.comparison import ROWS, SIM_TIME_RTOL, comparison, markdown
+from walking.oscillators.scenarios import ScenarioResult
 
 
 def _log(t: np.ndarray, energy: np.ndarray, phi: np.ndarray | None = None) -> SimLog:

@@ -83,7 +83,7 @@ def test_bad_ground_parameters() -> None:
 def test_intuitive_law_rocks_steadily_on_both_surfaces() -> None:
     """Section 4.6: the controlled mechanism keeps rocking on wood and on carpet; the softer,
     more damped carpet holds less energy (the thesis's static error on carpet)."""
-    from walking.frontal.scenarios import surfaces
+    from walking.oscillators.frontal.scenarios import surfaces
 
     res = surfaces(True)
     m = res.metrics

@@ -16,8 +16,8 @@ from rotto_dyn.model import load_model
 from rotto_dyn.orbit import StepMap, find_orbit, floquet
 from rotto_dyn.params import gravity, parameters
 from walking.orbits import SECTION, Cycle, cycle_metrics, describe, with_section
-from walking.vlp.controllers import EnergyFeedback, feedback_modes
-from walking.vlp.scenarios import SECTION as VLP_SECTION
+from walking.oscillators.vlp.controllers import EnergyFeedback, feedback_modes
+from walking.oscillators.vlp.scenarios import SECTION as VLP_SECTION
 
 
 def _vlp_cycle() -> Cycle:

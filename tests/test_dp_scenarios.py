@@ -11,8 +11,9 @@ import pytest
 from rotto_dyn.analytic.lagrangian import TwoLinkPendulum
 from rotto_dyn.errors import RottoError
 from walking import ScenarioResult, all_scenarios, run_scenario
-from walking.double_pendulum import scenarios as dp_scenarios
-from walking.double_pendulum.controllers import (
+from walking.errors import ControllerError
+from walking.oscillators.double_pendulum import scenarios as dp_scenarios
+from walking.oscillators.double_pendulum.controllers import (
     AdjustedAngleControl,
     SpeedGradientControl,
     adjustment,
@@ -20,7 +21,6 @@ from walking.double_pendulum.controllers import (
     j_inertias,
     speed_gradient_direction,
 )
-from walking.errors import ControllerError
 from walking.setpoints import StepSchedule
 
 FD_STEP = 1e-6

@@ -1,4 +1,5 @@
-"""The walker and engine interfaces (:mod:`walking.walker`, :mod:`walking.engines`): a toy
+"""The walker and engine interfaces (:mod:`walking.walkers.walker`,
+:mod:`walking.walkers.engines`): a toy
 walker and a toy engine written from the interfaces alone, as ``docs/extending.md`` says.
 
 The toy walker is McGeer's passive rimless wheel rolling down a slope (eight spokes, a point
@@ -24,8 +25,8 @@ from rotto_dyn.hybrid import Mode, SimLog, SimulationSettings, simulate
 from rotto_dyn.model import load_model
 from rotto_dyn.params import gravity
 from rotto_dyn.walkers import PassiveWalker, rimless_wheel_fixed_point
-from walking.engines import RottoEngine, engine, engine_names, register_engine
-from walking.walker import Engine, Push, Walker, WalkError, WalkStart
+from walking.walkers.engines import RottoEngine, engine, engine_names, register_engine
+from walking.walkers.walker import Engine, Push, Walker, WalkError, WalkStart
 
 SPOKES = 8
 SLOPE = 0.08
@@ -46,7 +47,7 @@ SAME_WALK_ATOL = 1e-7
 
 
 class RimlessWheel:
-    """A toy walker written from :class:`walking.walker.Walker` alone; ``controller``: the
+    """A toy walker written from :class:`walking.walkers.walker.Walker` alone; ``controller``: the
     pivot's torque (default none: passive)."""
 
     name = "rimless-wheel"
@@ -138,7 +139,7 @@ def test_a_push_is_the_walkers_velocity_change_at_its_instant() -> None:
 
 
 class OnePiece:
-    """A toy engine written from :class:`walking.walker.Engine` alone: the walk in one
+    """A toy engine written from :class:`walking.walkers.walker.Engine` alone: the walk in one
     piece between pushes, each push the walker's velocity change."""
 
     name = "one-piece"

@@ -160,8 +160,8 @@ def test_the_walk_takes_the_nearest_feasible_step_that_paces_it(rotto15: Path) -
     """``walk rotto --library``: the nearest feasible step whose support leg sweeps
     monotonically; every nearer one does not; its constraint is the step's own inter-leg
     angle against its support angle, and the walk takes it at the step's own amplitude."""
-    from walking.sagittal.constraint import ConstraintError, rotto_step_constraint
-    from walking.spatial.library_steps import library_step
+    from walking.walkers.sagittal.constraint import ConstraintError, rotto_step_constraint
+    from walking.walkers.spatial.library_steps import library_step
 
     info = read_library(rotto15)
     spacing = np.array([0.03, 0.05])  # the grid's: 0.09-0.12 m and 0.3-0.35 s, two each
@@ -192,8 +192,13 @@ def test_a_speed_command_takes_the_library_step_of_each_speed(rotto15: Path) -> 
     """``walk rotto --library LIB --speed``: each speed takes the step
     :func:`library_step` gives for that speed over the walk's stance time; the command
     ramps between speeds; the step's angle is the command's length on ROTTO's legs."""
-    from walking.spatial.controller import LEG, step_angle
-    from walking.spatial.library_steps import SPEED_RAMP, STANCE_TIME, library_step, speed_plan
+    from walking.walkers.spatial.controller import LEG, step_angle
+    from walking.walkers.spatial.library_steps import (
+        SPEED_RAMP,
+        STANCE_TIME,
+        library_step,
+        speed_plan,
+    )
 
     plan = speed_plan(rotto15, "0:0.18, 10:0.24")
     assert plan.times == (0.0, 10.0) and plan.speeds == (0.18, 0.24)

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 from conftest import FRONTAL_RUNS
 
-import walking.frontal.scenarios as fs
+import walking.oscillators.frontal.scenarios as fs
 from rotto_dyn.analytic import frontal as fr
 from rotto_dyn.errors import RottoError
 from rotto_dyn.hybrid import SimLog, SimulationSettings
 from rotto_dyn.stance import StanceModel
 from walking.actuators import ActuatedController, PositionLoop, TorqueLoop
 from walking.cli import main
-from walking.frontal.controllers import GAMMA, IntuitiveLaw, oscillation_energy
-from walking.scenarios import ScenarioResult
+from walking.oscillators.frontal.controllers import GAMMA, IntuitiveLaw, oscillation_energy
+from walking.oscillators.scenarios import ScenarioResult
 from walking.setpoints import StepSchedule
 
 # Tolerances of the cross-checks, reading A against the Pinocchio scenarios. Measured

@@ -17,9 +17,9 @@ from rotto_dyn.stance import StanceModel
 from walking import ScenarioResult, all_scenarios, run_scenario
 from walking.actuators import ActuatedController, PositionLoop, TorqueLoop, constant_setpoint
 from walking.errors import ControllerError
-from walking.frontal import scenarios as fs
-from walking.frontal.controllers import _F, IntuitiveLaw, OptimalLaw, oscillation_energy
 from walking.orbits import Cycle, guess_after_event
+from walking.oscillators.frontal import scenarios as fs
+from walking.oscillators.frontal.controllers import _F, IntuitiveLaw, OptimalLaw, oscillation_energy
 from walking.setpoints import StepSchedule
 
 STEP_TOL = 1e-6  # [N m] lag step response vs closed form
@@ -278,7 +278,7 @@ def test_optimal_law_raises_energy_with_each_set_point_step() -> None:
 def test_static_moment_shifts_the_oscillation_centre() -> None:
     """Fig. 4.15-4.16: a constant moment at the support moves the oscillation's centre in its
     direction, and the energy law still holds the energy near where it holds it without."""
-    from walking.frontal.scenarios import static_torque
+    from walking.oscillators.frontal.scenarios import static_torque
 
     m = static_torque(True).metrics
     assert m["oscillation_centre_deg"] > m["oscillation_centre_without_torque_deg"]

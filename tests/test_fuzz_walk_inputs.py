@@ -24,7 +24,7 @@ from rotto_dyn.errors import RottoError
 from rotto_dyn.model import RobotModel, load_robot
 from rotto_dyn.symmetry import REFLECT
 from walking.cli import main
-from walking.pushes import MAX_PUSH_SPEED
+from walking.walkers.pushes import MAX_PUSH_SPEED
 
 SEED = 20261224
 #: how far mirrored feet may be from mirror images [m]: as far as the verification lets
@@ -195,7 +195,7 @@ def test_a_fuzzed_push_is_refused_or_a_push() -> None:
     """A push that gets past parsing and the run's checks (one parser and one check for
     every walker) is at a positive time within the walk, finite, and moves the robot's
     centre of mass by at most MAX_PUSH_SPEED."""
-    from walking.walker import check_walk, parse_push
+    from walking.walkers.walker import check_walk, parse_push
 
     def check(p, duration: float, mass: float) -> None:  # type: ignore[no-untyped-def]
         check_walk(duration, [p], mass)
@@ -227,7 +227,7 @@ def test_a_fuzzed_push_is_refused_or_a_push() -> None:
 def test_a_fuzzed_schedule_is_refused_or_a_schedule() -> None:
     """A schedule that parses starts its set points at times that rise, each finite and not
     negative; what it holds at a time is the last entry at or before it."""
-    from walking.sagittal.walk import parse_schedule
+    from walking.walkers.sagittal.walk import parse_schedule
 
     seen = {"refused": 0, "accepted": 0}
 

@@ -8,7 +8,7 @@ import pytest
 from conftest import under_both_jacobians
 
 from rotto_dyn.hybrid import Mode, SimulationError, SimulationSettings, simulate
-from walking.vlp.relay import extremes, relay_modes, run_relay
+from walking.oscillators.vlp.relay import extremes, relay_modes, run_relay
 
 #: (2.13)-(2.14) hold exactly for instantaneous switching; the integrator's tolerance
 #: (1e-10) leaves this much
@@ -38,7 +38,7 @@ def test_damping_law_shrinks_the_amplitude() -> None:
 
 
 def _blocked_frontal() -> dict[str, Mode]:
-    from walking.frontal.scenarios import frontal_modes
+    from walking.oscillators.frontal.scenarios import frontal_modes
 
     return frontal_modes(blocked=True)
 
@@ -176,8 +176,8 @@ def test_the_3d_walk_s_flow_jacobian_is_its_differences(rng) -> None:  # type: i
     """ROTTO rocking on wood under the frontal law (its soles pressed, tilted and moving):
     the model's Jacobian the BDF integrator uses against the flow's central differences."""
     from rotto_dyn.hybrid import flow_jacobian
-    from walking.spatial import Rotto3D
-    from walking.spatial.frontal import SwingController, frontal_law
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.frontal import SwingController, frontal_law
 
     robot = Rotto3D("wood")
     posture = robot.bent()

@@ -22,7 +22,7 @@ from ballistic import Gait, stage_stance
 from rotto_dyn import load_model
 from rotto_dyn.errors import DimensionError, ParameterError, RottoError
 from walking.cli.simulate import scenario_figure
-from walking.scenarios import ScenarioResult
+from walking.oscillators.scenarios import ScenarioResult
 from walking.viz import plots
 
 UNIT = re.compile(r"\[[^\]]+\]")

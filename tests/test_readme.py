@@ -17,8 +17,8 @@ PUBLIC = (
     "rotto_dyn.testing",
     "ballistic",
     "walking",
-    "walking.sagittal",
-    "walking.spatial",
+    "walking.walkers.sagittal",
+    "walking.walkers.spatial",
     "walking.viz",
 )
 

@@ -19,11 +19,11 @@ import pytest
 
 from rotto_dyn.analytic.five_mass import FiveMassReference
 from rotto_dyn.hybrid import SimulationSettings, simulate
-from walking.sagittal import constraint as sc
-from walking.sagittal.controller import WalkParameters
-from walking.sagittal.family import family_both_ways, parse_family, walk_cycle
-from walking.sagittal.walk import MODE, Walker, parse_schedule
-from walking.walker import Push, WalkError, parse_push
+from walking.walkers.sagittal import constraint as sc
+from walking.walkers.sagittal.controller import WalkParameters
+from walking.walkers.sagittal.family import family_both_ways, parse_family, walk_cycle
+from walking.walkers.sagittal.walk import MODE, Walker, parse_schedule
+from walking.walkers.walker import Push, WalkError, parse_push
 
 A = math.radians(20.0)
 #: the nominal set point [J] (energy above standing still) of the tests' walk
@@ -296,10 +296,10 @@ BACKWARD_S, BACKWARD_STEPS = 8.0, 9
 
 def test_walks_backward_with_its_knee_and_slips_with_the_forward_one() -> None:
     """Section 5.3's backward walk (the knee factor 0.9 in (4.17)): with the backward knee
-    flexion (:data:`walking.sagittal.controller.KNEE_MAX`) every step goes backward, on
+    flexion (:data:`walking.walkers.sagittal.controller.KNEE_MAX`) every step goes backward, on
     alternate feet, without a fall; with the forward walk's 40 deg the stance foot slips
     in the first step, the friction cone left (the reason the default differs)."""
-    from walking.sagittal.controller import KNEE_MAX
+    from walking.walkers.sagittal.controller import KNEE_MAX
 
     back = WalkParameters(direction="backward", knee_max=KNEE_MAX["backward"])
     res = Walker(NOMINAL, params=back).run(BACKWARD_S)

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 from rotto_dyn.hybrid import SimulationSettings
-from walking.sagittal.compliant import (
+from walking.walkers.sagittal.compliant import (
     FEET,
     GRIP_STIFFNESS,
     SLIP_DISTANCE,
@@ -21,7 +21,7 @@ from walking.sagittal.compliant import (
     to_stance,
     torque_to_floating,
 )
-from walking.walker import WalkError
+from walking.walkers.walker import WalkError
 
 #: coordinates and positions through the two models' kinematics (exact up to rounding)
 KINEMATICS_TOL = 1e-12

@@ -1,4 +1,4 @@
-"""ROTTO standing on a compliant ground in 3-D (walking.spatial, thesis section 5.4)."""
+"""ROTTO standing on a compliant ground in 3-D (walking.walkers.spatial, thesis section 5.4)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from walking.errors import ControllerError
-from walking.spatial import LegGains, Rotto3D, stand
+from walking.walkers.spatial import LegGains, Rotto3D, stand
 
 #: the issue's bound on a standing robot's drift in 10 s [m]
 STAND_DRIFT = 1e-3

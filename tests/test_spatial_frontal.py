@@ -8,8 +8,8 @@ from conftest import ROCKING_HS, ROCKING_S, ROTTO_ROCKING
 
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
-from walking.spatial import Rotto3D
-from walking.spatial.frontal import FrontalLaw, SwingRun, swing
+from walking.walkers.spatial import Rotto3D
+from walking.walkers.spatial.frontal import FrontalLaw, SwingRun, swing
 
 #: the energy set point of the runs [J] (about 3.5 deg of rocking, the thesis's 3 deg)
 HS = ROCKING_HS

@@ -1,6 +1,7 @@
-"""ROTTO's 3-D dynamics in MuJoCo (:mod:`walking.spatial.mujoco_engine`) against rotto's own:
+"""ROTTO's 3-D dynamics in MuJoCo (:mod:`walking.walkers.spatial.mujoco_engine`) against rotto's
+own:
 the model and the state mapping, standing, and the frontal rocking of
-:mod:`walking.spatial.frontal` driven by the same controller objects on MuJoCo's contacts.
+:mod:`walking.walkers.spatial.frontal` driven by the same controller objects on MuJoCo's contacts.
 """
 
 from __future__ import annotations
@@ -15,16 +16,16 @@ from conftest import ROCKING_HS, ROCKING_S, ROTTO_ROCKING
 from rotto_dyn.hybrid import Guard
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
-from walking.spatial.frontal import FrontalLaw, SwingController, SwingRun
-from walking.spatial.robot import LegLoops, Rotto3D
+from walking.walkers.spatial.frontal import FrontalLaw, SwingController, SwingRun
+from walking.walkers.spatial.robot import LegLoops, Rotto3D
 
 if os.environ.get("CI"):
     import mujoco  # a dev dependency: under CI its absence fails the run
 else:
     mujoco = pytest.importorskip("mujoco")
 
-from walking.spatial.mujoco_engine import CONTROL_STEP, MujocoRotto  # noqa: E402
-from walking.spatial.mujoco_model import TIMESTEP, MujocoEngineError  # noqa: E402
+from walking.walkers.spatial.mujoco_engine import CONTROL_STEP, MujocoRotto  # noqa: E402
+from walking.walkers.spatial.mujoco_model import TIMESTEP, MujocoEngineError  # noqa: E402
 
 #: the brief's bound on the masses of two models built from the same URDF
 RTOL_MASS = 1e-9
@@ -269,13 +270,14 @@ def test_a_guard_without_reset_ends_the_run(robot: Rotto3D, engine: MujocoRotto)
 
 
 def test_a_push_reaches_mujocos_state(robot: Rotto3D, engine: MujocoRotto) -> None:
-    """A push's guard (walking.spatial.mujoco_engine.push_guard) sets its velocity change into
+    """A push's guard (walking.walkers.spatial.mujoco_engine.push_guard) sets its velocity change
+    into
     MuJoCo's state, once: against the same run unpushed, the centre of mass's velocity is
     the same up to the push and ``P / m`` faster at its sample (the contact's answer to it
     comes in the steps after: 0.3 mm/s vertical in the next step, measured)."""
-    from walking.spatial.mujoco_engine import push_guard
-    from walking.spatial.walk import RottoWalker
-    from walking.walker import Push
+    from walking.walkers.spatial.mujoco_engine import push_guard
+    from walking.walkers.spatial.walk import RottoWalker
+    from walking.walkers.walker import Push
 
     ref = robot.posture()
     loops = LegLoops(lambda t, q, v: ref, robot.legs, robot.body.nv, robot.gains)

@@ -1,4 +1,5 @@
-"""ROTTO reduced to chapter 4's two-link pendulum on a sole edge (walking.spatial.reduction):
+"""ROTTO reduced to chapter 4's two-link pendulum on a sole edge
+(walking.walkers.spatial.reduction):
 its inertias and gravity moment against the robot's Lagrangian, and the optimal law's lean
 against chapter 4's."""
 
@@ -10,10 +11,10 @@ import pytest
 
 from rotto_dyn.multibody import Array
 from walking.errors import ControllerError
-from walking.frontal.controllers import IntuitiveLaw, OptimalLaw
-from walking.spatial import Rotto3D
-from walking.spatial.frontal import FrontalLaw, frontal_law
-from walking.spatial.reduction import EdgeReduction
+from walking.oscillators.frontal.controllers import IntuitiveLaw, OptimalLaw
+from walking.walkers.spatial import Rotto3D
+from walking.walkers.spatial.frontal import FrontalLaw, frontal_law
+from walking.walkers.spatial.reduction import EdgeReduction
 
 #: finite-difference step of the roll and lean [rad]
 STEP = 1e-6

@@ -12,13 +12,13 @@ import pytest
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
 from walking.setpoints import StepSchedule
-from walking.spatial import Rotto3D
-from walking.spatial.controller import Pacing, StepShape
-from walking.spatial.frontal import FALL_TILT
-from walking.spatial.measures import WalkRun, segments
-from walking.spatial.measures import summary as walk_summary
-from walking.spatial.walk import pushed, walk
-from walking.walker import Push, parse_push
+from walking.walkers.spatial import Rotto3D
+from walking.walkers.spatial.controller import Pacing, StepShape
+from walking.walkers.spatial.frontal import FALL_TILT
+from walking.walkers.spatial.measures import WalkRun, segments
+from walking.walkers.spatial.measures import summary as walk_summary
+from walking.walkers.spatial.walk import pushed, walk
+from walking.walkers.walker import Push, parse_push
 
 if os.environ.get("CI"):
     import mujoco  # noqa: F401  (a dev dependency: under CI its absence fails the run)
@@ -64,7 +64,7 @@ PUSHES = (Push(PUSH_AT, PUSH),)
 
 def faster_after_the_raise(run: WalkRun) -> None:
     """The energy set point raised, the robot walks faster with longer steps (thesis section
-    5.4.2): over each segment's last 3 s (:func:`walking.spatial.measures.segments`)."""
+    5.4.2): over each segment's last 3 s (:func:`walking.walkers.spatial.measures.segments`)."""
     before, after = segments(run)
     assert before["setpoint_J"] == LOW and after["setpoint_J"] == HS
     assert after["speed_m_s"] > before["speed_m_s"] > 0
@@ -102,8 +102,8 @@ def test_rotto_walks_forward_from_standing(robot: Rotto3D, ours: WalkRun) -> Non
 
 
 def test_mujoco_walks_too_at_a_speed_near_rotto_s(robot: Rotto3D, ours: WalkRun) -> None:
-    from walking.spatial.mujoco_engine import MujocoRotto
-    from walking.spatial.mujoco_engine import walk as walk_mujoco
+    from walking.walkers.spatial.mujoco_engine import MujocoRotto
+    from walking.walkers.spatial.mujoco_engine import walk as walk_mujoco
 
     theirs = walk_mujoco(MujocoRotto(robot), RAISED, DURATION, pushes=PUSHES)
     walks(theirs, robot)
@@ -191,7 +191,7 @@ def test_rotto_walks_through_a_forward_push(ours: WalkRun) -> None:
 def test_the_thesis_table_computes_its_verdicts() -> None:
     """Each figure beside section 5.4.2's, its difference and a verdict within 30 %; a known
     reason beside a figure that differs (figures of the 2.1 J walk, as a dict)."""
-    from walking.spatial.measures import thesis_rows
+    from walking.walkers.spatial.measures import thesis_rows
 
     m = {"step_length_m": 0.081, "foot_lift_m": 0.034, "knee_deg": 34.0}
     m |= {"support_leg_deg": 6.7, "speed_m_s": 0.134}
@@ -216,12 +216,12 @@ INVARIANCE = 1e-4
 def test_the_step_map_cannot_feel_where_the_robot_stands_or_heads(
     robot: Rotto3D, ours: WalkRun
 ) -> None:
-    """The stride map's reduction (walking.spatial.stride): the pelvis's place on the
+    """The stride map's reduction (walking.walkers.spatial.stride): the pelvis's place on the
     ground and its heading are left out because the flat ground cannot feel them. The same
     step from the walk's state moved 0.3 m forward, 0.2 m to the right and turned 0.1 rad
     (its ground velocity turned with it) ends in the same reduced state."""
-    from walking.spatial.controller import controller
-    from walking.spatial.stride import StrideMap, section_state
+    from walking.walkers.spatial.controller import controller
+    from walking.walkers.spatial.stride import StrideMap, section_state
 
     ctrl = controller(robot, RAISED)
     log = ours.log

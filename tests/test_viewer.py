@@ -17,7 +17,7 @@ from rotto_dyn.errors import LogFileError, OutputError, RottoError, ViewerError
 from rotto_dyn.logfile import load_log, save_log
 from rotto_dyn.mirror import MIRROR, mirror_configuration
 from walking.cli.view import load_motion
-from walking.frontal import scenarios as fs
+from walking.oscillators.frontal import scenarios as fs
 from walking.viz.motion import Motion
 from walking.viz.viewer import ROBOT, build_scene, export_html, scene_html
 

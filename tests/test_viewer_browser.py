@@ -26,7 +26,7 @@ from browser import (
 
 from rotto_dyn.errors import ViewerError
 from walking.cli.view import load_motion
-from walking.frontal import scenarios as fs
+from walking.oscillators.frontal import scenarios as fs
 from walking.viz.viewer import ROBOT, TRACES, LiveViewer, Scene, export_html
 
 pytestmark = pytest.mark.browser
@@ -224,10 +224,10 @@ def test_rotto_view_prints_its_url_and_stops_cleanly(rotto_gait_file: Path) -> N
 
 @pytest.fixture(scope="module")
 def rotto_3d_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A 3-D log: ROTTO rocking on its soles for 2 s (walking.spatial.frontal)."""
+    """A 3-D log: ROTTO rocking on its soles for 2 s (walking.walkers.spatial.frontal)."""
     from rotto_dyn.logfile import save_log
-    from walking.spatial import Rotto3D
-    from walking.spatial.frontal import swing
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.frontal import swing
 
     run = swing(Rotto3D("wood"), 1.5, 2.0, law="intuitive")
     path = tmp_path_factory.mktemp("rotto3d") / "swing.h5"

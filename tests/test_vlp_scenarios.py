@@ -8,16 +8,20 @@ from functools import cache
 import numpy as np
 import pytest
 
-import walking.vlp.scenarios  # noqa: F401  (registers the scenarios)
+import walking.oscillators.vlp.scenarios  # noqa: F401  (registers the scenarios)
 from rotto_dyn.errors import RottoError
 from rotto_dyn.params import gravity, parameters
 from tests.conftest import model
 from walking import ScenarioResult, all_scenarios, run_scenario
 from walking.errors import ControllerError
+from walking.oscillators.vlp.controllers import (
+    EnergyFeedback,
+    energy_gain_per_period,
+    run_energy_feedback,
+)
+from walking.oscillators.vlp.relay import run_relay
+from walking.oscillators.vlp.scenarios import _swing_energy
 from walking.setpoints import StepSchedule
-from walking.vlp.controllers import EnergyFeedback, energy_gain_per_period, run_energy_feedback
-from walking.vlp.relay import run_relay
-from walking.vlp.scenarios import _swing_energy
 
 GAIN_RTOL = 1e-6
 """(2.19) against the simulated energy jumps (integrator tolerance 1e-10)"""

@@ -5,7 +5,7 @@ Expected values come from the whole walk's log computed the plain way, here in t
 each step's mean energy is the trapezoid of the energy over the samples from one touchdown
 to the next, divided by the step's time; the work is the trapezoid of the joints' absolute
 power; the log written piece by piece is the one the pieces joined in memory give
-(:func:`walking.sagittal.walk.run_pieces`), sample for sample; a log read back in parts is
+(:func:`walking.walkers.sagittal.walk.run_pieces`), sample for sample; a log read back in parts is
 the log read whole.
 """
 
@@ -20,11 +20,11 @@ import pytest
 
 from rotto_dyn.hybrid import SimulationSettings
 from rotto_dyn.logfile import LogWriter, load_log, log_pieces, save_log
-from walking.engines import CHUNK, RottoEngine
-from walking.sagittal import measures as tally_module
-from walking.sagittal.measures import STEADY_STEPS, TAIL_S
-from walking.sagittal.walk import WALK_METHOD, WALK_TOL, Walker, parse_schedule
-from walking.walker import Push
+from walking.walkers.engines import CHUNK, RottoEngine
+from walking.walkers.sagittal import measures as tally_module
+from walking.walkers.sagittal.measures import STEADY_STEPS, TAIL_S
+from walking.walkers.sagittal.walk import WALK_METHOD, WALK_TOL, Walker, parse_schedule
+from walking.walkers.walker import Push
 
 #: the walk: a set-point step at 6 s and a push between two piece ends (a piece ends there)
 DURATION = 14.0

@@ -7,7 +7,8 @@ scipy's ``solve_ivp`` with event functions; the touchdown of the swing foot (``p
 crossing 0) fires the impact of section 4.2. It serves two purposes:
 
 * reading ``A`` (the physical model) reproduces the project's Pinocchio scenarios
-  ``frontal-blocked``, ``frontal-pd`` and ``frontal-intuitive`` (:mod:`walking.frontal.scenarios`)
+  ``frontal-blocked``, ``frontal-pd`` and ``frontal-intuitive``
+  (:mod:`walking.oscillators.frontal.scenarios`)
   by another route, which ``tests/test_frontal_reference.py`` checks;
 * the other readings try the ways the thesis's text can be read where it is ambiguous or
   contradicts itself, to see whether any of them gives its claims: the PD-held mechanism
@@ -20,7 +21,7 @@ a stance, ``alpha_t`` the inter-link angle measured from OB as in (3.42)-(3.50),
 body is upright at ``alpha_t = gamma1``; ``x = [phi_t, alpha_t, phi_t', alpha_t', M, M']``
 with ``(M, M')`` the torque lag's state. ``side`` is +1 in the right stance, -1 in the left;
 the project's physical angles are ``phi = side phi_t`` and
-``body_roll = side (alpha_t - gamma1)`` (:mod:`walking.frontal.controllers`).
+``body_roll = side (alpha_t - gamma1)`` (:mod:`walking.oscillators.frontal.controllers`).
 
 A *reading* (:class:`Reading`) fixes what the text leaves open:
 

@@ -158,7 +158,7 @@ def _rimless_check(args: argparse.Namespace, orbit: Any) -> dict[str, Any] | Non
 
 
 def cmd_find(args: argparse.Namespace) -> int:
-    from walking.registry import all_scenarios
+    from walking.oscillators.registry import all_scenarios
 
     output(args, args.output, "rotto.simlog")
     if args.target in all_scenarios():
@@ -196,7 +196,7 @@ def cmd_find(args: argparse.Namespace) -> int:
 
 def _find_scenario(args: argparse.Namespace) -> int:
     from walking.orbits import describe
-    from walking.registry import run_scenario
+    from walking.oscillators.registry import run_scenario
 
     res = run_scenario(args.target, short=not args.full)
     res.find_cycle()

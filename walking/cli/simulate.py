@@ -13,8 +13,8 @@ from typing import Any
 from rotto_dyn.hybrid import SimLog
 from rotto_dyn.logfile import FORMAT as LOG_FORMAT
 from walking.cli.options import EXIT_FAILED, EXIT_OK, add_force, add_json, figure_file, output
-from walking.registry import all_scenarios, get_scenario
-from walking.scenarios import ScenarioResult
+from walking.oscillators.registry import all_scenarios, get_scenario
+from walking.oscillators.scenarios import ScenarioResult
 
 #: metric-name endings -> unit shown in the table
 _UNITS = (
@@ -170,7 +170,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             print(metrics_table(res.metrics), flush=True)
     table = None
     if args.compare:
-        from walking.comparison import comparison, markdown
+        from walking.oscillators.comparison import comparison, markdown
 
         table = comparison(results)
         if not args.json:

@@ -15,7 +15,7 @@ from walking.cli.resume import interrupted_walk, keep_interrupted, keep_streamed
 
 
 def _constraint(args: argparse.Namespace, amplitude: float) -> Any:
-    from walking.sagittal import constraint as c
+    from walking.walkers.sagittal import constraint as c
 
     if args.gait:
         from ballistic.gait import Gait
@@ -91,9 +91,9 @@ _REQUEST = (
 
 def cmd_walk(args: argparse.Namespace) -> int:
     energy = 1.0 if args.energy is None else args.energy
-    from walking.sagittal.controller import KNEE_MAX, WalkParameters
-    from walking.sagittal.walk import Walker, parse_schedule
-    from walking.walker import parse_push
+    from walking.walkers.sagittal.controller import KNEE_MAX, WalkParameters
+    from walking.walkers.sagittal.walk import Walker, parse_schedule
+    from walking.walkers.walker import parse_push
 
     resume = interrupted_walk(args, _REQUEST)
     if resume is None:
@@ -101,7 +101,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     output(args, args.plot, "figure")
     output(args, args.family_plot, "figure")
     if args.family:
-        from walking.sagittal.family import parse_family
+        from walking.walkers.sagittal.family import parse_family
 
         parse_family(args.family)  # bad text fails before the walk
     amplitude = math.radians(args.amplitude)
@@ -118,7 +118,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.ground == "rigid":
         walker = Walker(setpoint, constraint, params)
     else:
-        from walking.sagittal.compliant import CompliantWalker
+        from walking.walkers.sagittal.compliant import CompliantWalker
 
         ground = CompliantWalker(setpoint, args.ground, constraint, params)
         walker = ground.rigid
@@ -149,7 +149,7 @@ def _walk_on(
     _write(args, walker, ground, result, m, writer)
     m["summary"] = _summary(m)
     if args.compare:
-        from walking.sagittal.thesis import rows
+        from walking.walkers.sagittal.thesis import rows
 
         m["thesis"] = [r.to_dict() for r in rows(m)]
     if args.json:
@@ -160,7 +160,7 @@ def _walk_on(
 
 
 def _summary(m: dict[str, Any]) -> dict[str, Any]:
-    from walking.sagittal.walk import walk_summary
+    from walking.walkers.sagittal.walk import walk_summary
 
     return walk_summary(m).to_dict()
 
@@ -175,7 +175,7 @@ def _run(
 ) -> Any:
     """The walk on rotto's engine, its log written as it goes (rigid ground); an interrupted
     walk's pieces kept to resume from."""
-    from walking.engines import WalkInterrupted
+    from walking.walkers.engines import WalkInterrupted
 
     bar, progress = walk_progress(args)
     try:
@@ -215,7 +215,7 @@ def _measured(args: argparse.Namespace, walker: Any, ground: Any, result: Any) -
     if ground is not None:
         m["orbit_note"] = "the stride map is computed on the rigid ground only"
     elif not args.no_orbit and result.status == "walking":
-        from walking.sagittal.family import walk_cycle
+        from walking.walkers.sagittal.family import walk_cycle
 
         if not args.json and not args.quiet:
             print("finding the stride map's fixed point ...", file=sys.stderr)
@@ -224,7 +224,7 @@ def _measured(args: argparse.Namespace, walker: Any, ground: Any, result: Any) -
         if ground is not None or result.status != "walking":
             m["family"] = {"message": "a family continues a walk on the rigid ground only"}
         else:
-            from walking.sagittal.family import family_both_ways, parse_family
+            from walking.walkers.sagittal.family import family_both_ways, parse_family
 
             if not args.json and not args.quiet:
                 print("following the gait family ...", file=sys.stderr)
@@ -279,7 +279,7 @@ def _report(args: argparse.Namespace, m: dict[str, Any], result: Any) -> None:
             )
     _report_family(m.get("family", {}))
     if args.compare:
-        from walking.sagittal.thesis import table
+        from walking.walkers.sagittal.thesis import table
 
         print("\nbeside the thesis (section 5.3):\n" + table(m))
     for what, path in (

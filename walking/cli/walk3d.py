@@ -23,7 +23,7 @@ def cmd_walk_rotto(args: argparse.Namespace) -> int:
     import time
 
     from walking.cli.resume import interrupted_walk
-    from walking.walker import parse_push
+    from walking.walkers.walker import parse_push
 
     resume = interrupted_walk(args, _REQUEST) if args.engine == "rotto" else None
     if resume is None:
@@ -50,9 +50,9 @@ def _walker(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """ROTTO's walker of the request (its step from the library, a speed command, a gait
     file or a constraint; its turn, ground and slope), the library step and the speed plan
     (None where not asked for)."""
-    from walking.sagittal.walk import parse_schedule
-    from walking.spatial import Rotto3D
-    from walking.spatial.walk import RottoWalker
+    from walking.walkers.sagittal.walk import parse_schedule
+    from walking.walkers.spatial import Rotto3D
+    from walking.walkers.spatial.walk import RottoWalker
 
     energy = 1.5 if args.energy is None else args.energy
     setpoint: Any = parse_schedule(args.schedule) if args.schedule else energy
@@ -63,8 +63,8 @@ def _walker(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     if args.turn:
         from dataclasses import replace
 
-        from walking.spatial.controller import StepShape
-        from walking.spatial.frontal import HALF_SWING
+        from walking.walkers.spatial.controller import StepShape
+        from walking.walkers.spatial.frontal import HALF_SWING
 
         turn = math.radians(args.turn) * HALF_SWING  # a step's share of the rate
         shape = replace(shape, turn=turn) if shape is not None else StepShape(turn=turn)
@@ -87,7 +87,7 @@ def _run(
     import time
 
     from walking.cli.resume import keep_interrupted, walk_progress
-    from walking.engines import RottoEngine, WalkInterrupted, engine
+    from walking.walkers.engines import RottoEngine, WalkInterrupted, engine
 
     if not (args.json or args.quiet):
         print(
@@ -126,10 +126,10 @@ def _run(
 def _metrics(
     args: argparse.Namespace, run: Any, step: Any, plan: Any, wall_s: float
 ) -> dict[str, Any]:
-    """The walk's measures (:func:`walking.spatial.measures.summary`), with the request's,
+    """The walk's measures (:func:`walking.walkers.spatial.measures.summary`), with the request's,
     the library step's and the speed command's, the walkers' common summary and, with
     ``--compare``, the thesis's table."""
-    from walking.spatial.measures import speed_tracking, summary, thesis_rows, walk_summary
+    from walking.walkers.spatial.measures import speed_tracking, summary, thesis_rows, walk_summary
 
     m = summary(run, args.engine, wall_s)
     m["law"] = LAWS[args.law]
@@ -179,7 +179,7 @@ def _library_step(args: argparse.Namespace) -> Any:
         if given:  # a usage error (exit 2)
             args._parser.error(f"{' and '.join(given)} choose a step from --library LIB")
         return None
-    from walking.spatial.library_steps import library_step
+    from walking.walkers.spatial.library_steps import library_step
 
     return library_step(args.library, args.step_length, args.step_time)
 
@@ -194,7 +194,7 @@ def _speed_plan(args: argparse.Namespace) -> Any:
         args._parser.error("--speed takes its steps from --library LIB")
     if args.step_length is not None:
         args._parser.error("--speed sets the steps' lengths: leave out --step-length")
-    from walking.spatial.library_steps import speed_plan
+    from walking.walkers.spatial.library_steps import speed_plan
 
     return speed_plan(args.library, args.speed, args.step_time)
 
@@ -209,8 +209,8 @@ def _asked(args: argparse.Namespace, step: Any) -> str:
 def _constraint(args: argparse.Namespace) -> Any:
     """The step constraint ``f`` of (4.21): from ``--gait`` (a ROTTO ladder step, or a
     planar biped's step), ``--constraint``, or the default (the walk's own)."""
-    from walking.sagittal import constraint as c
-    from walking.spatial.controller import STEP_AMPLITUDE
+    from walking.walkers.sagittal import constraint as c
+    from walking.walkers.spatial.controller import STEP_AMPLITUDE
 
     if args.gait:
         from ballistic.gait import Gait

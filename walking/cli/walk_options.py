@@ -99,7 +99,7 @@ def law(p: argparse.ArgumentParser, choices: list[str], default: str, help: str)
 
 
 def pushes(p: argparse.ArgumentParser, metavar: str, help: str) -> None:
-    """``--push``, repeatable: read by :func:`walking.walker.parse_push`."""
+    """``--push``, repeatable: read by :func:`walking.walkers.walker.parse_push`."""
     p.add_argument("--push", action="append", metavar=metavar, help=help)
 
 

@@ -1,4 +1,5 @@
-"""Figures of a sagittal walk (:class:`walking.sagittal.walk.WalkResult`): energy against its
+"""Figures of a sagittal walk (:class:`walking.walkers.sagittal.walk.WalkResult`): energy against
+its
 set point, step time and speed step by step, the support leg's phase portrait over the
 steady steps, the joint torques, and the walk itself as stick figures over the ground with
 the footprints and the centre of mass's path."""

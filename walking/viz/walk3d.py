@@ -17,7 +17,8 @@ from walking.viz.plots.style import _styled, save
 
 @_styled
 def walk3d_figure(run: Any, path: str | Path, title: str = "") -> Path:
-    """Write the figure of ``run`` (:class:`walking.spatial.measures.WalkRun`) to ``path``."""
+    """Write the figure of ``run`` (:class:`walking.walkers.spatial.measures.WalkRun`) to
+    ``path``."""
     log = run.log
     t = log.t
     body = log.bodies[log.mode[0]] if log.mode else None
