@@ -13,8 +13,8 @@ from ballistic import compass
 from ballistic.continuation import (
     BranchPoint,
     ContinuationResult,
-    ContinuationSettings,
     Homotopy,
+    StepContinuationSettings,
     continue_branch,
 )
 from ballistic.dofsets import dof_set, find_stage, locks_for, stage_dofs, stage_stance, stages
@@ -67,7 +67,7 @@ __all__ = [
     "BranchPoint",
     "BuildSettings",
     "ContinuationResult",
-    "ContinuationSettings",
+    "StepContinuationSettings",
     "FeasibilityReport",
     "FeasibilitySettings",
     "FiveLinkStep",

@@ -79,7 +79,7 @@ class BranchPoint:
 
 
 @dataclass(frozen=True)
-class ContinuationSettings:
+class StepContinuationSettings:
     """How :func:`continue_branch` steps along the branch (arclength in the scaled
     variables ``(w, lam_scale * l)``)."""
 
@@ -219,7 +219,9 @@ class _Tracker:
     """The state of a branch being followed: the current point ``y = (w, lam_scale l)``,
     its tangent, the last point, and what was accepted so far."""
 
-    def __init__(self, sys_: _ArclengthSystem, c: ContinuationSettings, first: BVPResult) -> None:
+    def __init__(
+        self, sys_: _ArclengthSystem, c: StepContinuationSettings, first: BVPResult
+    ) -> None:
         self.sys = sys_
         self.c = c
         w = first.extras["nodes"]
@@ -282,7 +284,7 @@ def continue_branch(
     hom: Homotopy,
     v0_start: Array,
     settings: ShootingSettings | None = None,
-    continuation: ContinuationSettings | None = None,
+    continuation: StepContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
     budget: Budget | None = None,
 ) -> ContinuationResult:
@@ -294,12 +296,12 @@ def continue_branch(
         settings: shooting settings; ``segments`` >= 2 recommended (default 4). Its
             ``timeout_s`` bounds the whole run: the solve at l = 0, the branch and the
             final solve at l = 1 share it.
-        continuation: step sizes and limits (:class:`ContinuationSettings`).
+        continuation: step sizes and limits (:class:`StepContinuationSettings`).
         progress: called with every accepted branch point.
         budget: the budget of a larger solve this run is a stage of (the one that ends
             first applies).
     """
-    c = continuation or ContinuationSettings()
+    c = continuation or StepContinuationSettings()
     final_settings, s = _branch_settings(settings, c)
     t_start = time.perf_counter()
     budget = Budget.of(s.timeout_s, budget)
@@ -352,7 +354,7 @@ def continue_branch(
 
 
 def _branch_settings(
-    settings: ShootingSettings | None, c: ContinuationSettings
+    settings: ShootingSettings | None, c: StepContinuationSettings
 ) -> tuple[ShootingSettings, ShootingSettings]:
     """The settings of the final solve at ``l = 1`` (at least 2 segments) and of the
     branch (integration tolerances no tighter than ``c.path_rtol``)."""
@@ -366,7 +368,7 @@ def _branch_settings(
 
 
 def _follow(
-    tr: _Tracker, c: ContinuationSettings, progress: Callable[[BranchPoint], None] | None
+    tr: _Tracker, c: StepContinuationSettings, progress: Callable[[BranchPoint], None] | None
 ) -> tuple[str, bool, int]:
     """Predict and correct along the branch until it passes ``l = 1``, the step size falls
     below ``c.ds_min``, the budget is spent or ``c.max_steps`` are taken: returns the

@@ -63,7 +63,7 @@ import scipy  # noqa: E402
 from scipy.optimize import fsolve  # noqa: E402
 
 from rotto_dyn.analytic.compass_gait import CompassGait  # noqa: E402
-from rotto_dyn.bifurcation import ContinuationSettings, continue_orbits  # noqa: E402
+from rotto_dyn.bifurcation import OrbitContinuationSettings, continue_orbits  # noqa: E402
 from rotto_dyn.model import load_model  # noqa: E402
 from rotto_dyn.orbit import Orbit, StepMap, StepSettings, find_orbit  # noqa: E402
 from rotto_dyn.params import gravity  # noqa: E402
@@ -277,7 +277,7 @@ def _monodromy_step_s(smap: StepMap, x: np.ndarray, rounds: int) -> list[float]:
 
 def continuation(mode: Mode) -> dict[str, Any]:
     p0 = math.radians(CONTINUATION_START_DEG)
-    settings = ContinuationSettings(
+    settings = OrbitContinuationSettings(
         ds=CONTINUATION_DS, ds_max=CONTINUATION_DS, max_points=mode.points
     )
     base_map = compass_map(p0)

@@ -16,7 +16,7 @@ from rotto_dyn.battery import run_battery
 from rotto_dyn.bifurcation import (
     Bifurcation,
     Branch,
-    ContinuationSettings,
+    OrbitContinuationSettings,
     continue_orbits,
     period_two_branch,
 )
@@ -92,7 +92,7 @@ __all__ = [
     "CompliantGround",
     "ContactModel",
     "ContactError",
-    "ContinuationSettings",
+    "OrbitContinuationSettings",
     "Controller",
     "DimensionError",
     "Event",

@@ -39,8 +39,8 @@ from rotto_dyn.branch import (
     Bifurcation,
     Branch,
     BranchPoint,
-    ContinuationSettings,
     Kind,
+    OrbitContinuationSettings,
     Status,
 )
 from rotto_dyn.branch_file import (
@@ -67,7 +67,7 @@ __all__ = [
     "BranchFile",
     "BranchPoint",
     "BranchRecord",
-    "ContinuationSettings",
+    "OrbitContinuationSettings",
     "Family",
     "FileStatus",
     "Kind",
@@ -132,7 +132,7 @@ def _tangent(M: Array, Pp: Array, previous: Array | None, direction: float) -> A
 
 
 def _correct(
-    tr: _Tracker, y_pred: Array, t: Array, s: ContinuationSettings, Pp: Array | None = None
+    tr: _Tracker, y_pred: Array, t: Array, s: OrbitContinuationSettings, Pp: Array | None = None
 ) -> tuple[Array, Array, float, float, Array, int]:
     """Newton on ``[P_p(x) - x; t . (y - y_pred)] = 0`` from ``y_pred``; returns the point,
     its monodromy, period, residual, the ``dP/dp`` used and the iterations."""
@@ -194,7 +194,7 @@ def _signed(kind: Kind, fq: Floquet) -> float:
 
 
 def _locate(
-    tr: _Tracker, kind: Kind, a: BranchPoint, b: BranchPoint, s: ContinuationSettings
+    tr: _Tracker, kind: Kind, a: BranchPoint, b: BranchPoint, s: OrbitContinuationSettings
 ) -> Bifurcation:
     """Secant search in the arclength between the branch points ``a`` and ``b``."""
     N = a.x.size
@@ -232,7 +232,7 @@ def continue_orbits(
     p0: float,
     p_end: float,
     returns: int = 1,
-    settings: ContinuationSettings | None = None,
+    settings: OrbitContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
     checkpoint: Callable[[Branch], None] | None = None,
     resume: Branch | None = None,
@@ -253,7 +253,7 @@ def continue_orbits(
     ``max_points`` points, or when the step size falls below ``ds_min`` (``"failed"``:
     the message says where and why).
     """
-    s = settings or ContinuationSettings()
+    s = settings or OrbitContinuationSettings()
     wall0 = time.perf_counter()
     tr = _Tracker(family, returns, s.dp)
     if resume is not None and resume.points:
@@ -279,7 +279,7 @@ def _follow(
     tr: _Tracker,
     branch: Branch,
     p_end: float,
-    s: ContinuationSettings,
+    s: OrbitContinuationSettings,
     wall0: float,
     progress: Callable[[BranchPoint], None] | None,
     checkpoint: Callable[[Branch], None] | None,
@@ -349,7 +349,7 @@ def _follow(
 
 
 def _located(
-    tr: _Tracker, last: BranchPoint, pt: BranchPoint, s: ContinuationSettings
+    tr: _Tracker, last: BranchPoint, pt: BranchPoint, s: OrbitContinuationSettings
 ) -> list[Bifurcation]:
     """The bifurcations whose test changes sign (or, for Neimark-Sacker, count) between the
     consecutive points ``last`` and ``pt``, each located between them (one that cannot be
@@ -375,7 +375,7 @@ def period_two_branch(
     family: Family,
     doubling: Bifurcation,
     p_end: float,
-    settings: ContinuationSettings | None = None,
+    settings: OrbitContinuationSettings | None = None,
     progress: Callable[[BranchPoint], None] | None = None,
     checkpoint: Callable[[Branch], None] | None = None,
     resume: Branch | None = None,
@@ -386,7 +386,7 @@ def period_two_branch(
     ``checkpoint`` and ``resume`` as in :func:`continue_orbits`."""
     if doubling.kind != "period_doubling":
         raise OrbitError(f"a period-2 family starts at a period doubling, not at a {doubling.kind}")
-    s = settings or ContinuationSettings()
+    s = settings or OrbitContinuationSettings()
     wall0 = time.perf_counter()
     tr = _Tracker(family, 2, s.dp)
     if resume is not None and resume.points:

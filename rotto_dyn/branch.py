@@ -18,7 +18,7 @@ FINAL: tuple[Status, ...] = ("completed", "max_points", "failed")
 
 
 @dataclass(frozen=True)
-class ContinuationSettings:
+class OrbitContinuationSettings:
     """Step-size and accuracy rules of :func:`continue_orbits`."""
 
     ds: float = 0.02

@@ -14,7 +14,7 @@ from typing import Literal, cast
 import h5py
 import numpy as np
 
-from rotto_dyn.branch import Bifurcation, Branch, BranchPoint, ContinuationSettings, Status
+from rotto_dyn.branch import Bifurcation, Branch, BranchPoint, OrbitContinuationSettings, Status
 from rotto_dyn.files import atomic, package_version
 from rotto_dyn.multibody import Array
 from rotto_dyn.orbit import Floquet, OrbitError, StepSettings
@@ -41,7 +41,7 @@ class BranchRecord:
     """the family's parameter with its unit, e.g. ``"slope [rad]"``"""
     request: Mapping[str, Scalar]
     """the request as its caller states it (``rotto orbit continue``: its options)"""
-    settings: ContinuationSettings
+    settings: OrbitContinuationSettings
     step_settings: StepSettings
 
     def differences(self, other: BranchRecord) -> list[str]:
@@ -236,7 +236,7 @@ def load_branches(path: str | Path) -> BranchFile:
                 parameters_hash=str(a["parameters_hash"]),
                 parameter=str(a["parameter"]),
                 request=json.loads(a["request"]),
-                settings=ContinuationSettings(**json.loads(a["settings"])),
+                settings=OrbitContinuationSettings(**json.loads(a["settings"])),
                 step_settings=StepSettings(**json.loads(a["step_settings"])),
             )
             branches = [_read_branch(f[f"branch_{k}"]) for k in range(int(a["branches"]))]

@@ -25,10 +25,10 @@ import numpy as np
 from rotto_dyn.multibody import Array
 from rotto_dyn.step_map import (
     OrbitError,
-    Step,
     StepError,
     StepEvent,
     StepMap,
+    StepResult,
     StepSettings,
 )
 
@@ -39,7 +39,7 @@ __all__ = [
     "Orbit",
     "OrbitError",
     "OrbitStatus",
-    "Step",
+    "StepResult",
     "StepError",
     "StepEvent",
     "StepMap",
@@ -165,7 +165,7 @@ class Orbit(WithMultipliers):
 
 def _monodromy(
     smap: StepMap, x: Array, method: Monodromy, fd_step: float, fd_order: Literal[2, 4] = 4
-) -> tuple[Step, Array, str, int]:
+) -> tuple[StepResult, Array, str, int]:
     """A step from ``x`` and its monodromy by ``method``; the method's name; steps used."""
     if method == "exact":
         st = smap.step(x, monodromy=True)
@@ -190,7 +190,7 @@ class _Newton:
         again at the end only if the orbit lies far from where it was taken."""
         return self.monodromy == "fd"
 
-    def at(self, x: Array) -> tuple[Step, Array, str, int]:
+    def at(self, x: Array) -> tuple[StepResult, Array, str, int]:
         return _monodromy(self.smap, x, self.monodromy, self.fd_step, self.fd_order)
 
 
@@ -200,7 +200,7 @@ class _Iterate:
     method's name), and the steps spent so far."""
 
     x: Array
-    step: Step
+    step: StepResult
     M: Array
     method: str
     steps: int

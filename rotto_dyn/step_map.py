@@ -20,7 +20,7 @@ Jacobian composed with the projection along the flow onto the guard,
 ``DR (I - f- grad(g)^T / (grad(g) . f-))``. The guards' gradients and the resets'
 Jacobians come from the guards (:class:`rotto_dyn.hybrid.Guard`); where a guard does not
 give them, or a controller gives no torque Jacobian, central differences of those algebraic
-maps are used and :attr:`Step.exact` is False. :meth:`StepMap.monodromy_fd` differences the
+maps are used and :attr:`StepResult.exact` is False. :meth:`StepMap.monodromy_fd` differences the
 whole step map instead (the baseline).
 
 Time restarts at 0 at every step: the modes' controllers should not depend on the clock
@@ -110,7 +110,7 @@ class StepEvent:
 
 
 @dataclass
-class Step:
+class StepResult:
     """One application of the step map."""
 
     x: Array
@@ -352,7 +352,7 @@ class StepMap:
     def __call__(self, x: Array) -> Array:
         return self.step(x).x
 
-    def step(self, x: Array, monodromy: bool = False) -> Step:
+    def step(self, x: Array, monodromy: bool = False) -> StepResult:
         """One application of the map from ``x``; with ``monodromy`` also ``dP/dx``."""
         x = self._check(x).copy()
         s = self.settings
@@ -377,7 +377,7 @@ class StepMap:
                         f"after the period {t:.6g} s the system is in mode {name}, not in "
                         f"the start mode {self.mode}: no fixed-period map there"
                     )
-                return Step(x_minus, t, events, Phi, exact and monodromy, nfev)
+                return StepResult(x_minus, t, events, Phi, exact and monodromy, nfev)
             if guard.reset is None:
                 raise StepError(
                     f"the step ends at guard {guard.name!r} of mode {name} at t = {t:.6g} s "
@@ -407,7 +407,7 @@ class StepMap:
             if closing:
                 returns += 1
             if final:
-                return Step(x_plus, t, events, Phi, exact and monodromy, nfev)
+                return StepResult(x_plus, t, events, Phi, exact and monodromy, nfev)
             name, x = r.mode, x_plus
 
     def _segment(

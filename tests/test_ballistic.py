@@ -13,8 +13,8 @@ from scipy.optimize import root
 from ballistic.compass import linear_symmetric_step
 from ballistic.continuation import (
     ContinuationResult,
-    ContinuationSettings,
     Homotopy,
+    StepContinuationSettings,
     continue_branch,
 )
 from ballistic.dofsets import stage_stance
@@ -229,7 +229,9 @@ def test_continuation_passes_the_fold_and_reports_it(five: FiveLinkStep) -> None
     pa, pb = five.problem(np.radians(1.0)), five.problem(np.radians(12.0))
     hom = Homotopy(pa, pb)
     v0 = LinearisedModel(pa.body).initial_velocity(pa.q0, pa.qT, pa.T)
-    res = continue_branch(hom, v0, ShootingSettings(segments=4), ContinuationSettings(max_steps=30))
+    res = continue_branch(
+        hom, v0, ShootingSettings(segments=4), StepContinuationSettings(max_steps=30)
+    )
     assert len(res.turning_points) == 1, res.message
     fold_deg = 1.0 + 11.0 * res.turning_points[0]
     assert 5.0 < fold_deg < 5.7

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.special import ellipk
 
-from rotto_dyn.bifurcation import ContinuationSettings, continue_orbits
+from rotto_dyn.bifurcation import OrbitContinuationSettings, continue_orbits
 from rotto_dyn.hybrid import Mode
 from rotto_dyn.model import load_model
 from rotto_dyn.orbit import StepMap, find_orbit, floquet
@@ -95,7 +95,7 @@ def test_vlp_cycles_continue_in_the_energy_set_point() -> None:
         np.array(start["state"]),
         0.3,
         0.6,
-        settings=ContinuationSettings(ds=0.05, ds_max=0.1, tol=1e-9),
+        settings=OrbitContinuationSettings(ds=0.05, ds_max=0.1, tol=1e-9),
     )
     assert branch.status == "completed", branch.message
     assert len(branch.points) >= 3 and branch.bifurcations == []

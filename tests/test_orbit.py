@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rotto_dyn.analytic.compass_gait import CompassGait
-from rotto_dyn.bifurcation import ContinuationSettings, continue_orbits, period_two_branch
+from rotto_dyn.bifurcation import OrbitContinuationSettings, continue_orbits, period_two_branch
 from rotto_dyn.hybrid import Guard, Mode
 from rotto_dyn.impact import ImpactMap, SwingImpact
 from rotto_dyn.model import load_model
@@ -193,7 +193,7 @@ def test_rimless_wheel_multiplier_is_flat_along_continuation_in_slope() -> None:
         np.array([-math.pi / 8, omega0]),
         0.08,
         0.25,
-        settings=ContinuationSettings(ds=0.02, ds_max=0.05),
+        settings=OrbitContinuationSettings(ds=0.02, ds_max=0.05),
     )
     assert branch.status == "completed", branch.message
     assert len(branch.points) >= 4 and branch.p[-1] >= 0.25
@@ -291,7 +291,7 @@ def test_compass_gait_period_doubling_and_the_period_two_branch() -> None:
     born there is made of fixed points of P^2 that are not fixed points of P, checked with
     the hand-written map."""
     family = lambda s: PassiveWalker(load_model("compass_gait", slope=s)).step_map()  # noqa: E731
-    settings = ContinuationSettings(ds=0.01, ds_max=0.05)
+    settings = OrbitContinuationSettings(ds=0.01, ds_max=0.05)
     branch = continue_orbits(
         family, COMPASS_GUESS, math.radians(3.0), math.radians(4.7), settings=settings
     )
@@ -395,7 +395,7 @@ def test_a_neimark_sacker_point_is_found_on_a_forced_self_excited_pendulum() -> 
 
     start = find_orbit(family(1.2), np.zeros(2), tol=1e-11)
     assert start.converged and start.stable
-    settings = ContinuationSettings(ds=0.05, ds_max=0.1, tol=1e-10)
+    settings = OrbitContinuationSettings(ds=0.05, ds_max=0.1, tol=1e-10)
     branch = continue_orbits(family, start.x, 1.2, 0.4, settings=settings)
     assert branch.status == "completed", branch.message
     (ns,) = branch.bifurcations

@@ -27,7 +27,7 @@ from rotto_dyn.analytic.simplest_walker import (
 )
 from rotto_dyn.bifurcation import (
     Branch,
-    ContinuationSettings,
+    OrbitContinuationSettings,
     continue_orbits,
     period_two_branch,
 )
@@ -249,15 +249,15 @@ def test_the_offset_is_first_order_in_beta(
 
 
 @pytest.fixture(scope="module")
-def doubling(orbits: dict[str, Orbit]) -> tuple[Branch, ContinuationSettings]:
+def doubling(orbits: dict[str, Orbit]) -> tuple[Branch, OrbitContinuationSettings]:
     """Continuation in slope from 0.009 along the long-period gait."""
-    settings = ContinuationSettings(ds=0.01, ds_max=0.05)
+    settings = OrbitContinuationSettings(ds=0.01, ds_max=0.05)
     branch = continue_orbits(family, orbits["long"].x, SLOPE, 0.016, settings=settings)
     return branch, settings
 
 
 def test_long_period_gait_loses_stability_by_period_doubling(
-    doubling: tuple[Branch, ContinuationSettings], reference: dict[str, Gait]
+    doubling: tuple[Branch, OrbitContinuationSettings], reference: dict[str, Gait]
 ) -> None:
     """One bifurcation between 0.009 and 0.016, a period doubling, at the reference's slope
     (where its multiplier crosses -1, by Brent's method) to the multipliers' O(beta) over
@@ -281,7 +281,7 @@ def test_long_period_gait_loses_stability_by_period_doubling(
 
 
 def test_period_two_gaits_beyond_the_doubling(
-    doubling: tuple[Branch, ContinuationSettings],
+    doubling: tuple[Branch, OrbitContinuationSettings],
 ) -> None:
     """The period-2 branch born at the doubling: each of its points is a fixed point of the
     reference map applied twice (to O(beta)) and not of the map applied once; the branch is

@@ -280,7 +280,7 @@ def _follow_branches(
 
 
 def cmd_continue(args: argparse.Namespace) -> int:
-    from rotto_dyn.bifurcation import ContinuationSettings
+    from rotto_dyn.bifurcation import OrbitContinuationSettings
     from rotto_dyn.model import load_model
 
     path = continue_outputs(args)
@@ -292,7 +292,7 @@ def cmd_continue(args: argparse.Namespace) -> int:
 
         return PassiveWalker(load_model(args.target, slope=s)).step_map()  # bundled walkers
 
-    settings = ContinuationSettings(
+    settings = OrbitContinuationSettings(
         ds=args.ds, ds_max=max(args.ds, 5 * args.ds), max_points=args.max_points
     )
     request = continue_request(args, guess)
