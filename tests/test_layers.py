@@ -1,9 +1,11 @@
 """The layers of DESIGN.md hold: data flows one way, and no module imports itself back.
 
 Ranks, lowest first: ``rotto_dyn`` (models on Pinocchio), ``ballistic`` (ballistic steps),
-``walking`` (controllers, scenarios), ``walking.viz`` (motion, plots, viewer), ``walking.cli``
-(the command line). A module may import its own rank or lower ones, never a higher one,
-whether the import is at the top, inside a function or only for type checking.
+``walking`` (the oscillators of chapters 2-4 and what they share with the walkers),
+``walking.walkers`` (chapter 5's walkers and their engines, built on the oscillators' laws),
+``walking.viz`` (motion, plots, viewer), ``walking.cli`` (the command line). A module may
+import its own rank or lower ones, never a higher one, whether the import is at the top,
+inside a function or only for type checking.
 
 Cycles are looked for among the imports that run (type-checking-only imports never
 execute); ``from pkg import name`` counts as importing ``pkg.name`` when that is a module.
@@ -17,8 +19,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("rotto_dyn", "ballistic", "walking")
 RANKS = (
-    ("walking.cli", 4),
-    ("walking.viz", 3),
+    ("walking.cli", 5),
+    ("walking.viz", 4),
+    ("walking.walkers", 3),
     ("walking", 2),
     ("ballistic", 1),
     ("rotto_dyn", 0),
@@ -134,6 +137,7 @@ def test_no_import_cycle() -> None:
 
 def test_the_checks_can_fail() -> None:
     """The two checks catch what they look for: an upward edge and a cycle."""
-    assert rank("walking.viz.plots") == 3 > rank("ballistic.gait") == 1
+    assert rank("walking.viz.plots") == 4 > rank("ballistic.gait") == 1
+    assert rank("walking.walkers.spatial.walk") == 3 > rank("walking.oscillators.vlp") == 2
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
