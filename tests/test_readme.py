@@ -17,6 +17,7 @@ PUBLIC = (
     "rotto_dyn.testing",
     "ballistic",
     "walking",
+    "walking.walkers",
     "walking.walkers.sagittal",
     "walking.walkers.spatial",
     "walking.viz",

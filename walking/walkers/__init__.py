@@ -18,7 +18,9 @@ from walking.walkers.walker import (
     WalkError,
     WalkStart,
     WalkSummary,
+    check_walk,
     parse_push,
+    thesis_table,
 )
 
 __all__ = [
@@ -30,5 +32,7 @@ __all__ = [
     "WalkStart",
     "WalkSummary",
     "Walker",
+    "check_walk",
     "parse_push",
+    "thesis_table",
 ]
