@@ -77,9 +77,9 @@ from walking.walkers.spatial.robot import KNEE_BENT, LegGains, Rotto3D, Sway
 #: the thesis's step amplitude [rad]: a 9 cm step on ROTTO's 0.66 m hip-to-sole legs,
 #: ``2 asin(0.045 / 0.66)``
 THESIS_AMPLITUDE = 2.0 * math.asin(0.045 / 0.66)  # = step_angle(0.09)
-#: the step amplitude ``A`` [rad]: 0.6 of the thesis's, a 5.4 cm step (measured, at 1.5 J:
-#: with the thesis's 9 cm the steps grow to 8-10 cm, a landing stalls the rocking on both
-#: soles and the robot falls over sideways after 8.4 s; at 0.6 it walked the 12 s run)
+#: the step amplitude ``A`` [rad]: 0.6 of the thesis's, a 5.4 cm step (the thesis's 9 cm
+#: made the robot fall sideways: BENCHMARKS.md, "The walks' constants: the measurements behind
+#: them")
 STEP_AMPLITUDE = 0.6 * THESIS_AMPLITUDE
 #: a constant energy set point is reached along a ramp of this length from standing [s]
 #: (assumed; the thesis's robot "starts to move from a vertical position slowly gaining
@@ -95,19 +95,14 @@ LEAN_SWAP = math.radians(0.05)
 #: the stance times the step's clock accepts [s]
 STANCE = (0.2, 1.0)
 #: the stance time the step's clock expects moves this far towards the last stance's at
-#: each support change; 0: it stays at :data:`walking.walkers.spatial.frontal.HALF_SWING`. Measured
-#: at 1.5 J on the library's 9.3 cm step (``bench/floquet3d.py``): at 0.5 (the mean of the
-#: last stance and the one expected) the walk's stride map has a multiplier of 1.65, its
-#: stances grow long and short in turn and the robot fell at 22.3 s; at 0.2 it walked 30 s
-#: with its stances drifting longer (0.52 to 0.60 s over the last 6 s); at 0 it walked 30 s
-#: at 0.083 m/s, its stances 0.50-0.51 s
+#: each support change; 0: it stays at :data:`walking.walkers.spatial.frontal.HALF_SWING`
+#: (a clock that follows the last stance makes the stride map unstable:
+#: BENCHMARKS.md, "The walks' constants: the measurements behind them")
 STANCE_WEIGHT = 0.0
 #: the thesis's swing knee bend [rad]
 THESIS_KNEE = math.radians(7.0)
-#: the swing knee's bend at mid-stance [rad] (assumed: 35 deg. Measured at 1.5 J over 20 s:
-#: with the thesis's 7 deg the swing sole clears the ground by 5 mm, the steps scuff, and the
-#: robot fell at 13.0 s; with 25 deg and 35 deg it walked the 20 s, at 35 deg the more
-#: regularly)
+#: the swing knee's bend at mid-stance [rad] (assumed: 35 deg; with the thesis's 7 deg the
+#: steps scuff: BENCHMARKS.md, "The walks' constants: the measurements behind them")
 KNEE = math.radians(35.0)
 
 
@@ -149,11 +144,9 @@ class Pacing:
 #: pitch rate is an IMU's reading): the robot on its compliant soles rocks in pitch like an
 #: underdamped spring (wood under one sole against gravity: about 460 N m/rad on the robot's
 #: 8.7 kg m^2 about the ankle, 7 rad/s), and the ankle's set point moved by ``c theta'``
-#: adds ``K_p c`` of damping, half the critical 127 N m s/rad at ``c = 0.04 s``. Measured:
-#: a 3 N s forward push at 8 s, without it, pitches the robot onto its toes and it rebounds
-#: onto its heels and topples backwards 1.8 s later; with it, the walk goes on (9 forward
-#: steps in the 6 s after), and the unpushed 20 s walk is unchanged within 2.3 % in speed
-#: (0.0682 against 0.0698 m/s)
+#: adds ``K_p c`` of damping, half the critical 127 N m s/rad at ``c = 0.04 s`` (what it
+#: does to a push and to the unpushed walk: BENCHMARKS.md, "The walks' constants: the measurements
+#: behind them")
 PITCH_DAMPING = 0.04
 
 
@@ -161,7 +154,8 @@ PITCH_DAMPING = 0.04
 MAX_TURN = math.radians(10.0)
 #: a walk commanded by speed steps its full step once ``r_f`` is above this (below, the
 #: rocking is starting: a fraction ``r_f / STEPPING`` of it), and its speed loop runs only
-#: above it (measured at 1.5 J: ``r_f`` settles at 0.66-0.70)
+#: above it (below where ``r_f`` settles: BENCHMARKS.md, "The walks' constants: the measurements
+#: behind them")
 STEPPING = 0.5
 #: the leg's length from hip to sole [m] that turns a step length into a step angle
 LEG = 0.66
@@ -220,9 +214,8 @@ SPEED_RATE = 0.3
 #: the step scale's range (the walked step within a factor of two of the command's)
 SCALE_RANGE = (0.5, 2.0)
 #: the speed loop runs from this time on [s]: the energy set point has ramped up
-#: (:data:`RAMP`, 3 s) and the steps come in over the next 3 s (measured at 1.5 J: the
-#: speed is within 10 % of its steady value from 6 s); before, the loop would wind up on
-#: the start's slowness
+#: (:data:`RAMP`, 3 s) and the steps come in over the next 3 s; before, the loop would wind
+#: up on the start's slowness (BENCHMARKS.md, "The walks' constants: the measurements behind them")
 LOOP_START = 6.0
 
 

@@ -56,15 +56,11 @@ if TYPE_CHECKING:
 
 #: how often a controller of the leg loops' set points is called [s]: MuJoCo runs the
 #: loops themselves at every step (:func:`mujoco_model`'s position servos) on set points held
-#: between calls. Measured on 6 s of frontal rocking at 1.5 J (the reaching law): called
-#: every 0.25 and 0.5 ms, the last 2 s's amplitude and mean energy are those of a call at
-#: every step (5e-5 s) within 0.003 deg and 3 mJ, at a quarter of the wall time; every 1 ms
-#: the robot hops (both soles off the ground) 45 ms after the start
+#: between calls (every 1 ms the robot hops: BENCHMARKS.md, "The walks' constants: the measurements
+#: behind them")
 CONTROL_STEP = 5e-4
-#: the time MuJoCo's contacts get to settle under the standing robot [s]. Measured: from
-#: :meth:`MujocoRotto.standing_start` the pelvis drops 3.7 mm within 0.1 s, then the robot
-#: rocks fore and aft on its soles (the pelvis 0.3 mm from its final place at 2 s, 0.1 mm
-#: at 3 s, 2e-3 mm at 5 s)
+#: the time MuJoCo's contacts get to settle under the standing robot [s] (BENCHMARKS.md, "The
+#: walks' constants: the measurements behind them")
 SETTLE = 3.0
 
 

@@ -25,15 +25,11 @@ The model (:func:`mujoco_model`):
   20 ms, critically damped), ``solimp = (0.9, 0.95, 0.001, 0.5, 2)``, ``impratio = 1``,
   the Newton solver. They are left alone on purpose: this engine cross-checks rotto's
   ground with a contact model that owes it nothing, so none of its numbers is tuned to
-  rotto's. Measured on the standing robot: the soles sink 3.7 mm at the heel and 1.6 mm
-  at the toe, where rotto's wood sinks them 3.0 and 1.3 mm.
+  rotto's.
 
-Measured with the pyramidal cone (``cone="pyramidal"``), everything else the same: the
-contact is stiffer (the soles sink 1.9 and 0.9 mm), the frontal rocking of
-``tests/test_spatial_mujoco.py`` has a period of 0.885 s against 1.03 s with the elliptic
-cone and 1.02-1.05 s in rotto, the robot hops (both feet off) twice in the first 0.35 s,
-and it turns by 3.5 deg and creeps 77 mm backwards in 6 s (elliptic cone 0.1 deg and
-16 mm, rotto 0.02 deg and 10 mm).
+What the pyramidal cone (``cone="pyramidal"``) does to the standing robot and its rocking,
+and how deep the soles sink on each engine: BENCHMARKS.md, "The walks' constants: the
+measurements behind them".
 """
 
 from __future__ import annotations
@@ -61,24 +57,14 @@ SOLE_HALF_THICKNESS = 5e-3
 #: the sole boxes' torsional and rolling friction, MuJoCo's defaults (unused: the contacts
 #: have three dimensions, normal and two tangential)
 SPIN_ROLL = (0.005, 0.0001)
-#: MuJoCo's step [s]. The leg loops enter as forces held over a step, so their damping is
-#: explicit: on a foot off the ground (0.5 kg, 9.2e-4 kg m^2 about the ankle roll axis) a
-#: step above ``2 J / K_D = 9.2e-5 s`` is unstable. Measured on the frontal rocking from
-#: standing, logging every step: at 9e-5, 1e-4 and 1.2e-4 s the lifted foot's loops fall
-#: into a two-step cycle (torques jumping between +100 and -100 N m at every step), with
-#: Euler and RK4 alike (RK4 evaluates MuJoCo's forces four times a step, but the loops'
-#: torque stays the one of the step's start); at 8e-5 s stable, at 6e-5 and 5e-5 s clean
-#: (the torques' second differences below 0.01 N m in 99 % of the steps). Six seconds of
-#: rocking at 2.5e-5, 5e-5 and 8e-5 s agreed to 2 ms in the period, 0.01 deg in the
-#: amplitude and 5 mJ in the cycles' mean energy. 5e-5 s keeps a factor 1.8 from the
-#: limit.
+#: MuJoCo's step [s]. Loops whose forces are held over a step have explicit damping: on a
+#: foot off the ground (0.5 kg, 9.2e-4 kg m^2 about the ankle roll axis) a step above
+#: ``2 J / K_D = 9.2e-5 s`` is unstable; 5e-5 s keeps a factor 1.8 from that limit
+#: (BENCHMARKS.md, "The walks' constants: the measurements behind them")
 TIMESTEP = 5e-5
-#: MuJoCo's integrator: Euler (MuJoCo's semi-implicit default). Implicitfast gave the same
-#: states (to 3e-8 rad over 2 s of rocking: it treats implicitly only velocity-dependent
-#: forces MuJoCo knows of, and there are none here); RK4 the same figures at 1.4 times the
-#: wall time, with the same step limit (:data:`TIMESTEP`). Wall time at 5e-5 s on one
-#: core: about 1.0-1.2 s per simulated second standing, 2-3 s rocking (the controller's Python,
-#: mostly its energy, costs more than MuJoCo's 27 us a step).
+#: MuJoCo's integrator: Euler (MuJoCo's semi-implicit default; implicitfast and RK4 gave
+#: the same states, RK4 at more wall time: BENCHMARKS.md, "The walks' constants: the measurements
+#: behind them")
 INTEGRATOR = "euler"
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
