@@ -22,7 +22,7 @@ from rotto_dyn.errors import RottoError
 from rotto_dyn.model import RobotModel
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.params import parameters
-from rotto_dyn.urdf_graph import graph_from_urdf, rebuild_inertias
+from rotto_dyn.urdf_graph import copy_armature, graph_from_urdf, rebuild_inertias
 
 G = pin.graph
 Plane = Literal["frontal", "sagittal"]
@@ -84,6 +84,7 @@ def floating_model(robot: RobotModel, base: list[tuple[str, object]], name: str)
         graph.addJoint(joint, kind, parent, pin.SE3.Identity(), child, pin.SE3.Identity())
     model, _ = G.buildModelWithBuildInfo(graph, chain[0], pin.SE3.Identity())
     rebuild_inertias(model, robot.link_inertias)
+    copy_armature(model, robot.model)
     model.gravity = robot.model.gravity
     model.name = f"{robot.name}/{name}"
     return model

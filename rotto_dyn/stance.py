@@ -24,7 +24,7 @@ import pinocchio as pin
 from rotto_dyn.errors import RottoError
 from rotto_dyn.multibody import Array, MultiBody
 from rotto_dyn.spec import PIVOT_AXES
-from rotto_dyn.urdf_graph import rebuild_inertias, set_limits
+from rotto_dyn.urdf_graph import copy_armature, rebuild_inertias, set_limits
 
 if TYPE_CHECKING:
     from rotto_dyn.model import RobotModel
@@ -77,6 +77,7 @@ class StanceModel(MultiBody):
         self.pivot: str | None = f"{side}_foot_pivot" if contact.kind == "point" else None
         model, info = _rooted(chart_graph, self.foot, self.axes, self.pivot)
         rebuild_inertias(model, floating.link_inertias)
+        copy_armature(model, floating.model)
         model.gravity = floating.model.gravity
         model.name = f"{floating.name}/{side}_stance"
         super().__init__(model, model.name)

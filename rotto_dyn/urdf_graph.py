@@ -111,6 +111,27 @@ def rebuild_inertias(model: pin.Model, link_inertias: Mapping[str, pin.Inertia])
         model.inertias[j] = sums[j]
 
 
+def copy_armature(model: pin.Model, source: pin.Model) -> None:
+    """Give ``model``'s joints the armature (rotor inertia through the gearbox [kg m^2])
+    of ``source``'s joints of the same name: a stance or floating model built from the
+    robot's graph has the robot's motors, whichever way it traverses a joint (a rotor's
+    inertia is about the joint's axis, between its two links). Joints that ``source`` lacks
+    (a stance model's foot pivot, a floating model's base) keep none."""
+    armature = model.armature.copy()
+    for j in range(1, model.njoints):
+        name = model.names[j]
+        if not source.existJointName(name):
+            continue
+        theirs = source.joints[source.getJointId(name)]
+        mine = model.joints[j]
+        if theirs.nv != mine.nv:
+            raise ValueError(f"joint {name!r}: {mine.nv} DOF here, {theirs.nv} in the robot")
+        armature[mine.idx_v : mine.idx_v + mine.nv] = source.armature[
+            theirs.idx_v : theirs.idx_v + theirs.nv
+        ]
+    model.armature = armature
+
+
 def urdf_limits(urdf: yourdfpy.URDF) -> dict[str, tuple[float, float]]:
     """Joint -> (lower, upper) position limits [rad or m] of the URDF's limited joints."""
     out = {}

@@ -108,3 +108,19 @@ def test_walk3d_benchmark_quick(tmp_path: Path) -> None:
         rows["mujoco-every-step"]["distance_m"], abs=HELD_WALK
     )
     assert "x real time" in stdout and "rotto/MuJoCo" in stdout and "speed-ups" in stdout
+
+
+def test_armature3d_benchmark_quick(tmp_path: Path) -> None:
+    """Both engines walk with and without leg rotors (0 and 0.1 kg m^2, 0.5 s): the rotors
+    reach each engine (on rotto's the stiff mode of the light feet slows and the adaptive
+    integrator takes fewer right-hand sides, measured 3.7 times fewer; MuJoCo's fixed-step
+    walk moves otherwise, to the bit the same without them), and the table's ratios are the
+    rows' real-time factors over their engine's at 0."""
+    stdout, data = run_bench("armature3d.py", tmp_path / "armature3d.json")
+    rows = {(r["engine"], r["armature"]): r for r in data["rows"]}  # type: ignore[index]
+    assert set(rows) == {("rotto", 0.0), ("rotto", 0.1), ("mujoco", 0.0), ("mujoco", 0.1)}
+    assert all(r["status"] == "walking" and r["realtime"] > 0 for r in rows.values())
+    assert rows["rotto", 0.1]["rhs_or_steps"] < rows["rotto", 0.0]["rhs_or_steps"]
+    assert rows["mujoco", 0.1]["mean_energy_J"] != rows["mujoco", 0.0]["mean_energy_J"]
+    ratio = rows["rotto", 0.1]["realtime"] / rows["rotto", 0.0]["realtime"]
+    assert f"| {ratio:.2f} |" in stdout

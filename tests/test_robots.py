@@ -489,3 +489,47 @@ def test_a_hostile_spec_is_a_spec_error_or_a_spec(changes: dict[str, object]) ->
     except SpecError:
         return
     assert RobotSpec.from_dict(spec.as_dict(), "again") == spec
+
+
+#: a stance or floating model's mass matrix with the spec's armature, less the same model's
+#: without it, against the armature on the motors' diagonal (round-off of one crba)
+ATOL_ARMATURE = 1e-12
+#: a passive swing's energy (kinetic with the rotors' ``I_a q'^2 / 2``) over 1 s [J]: the
+#: integrator's tolerance (rtol 1e-10)
+ATOL_SWING_ENERGY = 1e-6
+
+
+def test_the_specs_armature_reaches_the_stance_and_floating_models() -> None:
+    """A spec's armature (rotor inertia through the gearbox) is each motor's: the stance
+    models (one per foot, the joints traversed from the foot) and the floating models that
+    walkers and the compliant ground build carry it, by joint name, as ``I_a`` on the
+    joint's diagonal entry of ``M(q)`` and nothing else; a passive swing of the stance model
+    then conserves the energy with the rotors' kinetic energy in it. (It was once dropped:
+    a walk with armature ran without it, silently.)"""
+    from rotto_dyn.compliant import planar_floating
+    from rotto_dyn.hybrid import Mode, SimulationSettings, simulate
+
+    armature = {"left_knee_pitch": 0.05, "right_hip_pitch": 0.02}
+    robot = load_robot("five_mass", armature=armature)
+    bare = load_robot("five_mass")
+    rng = np.random.default_rng(SEED)
+    models = [(robot.stance(side), bare.stance(side)) for side in ("left", "right")] + [
+        (planar_floating(robot, "sagittal"), planar_floating(bare, "sagittal"))
+    ]
+    for body, reference in models:
+        expected = np.zeros(body.nv)
+        for name, value in armature.items():
+            expected[body.idx_v(name)] = value
+        assert expected.sum() == pytest.approx(sum(armature.values()))
+        for _ in range(3):
+            q = rng.uniform(-0.4, 0.4, body.nq)
+            added = body.mass_matrix(q) - reference.mass_matrix(q)
+            np.testing.assert_allclose(added, np.diag(expected), atol=ATOL_ARMATURE)
+    stance = robot.stance("left")
+    s = SimulationSettings(dt_log=1e-2, rtol=1e-10, atol=1e-10, method="DOP853")
+    log = simulate({"swing": Mode("swing", stance)}, "swing", rng.uniform(-0.3, 0.3, 5),
+                   rng.uniform(-1.0, 1.0, 5), 1.0, settings=s)  # fmt: skip
+    assert log.status == "completed"
+    assert np.ptp(log.energy) < ATOL_SWING_ENERGY
+    rotors = 0.5 * sum(v * log.v[0, stance.idx_v(n)] ** 2 for n, v in armature.items())
+    assert rotors > 1e-3  # the rotors' share of the energy is not negligible here

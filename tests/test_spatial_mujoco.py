@@ -155,6 +155,20 @@ def test_energies_match_pinocchio(
         V_prev = (V, V_ours)
 
 
+def test_both_engines_carry_the_rotors_armature(robot: Rotto3D, rng: np.random.Generator) -> None:
+    """``Rotto3D(armature=I_a)`` gives each leg motor a rotor: on both engines the kinetic
+    energy is the armature-free robot's plus ``I_a v_j^2 / 2`` over the leg joints (MuJoCo's
+    from its own mass matrix, rotto's from Pinocchio's)."""
+    rotors = Rotto3D("wood", armature=0.05)
+    theirs = MujocoRotto(rotors)
+    for _ in range(N_STATES):
+        q, v = random_state(robot, rng)
+        extra = 0.5 * 0.05 * float(np.sum(v[robot.legs] ** 2))
+        bare = robot.body.kinetic_energy(q, v)
+        assert rotors.body.kinetic_energy(q, v) == pytest.approx(bare + extra, rel=RTOL_ENERGY)
+        assert theirs.energies(q, v)[0] == pytest.approx(bare + extra, rel=RTOL_ENERGY)
+
+
 # ------------------------------------------------------------------ standing
 def test_standing_holds_still_on_both_soles(robot: Rotto3D, engine: MujocoRotto) -> None:
     ref = robot.posture()

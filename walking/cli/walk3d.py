@@ -15,7 +15,7 @@ from walking.cli.options import EXIT_FAILED, EXIT_OK, jsonable, number, output
 #: the options that make a ROTTO walk what it is: a walk resumes only the same request
 _REQUEST = (
     "gait", "group", "constraint", "library", "step_length", "step_time", "energy", "schedule",
-    "law", "ground", "push", "speed", "slope", "turn",
+    "law", "ground", "push", "speed", "slope", "turn", "armature",
 )  # fmt: skip
 
 
@@ -73,7 +73,7 @@ def _walker(args: argparse.Namespace) -> tuple[Any, Any, Any]:
             print(f"speed command: {plan.describe()}", file=sys.stderr)
         elif step is not None:
             print(f"{step.describe()} ({_asked(args, step)})", file=sys.stderr)
-    robot = Rotto3D(args.ground, slope=math.radians(args.slope))
+    robot = Rotto3D(args.ground, slope=math.radians(args.slope), armature=args.armature)
     law = LAWS[args.law]
     walker = RottoWalker.of(robot, setpoint, law=law, constraint=constraint, shape=shape, plan=plan)
     return walker, step, plan
@@ -151,6 +151,7 @@ def _metrics(
     m["ground"] = args.ground
     m["slope_deg"] = args.slope
     m["turn_deg_s"] = args.turn
+    m["armature_kg_m2"] = args.armature
     m["summary"] = walk_summary(m).to_dict()
     if args.compare:
         m["thesis"] = [r.to_dict() for r in thesis_rows(m)]
@@ -399,6 +400,14 @@ def _where(rotto: argparse.ArgumentParser) -> None:
         help="turn at this yaw rate [deg/s], to the left for a positive rate (beyond the "
         "thesis): each step's swing foot is placed turned by the rate times the 0.5 s "
         "stance and the support hip turns the pelvis after it (default 0)",
+    )
+    rotto.add_argument(
+        "--armature",
+        type=number(0.0, 10.0),
+        default=0.0,
+        metavar="KG_M2",
+        help="each leg motor's rotor inertia through its gearbox [kg m^2], on both engines "
+        "(default 0: the thesis gives none; BENCHMARKS.md says what 0.01 and 0.1 change)",
     )
     rotto.add_argument(
         "--slope",

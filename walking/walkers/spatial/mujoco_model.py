@@ -10,7 +10,8 @@ The model (:func:`mujoco_model`):
 * a free joint on the root link (the pelvis);
 * joint limits off: rotto's dynamics has none;
 * rotto's gravity (``rotto_dyn.params.gravity()`` along ``-z``, tilted on a slope:
-  :class:`walking.walkers.spatial.robot.Rotto3D`); no armature, damping or joint friction;
+  :class:`walking.walkers.spatial.robot.Rotto3D`); the joints' armature rotto's model's
+  (``Rotto3D(armature=...)``, 0 by default); no damping or joint friction;
 * a ground plane ``z = 0`` and, on each sole frame, a box over the sole of
   :func:`rotto_dyn.contact3d.sole_points` (``foot_length`` by ``foot_width``, centred
   ``foot_forward`` ahead of the ankle), its bottom face the sole plane, reaching
@@ -125,8 +126,11 @@ def mujoco_model(
     spec.option.integrator = INTEGRATORS[integrator]
     spec.option.cone = CONES[cone]
     spec.option.gravity = [float(x) for x in robot.body.model.gravity.linear]  # a slope's tilt
+    body = robot.body.model
     for joint in spec.joints:
         joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        if body.existJointName(joint.name):  # the rotors of rotto's model (its armature)
+            joint.armature = float(body.armature[body.joints[body.getJointId(joint.name)].idx_v])
     spec.body(robot.robot.root_link).add_freejoint(name=ROOT_JOINT)
     spec.worldbody.add_geom(
         name="ground",

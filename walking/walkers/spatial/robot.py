@@ -31,7 +31,7 @@ from scipy.optimize import root
 from rotto_dyn.compliant import Ground
 from rotto_dyn.contact3d import SoleContact, SpatialFloating, spatial_floating
 from rotto_dyn.hybrid import Mode, SimLog, SimulationSettings, simulate
-from rotto_dyn.model import load_model
+from rotto_dyn.model import load_model, load_robot
 from rotto_dyn.multibody import Array
 from rotto_dyn.params import gravity
 from walking.errors import ControllerError
@@ -49,6 +49,9 @@ UPPER_BODY = (
     *(f"{s}_elbow_pitch" for s in SIDES),
 )
 SURFACES = ("wood", "carpet")
+#: each leg motor's rotor inertia through its gearbox [kg m^2] (assumed: 0, the thesis gives
+#: none; ``Rotto3D(armature=...)`` sets it, both engines honour it)
+ARMATURE = 0.0
 #: the knees' bend when the robot rocks and walks [rad] (assumed, 3 deg: with straight legs
 #: the rocking robot's knees were pushed 0.13 deg past their straight stop)
 KNEE_BENT = 0.05
@@ -132,7 +135,11 @@ class Rotto3D:
     """ROTTO's legs on a compliant ground (module docstring)."""
 
     def __init__(
-        self, surface: str | Ground = "wood", gains: LegGains | None = None, slope: float = 0.0
+        self,
+        surface: str | Ground = "wood",
+        gains: LegGains | None = None,
+        slope: float = 0.0,
+        armature: float | Mapping[str, float] = ARMATURE,
     ) -> None:
         if isinstance(surface, Ground):
             self.ground, self.surface = surface, "custom"
@@ -143,11 +150,21 @@ class Rotto3D:
         if not self.ground.stiffness > 0:
             raise ControllerError("a compliant ground needs a positive stiffness")
         self.gains = gains or LegGains()
-        robot = load_model("rotto")
+        leg_names = [f"{s}_{j}" for s in SIDES for j in LEG]
+        rotors = (
+            {n: float(armature) for n in leg_names}
+            if isinstance(armature, int | float)
+            else dict(armature)
+        )
+        self.armature = rotors
+        """each leg motor's rotor inertia through its gearbox [kg m^2] (:data:`ARMATURE`)"""
+        robot = (
+            load_robot("rotto", armature=rotors) if any(rotors.values()) else load_model("rotto")
+        )
         self.robot = robot.locked_variant({j: 0.0 for j in UPPER_BODY})
         self.body: SpatialFloating = spatial_floating(self.robot)
         self.contact = SoleContact(self.body, FEET, self.ground, slip_speed=SLIP_SPEED)
-        self.leg_names = [f"{s}_{j}" for s in SIDES for j in LEG]
+        self.leg_names = leg_names
         self.legs = np.array(self.body.joint_index(self.leg_names))
         self.mass = self.body.total_mass
         if not (math.isfinite(slope) and abs(slope) <= MAX_SLOPE):
