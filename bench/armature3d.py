@@ -4,7 +4,8 @@ motors' armature (their rotor inertia through the gearbox), on both engines.
 Each walk is ``rotto walk rotto``'s default (1.5 J, the walk's own step) from standing on
 wood, the twelve leg joints given the armature ``I_a`` [kg m^2] (``Rotto3D(armature=I_a)``;
 the thesis gives none, 0 is the toolkit's default), run on rotto's engine and on MuJoCo's
-through the engine interface. The walks run in parallel processes (``--workers``); each
+through the engine interface. The walks run as a batch on parallel processes
+(:func:`walking.walkers.batch.run_batch`, ``--workers``), its throughput printed; each
 row's wall time is its own process's, so ratios between rows of one run compare like with
 like (the machine is shared: read the ratios, not the seconds).
 
@@ -20,7 +21,6 @@ import os
 import platform
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -45,6 +45,7 @@ def _walk(job: dict[str, Any]) -> dict[str, Any]:
     m = summary(run, job["engine"], wall)
     return dict(
         job,
+        simulated_s=job["seconds"],
         wall_s=wall,
         realtime=job["seconds"] / wall,
         status=m["status"],
@@ -79,10 +80,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.workers} processes; python {platform.python_version()}",
         flush=True,
     )
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(_walk, jobs))
-    wall = time.perf_counter() - t0
+    from walking.walkers.batch import run_batch
+
+    batch = run_batch(_walk, jobs, args.workers)
+    rows = batch.rows
     print("| engine | armature kg m^2 | status | forward steps | step cm | speed m/s | "
           "x real time | x the engine's at 0 |")  # fmt: skip
     print("|---|---:|---|---:|---:|---:|---:|---:|")
@@ -94,16 +95,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{step} | {r['speed_m_s']:.4f} | {r['realtime']:.3f} | "
             f"{r['realtime'] / base['realtime']:.2f} |"
         )
-    print(f"{len(rows)} walks, {sum(r['seconds'] for r in rows):g} s simulated in {wall:.0f} s "
-          f"of wall time on {args.workers} processes "
-          f"({sum(r['seconds'] for r in rows) / wall:.3f} simulated s per wall s)")  # fmt: skip
+    print(batch.describe())
     if args.json:
         env = {
             "date": datetime.now(UTC).isoformat(timespec="seconds"),
             "python": platform.python_version(),
             "nproc": os.cpu_count(),
         }
-        args.json.write_text(json.dumps({"environment": env, "rows": rows}, indent=2))
+        out = {"environment": env, "rows": rows, "throughput": batch.throughput}
+        args.json.write_text(json.dumps(out, indent=2))
     return 0
 
 

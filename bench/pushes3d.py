@@ -23,7 +23,6 @@ import os
 import platform
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -56,7 +55,8 @@ def _walk(job: dict[str, Any]) -> dict[str, Any]:
         Rotto3D("wood"), job["energy"], job["duration"], constraint=constraint, shape=shape,
         pushes=pushes,
     )  # fmt: skip
-    out = dict(job, wall_s=time.perf_counter() - t0, status=run.log.status)
+    out = dict(job, simulated_s=float(run.log.t[-1]), wall_s=time.perf_counter() - t0)
+    out["status"] = run.log.status
     out["walked_on"] = run.log.status == "completed"
     out["forward_steps"] = len(run.forward_steps)
     out["support_changes_s"] = [s.t for s in run.steps]
@@ -110,10 +110,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.workers} processes",
         flush=True,
     )
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(_walk, jobs))
-    wall = time.perf_counter() - t0
+    from walking.walkers.batch import run_batch
+
+    batch = run_batch(_walk, jobs, args.workers)
+    rows, wall = batch.rows, batch.wall_s
     unpushed, pushed = rows[0], rows[1:]
     for r in pushed:  # the phase of the walk the push met: the unpushed one's, up to the push
         r["phase"] = phase(r["t"], unpushed["support_changes_s"])
@@ -131,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     survived = sum(1 for r in pushed if r["walked_on"])
     print(f"walked through {survived} of {len(pushed)} pushes; wall time {wall:.0f} s")
+    print(batch.describe())
     if args.json:
         args.json.write_text(json.dumps({"environment": env, "rows": rows}, indent=2))
     return 0

@@ -248,6 +248,8 @@ SURFACE_CASES: list[tuple[str, int, str]] = [
     ("walk rotto --slope nan", 2, "finite"),
     ("walk rotto --turn 90", 2, "outside"),
     ("walk rotto --turn inf", 2, "finite"),
+    ("walk rotto --armature -0.1", 2, "outside"),
+    ("walk rotto --armature nan", 2, "finite"),
     ("walk rotto --duration 0", 2, "outside"),
     ("walk rotto --push '1:1e6'", 3, "push"),
     ("walk rotto --push '1:1:nan'", 3, "push"),
