@@ -124,3 +124,16 @@ def test_armature3d_benchmark_quick(tmp_path: Path) -> None:
     assert rows["mujoco", 0.1]["mean_energy_J"] != rows["mujoco", 0.0]["mean_energy_J"]
     ratio = rows["rotto", 0.1]["realtime"] / rows["rotto", 0.0]["realtime"]
     assert f"| {ratio:.2f} |" in stdout
+
+
+def test_walk5_benchmark_quick(tmp_path: Path) -> None:
+    """The five-mass walk on the rigid ground and on wood (2 s, measured 3 steps each), its
+    real-time factor the simulated time over the best wall time, the 50x goal judged from it."""
+    stdout, data = run_bench("walk5.py", tmp_path / "walk5.json")
+    rows = {r["ground"]: r for r in data["rows"]}  # type: ignore[index]
+    assert set(rows) == {"rigid", "wood"}
+    for r in rows.values():
+        assert r["status"] == "walking" and r["steps"] >= 2
+        assert r["realtime"] == r["simulated_s"] / r["best_s"]
+        assert r["goal_met"] == (r["realtime"] >= 50.0)
+    assert "x real time" in stdout and "goal 50x" in stdout
