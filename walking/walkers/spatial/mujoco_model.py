@@ -140,6 +140,14 @@ def mujoco_model(
         contype=0,
         conaffinity=1,
     )
+    _add_servos(spec, robot)
+    _add_soles(spec, mu)
+    return spec.compile()
+
+
+def _add_servos(spec: mujoco.MjSpec, robot: Rotto3D) -> None:
+    """The leg loops (3.74)-(3.75) as MuJoCo's position servos, one on each leg joint: the
+    loops' gains, their torque bounded by ``M_max``."""
     g = robot.gains
     for name in robot.leg_names:  # the leg loops (3.74)-(3.75) as position servos
         spec.add_actuator(
@@ -154,6 +162,11 @@ def mujoco_model(
             forcerange=[-g.M_max, g.M_max],
             ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
         )
+
+
+def _add_soles(spec: mujoco.MjSpec, mu: float) -> None:
+    """A box on each sole frame over the sole of :func:`rotto_dyn.contact3d.sole_points`, its
+    bottom face the sole plane, colliding with the ground only (module docstring)."""
     corners = sole_points()
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     half, centre = 0.5 * (hi - lo), 0.5 * (hi + lo)
@@ -167,7 +180,6 @@ def mujoco_model(
             contype=1,
             conaffinity=0,
         )
-    return spec.compile()
 
 
 def quat_zyx(yaw: float, pitch: float, roll: float) -> tuple[float, float, float, float]:
